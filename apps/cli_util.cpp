@@ -1,0 +1,89 @@
+#include "apps/cli_util.h"
+
+#include <atomic>
+#include <cctype>
+#include <cmath>
+#include <locale>
+#include <numbers>
+#include <sstream>
+
+#include "capture/error.h"
+
+namespace ptm::cli {
+namespace {
+std::atomic<bool> g_quiet{false};
+
+bool LooksNegativeNumber(const std::string& s) {
+  return s.size() >= 2 && s[0] == '-' && (std::isdigit(static_cast<unsigned char>(s[1])) || s[1] == '.');
+}
+
+std::vector<double> SplitNumbers(const std::string& text) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string token;
+  while (std::getline(in, token, ',')) {
+    std::istringstream t(token);
+    t.imbue(std::locale::classic());
+    double v;
+    t >> v;
+    if (!t || !(t >> std::ws).eof() || !std::isfinite(v)) return {};
+    values.push_back(v);
+  }
+  return values;
+}
+}  // namespace
+
+std::vector<std::string> NormaliseArgs(int argc, char** argv) {
+  std::vector<std::string> out;
+  for (int i = 0; i < argc; ++i) {
+    std::string a = argv[i];
+    if (i + 1 < argc && a.rfind("--", 0) == 0 && a.find('=') == std::string::npos &&
+        LooksNegativeNumber(argv[i + 1])) {
+      out.push_back(a + "=" + argv[++i]);
+    } else {
+      out.push_back(a);
+    }
+  }
+  return out;
+}
+
+void AddQuietFlag(CLI::App* command) {
+  command->add_flag_callback("-q,--quiet", [] { g_quiet = true; }, "No progress output on stderr");
+}
+
+bool QuietRequested() { return g_quiet; }
+
+Eigen::Vector3d ParseLight(const std::string& text) {
+  const std::string usage = "light '" + text +
+                            "' not understood: give x,y,z (e.g. -0.3,0.5,0.8), lu,lv (e.g. 0.5,0.3) "
+                            "or az=DEG,el=DEG (e.g. az=30,el=45)";
+  if (text.rfind("az=", 0) == 0) {
+    size_t comma = text.find(",el=");
+    if (comma == std::string::npos) throw UsageError(usage);
+    std::vector<double> az = SplitNumbers(text.substr(3, comma - 3));
+    std::vector<double> el = SplitNumbers(text.substr(comma + 4));
+    if (az.size() != 1 || el.size() != 1 || el[0] < -90 || el[0] > 90) throw UsageError(usage);
+    double a = az[0] * std::numbers::pi / 180, e = el[0] * std::numbers::pi / 180;
+    return {std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e)};
+  }
+  std::vector<double> v = SplitNumbers(text);
+  if (v.size() == 2) {
+    double r2 = v[0] * v[0] + v[1] * v[1];
+    if (r2 > 1.0 + 1e-9) throw UsageError("light lu,lv '" + text + "' lies outside the unit disc");
+    return {v[0], v[1], std::sqrt(std::max(0.0, 1.0 - r2))};
+  }
+  if (v.size() != 3) throw UsageError(usage);
+  Eigen::Vector3d d(v[0], v[1], v[2]);
+  if (d.norm() < 1e-12) throw UsageError("light '" + text + "' has zero length");
+  return d.normalized();
+}
+
+std::string FormatSeconds(double seconds) {
+  std::ostringstream out;
+  out.imbue(std::locale::classic());
+  out.precision(seconds < 10 ? 2 : 1);
+  out << std::fixed << seconds << " s";
+  return out.str();
+}
+
+}  // namespace ptm::cli

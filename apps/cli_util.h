@@ -1,0 +1,27 @@
+// Small pieces every subcommand shares: --quiet, light parsing, argument normalisation.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace ptm::cli {
+
+// Rewrites "--opt -0.3,0.5,0.8" as "--opt=-0.3,0.5,0.8" so a value that starts with a minus
+// sign is not taken for an option (people type lights that way).
+std::vector<std::string> NormaliseArgs(int argc, char** argv);
+
+// Adds -q,--quiet to a subcommand; QuietRequested() tells whether any was given.
+void AddQuietFlag(CLI::App* command);
+bool QuietRequested();
+
+// A light as people type it: "x,y,z" (normalised), "x,y" (z = sqrt(1 - x^2 - y^2), the PTM
+// lu,lv convention), or "az=A,el=E" in degrees (azimuth from +x toward +y, elevation above
+// the surface). Throws UsageError with the accepted forms.
+Eigen::Vector3d ParseLight(const std::string& text);
+
+// "1.23 s", classic locale.
+std::string FormatSeconds(double seconds);
+
+}  // namespace ptm::cli

@@ -1,0 +1,72 @@
+// ptm render MODEL --light X,Y,Z -o OUT.png [--mode ...]: the CPU reference renderer.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "apps/cli_util.h"
+#include "apps/commands.h"
+#include "capture/atomic_file.h"
+#include "capture/error.h"
+#include "fit/model_io.h"
+#include "render/cpu_render.h"
+
+namespace ptm {
+namespace {
+
+struct RenderCommandOptions {
+  std::string model;                 // Model file (.exr, .ptm, .rti).
+  std::vector<std::string> lights;   // One or more lights; several give OUT_<i>.png.
+  std::string output;                // Output PNG (or TIFF) path.
+  std::string mode = "default";      // default | normals | diffuse-gain | specular.
+  RenderOptions render;              // Gains and exponents.
+};
+
+std::filesystem::path NumberedOutput(const std::filesystem::path& out, size_t i, size_t n) {
+  if (n == 1) return out;
+  return out.parent_path() / (out.stem().string() + "_" + std::to_string(i) + out.extension().string());
+}
+
+void Run(RenderCommandOptions& o) {
+  if (!ParseRenderMode(o.mode, &o.render.mode))
+    throw UsageError("--mode must be default, normals, diffuse-gain or specular, not '" + o.mode + "'");
+  std::vector<Eigen::Vector3d> lights;
+  for (const std::string& text : o.lights) lights.push_back(cli::ParseLight(text));
+  const Model model = ReadModel(o.model);
+  const std::filesystem::path out = o.output;
+  EnsureDirectory(out.parent_path());
+  for (size_t i = 0; i < lights.size(); ++i) {
+    o.render.light_in_object = lights[i];
+    auto start = std::chrono::steady_clock::now();
+    cv::Mat render = RenderModel(model, o.render);
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const std::filesystem::path path = NumberedOutput(out, i, lights.size());
+    WriteImageAtomic(path, RenderToImage(render, model));
+    if (!cli::QuietRequested())
+      std::fprintf(stderr, "render: %s (%dx%d, light %.3f,%.3f,%.3f, %s) in %s\n", path.c_str(),
+                   model.width, model.height, lights[i].x(), lights[i].y(), lights[i].z(),
+                   o.mode.c_str(), cli::FormatSeconds(seconds).c_str());
+  }
+}
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app) {
+  auto o = std::make_shared<RenderCommandOptions>();
+  CLI::App* cmd = app.add_subcommand("render", "Relight a model on the CPU and write an image");
+  cmd->add_option("model", o->model, "Model file: .exr (native), .ptm or .rti")->required()->check(CLI::ExistingFile);
+  cmd->add_option("-l,--light", o->lights,
+                  "Light: x,y,z (e.g. -0.3,0.5,0.8), lu,lv, or az=DEG,el=DEG; repeat for several "
+                  "images (OUT_0.png, OUT_1.png, ...)")
+      ->required()->take_all();
+  cmd->add_option("-o,--output", o->output, "Output image (.png; 16-bit for 16-bit and float models)")->required();
+  cmd->add_option("--mode", o->mode, "default | normals | diffuse-gain | specular")->capture_default_str();
+  cmd->add_option("--gain", o->render.diffuse_gain, "Diffuse gain g (diffuse-gain mode)")->capture_default_str();
+  cmd->add_option("--kd", o->render.specular_kd, "Diffuse weight (specular mode)")->capture_default_str();
+  cmd->add_option("--ks", o->render.specular_ks, "Specular weight (specular mode)")->capture_default_str();
+  cmd->add_option("--exponent", o->render.specular_exponent, "Phong exponent (specular mode)")->capture_default_str();
+  cmd->add_option("--threads", o->render.threads, "Threads (0: all cores)")->capture_default_str();
+  cli::AddQuietFlag(cmd);
+  cmd->callback([o] { Run(*o); });
+}
+
+}  // namespace ptm

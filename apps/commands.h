@@ -1,0 +1,16 @@
+// Each subcommand lives in its own file and registers itself on the `ptm` CLI. A command's
+// callback parses nothing itself (CLI11 does), checks its options, calls one library entry
+// point and prints a summary; failures are thrown as ptm::Error and mapped to exit codes.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace ptm {
+
+void AddSimulateCommand(CLI::App& app);
+void AddCaptureCommand(CLI::App& app);
+void AddFitCommand(CLI::App& app);
+void AddRenderCommand(CLI::App& app);
+void AddInfoCommand(CLI::App& app);
+
+}  // namespace ptm

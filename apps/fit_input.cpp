@@ -1,0 +1,31 @@
+#include "apps/fit_input.h"
+
+#include "capture/error.h"
+#include "capture/lp.h"
+#include "capture/manifest.h"
+
+namespace ptm {
+
+FitInput LoadFitInput(const std::filesystem::path& input, const std::filesystem::path& images_dir) {
+  FitInput in;
+  std::string ext = input.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".lp") {
+    for (const LpEntry& e : ReadLp(input)) {
+      std::filesystem::path p = ResolveLpImage(e.name, input.parent_path(), images_dir);
+      if (p.empty())
+        throw InputError(input.string(), "image '" + e.name + "' not found (looked beside the .lp" +
+                                             std::string(images_dir.empty() ? "" : " and in " + images_dir.string()) +
+                                             "; give --images DIR)");
+      in.images.push_back(p);
+      in.lights_in_object.push_back(e.direction);
+    }
+    return in;
+  }
+  Capture capture = ReadCapture(input);
+  in.lights_in_object = capture.LightsInObject(input.string());
+  for (const CaptureImage& image : capture.images) in.images.push_back(image.path);
+  return in;
+}
+
+}  // namespace ptm

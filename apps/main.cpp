@@ -1,0 +1,43 @@
+// `ptm`: one CLI, a subcommand per pipeline stage (design.md).
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "apps/commands.h"
+#include "apps/cli_util.h"
+#include "capture/error.h"
+#include "capture/progress.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "ptmkit: photographs lit from many directions -> relightable Polynomial Texture Maps.\n"
+      "Stages: simulate | capture | fit | render | info. `ptm <stage> --help` for each."};
+  app.require_subcommand(1);
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "No progress output on stderr");
+  app.set_version_flag("--version", "ptmkit 0.1.0");
+  ptm::AddSimulateCommand(app);
+  ptm::AddCaptureCommand(app);
+  ptm::AddFitCommand(app);
+  ptm::AddRenderCommand(app);
+  ptm::AddInfoCommand(app);
+  app.parse_complete_callback([&] { ptm::Progress::SetQuiet(quiet || ptm::cli::QuietRequested()); });
+
+  std::vector<std::string> args = ptm::cli::NormaliseArgs(argc, argv);
+  std::vector<char*> argv_normalised;
+  for (std::string& a : args) argv_normalised.push_back(a.data());
+  try {
+    app.parse(static_cast<int>(argv_normalised.size()), argv_normalised.data());
+  } catch (const CLI::ParseError& e) {
+    int code = app.exit(e);
+    return code == 0 ? 0 : ptm::kExitUsage;
+  } catch (const ptm::Error& e) {
+    std::fprintf(stderr, "ptm: error: %s\n", e.what());
+    return e.code();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ptm: error: %s\n", e.what());
+    return ptm::kExitBadInput;
+  }
+  return 0;
+}

@@ -1,0 +1,41 @@
+// Errors that carry the process exit code the CLI returns for them.
+//   1 usage error, 2 bad or missing input, 3 numerical failure (design.md).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace ptm {
+
+enum ExitCode : int { kExitOk = 0, kExitUsage = 1, kExitBadInput = 2, kExitNumerical = 3 };
+
+class Error : public std::runtime_error {
+ public:
+  Error(ExitCode code, const std::string& message) : std::runtime_error(message), code_(code) {}
+  ExitCode code() const { return code_; }
+
+ private:
+  ExitCode code_;
+};
+
+// Bad, missing or unreadable input; the message names the file and the problem.
+class InputError : public Error {
+ public:
+  explicit InputError(const std::string& message) : Error(kExitBadInput, message) {}
+  InputError(const std::string& path, const std::string& problem)
+      : Error(kExitBadInput, path + ": " + problem) {}
+};
+
+// The numbers cannot be trusted (rank-deficient lights, non-finite results, ...).
+class NumericalError : public Error {
+ public:
+  explicit NumericalError(const std::string& message) : Error(kExitNumerical, message) {}
+};
+
+// A wrong or inconsistent command line.
+class UsageError : public Error {
+ public:
+  explicit UsageError(const std::string& message) : Error(kExitUsage, message) {}
+};
+
+}  // namespace ptm

@@ -1,0 +1,33 @@
+// Reading photographs: 8- and 16-bit PNG/JPEG/TIFF through OpenCV, float OpenEXR through
+// OpenEXR itself (Debian's OpenCV may be built without EXR). Colour images come back BGR.
+#pragma once
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+namespace ptm {
+
+// Decodes an image unchanged in depth (CV_8U, CV_16U or CV_32F), 1 or 3 channels (alpha is
+// dropped). Throws InputError naming the file when it is missing or does not decode.
+cv::Mat ReadImage(const std::filesystem::path& path);
+
+// The value that stands for full scale in an image of this depth: 255, 65535, or 1 for float.
+double FullScale(int depth);
+
+// Reads a float RGB(A) OpenEXR file as CV_32FC3 (BGR order). Throws InputError.
+cv::Mat ReadExrImage(const std::filesystem::path& path);
+// Writes a CV_32FC1/3 image as a half- or full-float OpenEXR file, atomically.
+void WriteExrImage(const std::filesystem::path& path, const cv::Mat& image, bool half = false);
+
+// Checks that every image exists, decodes and has the size, channel count and depth of the
+// first; throws InputError naming the first one that does not. Returns the first image's
+// size and type. Decodes each image once (2 threads), reporting progress.
+struct ImageSetInfo {
+  cv::Size size;
+  int type = 0;  // CV_8UC3, CV_16UC3, ...
+};
+ImageSetInfo CheckImageSet(const std::vector<std::filesystem::path>& paths, bool quiet);
+
+}  // namespace ptm

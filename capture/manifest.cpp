@@ -1,0 +1,149 @@
+#include "capture/manifest.h"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "capture/atomic_file.h"
+#include "capture/error.h"
+
+namespace ptm {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+constexpr const char* kFormatName = "ptmkit-capture";
+
+Eigen::Vector3d ReadDirection(const json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
+    throw InputError(where + ": a light must be an array of three numbers");
+  Eigen::Vector3d d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  double n = d.norm();
+  if (!std::isfinite(n) || n < 1e-12) throw InputError(where + ": light is zero or not finite");
+  return d / n;
+}
+
+json WriteDirection(const Eigen::Vector3d& d) { return json::array({d.x(), d.y(), d.z()}); }
+
+std::optional<double> ReadOptionalNumber(const json& j, const char* key, const std::string& where) {
+  if (!j.contains(key) || j[key].is_null()) return std::nullopt;
+  if (!j[key].is_number()) throw InputError(where + ": '" + key + "' must be a number");
+  double v = j[key].get<double>();
+  if (!std::isfinite(v)) throw InputError(where + ": '" + key + "' is not finite");
+  return v;
+}
+}  // namespace
+
+std::string ToString(CaptureKind kind) {
+  return kind == CaptureKind::kTurntable ? "turntable" : "manual";
+}
+
+std::vector<Eigen::Vector3d> Capture::LightsInObject(const std::string& source) const {
+  std::vector<Eigen::Vector3d> lights;
+  for (const CaptureImage& image : images) {
+    if (image.light_in_object) {
+      lights.push_back(*image.light_in_object);
+    } else if (kind == CaptureKind::kManual && image.light_in_camera) {
+      lights.push_back(*image.light_in_camera);
+    } else if (kind == CaptureKind::kTurntable && image.light_in_camera) {
+      throw InputError(source, "turntable capture has no light_in_object for " +
+                                   image.path.filename().string() +
+                                   ": run `ptm register` first");
+    } else {
+      throw InputError(source, "no light direction for " + image.path.filename().string() +
+                                   ": give an .lp file or run `ptm lights`");
+    }
+  }
+  return lights;
+}
+
+Capture ReadCapture(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "cannot open capture manifest");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::exception& e) {
+    throw InputError(path.string(), std::string("not valid JSON: ") + e.what());
+  }
+  const std::string src = path.string();
+  if (!j.is_object() || j.value("format", "") != kFormatName)
+    throw InputError(src, std::string("not a capture manifest (\"format\" must be \"") + kFormatName + "\")");
+  if (!j.contains("format_version") || !j["format_version"].is_number_integer())
+    throw InputError(src, "missing integer \"format_version\"");
+  int version = j["format_version"].get<int>();
+  if (version < 1 || version > kCaptureFormatVersion)
+    throw InputError(src, "format_version " + std::to_string(version) +
+                              " is not supported (this ptm reads 1.." +
+                              std::to_string(kCaptureFormatVersion) + ")");
+  Capture capture;
+  std::string kind = j.value("kind", "manual");
+  if (kind == "manual") capture.kind = CaptureKind::kManual;
+  else if (kind == "turntable") capture.kind = CaptureKind::kTurntable;
+  else throw InputError(src, "unknown kind '" + kind + "' (manual or turntable)");
+  if (!j.contains("images") || !j["images"].is_array() || j["images"].empty())
+    throw InputError(src, "\"images\" must be a non-empty array");
+  fs::path base = path.parent_path();
+  int index = 0;
+  for (const json& ji : j["images"]) {
+    std::string where = src + ": images[" + std::to_string(index++) + "]";
+    if (!ji.is_object() || !ji.contains("path") || !ji["path"].is_string())
+      throw InputError(where + ": needs a \"path\" string");
+    CaptureImage image;
+    fs::path p = ji["path"].get<std::string>();
+    image.path = p.is_absolute() ? p : (base / p).lexically_normal();
+    if (ji.contains("light_in_camera") && !ji["light_in_camera"].is_null())
+      image.light_in_camera = ReadDirection(ji["light_in_camera"], where + ".light_in_camera");
+    if (ji.contains("light_in_object") && !ji["light_in_object"].is_null())
+      image.light_in_object = ReadDirection(ji["light_in_object"], where + ".light_in_object");
+    image.turntable_deg = ReadOptionalNumber(ji, "turntable_deg", where);
+    image.arc_elevation_deg = ReadOptionalNumber(ji, "arc_elevation_deg", where);
+    capture.images.push_back(std::move(image));
+  }
+  if (j.contains("spheres") && j["spheres"].is_array()) {
+    for (const json& js : j["spheres"]) {
+      SphereHint hint;
+      if (!js.contains("center_px") || !js["center_px"].is_array() || js["center_px"].size() != 2 ||
+          !js.contains("radius_px") || !js["radius_px"].is_number())
+        throw InputError(src, "a sphere hint needs \"center_px\": [x, y] and \"radius_px\"");
+      hint.center_px = {js["center_px"][0].get<double>(), js["center_px"][1].get<double>()};
+      hint.radius_px = js["radius_px"].get<double>();
+      capture.spheres.push_back(hint);
+    }
+  }
+  capture.focal_length_px = ReadOptionalNumber(j, "focal_length_px", src);
+  capture.notes = j.value("notes", "");
+  return capture;
+}
+
+void WriteCapture(const fs::path& path, const Capture& capture) {
+  json j;
+  j["format"] = kFormatName;
+  j["format_version"] = kCaptureFormatVersion;
+  j["kind"] = ToString(capture.kind);
+  json images = json::array();
+  fs::path base = fs::absolute(path).parent_path();
+  for (const CaptureImage& image : capture.images) {
+    json ji;
+    fs::path p = fs::absolute(image.path).lexically_normal();
+    fs::path rel = p.lexically_relative(base);
+    ji["path"] = (!rel.empty() && *rel.begin() != "..") ? rel.generic_string() : p.generic_string();
+    if (image.light_in_camera) ji["light_in_camera"] = WriteDirection(*image.light_in_camera);
+    if (image.light_in_object) ji["light_in_object"] = WriteDirection(*image.light_in_object);
+    if (image.turntable_deg) ji["turntable_deg"] = *image.turntable_deg;
+    if (image.arc_elevation_deg) ji["arc_elevation_deg"] = *image.arc_elevation_deg;
+    images.push_back(ji);
+  }
+  j["images"] = images;
+  if (!capture.spheres.empty()) {
+    json spheres = json::array();
+    for (const SphereHint& s : capture.spheres)
+      spheres.push_back({{"center_px", {s.center_px.x(), s.center_px.y()}}, {"radius_px", s.radius_px}});
+    j["spheres"] = spheres;
+  }
+  if (capture.focal_length_px) j["focal_length_px"] = *capture.focal_length_px;
+  if (!capture.notes.empty()) j["notes"] = capture.notes;
+  WriteFileAtomic(path, j.dump(2) + "\n");
+}
+
+}  // namespace ptm

@@ -1,0 +1,54 @@
+// The capture manifest (capture.json): which images, lit from where, in which frame.
+// Versioned ("format": "ptmkit-capture", "format_version": 1); docs/formats.md describes it.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ptm {
+
+inline constexpr int kCaptureFormatVersion = 1;
+
+enum class CaptureKind { kManual, kTurntable };
+
+struct CaptureImage {
+  std::filesystem::path path;                      // Absolute once read; relative in the file.
+  std::optional<Eigen::Vector3d> light_in_camera;  // Where the lamp was, camera frame.
+  std::optional<Eigen::Vector3d> light_in_object;  // What the fit needs (turntable undone).
+  std::optional<double> turntable_deg;             // Object rotation about the view axis, CCW.
+  std::optional<double> arc_elevation_deg;         // Elevation of the lamp on its arc.
+};
+
+// A hint for the lights stage: where a reflective sphere is, in reference-image pixels.
+struct SphereHint {
+  Eigen::Vector2d center_px{0, 0};
+  double radius_px = 0;
+};
+
+struct Capture {
+  CaptureKind kind = CaptureKind::kManual;
+  std::vector<CaptureImage> images;
+  std::vector<SphereHint> spheres;       // Optional hints for `ptm lights`.
+  std::optional<double> focal_length_px; // Perspective sphere model when known.
+  std::string notes;                     // Free text carried along (which stage wrote it).
+
+  // The light each image is fitted with: light_in_object when known; for a manual capture
+  // (camera and object frames coincide) light_in_camera. Throws InputError naming the image
+  // when neither applies. `source` names the manifest in messages.
+  std::vector<Eigen::Vector3d> LightsInObject(const std::string& source) const;
+};
+
+// Reads and validates capture.json; image paths come back absolute (resolved against the
+// manifest's folder). Throws InputError naming the file for bad JSON, a wrong "format", an
+// unknown or newer "format_version", a missing image list or a malformed light.
+Capture ReadCapture(const std::filesystem::path& path);
+
+// Writes atomically; image paths are written relative to the manifest's folder when possible.
+void WriteCapture(const std::filesystem::path& path, const Capture& capture);
+
+std::string ToString(CaptureKind kind);
+
+}  // namespace ptm

@@ -1,0 +1,32 @@
+// Measuring a model against photographs: PSNR at lights (the leave-k-out check of
+// `ptm fit --report`), and converting a model to a per-channel fit of another basis.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <vector>
+
+#include "fit/fitter.h"
+#include "fit/model.h"
+
+namespace ptm {
+
+// PSNR (dB, peak = full scale) of the model rendered at `lights` against the images,
+// over all pixels and channels, model values (re-encoded to sRGB for linear-light models) clamped to 0..1 as they would be displayed.
+double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images,
+                 const std::vector<Eigen::Vector3d>& lights);
+
+struct HoldoutResult {
+  std::vector<int> held_out;  // Indices of the lights left out.
+  double psnr_db = 0;         // At those lights, model fitted without them.
+};
+
+// Fits without k evenly spread lights (same options, same basis) and measures PSNR there.
+HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images,
+                            const std::vector<Eigen::Vector3d>& lights, FitOptions options, Basis basis, int k);
+
+// A per-channel (rgb factoring) model of `basis` fitted by least squares to `model`'s own
+// reconstruction at `lights`: how a plane-factored model is exported to an RGB .ptm.
+Model ConvertToRgb(const Model& model, Basis basis, const std::vector<Eigen::Vector3d>& lights);
+
+}  // namespace ptm

@@ -1,0 +1,61 @@
+// Per-pixel fitting: streams the photographs once (twice for the plane factoring with refit),
+// accumulating every pixel's coefficients as a product with the light matrix's
+// pseudo-inverse, so memory holds the coefficients and a few decoded images, never all images.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "fit/light_solve.h"
+#include "fit/model.h"
+
+namespace ptm {
+
+struct FitOptions {
+  std::string basis = "auto";        // auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16.
+  Factoring factoring = Factoring::kRgb;  // rgb | malzbender | length | plane.
+  bool chroma_average = true;        // Chroma = mean of per-image chroma (the report); else the chroma of the mean colour.
+  bool refit = true;                 // Refit each sample's luminance against the averaged chroma (the report).
+  bool linear_light = false;         // Decode sRGB to linear light before fitting (8/16-bit photos).
+  LightSolveOptions solve;           // Conditioning guard.
+  int sample_pixels = 20000;         // Pixels sampled for cross-validation and residual statistics.
+  int min_extra_lights = 3;          // Auto selection needs at least terms + this many lights.
+  int batch = 4;                     // Images decoded and accumulated together.
+  int threads = 0;                   // 0: all hardware threads.
+  bool quiet = false;                // No progress on stderr.
+};
+
+struct BasisScore {
+  Basis basis = Basis::kPtm;
+  bool eligible = false;
+  std::string reason;                // Why not eligible (too few lights, ill-conditioned).
+  double loo_rmse = 0;               // Leave-one-out RMS error, normalised units.
+  double condition = 0;
+};
+
+struct FitSummary {
+  Basis basis = Basis::kPtm;
+  Factoring factoring = Factoring::kRgb;
+  int images = 0;
+  int width = 0, height = 0;
+  double value_max = 255;
+  LightSolve solve;                  // Condition number, singular values, regularisation.
+  std::vector<BasisScore> scores;    // Cross-validation, when the basis was chosen automatically.
+  std::vector<std::string> warnings;
+  long nonfinite_samples = 0;        // NaN/Inf input values replaced by 0.
+  // Residuals of the final model at the capture lights over the sampled pixels (normalised).
+  double residual_rms = 0, residual_p99 = 0, residual_max = 0;
+  long residual_samples = 0;
+  double seconds_total = 0, seconds_select = 0, seconds_fit = 0;
+};
+
+// Fits `model` to the images (all the same size and type; lights in the object frame, one per
+// image). Throws InputError for unreadable or mismatched images and too few lights,
+// NumericalError when the lights cannot support any basis.
+FitSummary FitModel(const std::vector<std::filesystem::path>& images,
+                    const std::vector<Eigen::Vector3d>& lights_in_object, const FitOptions& options,
+                    Model* model);
+
+}  // namespace ptm

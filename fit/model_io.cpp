@@ -1,0 +1,172 @@
+#include "fit/model_io.h"
+
+#include <ImfChannelList.h>
+#include <ImfDoubleAttribute.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
+#include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "capture/atomic_file.h"
+#include "capture/error.h"
+#include "fit/rti_format.h"
+
+namespace ptm {
+namespace fs = std::filesystem;
+
+namespace {
+constexpr const char* kModelFormat = "ptmkit-model";
+constexpr long kMaxModelPixels = 1l << 28;  // 16384 x 16384; bounds every allocation.
+const char* kChromaNames[3] = {"chroma.R", "chroma.G", "chroma.B"};
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string CoeffChannel(int plane, int term) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "coeff.%d.%02d", plane, term);
+  return name;
+}
+
+template <typename A>
+const A* Attribute(const Imf::Header& h, const char* name, const std::string& src) {
+  const A* a = h.findTypedAttribute<A>(name);
+  if (!a) throw InputError(src, std::string("native model lacks the attribute '") + name + "'");
+  return a;
+}
+}  // namespace
+
+void WriteNativeModel(const fs::path& path, const Model& model) {
+  model.Validate(path.string());
+  AtomicFile file(path);
+  try {
+    Imf::Header header(model.width, model.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    header.insert("ptmkit.format", Imf::StringAttribute(kModelFormat));
+    header.insert("ptmkit.format_version", Imf::IntAttribute(kModelFormatVersion));
+    header.insert("ptmkit.basis", Imf::StringAttribute(BasisName(model.basis)));
+    header.insert("ptmkit.factoring", Imf::StringAttribute(FactoringName(model.factoring)));
+    header.insert("ptmkit.channels", Imf::IntAttribute(model.channels));
+    header.insert("ptmkit.value_max", Imf::DoubleAttribute(model.value_max));
+    header.insert("ptmkit.linear_light", Imf::IntAttribute(model.linear_light ? 1 : 0));
+    header.insert("ptmkit.light_frame", Imf::StringAttribute(model.light_frame));
+    Imf::FrameBuffer fb;
+    const int per_pixel = static_cast<int>(model.FloatsPerPixel());
+    const size_t xs = per_pixel * sizeof(float), ys = xs * model.width;
+    char* base = reinterpret_cast<char*>(const_cast<float*>(model.coeffs.data()));
+    for (int p = 0; p < model.CoeffPlanes(); ++p)
+      for (int k = 0; k < model.Terms(); ++k) {
+        const std::string name = CoeffChannel(p, k);
+        header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+        fb.insert(name, Imf::Slice(Imf::FLOAT, base + (p * model.Terms() + k) * sizeof(float), xs, ys));
+      }
+    if (!model.chroma.empty()) {
+      char* cbase = reinterpret_cast<char*>(const_cast<float*>(model.chroma.data()));
+      for (int c = 0; c < 3; ++c) {
+        header.channels().insert(kChromaNames[c], Imf::Channel(Imf::FLOAT));
+        fb.insert(kChromaNames[c], Imf::Slice(Imf::FLOAT, cbase + c * sizeof(float), 3 * sizeof(float),
+                                              3 * sizeof(float) * model.width));
+      }
+    }
+    Imf::OutputFile out(file.temp_path().c_str(), header);
+    out.setFrameBuffer(fb);
+    out.writePixels(model.height);
+  } catch (const std::exception& e) {
+    throw InputError(path.string(), std::string("cannot write native model: ") + e.what());
+  }
+  file.Commit();
+}
+
+Model ReadNativeModel(const fs::path& path) {
+  const std::string src = path.string();
+  Model model;
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imf::Header& h = file.header();
+    const Imf::StringAttribute* format = h.findTypedAttribute<Imf::StringAttribute>("ptmkit.format");
+    if (!format || format->value() != kModelFormat)
+      throw InputError(src, "an OpenEXR file but not a ptmkit model (no ptmkit.format attribute)");
+    const int version = Attribute<Imf::IntAttribute>(h, "ptmkit.format_version", src)->value();
+    if (version < 1 || version > kModelFormatVersion)
+      throw InputError(src, "model format_version " + std::to_string(version) +
+                                " is not supported (this ptm reads 1.." + std::to_string(kModelFormatVersion) + ")");
+    if (!ParseBasis(Attribute<Imf::StringAttribute>(h, "ptmkit.basis", src)->value(), &model.basis))
+      throw InputError(src, "unknown basis in the model attributes");
+    if (!ParseFactoring(Attribute<Imf::StringAttribute>(h, "ptmkit.factoring", src)->value(), &model.factoring))
+      throw InputError(src, "unknown factoring in the model attributes");
+    model.channels = Attribute<Imf::IntAttribute>(h, "ptmkit.channels", src)->value();
+    model.value_max = Attribute<Imf::DoubleAttribute>(h, "ptmkit.value_max", src)->value();
+    model.linear_light = Attribute<Imf::IntAttribute>(h, "ptmkit.linear_light", src)->value() != 0;
+    model.light_frame = Attribute<Imf::StringAttribute>(h, "ptmkit.light_frame", src)->value();
+    const Imath::Box2i dw = h.dataWindow();
+    const long w = static_cast<long>(dw.max.x) - dw.min.x + 1, ht = static_cast<long>(dw.max.y) - dw.min.y + 1;
+    if (w <= 0 || ht <= 0 || w * ht > kMaxModelPixels)
+      throw InputError(src, "model size " + std::to_string(w) + "x" + std::to_string(ht) + " is out of range");
+    if ((model.channels != 1 && model.channels != 3) || !(model.value_max > 0) || !std::isfinite(model.value_max))
+      throw InputError(src, "model attributes out of range (channels, value_max)");
+    model.width = static_cast<int>(w);
+    model.height = static_cast<int>(ht);
+    if (model.factoring != Factoring::kRgb && model.channels != 3)
+      throw InputError(src, "a factored model must have 3 channels");
+    model.Allocate();
+    Imf::FrameBuffer fb;
+    const size_t per_pixel = model.FloatsPerPixel();
+    const size_t xs = per_pixel * sizeof(float), ys = xs * model.width;
+    char* base = reinterpret_cast<char*>(model.coeffs.data()) - dw.min.x * xs - dw.min.y * ys;
+    for (int p = 0; p < model.CoeffPlanes(); ++p)
+      for (int k = 0; k < model.Terms(); ++k) {
+        const std::string name = CoeffChannel(p, k);
+        if (!h.channels().findChannel(name)) throw InputError(src, "model lacks the channel " + name);
+        fb.insert(name, Imf::Slice(Imf::FLOAT, base + (p * model.Terms() + k) * sizeof(float), xs, ys));
+      }
+    if (!model.chroma.empty()) {
+      const size_t cx = 3 * sizeof(float), cy = cx * model.width;
+      char* cbase = reinterpret_cast<char*>(model.chroma.data()) - dw.min.x * cx - dw.min.y * cy;
+      for (int c = 0; c < 3; ++c) {
+        if (!h.channels().findChannel(kChromaNames[c]))
+          throw InputError(src, std::string("model lacks the channel ") + kChromaNames[c]);
+        fb.insert(kChromaNames[c], Imf::Slice(Imf::FLOAT, cbase + c * sizeof(float), cx, cy));
+      }
+    }
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(src, std::string("cannot read native model: ") + e.what());
+  }
+  // Non-finite coefficients would poison every render; a damaged file is rejected whole.
+  for (float v : model.coeffs)
+    if (!std::isfinite(v)) throw InputError(src, "model holds non-finite coefficients");
+  for (float v : model.chroma)
+    if (!std::isfinite(v)) throw InputError(src, "model holds non-finite chroma");
+  return model;
+}
+
+Model ReadModel(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError(path.string(), "model file not found");
+  const std::string ext = Lower(path.extension().string());
+  if (ext == ".exr") return ReadNativeModel(path);
+  if (ext == ".ptm") return ReadPtm(path);
+  if (ext == ".rti") return ReadRti(path);
+  throw InputError(path.string(), "unknown model extension (expected .exr, .ptm or .rti)");
+}
+
+void WriteModel(const fs::path& path, const Model& model, const ModelWriteOptions& options) {
+  const std::string ext = Lower(path.extension().string());
+  if (ext == ".exr") return WriteNativeModel(path, model);
+  if (ext == ".ptm") return WritePtm(path, model, options.ptm_format);
+  if (ext == ".rti") return WriteRti(path, model);
+  throw UsageError(path.string() + ": unknown model extension (use .exr, .ptm or .rti)");
+}
+
+}  // namespace ptm

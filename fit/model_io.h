@@ -1,0 +1,31 @@
+// Reading and writing models by file extension: .exr (native), .ptm, .rti.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "fit/model.h"
+#include "fit/ptm_format.h"
+
+namespace ptm {
+
+// Native model file: a multi-channel float OpenEXR holding the coefficients and chroma, with
+// attributes naming the format, its version, basis, factoring, value range and light frame.
+inline constexpr int kModelFormatVersion = 1;
+Model ReadNativeModel(const std::filesystem::path& path);
+void WriteNativeModel(const std::filesystem::path& path, const Model& model);
+
+// Dispatches on the extension (.exr, .ptm, .rti). Throws InputError for anything else.
+Model ReadModel(const std::filesystem::path& path);
+
+struct ModelWriteOptions {
+  PtmFormat ptm_format = PtmFormat::kLrgb;  // For .ptm: LRGB or RGB.
+};
+// Writes `model` in the format the extension names; the model must already be of a kind that
+// format can hold (see WritePtm / WriteRti), else InputError says what to fit instead.
+void WriteModel(const std::filesystem::path& path, const Model& model, const ModelWriteOptions& options);
+
+// A human summary of any file ptm reads (models, manifests, .lp, images).
+std::string DescribeFile(const std::filesystem::path& path);
+
+}  // namespace ptm

@@ -1,0 +1,34 @@
+// Turning decoded photographs into the normalised samples the fit works on: RGB order,
+// 1.0 = full scale, optionally decoded from sRGB to linear light, non-finite values replaced.
+#pragma once
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <vector>
+
+namespace ptm {
+
+class SampleDecoder {
+ public:
+  // `depth` is the photos' depth (CV_8U, CV_16U, CV_32F); `linear` decodes sRGB.
+  SampleDecoder(int depth, bool linear);
+  // Writes image.cols * image.channels() floats for row `r` (RGB order for colour images).
+  // Returns the number of NaN/Inf values replaced by 0.
+  long Row(const cv::Mat& image, int r, float* out) const;
+
+ private:
+  int depth_;
+  bool linear_;
+  std::vector<float> lut_;  // 8- and 16-bit: value -> normalised (and linearised) sample.
+};
+
+// sRGB transfer functions on normalised values.
+float SrgbToLinear(float v);
+float LinearToSrgb(float v);
+
+// Decodes `paths[first .. first+count)` with two or more threads; throws InputError naming a
+// file that is missing, corrupt, or differs in size or type from `expected_type`/`size`.
+std::vector<cv::Mat> DecodeBatch(const std::vector<std::filesystem::path>& paths, size_t first,
+                                 size_t count, cv::Size size, int expected_type);
+
+}  // namespace ptm

@@ -1,0 +1,1 @@
+# The lights stage library lands with its issue.

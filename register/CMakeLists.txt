@@ -1,0 +1,1 @@
+# The register stage library lands with its issue.

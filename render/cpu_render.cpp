@@ -1,0 +1,66 @@
+#include "render/cpu_render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "render/derived.h"
+
+namespace ptm {
+
+std::string RenderModeName(RenderMode mode) {
+  switch (mode) {
+    case RenderMode::kDefault: return "default";
+    case RenderMode::kNormals: return "normals";
+    case RenderMode::kDiffuseGain: return "diffuse-gain";
+    case RenderMode::kSpecular: return "specular";
+  }
+  return "?";
+}
+
+bool ParseRenderMode(const std::string& name, RenderMode* mode) {
+  for (RenderMode m : {RenderMode::kDefault, RenderMode::kNormals, RenderMode::kDiffuseGain, RenderMode::kSpecular})
+    if (RenderModeName(m) == name) return *mode = m, true;
+  return false;
+}
+
+cv::Mat RenderModel(const Model& model, const RenderOptions& options) {
+  const int out_channels = model.factoring == Factoring::kRgb ? model.channels : 3;
+  // Derived modes always produce RGB (normals, gained or enhanced grey is still drawn as RGB).
+  const bool derived = options.mode != RenderMode::kDefault;
+  cv::Mat out(model.height, model.width, CV_32FC(derived ? 3 : out_channels));
+  Eigen::Vector3d light = options.light_in_object.normalized();
+  float w[kMaxTerms];
+  EvalBasis(model.basis, light, w);
+  if (options.threads > 0) cv::setNumThreads(options.threads);
+  cv::parallel_for_(cv::Range(0, model.height), [&](const cv::Range& rows) {
+    for (int r = rows.start; r < rows.end; ++r) {
+      float* dst = out.ptr<float>(r);
+      const size_t row_start = static_cast<size_t>(r) * model.width;
+      if (options.mode == RenderMode::kDefault) {
+        for (int c = 0; c < model.width; ++c) EvalPixel(model, row_start + c, w, dst + c * out_channels);
+      } else {
+        RenderDerivedRow(model, options, light, row_start, dst);
+      }
+    }
+  });
+  return out;
+}
+
+cv::Mat RenderToImage(const cv::Mat& render, const Model& model) {
+  cv::Mat v = render.clone();
+  cv::max(v, 0.0, v);
+  cv::min(v, 1.0, v);
+  if (model.linear_light) {
+    v.forEach<float>([](float& x, const int*) {
+      x = x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
+    });
+  }
+  if (v.channels() == 3) cv::cvtColor(v, v, cv::COLOR_RGB2BGR);
+  cv::Mat image;
+  if (model.value_max == 255.0) v.convertTo(image, CV_8U, 255.0);
+  else v.convertTo(image, CV_16U, 65535.0);
+  return image;
+}
+
+}  // namespace ptm
