@@ -100,7 +100,7 @@ void AddCaptureCommand(CLI::App& app) {
   auto o = std::make_shared<CaptureCommandOptions>();
   CLI::App* cmd = app.add_subcommand("capture", "Write a capture manifest for a set of photographs");
   cmd->add_option("images", o->inputs, "Image files and/or folders of images")->required();
-  cmd->add_option("--lp", o->lp, "RTIBuilder/relight .lp file with one light per image")->check(CLI::ExistingFile);
+  cmd->add_option("--lp", o->lp, "RTIBuilder/relight .lp file with one light per image");
   cmd->add_option("--frame", o->frame, "Frame of the .lp lights: camera | object")->capture_default_str();
   cmd->add_flag("--turntable", o->turntable, "The object turns between shots (register before fitting)");
   cmd->add_option("--angles", o->angles, "Turntable angle per image, degrees (comma-separated)")->delimiter(',');

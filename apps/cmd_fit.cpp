@@ -133,7 +133,7 @@ void Run(FitCommandOptions& o) {
 void AddFitCommand(CLI::App& app) {
   auto o = std::make_shared<FitCommandOptions>();
   CLI::App* cmd = app.add_subcommand("fit", "Fit a relightable model to a capture");
-  cmd->add_option("input", o->input, "capture.json, or an .lp light-position file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("input", o->input, "capture.json, or an .lp light-position file")->required();
   cmd->add_option("-o,--output", o->output, "Model: .exr (native, any basis/factoring), .ptm or .rti (HSH)")->required();
   cmd->add_option("--images", o->images_dir, "Folder where .lp image names are found by basename");
   cmd->add_option("--basis", o->fit.basis, "auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16")->capture_default_str();

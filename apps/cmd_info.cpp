@@ -10,7 +10,7 @@ namespace ptm {
 void AddInfoCommand(CLI::App& app) {
   auto files = std::make_shared<std::vector<std::string>>();
   CLI::App* cmd = app.add_subcommand("info", "Summarise model, manifest, .lp or image files");
-  cmd->add_option("files", *files, "Files to describe")->required()->check(CLI::ExistingFile);
+  cmd->add_option("files", *files, "Files to describe")->required();
   cli::AddQuietFlag(cmd);
   cmd->callback([files] {
     for (const std::string& f : *files) std::printf("%s\n", DescribeFile(f).c_str());

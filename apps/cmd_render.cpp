@@ -53,7 +53,7 @@ void Run(RenderCommandOptions& o) {
 void AddRenderCommand(CLI::App& app) {
   auto o = std::make_shared<RenderCommandOptions>();
   CLI::App* cmd = app.add_subcommand("render", "Relight a model on the CPU and write an image");
-  cmd->add_option("model", o->model, "Model file: .exr (native), .ptm or .rti")->required()->check(CLI::ExistingFile);
+  cmd->add_option("model", o->model, "Model file: .exr (native), .ptm or .rti")->required();
   cmd->add_option("-l,--light", o->lights,
                   "Light: x,y,z (e.g. -0.3,0.5,0.8), lu,lv, or az=DEG,el=DEG; repeat for several "
                   "images (OUT_0.png, OUT_1.png, ...)")

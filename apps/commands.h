@@ -12,5 +12,6 @@ void AddCaptureCommand(CLI::App& app);
 void AddFitCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
 void AddInfoCommand(CLI::App& app);
+void AddEvaluateCommand(CLI::App& app);
 
 }  // namespace ptm

@@ -74,7 +74,8 @@ std::vector<LpEntry> ReadLp(std::istream& in, const std::string& source) {
     if (!std::isfinite(norm) || norm < 1e-12)
       throw InputError(source, "line " + std::to_string(line_number) +
                                    ": light direction is zero or not finite");
-    entries.push_back({name, d / norm});
+    // Already-unit vectors are kept bit for bit, so write-then-read round trips exactly.
+    entries.push_back({name, std::abs(norm - 1.0) > 1e-14 ? Eigen::Vector3d(d / norm) : d});
   }
   if (static_cast<long>(entries.size()) != count)
     throw InputError(source, "the first line says " + std::to_string(count) + " lights but " +

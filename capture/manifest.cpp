@@ -20,7 +20,7 @@ Eigen::Vector3d ReadDirection(const json& j, const std::string& where) {
   Eigen::Vector3d d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
   double n = d.norm();
   if (!std::isfinite(n) || n < 1e-12) throw InputError(where + ": light is zero or not finite");
-  return d / n;
+  return std::abs(n - 1.0) > 1e-14 ? Eigen::Vector3d(d / n) : d;  // Unit vectors kept bit for bit.
 }
 
 json WriteDirection(const Eigen::Vector3d& d) { return json::array({d.x(), d.y(), d.z()}); }

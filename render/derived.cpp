@@ -52,6 +52,9 @@ Eigen::Vector3f NormalFromPtm(const float* a) {
   const double a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3], a4 = a[4];
   const double d = 4 * a0 * a1 - a2 * a2;
   const double scale = std::max({std::abs(a0), std::abs(a1), std::abs(a2), 1e-12});
+  // Luminance that does not depend on the light (black, flat, saturated): facing the camera.
+  if (std::max({std::abs(a0), std::abs(a1), std::abs(a2), std::abs(a3), std::abs(a4)}) < 1e-7)
+    return {0, 0, 1};
   if (a0 < 0 && d > 1e-9 * scale * scale) {
     double lu = (a2 * a4 - 2 * a1 * a3) / d, lv = (a2 * a3 - 2 * a0 * a4) / d;
     double r2 = lu * lu + lv * lv;
@@ -66,7 +69,7 @@ Eigen::Vector3f NormalFromPtm(const float* a) {
     double l = a0 * u * u + a1 * v * v + a2 * u * v + a3 * u + a4 * v;
     if (l > best) best = l, best_t = t;
   }
-  if (!(std::abs(a3) + std::abs(a4) + scale > 1e-12) || !std::isfinite(best)) return {0, 0, 1};
+  if (!std::isfinite(best)) return {0, 0, 1};
   return Eigen::Vector3f(std::cos(best_t), std::sin(best_t), 0);
 }
 

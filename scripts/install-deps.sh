@@ -10,7 +10,7 @@ packages=(
   libglfw3-dev libglm-dev libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgbm1
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev
-  gnuplot-nox xvfb xauth
+  gnuplot-nox xvfb xauth time
 )
 
 missing=()

@@ -1,0 +1,52 @@
+// ptm evaluate MODEL LIGHTS.lp [--images DIR]: PSNR of a model against photographs (or truth
+// renders) at the lights an .lp names; what the accuracy benchmarks run.
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "apps/cli_util.h"
+#include "apps/commands.h"
+#include "apps/fit_input.h"
+#include "capture/atomic_file.h"
+#include "fit/evaluate.h"
+#include "fit/model_io.h"
+
+namespace ptm {
+namespace {
+
+struct EvaluateOptions {
+  std::string model;       // .exr, .ptm or .rti
+  std::string lights;      // .lp (or capture.json) naming images and their lights
+  std::string images_dir;  // Where .lp names are found by basename.
+  std::string json;        // Optional JSON result file.
+};
+
+void Run(const EvaluateOptions& o) {
+  const Model model = ReadModel(o.model);
+  const FitInput input = LoadFitInput(o.lights, o.images_dir);
+  const double psnr = ModelPsnr(model, input.images, input.lights_in_object);
+  const double bytes = static_cast<double>(std::filesystem::file_size(o.model)) / model.Pixels();
+  std::printf("%s: PSNR %.3f dB at %zu lights (%.2f bytes per pixel on disk)\n", o.model.c_str(), psnr,
+              input.images.size(), bytes);
+  if (!o.json.empty()) {
+    nlohmann::json j{{"model", o.model}, {"lights", o.lights}, {"psnr_db", psnr},
+                     {"images", input.images.size()}, {"file_bytes_per_pixel", bytes},
+                     {"basis", BasisName(model.basis)}, {"factoring", FactoringName(model.factoring)}};
+    WriteFileAtomic(o.json, j.dump(2) + "\n");
+  }
+}
+
+}  // namespace
+
+void AddEvaluateCommand(CLI::App& app) {
+  auto o = std::make_shared<EvaluateOptions>();
+  CLI::App* cmd = app.add_subcommand("evaluate", "PSNR of a model against images at known lights");
+  cmd->add_option("model", o->model, "Model file (.exr, .ptm, .rti)")->required();
+  cmd->add_option("lights", o->lights, ".lp (or capture.json) naming the reference images and lights")
+      ->required();
+  cmd->add_option("--images", o->images_dir, "Folder where .lp image names are found by basename");
+  cmd->add_option("--json", o->json, "Also write the result as JSON");
+  cli::AddQuietFlag(cmd);
+  cmd->callback([o] { Run(*o); });
+}
+
+}  // namespace ptm

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Fit speed and memory (issue 2 target): 30 JPEG (q95) photos of 2048x2048,
+#   ptm fit lights.lp -o model.ptm
+# wall time at most 0.75x the one-thread OpenCV decode time of the 30 files, peak RSS at most
+# 350 MiB. Prints medians of REPEAT runs (default 3). Usage: bench/fit_speed.sh [WORKDIR]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+work=${1:-/tmp/ptmkit-bench-fit}
+repeat=${REPEAT:-3}
+ptm=build/bin/ptm
+if [ ! -f "$work/capture/capture.json" ]; then
+  $ptm simulate samples/big_jpeg.json -o "$work/capture" --quiet
+fi
+cp "$work/capture/truth/lights_camera.lp" "$work/capture/images/lights.lp"
+files=$(ls "$work"/capture/images/*.jpg)
+decode=$(build/bin/decode_bench --repeat "$repeat" $files)
+walls=(); rss=()
+for i in $(seq "$repeat"); do
+  /usr/bin/time -f "%e %M" -o "$work/time.txt" $ptm fit "$work/capture/images/lights.lp" -o "$work/model.ptm" --quiet
+  read -r w m < "$work/time.txt"
+  walls+=("$w"); rss+=("$m")
+done
+median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
+wall=$(median "${walls[@]}"); peak=$(median "${rss[@]}")
+awk -v d="$decode" -v w="$wall" -v m="$peak" 'BEGIN {
+  printf "one-thread decode of 30 JPEGs: %.3f s\n", d
+  printf "ptm fit -> model.ptm:          %.3f s wall (%.2fx decode; target <= 0.75x)\n", w, w / d
+  printf "peak memory:                   %.0f MiB (target <= 350 MiB)\n", m / 1024 }'

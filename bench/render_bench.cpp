@@ -1,0 +1,52 @@
+// CPU render throughput (megapixels per second) for each model kind, Google Benchmark.
+// Target (issue 2): at least 100 MP/s on 2 cores. Run: build/bin/render_bench
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "render/cpu_render.h"
+
+namespace {
+
+ptm::Model MakeModel(int size, ptm::Basis basis, ptm::Factoring factoring) {
+  ptm::Model m;
+  m.width = m.height = size;
+  m.basis = basis;
+  m.factoring = factoring;
+  m.Allocate();
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
+  for (float& v : m.coeffs) v = u(rng);
+  for (float& v : m.chroma) v = 0.5f + u(rng);
+  return m;
+}
+
+void BM_Render(benchmark::State& state, ptm::Basis basis, ptm::Factoring factoring, ptm::RenderMode mode) {
+  const int size = static_cast<int>(state.range(0));
+  const ptm::Model model = MakeModel(size, basis, factoring);
+  ptm::RenderOptions options;
+  options.mode = mode;
+  double angle = 0;
+  for (auto _ : state) {
+    options.light_in_object = Eigen::Vector3d(0.5 * std::cos(angle), 0.5 * std::sin(angle), 0.7);
+    angle += 0.1;
+    cv::Mat out = ptm::RenderModel(model, options);
+    benchmark::DoNotOptimize(out.data);
+  }
+  state.counters["MPix/s"] = benchmark::Counter(static_cast<double>(size) * size * state.iterations() / 1e6,
+                                                benchmark::Counter::kIsRate);
+}
+
+using ptm::Basis;
+using ptm::Factoring;
+using ptm::RenderMode;
+BENCHMARK_CAPTURE(BM_Render, ptm_lrgb, Basis::kPtm, Factoring::kMalzbender, RenderMode::kDefault)->Arg(2048)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Render, ptm_rgb, Basis::kPtm, Factoring::kRgb, RenderMode::kDefault)->Arg(2048)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Render, hsh9_rgb, Basis::kHsh9, Factoring::kRgb, RenderMode::kDefault)->Arg(2048)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Render, hsh16_rgb, Basis::kHsh16, Factoring::kRgb, RenderMode::kDefault)->Arg(2048)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Render, hsh16_plane, Basis::kHsh16, Factoring::kPlane, RenderMode::kDefault)->Arg(2048)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Render, ptm_lrgb_specular, Basis::kPtm, Factoring::kMalzbender, RenderMode::kSpecular)->Arg(2048)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

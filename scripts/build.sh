@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Installs the dependencies (when missing) and builds ptmkit into build/ (Release).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release ${PTM_CMAKE_ARGS:-} >/dev/null
+cmake --build build -j"$(nproc)"

@@ -1,0 +1,3 @@
+# End-to-end tests of the ptm command line.
+ptm_add_test(cli_test SOURCES cli_test.cpp LIBS ptm_test_support)
+add_dependencies(cli_test ptm)

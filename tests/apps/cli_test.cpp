@@ -1,0 +1,141 @@
+// The `ptm` command line end to end: help, the photo -> model -> relit PNG path, lights as
+// people type them, and the exit codes and messages for bad input (design.md: 1 usage,
+// 2 bad input, 3 numerical failure), with no output left behind on failure.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+
+#include "tests/support/test_support.h"
+
+namespace ptm {
+namespace {
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result Ptm(const std::string& args) {
+  const std::string cmd = std::string(PTM_BINARY) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  char buffer[4096];
+  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// A small scene: 64x48, 24 lights, one bump, 8-bit PNG.
+void WriteScene(const fs::path& path, int lights = 24, const std::string& extra = "") {
+  std::ofstream(path) << R"({"format": "ptmkit-scene", "format_version": 1, "image": {"width": 64, "height": 48},
+    "seed": 3, "surface": {"height_scale": 1.0, "features": [{"type": "bump", "center_px": [30, 24],
+    "sigma_px": 8, "height_px": 6}]}, "albedo": {"color": [0.7, 0.5, 0.3]},
+    "lights": {"type": "spiral", "count": )" << lights << R"(, "min_elevation_deg": 15, "max_elevation_deg": 80},
+    "heldout_lights": {"type": "spiral", "count": 6, "min_elevation_deg": 20, "max_elevation_deg": 70,
+    "azimuth_offset_deg": 20})" << extra << "}";
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    WriteScene(dir_ / "scene.json");
+    Result r = Ptm("simulate " + (dir_ / "scene.json").string() + " -o " + (dir_ / "cap").string() + " --quiet");
+    ASSERT_EQ(r.code, 0) << r.output;
+  }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  test::TempDir dir_;
+};
+
+TEST_F(Cli, HelpDescribesEveryStage) {
+  Result r = Ptm("--help");
+  EXPECT_EQ(r.code, 0);
+  for (const char* stage : {"simulate", "capture", "fit", "render", "info", "evaluate"})
+    EXPECT_NE(r.output.find(stage), std::string::npos) << stage;
+  Result fit = Ptm("fit --help");
+  EXPECT_EQ(fit.code, 0);
+  for (const char* option : {"--basis", "--factoring", "--format", "--no-refit", "--linear", "--report", "--quiet"})
+    EXPECT_NE(fit.output.find(option), std::string::npos) << option;
+}
+
+TEST_F(Cli, PhotosToModelToRelitPngInEveryFormat) {
+  for (const std::string model : {"m.exr", "m.ptm", "m.rti"}) {
+    Result fit = Ptm("fit " + Path("cap/capture.json") + " -o " + Path(model) + " --quiet");
+    ASSERT_EQ(fit.code, 0) << fit.output;
+    Result render = Ptm("render " + Path(model) + " --light -0.3,0.5,0.8 -o " + Path(model + ".png"));
+    ASSERT_EQ(render.code, 0) << render.output;
+    cv::Mat png = cv::imread(Path(model + ".png"), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(png.cols, 64);
+    ASSERT_EQ(png.rows, 48);
+    EXPECT_EQ(png.depth(), CV_8U);  // Same value space as the 8-bit photos.
+    Result info = Ptm("info " + Path(model));
+    EXPECT_EQ(info.code, 0);
+    EXPECT_NE(info.output.find("64x48"), std::string::npos) << info.output;
+  }
+}
+
+TEST_F(Cli, LightsAsPeopleTypeThem) {
+  ASSERT_EQ(Ptm("fit " + Path("cap/capture.json") + " -o " + Path("m.exr") + " -q").code, 0);
+  for (const std::string light : {"--light -0.3,0.5,0.8", "--light=-0.3,0.5,0.8", "--light 0.5,0.3",
+                                  "--light az=30,el=45", "-l -0.2,-0.1,0.9"})
+    EXPECT_EQ(Ptm("render " + Path("m.exr") + " " + light + " -o " + Path("r.png") + " -q").code, 0) << light;
+  Result bad = Ptm("render " + Path("m.exr") + " --light 2,2 -o " + Path("r.png"));
+  EXPECT_EQ(bad.code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("unit disc"), std::string::npos) << bad.output;
+}
+
+TEST_F(Cli, FitReportHasConditioningResidualsAndHoldout) {
+  ASSERT_EQ(Ptm("fit " + Path("cap/capture.json") + " -o " + Path("m.exr") + " --report " + Path("fit.json") +
+                " --holdout 3 -q").code, 0);
+  std::ifstream in(Path("fit.json"));
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  for (const char* key : {"condition_number", "singular_values", "residual", "holdout", "psnr_db", "basis_selection"})
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+}
+
+TEST_F(Cli, BadInputExitsTwoNamingTheFileAndLeavesNoOutput) {
+  std::ofstream(Path("garbage.ptm")) << "PTM_1.2\nPTM_FORMAT_RGB\n4000000000\n4000000000\n";
+  Result r = Ptm("render " + Path("garbage.ptm") + " --light 0,0,1 -o " + Path("out.png"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("garbage.ptm"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(Path("out.png")));
+
+  Result missing = Ptm("fit " + Path("nope.json") + " -o " + Path("m.exr"));
+  EXPECT_EQ(missing.code, 2) << missing.output;
+  EXPECT_NE(missing.output.find("nope.json"), std::string::npos);
+
+  // A corrupt photo: the fit names it and writes no model.
+  std::ofstream(Path("cap/images/img_005.png"), std::ios::trunc) << "not a png";
+  Result corrupt = Ptm("fit " + Path("cap/capture.json") + " -o " + Path("bad.exr"));
+  EXPECT_EQ(corrupt.code, 2) << corrupt.output;
+  EXPECT_NE(corrupt.output.find("img_005.png"), std::string::npos) << corrupt.output;
+  EXPECT_FALSE(fs::exists(Path("bad.exr")));
+  for (const auto& e : fs::directory_iterator(dir_.path()))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+
+  Result usage = Ptm("fit " + Path("cap/capture.json") + " -o " + Path("m.exr") + " --basis cubic");
+  EXPECT_EQ(usage.code, 1) << usage.output;
+}
+
+TEST_F(Cli, OneRingOfLightsFailsWithExitThreeWhenAsked) {
+  std::ofstream(dir_ / "ring.json") << R"({"format": "ptmkit-scene", "format_version": 1, "image": {"width": 32, "height": 24},
+    "seed": 3, "surface": {"height_scale": 1.0, "features": []}, "albedo": {"color": [0.7, 0.5, 0.3]},
+    "lights": {"type": "rings", "rings": [{"elevation_deg": 40, "count": 20}]},
+    "heldout_lights": {"type": "spiral", "count": 4, "min_elevation_deg": 20, "max_elevation_deg": 70}})";
+  Result sim = Ptm("simulate " + Path("ring.json") + " -o " + Path("ring") + " -q");
+  ASSERT_EQ(sim.code, 0) << sim.output;
+  Result strict = Ptm("fit " + Path("ring/capture.json") + " -o " + Path("ring.exr") + " --basis ptm --fail-ill-conditioned");
+  EXPECT_EQ(strict.code, 3) << strict.output;
+  EXPECT_NE(strict.output.find("condition number"), std::string::npos) << strict.output;
+  Result lenient = Ptm("fit " + Path("ring/capture.json") + " -o " + Path("ring.exr") + " --basis ptm");
+  EXPECT_EQ(lenient.code, 0) << lenient.output;
+  EXPECT_NE(lenient.output.find("warning"), std::string::npos) << lenient.output;
+}
+
+}  // namespace
+}  // namespace ptm

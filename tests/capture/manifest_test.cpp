@@ -1,0 +1,76 @@
+// The capture manifest: round trip, versioning, and the frame the fit's lights come from.
+#include "capture/manifest.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "capture/error.h"
+#include "tests/support/test_support.h"
+
+namespace ptm {
+namespace {
+
+void Write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+TEST(Manifest, RoundTripKeepsEverythingAndPathsRelative) {
+  test::TempDir dir;
+  Capture c;
+  c.kind = CaptureKind::kTurntable;
+  CaptureImage a{dir / "images" / "a.png", Eigen::Vector3d(0, 0.6, 0.8), std::nullopt, 0.0, 30.0};
+  CaptureImage b{dir / "images" / "b.png", Eigen::Vector3d(0.6, 0, 0.8), Eigen::Vector3d(0, 0.6, 0.8), 90.0, std::nullopt};
+  c.images = {a, b};
+  c.spheres.push_back({{12.5, 40}, 30});
+  c.focal_length_px = 4000;
+  WriteCapture(dir / "capture.json", c);
+  std::ifstream in(dir / "capture.json");
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(text.find("\"images/a.png\""), std::string::npos);
+  Capture back = ReadCapture(dir / "capture.json");
+  ASSERT_EQ(back.images.size(), 2u);
+  EXPECT_EQ(back.kind, CaptureKind::kTurntable);
+  EXPECT_EQ(back.images[0].path, a.path);
+  EXPECT_EQ(*back.images[1].light_in_object, *b.light_in_object);
+  EXPECT_EQ(*back.images[1].turntable_deg, 90.0);
+  EXPECT_EQ(*back.images[0].arc_elevation_deg, 30.0);
+  EXPECT_FALSE(back.images[1].arc_elevation_deg);
+  EXPECT_EQ(back.spheres[0].radius_px, 30);
+  EXPECT_EQ(*back.focal_length_px, 4000);
+}
+
+TEST(Manifest, TurntableLightsNeedRegistrationManualOnesDoNot) {
+  Capture c;
+  c.images = {CaptureImage{"a.png", Eigen::Vector3d(0, 0, 1), std::nullopt, std::nullopt, std::nullopt}};
+  EXPECT_EQ(c.LightsInObject("m")[0], Eigen::Vector3d(0, 0, 1));
+  c.kind = CaptureKind::kTurntable;
+  EXPECT_THROW(c.LightsInObject("m"), InputError);
+  c.images[0].light_in_camera.reset();
+  c.kind = CaptureKind::kManual;
+  EXPECT_THROW(c.LightsInObject("m"), InputError);
+}
+
+TEST(Manifest, RejectsUnknownVersionsAndMalformedFilesNamingThem) {
+  test::TempDir dir;
+  const std::string good_image = R"({"path": "a.png", "light_in_camera": [0, 0, 1]})";
+  for (const std::string& text :
+       {std::string("not json"), std::string("{}"), std::string(R"({"format": "ptmkit-capture"})"),
+        R"({"format": "ptmkit-capture", "format_version": 2, "images": [)" + good_image + "]}",
+        R"({"format": "ptmkit-capture", "format_version": "1", "images": [)" + good_image + "]}",
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": []})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": 3}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "kind": "robot", "images": [{"path": "a"}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_in_camera": [0, 0]}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_in_camera": [0, 0, 0]}]})")}) {
+    Write(dir / "bad.json", text);
+    try {
+      ReadCapture(dir / "bad.json");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(ReadCapture(dir / "missing.json"), InputError);
+}
+
+}  // namespace
+}  // namespace ptm
