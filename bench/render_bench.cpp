@@ -27,10 +27,11 @@ void BM_Render(benchmark::State& state, ptm::Basis basis, ptm::Factoring factori
   ptm::RenderOptions options;
   options.mode = mode;
   double angle = 0;
+  cv::Mat out;  // Reused between frames, as a viewer does.
   for (auto _ : state) {
     options.light_in_object = Eigen::Vector3d(0.5 * std::cos(angle), 0.5 * std::sin(angle), 0.7);
     angle += 0.1;
-    cv::Mat out = ptm::RenderModel(model, options);
+    ptm::RenderModel(model, options, &out);
     benchmark::DoNotOptimize(out.data);
   }
   state.counters["MPix/s"] = benchmark::Counter(static_cast<double>(size) * size * state.iterations() / 1e6,

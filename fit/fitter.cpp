@@ -156,7 +156,9 @@ FitSummary FitModel(const std::vector<fs::path>& paths, const std::vector<Eigen:
   stream.size = first.size();
   stream.type = first.type();
   stream.batch = std::max(1, options.batch);
-  stream.cache = first.total() * first.elemSize() * paths.size() <= kImageCacheBytes;
+  // Only worth it when the images are read twice (basis selection, the plane refit).
+  const bool two_passes = options.basis == "auto" || (options.factoring == Factoring::kPlane && options.refit);
+  stream.cache = two_passes && first.total() * first.elemSize() * paths.size() <= kImageCacheBytes;
   const int cn = first.channels();
   if (options.factoring != Factoring::kRgb && cn != 3)
     throw InputError(paths[0].string(), "the " + FactoringName(options.factoring) +

@@ -25,10 +25,17 @@ bool ParseRenderMode(const std::string& name, RenderMode* mode) {
 }
 
 cv::Mat RenderModel(const Model& model, const RenderOptions& options) {
+  cv::Mat out;
+  RenderModel(model, options, &out);
+  return out;
+}
+
+void RenderModel(const Model& model, const RenderOptions& options, cv::Mat* out_mat) {
   const int out_channels = model.factoring == Factoring::kRgb ? model.channels : 3;
   // Derived modes always produce RGB (normals, gained or enhanced grey is still drawn as RGB).
   const bool derived = options.mode != RenderMode::kDefault;
-  cv::Mat out(model.height, model.width, CV_32FC(derived ? 3 : out_channels));
+  out_mat->create(model.height, model.width, CV_32FC(derived ? 3 : out_channels));
+  cv::Mat& out = *out_mat;
   Eigen::Vector3d light = options.light_in_object.normalized();
   float w[kMaxTerms];
   EvalBasis(model.basis, light, w);
@@ -44,7 +51,6 @@ cv::Mat RenderModel(const Model& model, const RenderOptions& options) {
       }
     }
   });
-  return out;
 }
 
 cv::Mat RenderToImage(const cv::Mat& render, const Model& model) {

@@ -27,6 +27,9 @@ struct RenderOptions {
 // Renders the model: CV_32FC3 (RGB order) or CV_32FC1 for grey models, normalised values
 // (1.0 = the photos' full scale), top row first, not clamped. Normals mode gives (n+1)/2.
 cv::Mat RenderModel(const Model& model, const RenderOptions& options);
+// The same into `out`, reallocated only when its size or type differs: interactive and
+// repeated rendering reuses one buffer (fresh pages cost more than the evaluation here).
+void RenderModel(const Model& model, const RenderOptions& options, cv::Mat* out);
 
 // Converts a render to what is written to disk: clamped, sRGB-encoded when the model is in
 // linear light, BGR, 8-bit when value_max is 255 (8-bit photos), else 16-bit.

@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -61,16 +62,24 @@ Eigen::Vector3f NormalFromPtm(const float* a) {
     if (std::isfinite(r2) && r2 <= 1.0)
       return Eigen::Vector3f(lu, lv, std::sqrt(std::max(0.0, 1.0 - r2)));
   }
-  // The maximum lies on the rim: search the circle (lu, lv) = (cos t, sin t).
-  double best = -1e300, best_t = 0;
+  // The maximum lies on the rim: search the circle (lu, lv) = (cos t, sin t), 5-degree steps.
   constexpr int kSteps = 72;
+  static const std::array<std::pair<float, float>, kSteps> circle = [] {
+    std::array<std::pair<float, float>, kSteps> c;
+    for (int i = 0; i < kSteps; ++i)
+      c[i] = {static_cast<float>(std::cos(2 * std::numbers::pi * i / kSteps)),
+              static_cast<float>(std::sin(2 * std::numbers::pi * i / kSteps))};
+    return c;
+  }();
+  double best = -1e300;
+  int best_i = 0;
   for (int i = 0; i < kSteps; ++i) {
-    double t = 2 * std::numbers::pi * i / kSteps, u = std::cos(t), v = std::sin(t);
-    double l = a0 * u * u + a1 * v * v + a2 * u * v + a3 * u + a4 * v;
-    if (l > best) best = l, best_t = t;
+    const double u = circle[i].first, v = circle[i].second;
+    const double l = a0 * u * u + a1 * v * v + a2 * u * v + a3 * u + a4 * v;
+    if (l > best) best = l, best_i = i;
   }
   if (!std::isfinite(best)) return {0, 0, 1};
-  return Eigen::Vector3f(std::cos(best_t), std::sin(best_t), 0);
+  return Eigen::Vector3f(circle[best_i].first, circle[best_i].second, 0);
 }
 
 void DiffuseGain(const float* a, float nu, float nv, float g, float* out) {
