@@ -60,6 +60,9 @@ void ApplyFormat(FitCommandOptions& o, PtmFormat* ptm_format) {
     if (o.fit.factoring != Factoring::kRgb && o.fit.factoring != Factoring::kPlane)
       throw UsageError(".rti files are per channel: use --factoring rgb");
   }
+  if (o.fit.linear_light && ext != ".exr")
+    throw UsageError("--linear models are stored natively only (.exr): PTM and RTI viewers treat "
+                     "coefficients as display values");
   o.fit.refit = !o.no_refit;
   o.fit.chroma_average = !o.no_chroma_average;
   o.fit.solve.fail_if_ill_conditioned = o.fail_ill_conditioned;

@@ -25,8 +25,8 @@ void Run(const SimulateCommandOptions& o) {
   std::printf("simulate: %d images + %d held-out, %dx%d, passes %s, in %s\n", s.images, s.heldout,
               s.width, s.height, s.effects.c_str(), cli::FormatSeconds(s.seconds).c_str());
   const std::filesystem::path dir = s.capture_path.parent_path();
-  std::printf("simulate: manifest %s, photographs in %s, ground truth in %s\n", s.capture_path.c_str(),
-              (dir / "images").c_str(), (dir / "truth").c_str());
+  std::printf("simulate: manifest %s, photographs in %s, ground truth in %s\n",
+              s.capture_path.c_str(), (dir / "images").c_str(), (dir / "truth").c_str());
 }
 
 }  // namespace
@@ -41,8 +41,7 @@ void AddSimulateCommand(CLI::App& app) {
       "turntable.json for turntable scenes, scene.json).");
   cmd->add_option("scene", o->scene,
                   "Scene file (JSON, \"format\": \"ptmkit-scene\"); e.g. samples/demo.json")
-      ->required()
-      ->check(CLI::ExistingFile);
+      ->required();  // A missing file is bad input (exit 2), reported by Simulate.
   cmd->add_option("-o,--output", o->output,
                   "Output folder, created if missing; files already there with the same names are "
                   "replaced")

@@ -24,9 +24,10 @@ Eigen::MatrixXf HshToPtmMatrix(Basis basis) {
   }
   Eigen::MatrixXd ptm(lights.size(), 6), hsh(lights.size(), terms);
   for (size_t i = 0; i < lights.size(); ++i) {
-    EvalBasis(Basis::kPtm, lights[i], ptm.row(i).data());
-    double w[kMaxTerms];
+    double wp[6], w[kMaxTerms];  // Rows of a column-major matrix are strided: copy.
+    EvalBasis(Basis::kPtm, lights[i], wp);
     EvalBasis(basis, lights[i], w);
+    for (int k = 0; k < 6; ++k) ptm(i, k) = wp[k];
     for (int k = 0; k < terms; ++k) hsh(i, k) = w[k];
   }
   return ptm.colPivHouseholderQr().solve(hsh).cast<float>();

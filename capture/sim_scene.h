@@ -1,0 +1,153 @@
+// The simulator's scene, as read from SCENE.json (docs/simulator.md lists every key). Internal
+// to the capture library; the public entry point is capture/simulate.h.
+//
+// Coordinates: positions are in pixels, x = column, y = row (rows grow downward), the centre of
+// the top-left pixel at (0, 0). Directions (lights, normals, slopes) are in the .lp frame: x right,
+// y UP the image, z toward the camera. Colours are linear RGB, 1 = full scale.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ptm::sim {
+
+inline constexpr int kSceneFormatVersion = 1;
+
+// Smooth fractal value noise (sim_random.h).
+struct NoiseSpec {
+  double amplitude = 0;  // Peak deviation (pixels of height, or albedo units).
+  double scale_px = 8;   // Feature size of the coarsest octave.
+  int octaves = 3;       // Octaves summed, each half the size and amplitude of the last.
+};
+
+struct Feature {
+  enum class Type { kBump, kRidge, kPlane };
+  Type type = Type::kBump;
+  Eigen::Vector2d center_px{0, 0};         // Bump centre.
+  std::vector<Eigen::Vector2d> points_px;  // Ridge / groove polyline (two or more points).
+  double sigma_px = 1;                     // Gaussian width (bump radius, ridge cross-section).
+  double height_px = 0;                    // Peak height; negative for grooves.
+  Eigen::Vector2d slope{0, 0};             // Plane: dh/dx, dh/dy with y UP (pixels per pixel).
+};
+
+struct SurfaceSpec {
+  double height_scale = 1;           // Multiplies every feature and the texture.
+  std::vector<Feature> features;     // Summed.
+  std::optional<NoiseSpec> texture;  // Fine relief added on top.
+};
+
+struct Region {
+  enum class Shape { kDisc, kRect };
+  Shape shape = Shape::kDisc;
+  Eigen::Vector2d center_px{0, 0};             // Disc.
+  double radius_px = 0;                        // Disc.
+  Eigen::Vector2d min_px{0, 0}, max_px{0, 0};  // Rectangle corners.
+  Eigen::Vector3d color{0, 0, 0};
+};
+
+struct AlbedoSpec {
+  Eigen::Vector3d color{0.7, 0.7, 0.7};  // Base colour.
+  std::vector<Region> regions;           // Painted over the base in order, 1-pixel soft edges.
+  std::optional<NoiseSpec> noise;        // Per-channel smooth variation added last.
+};
+
+struct Ring {
+  double elevation_deg = 45;
+  int count = 8;
+  double azimuth_offset_deg = 0;
+};
+
+struct LightSpec {
+  enum class Type { kSpiral, kRings, kArc, kList };
+  Type type = Type::kSpiral;
+  int count = 0;                                          // Spiral, arc.
+  double min_elevation_deg = 15, max_elevation_deg = 75;  // Spiral, arc.
+  double azimuth_offset_deg = 0;                          // Spiral: rotates the whole set.
+  double azimuth_deg = 0;                   // Arc: the vertical plane the lamp moves in.
+  std::vector<Ring> rings;                  // Rings.
+  std::vector<Eigen::Vector3d> directions;  // List (normalised).
+  int Count() const;
+};
+
+struct ShadowSpec {
+  double strength = 1;  // 1: no direct light in shadow; 0.5: half of it remains.
+};
+
+struct SpecularSpec {
+  double strength = 0.3;  // Peak of the white Blinn-Phong lobe.
+  double exponent = 30;
+};
+
+struct SphereSpec {
+  Eigen::Vector2d center_px{0, 0};
+  double radius_px = 30;
+  Eigen::Vector3d albedo{0.02, 0.02, 0.02};  // Diffuse part: mostly dark.
+  double strength = 1;                       // Specular peak.
+  double exponent = 500;  // Sharp: a highlight of a few pixels at the mirror direction.
+};
+
+struct TurntableSpec {
+  Eigen::Vector2d center_px{0, 0};
+  std::vector<double> angles_deg;  // One per image, CCW (y up); the first is 0.
+  double surround_radius_px = 0;   // The turning disc; outside it the static surround.
+  Eigen::Vector3d surround_albedo{0.03, 0.03, 0.03};
+};
+
+struct SensorNoiseSpec {
+  double sigma = 0.01;  // Gaussian read noise, in full-scale units.
+  double shot = 0;      // Shot noise: variance shot * value (value in full-scale units).
+};
+
+struct ExposureSpec {
+  double gain = 1;  // Multiplies the linear signal; each channel then clips at full scale.
+};
+
+struct ResponseSpec {
+  double knee = 0.5;        // Linear below; a smooth shoulder toward 1 above.
+  double desaturation = 1;  // How far bright colours are pulled toward white (0..1).
+  double gamma = 1;         // Output exponent applied last (1: linear).
+};
+
+struct VignettingSpec {
+  double strength = 0.3;  // Attenuation at the image corners: 1 - strength (r/r_corner)^2.
+};
+
+enum class OutputFormat { kPng8, kPng16, kJpeg, kExr };
+
+struct OutputSpec {
+  OutputFormat format = OutputFormat::kPng8;
+  int jpeg_quality = 95;
+  std::string Extension() const;  // ".png", ".jpg", ".exr" for the photographs.
+};
+
+struct Scene {
+  std::string source;  // The scene file, for messages.
+  int width = 0, height = 0;
+  uint64_t seed = 1;
+  SurfaceSpec surface;
+  AlbedoSpec albedo;
+  LightSpec lights;
+  std::optional<LightSpec> heldout_lights;
+  std::optional<ShadowSpec> shadows;
+  std::optional<SpecularSpec> specular;
+  std::vector<SphereSpec> spheres;
+  std::optional<TurntableSpec> turntable;
+  std::optional<SensorNoiseSpec> noise;
+  std::optional<ExposureSpec> exposure;
+  std::optional<ResponseSpec> response;
+  std::optional<VignettingSpec> vignetting;
+  OutputSpec output;
+
+  // The passes that run, comma-separated, ending with the output format ("lambert,shadows,png8").
+  std::string Effects() const;
+};
+
+// Parses and validates the text of a scene file; `source` names it in messages. Throws InputError
+// naming it for bad JSON, a wrong "format" or "format_version", unknown keys (named with their
+// place) and out-of-range values.
+Scene ParseScene(const std::string& text, const std::string& source);
+
+}  // namespace ptm::sim

@@ -1,0 +1,221 @@
+// Writing PTM_1.2 PTM_FORMAT_RGB and PTM_FORMAT_LRGB exactly as RTIViewer needs them
+// (formats.md): LF line endings, width and height on their own lines, six floats then six
+// integer biases, rows bottom to top, coefficients in 0..255 output units.
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <ostream>
+
+#include "capture/atomic_file.h"
+#include "capture/error.h"
+#include "fit/ptm_format.h"
+#include "fit/ptm_jpeg.h"
+
+namespace ptm {
+namespace {
+
+// A written scale has 6 significant digits: float coefficients read back from a file carry a
+// relative error up to 2^-24 (6e-8), 0.06 of a sixth digit, which the tolerances below absorb so
+// the choice of scale is the same for a model read back from our own file.
+constexpr int kScaleDigits = 6;
+constexpr double kDigitTolerance = 0.25;  // Of a last digit: above float noise, below a digit.
+constexpr double kCoverSlack = 5e-6;      // Relative: what kDigitTolerance can take off a scale.
+constexpr double kMaxScale = 1e6;         // The reader's bound (ptm_reader.cpp).
+
+// One coefficient's quantiser: a = (byte - bias) * scale, byte 0..255, a in output units.
+struct Quantiser {
+  std::string scale_text;  // As written; `scale` is parsed back from it, as a reader would.
+  double scale = 1.0;
+  int bias = 0;
+};
+
+int Decimals(double x) {
+  const int magnitude = static_cast<int>(std::floor(std::log10(x) + 1e-6));
+  return std::clamp(kScaleDigits - 1 - magnitude, 0, 20);
+}
+
+// x rounded up to `decimals` places, up to kDigitTolerance: a scale read back from a file,
+// already on the grid but for float noise, stays where it is.
+double CeilAt(double x, int decimals) {
+  const double p = std::pow(10.0, decimals);
+  return std::ceil(x * p - kDigitTolerance) / p;
+}
+
+std::string FixedText(double x, int decimals) {
+  char buffer[64];
+  auto [end, ec] =
+      std::to_chars(buffer, buffer + sizeof buffer, x, std::chars_format::fixed, decimals);
+  return ec == std::errc() ? std::string(buffer, end) : std::string("1.00000");
+}
+
+// The smallest written scale for which some integer bias 0..255 maps the range [lo, hi]
+// (lo <= 0 <= hi) into bytes 0..255, and the smallest such bias. Widening the plane's range to
+// include zero keeps the bias a byte, as in tablet1.ptm and the spec's example header.
+//
+// Chosen this way the map is a fixed point: once the extreme values take the end bytes
+// (WritePtmTo), a model read back from the file spans exactly bytes 0 (or the bias) to 255 (or
+// the bias) of the same quantiser, so writing it again gives the same file.
+Quantiser ChooseQuantiser(double lo, double hi) {
+  Quantiser q;
+  if (lo == 0 && hi == 0) {
+    q.scale_text = "1.00000";
+    return q;
+  }
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double best = kInf;
+  for (int b = 0; b <= 255; ++b) {
+    const double below = b == 0 ? (lo < 0 ? kInf : 0.0) : -lo / b;
+    const double above = b == 255 ? (hi > 0 ? kInf : 0.0) : hi / (255 - b);
+    best = std::min(best, std::max(below, above));
+  }
+  int decimals = Decimals(best);
+  double scale = CeilAt(best, decimals);
+  if (Decimals(scale) != decimals) {  // Rounded up to a power of ten: one digit fewer.
+    decimals = Decimals(scale);
+    scale = CeilAt(best, decimals);
+  }
+  q.scale_text = FixedText(scale, decimals);
+  internal::ParseDouble(q.scale_text, &q.scale);
+  for (int b = 0; b <= 255; ++b) {
+    if (b * q.scale >= -lo * (1 - kCoverSlack) && (255 - b) * q.scale >= hi * (1 - kCoverSlack)) {
+      q.bias = b;
+      break;
+    }
+  }
+  return q;
+}
+
+uint8_t ToByte(double x) { return static_cast<uint8_t>(std::clamp<long>(std::lround(x), 0, 255)); }
+
+void CheckWritable(const Model& m, PtmFormat format, const std::string& target) {
+  m.Validate(target);
+  if (m.basis != Basis::kPtm)
+    throw InputError(target, "a .ptm holds the PTM basis only, this model uses " +
+                                 BasisName(m.basis) + " (write it as .rti or .exr instead)");
+  if (format == PtmFormat::kLrgb && m.factoring != Factoring::kMalzbender &&
+      m.factoring != Factoring::kLength)
+    throw InputError(target,
+                     "PTM_FORMAT_LRGB needs the malzbender or length factoring "
+                     "(colour = chroma * L), this model uses " +
+                         FactoringName(m.factoring) + (m.channels == 1 ? " (grey)" : ""));
+  if (format == PtmFormat::kRgb && (m.factoring != Factoring::kRgb || m.channels != 3))
+    throw InputError(target,
+                     "PTM_FORMAT_RGB needs the rgb factoring with 3 channels, this model "
+                     "uses " +
+                         FactoringName(m.factoring) + " with " + std::to_string(m.channels) +
+                         " channel(s)");
+  if (m.linear_light)
+    throw InputError(target,
+                     "PTM viewers show coefficients as display (sRGB) values, this model "
+                     "is in linear light (fit it without linear light for a .ptm)");
+  const auto finite = [](float v) { return std::isfinite(v); };
+  if (!std::all_of(m.coeffs.begin(), m.coeffs.end(), finite) ||
+      !std::all_of(m.chroma.begin(), m.chroma.end(), finite))
+    throw InputError(target, "the model has non-finite coefficients");
+}
+
+// Where coefficient `k` of plane `c` of model pixel `mi` lands in the coefficient block.
+size_t BlockIndex(const Model& m, size_t mi, int c, int k) {
+  const size_t row = mi / m.width, col = mi % m.width;
+  const size_t fi = (m.height - 1 - row) * m.width + col;  // Rows bottom to top.
+  return c * m.Pixels() * 6 + fi * 6 + k;
+}
+
+// LRGB stores chroma as bytes, so chroma above 1 (a saturated colour under the malzbender
+// factoring, whose chroma is C / mean(C)) would clip. The product chroma * L is what is
+// rendered, so each pixel's chroma is scaled to a maximum of 1 and its luminance
+// coefficients by the same factor: exact, and it uses the whole byte range for chroma.
+float LrgbScale(const Model& m, PtmFormat format, size_t i) {
+  if (format != PtmFormat::kLrgb) return 1.0f;
+  const float* c = m.chroma.data() + i * 3;
+  const float top = std::max({c[0], c[1], c[2]});
+  return top > 1e-6f ? top : 1.0f;
+}
+
+struct Extremes {
+  double lo = 0, hi = 0;        // Range of the values, widened to include 0.
+  size_t lo_at = 0, hi_at = 0;  // Block index of the smallest and largest value.
+};
+
+// Range of coefficient k (output units) over all pixels and planes.
+Extremes PlaneRange(const Model& m, PtmFormat format, int k) {
+  Extremes e;
+  const int planes = m.CoeffPlanes();
+  for (size_t i = 0; i < m.Pixels(); ++i) {
+    const double s = LrgbScale(m, format, i);
+    for (int c = 0; c < planes; ++c) {
+      const double a = 255.0 * s * m.coeffs[i * m.FloatsPerPixel() + c * 6 + k];
+      if (a < e.lo) e.lo = a, e.lo_at = BlockIndex(m, i, c, k);
+      if (a > e.hi) e.hi = a, e.hi_at = BlockIndex(m, i, c, k);
+    }
+  }
+  return e;
+}
+
+std::string Header(const Model& m, PtmFormat format, const std::array<Quantiser, 6>& q) {
+  std::string h = "PTM_1.2\n";
+  h += format == PtmFormat::kLrgb ? "PTM_FORMAT_LRGB\n" : "PTM_FORMAT_RGB\n";
+  h += std::to_string(m.width) + "\n" + std::to_string(m.height) + "\n";
+  for (int k = 0; k < 6; ++k) h += q[k].scale_text + (k < 5 ? " " : "\n");
+  for (int k = 0; k < 6; ++k) h += std::to_string(q[k].bias) + (k < 5 ? " " : "\n");
+  return h;
+}
+
+void WritePtmTo(std::ostream& out, const Model& m, PtmFormat format, const std::string& target) {
+  CheckWritable(m, format, target);
+  const int planes = m.CoeffPlanes();  // 3 for RGB, 1 (luminance) for LRGB.
+  const size_t n = m.Pixels();
+  std::array<Quantiser, 6> q;
+  std::array<Extremes, 6> range;
+  for (int k = 0; k < 6; ++k) {
+    range[k] = PlaneRange(m, format, k);
+    q[k] = ChooseQuantiser(range[k].lo, range[k].hi);
+    if (!(q[k].scale <= kMaxScale))
+      throw InputError(target, "coefficient " + std::to_string(k) + " spans more than a PTM holds");
+  }
+  std::vector<uint8_t> block(n * 6 * planes + (format == PtmFormat::kLrgb ? n * 3 : 0));
+  for (size_t i = 0; i < n; ++i) {
+    const double s = LrgbScale(m, format, i);
+    for (int c = 0; c < planes; ++c) {
+      for (int k = 0; k < 6; ++k) {
+        const double a = 255.0 * s * m.coeffs[i * m.FloatsPerPixel() + c * 6 + k];
+        block[BlockIndex(m, i, c, k)] = ToByte(a / q[k].scale + q[k].bias);
+      }
+    }
+  }
+  // The plane's extreme values take the end bytes, less than 1.004 steps from their exact
+  // positions (ChooseQuantiser's bias and scale leave under one step of slack at either end), so
+  // the range of the file's own values is the quantiser's.
+  for (int k = 0; k < 6; ++k) {
+    if (range[k].lo < 0) block[range[k].lo_at] = 0;
+    if (range[k].hi > 0) block[range[k].hi_at] = 255;
+  }
+  if (format == PtmFormat::kLrgb) {
+    for (size_t i = 0; i < n; ++i) {
+      const size_t fi = BlockIndex(m, i, 0, 0) / 6;
+      const double s = LrgbScale(m, format, i);
+      for (int c = 0; c < 3; ++c) block[n * 6 + fi * 3 + c] = ToByte(255.0 * m.chroma[i * 3 + c] / s);
+    }
+  }
+  const std::string header = Header(m, format, q);
+  out.write(header.data(), static_cast<std::streamsize>(header.size()));
+  out.write(reinterpret_cast<const char*>(block.data()),
+            static_cast<std::streamsize>(block.size()));
+  if (!out) throw InputError(target, "write failed");
+}
+
+}  // namespace
+
+void WritePtm(std::ostream& out, const Model& model, PtmFormat format) {
+  WritePtmTo(out, model, format, "PTM output");
+}
+
+void WritePtm(const std::filesystem::path& path, const Model& model, PtmFormat format) {
+  CheckWritable(model, format, path.string());  // Before a temporary file exists.
+  WriteStreamAtomic(path,
+                    [&](std::ostream& out) { WritePtmTo(out, model, format, path.string()); });
+}
+
+}  // namespace ptm

@@ -1,0 +1,205 @@
+// CHI .rti files with the HSH basis (formats.md): '#' comment lines, then the type (3), the
+// width, height and colours, the terms, basis type and bytes per element; then float32
+// little-endian scales and biases, then per pixel `terms` R, G and B bytes, rows top first.
+#include "fit/rti_format.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <ostream>
+
+#include "capture/atomic_file.h"
+#include "capture/error.h"
+#include "fit/ptm_jpeg.h"
+
+namespace ptm {
+namespace {
+
+using internal::ByteReader;
+
+constexpr int kRtiTypeHsh = 3;
+constexpr int kWrittenBasisType = 2;  // What the HSH files we know (vase.rti) carry.
+
+struct RtiHeader {
+  int width = 0;
+  int height = 0;
+  int terms = 0;
+  size_t Pixels() const { return static_cast<size_t>(width) * height; }
+  size_t DataBytes() const { return Pixels() * 3 * terms; }
+};
+
+// The next header line that is not a '#' comment, parsed as `count` integers.
+std::vector<int64_t> ReadDataLine(ByteReader& in, size_t count, int64_t lo, int64_t hi,
+                                  const std::string& what) {
+  std::string line = in.Line(what);
+  while (!line.empty() && line[0] == '#') line = in.Line(what);
+  return internal::ParseIntLine(in, line, count, lo, hi, what);
+}
+
+Basis BasisForTerms(int terms) {
+  return terms == 4 ? Basis::kHsh4 : terms == 9 ? Basis::kHsh9 : Basis::kHsh16;
+}
+
+RtiHeader ReadRtiHeader(ByteReader& in) {
+  constexpr int64_t kIntMax = std::numeric_limits<int>::max();
+  constexpr int64_t kIntMin = std::numeric_limits<int>::min();
+  const int64_t type = ReadDataLine(in, 1, kIntMin, kIntMax, "the RTI type line")[0];
+  if (type != kRtiTypeHsh)
+    in.Fail("RTI type " + std::to_string(type) + " is not supported (only HSH, type 3)");
+  const auto size = ReadDataLine(in, 3, 1, kIntMax, "the width, height and colours line");
+  if (size[2] != 3) in.Fail(std::to_string(size[2]) + " colours: only 3 (RGB) are supported");
+  const auto basis = ReadDataLine(in, 3, 0, kIntMax, "the terms, basis type and element size line");
+  if (basis[0] != 4 && basis[0] != 9 && basis[0] != 16)
+    in.Fail(std::to_string(basis[0]) + " HSH terms: only 4, 9 and 16 are supported");
+  if (basis[2] != 1) in.Fail(std::to_string(basis[2]) + " bytes per element: only 1 is supported");
+  RtiHeader h;
+  h.width = static_cast<int>(size[0]);
+  h.height = static_cast<int>(size[1]);
+  h.terms = static_cast<int>(basis[0]);
+  // Checked before anything is allocated; terms * 3 <= 48, so the product cannot overflow.
+  const size_t needed_per_pixel = 3 * static_cast<size_t>(h.terms);
+  const size_t floats = 8 * static_cast<size_t>(h.terms);
+  if (in.Remaining() < floats || h.Pixels() > (in.Remaining() - floats) / needed_per_pixel)
+    in.Fail("truncated: " + std::to_string(h.width) + "x" + std::to_string(h.height) + " with " +
+            std::to_string(h.terms) + " terms needs more than the " +
+            std::to_string(in.Remaining()) + " bytes after the header");
+  return h;
+}
+
+void ReadFloats(ByteReader& in, int count, const std::string& what, float* out) {
+  uint8_t bytes[4 * 16];
+  in.Read(bytes, 4 * static_cast<size_t>(count), what);
+  for (int i = 0; i < count; ++i) {
+    const uint8_t* b = bytes + 4 * i;
+    const uint32_t bits =
+        uint32_t{b[0]} | (uint32_t{b[1]} << 8) | (uint32_t{b[2]} << 16) | (uint32_t{b[3]} << 24);
+    out[i] = std::bit_cast<float>(bits);
+    if (!std::isfinite(out[i])) in.Fail(what + " " + std::to_string(i) + " is not finite");
+  }
+}
+
+void AppendFloat(float v, std::string* out) {
+  const uint32_t bits = std::bit_cast<uint32_t>(v);
+  for (int i = 0; i < 4; ++i) out->push_back(static_cast<char>((bits >> (8 * i)) & 0xFF));
+}
+
+// value = (byte / 255) * scale + bias, in double, stored as float: the same expression the
+// writer inverts, so a model read back from our own file writes the same bytes again.
+float Dequantise(uint8_t byte, float scale, float bias) {
+  return static_cast<float>(byte / 255.0 * static_cast<double>(scale) + static_cast<double>(bias));
+}
+
+// The smallest float scale for which the top byte (255) reads back at least `hi`: with bias `lo`
+// the reader's range then starts exactly at lo and ends at or just above hi, and choosing again
+// from that range gives the same scale and bias.
+float MinimalScale(float lo, float hi) {
+  const auto top = [lo](float s) { return Dequantise(255, s, lo); };
+  float s = static_cast<float>(static_cast<double>(hi) - static_cast<double>(lo));
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  while (std::isfinite(s) && top(s) < hi) s = std::nextafter(s, kInf);
+  while (s > 0 && top(std::nextafter(s, 0.0f)) >= hi) s = std::nextafter(s, 0.0f);
+  return s;
+}
+
+void CheckWritable(const Model& m, const std::string& target) {
+  m.Validate(target);
+  if (m.basis == Basis::kPtm)
+    throw InputError(target,
+                     "an .rti holds an HSH basis (hsh4, hsh9, hsh16), this model uses "
+                     "ptm (write it as .ptm or .exr instead)");
+  if (m.factoring != Factoring::kRgb || m.channels != 3)
+    throw InputError(target, "an .rti needs the rgb factoring with 3 channels, this model uses " +
+                                 FactoringName(m.factoring) + " with " +
+                                 std::to_string(m.channels) + " channel(s)");
+  if (m.linear_light)
+    throw InputError(target,
+                     "RTI viewers show coefficients as display (sRGB) values, this model "
+                     "is in linear light (fit it without linear light for an .rti)");
+  if (!std::all_of(m.coeffs.begin(), m.coeffs.end(), [](float v) { return std::isfinite(v); }))
+    throw InputError(target, "the model has non-finite coefficients");
+}
+
+void WriteRtiTo(std::ostream& out, const Model& m, const std::string& target) {
+  CheckWritable(m, target);
+  const int terms = m.Terms();
+  std::vector<float> lo(terms, std::numeric_limits<float>::max());
+  std::vector<float> hi(terms, std::numeric_limits<float>::lowest());
+  for (size_t i = 0; i < m.coeffs.size(); ++i) {
+    const int k = static_cast<int>(i % terms);
+    lo[k] = std::min(lo[k], m.coeffs[i]);
+    hi[k] = std::max(hi[k], m.coeffs[i]);
+  }
+  std::vector<float> scale(terms);
+  for (int k = 0; k < terms; ++k) {
+    scale[k] = MinimalScale(lo[k], hi[k]);
+    if (!std::isfinite(scale[k]))
+      throw InputError(target, "term " + std::to_string(k) + " spans more than a float holds");
+  }
+  std::string header = "#HSH1.2\r\n" + std::to_string(kRtiTypeHsh) + "\r\n" +
+                       std::to_string(m.width) + " " + std::to_string(m.height) + " 3\r\n" +
+                       std::to_string(terms) + " " + std::to_string(kWrittenBasisType) + " 1\r\n";
+  for (int k = 0; k < terms; ++k) AppendFloat(scale[k], &header);
+  for (int k = 0; k < terms; ++k) AppendFloat(lo[k], &header);
+  std::vector<uint8_t> bytes(m.coeffs.size());  // Same layout as the model: pixel, colour, term.
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    const int k = static_cast<int>(i % terms);
+    if (scale[k] == 0) continue;  // A constant term: every value is the bias.
+    const double x = (static_cast<double>(m.coeffs[i]) - lo[k]) / scale[k] * 255.0;
+    bytes[i] = static_cast<uint8_t>(std::clamp<long>(std::lround(x), 0, 255));
+  }
+  out.write(header.data(), static_cast<std::streamsize>(header.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
+  if (!out) throw InputError(target, "write failed");
+}
+
+}  // namespace
+
+Model ReadRti(std::istream& stream, const std::string& source, size_t size_limit) {
+  ByteReader in(stream, source, size_limit);
+  const RtiHeader h = ReadRtiHeader(in);
+  float scale[kMaxTerms], bias[kMaxTerms];
+  ReadFloats(in, h.terms, "scale", scale);
+  ReadFloats(in, h.terms, "bias", bias);
+  const std::vector<uint8_t> bytes = in.Bytes(h.DataBytes(), "the coefficient data");
+  Model m;
+  m.width = h.width;
+  m.height = h.height;
+  m.basis = BasisForTerms(h.terms);
+  m.factoring = Factoring::kRgb;
+  m.channels = 3;
+  m.value_max = 255.0;
+  m.Allocate();  // Same layout as the file: rows top first, pixel, colour, term.
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    const int k = static_cast<int>(i % h.terms);
+    m.coeffs[i] = Dequantise(bytes[i], scale[k], bias[k]);
+  }
+  m.Validate(source);
+  return m;
+}
+
+Model ReadRti(const std::filesystem::path& path) {
+  size_t size = 0;
+  std::ifstream in = internal::OpenModelFile(path, &size);
+  return ReadRti(in, path.string(), size);
+}
+
+void WriteRti(std::ostream& out, const Model& model) { WriteRtiTo(out, model, "RTI output"); }
+
+void WriteRti(const std::filesystem::path& path, const Model& model) {
+  CheckWritable(model, path.string());  // Before a temporary file exists.
+  WriteStreamAtomic(path, [&](std::ostream& out) { WriteRtiTo(out, model, path.string()); });
+}
+
+std::string DescribeRti(const std::filesystem::path& path) {
+  size_t size = 0;
+  std::ifstream stream = internal::OpenModelFile(path, &size);
+  ByteReader in(stream, path.string(), size);
+  const RtiHeader h = ReadRtiHeader(in);
+  return "RTI HSH " + std::to_string(h.width) + "x" + std::to_string(h.height) + ", " +
+         std::to_string(h.terms) + " terms, 3 colours, 1 byte per term";
+}
+
+}  // namespace ptm

@@ -1,0 +1,6 @@
+# Tests of the fit library (bases, factorings, solver, model formats).
+ptm_add_test(fitter_test SOURCES fitter_test.cpp LIBS ptm_test_support)
+ptm_add_test(ptm_format_test SOURCES ptm_format_test.cpp LIBS ptm_render)
+ptm_add_test(rti_format_test SOURCES rti_format_test.cpp LIBS ptm_render)
+ptm_add_test(real_files_test SOURCES real_files_test.cpp LIBS ptm_render)
+ptm_add_test(ptm_lrgb_test SOURCES ptm_lrgb_test.cpp LIBS ptm_test_support)
