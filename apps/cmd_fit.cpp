@@ -18,7 +18,7 @@ struct FitCommandOptions {
   std::string input;                 // capture.json or .lp
   std::string images_dir;            // Where .lp image names are looked up by basename.
   std::string output;                // Model path; its extension picks the format.
-  std::string format = "lrgb";       // .ptm layout: lrgb | rgb.
+  std::string format = "rgb";        // .ptm layout: rgb (measures best, docs/accuracy.md) | lrgb (half the size).
   std::string factoring;             // Empty: the format's default.
   bool no_refit = false;             // Use each sample's own factored luminance.
   bool no_chroma_average = false;    // Chroma of the mean colour instead of the mean chroma.
@@ -81,6 +81,7 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   j["refit"] = o.fit.refit;
   j["chroma_average"] = o.fit.chroma_average;
   j["linear_light"] = o.fit.linear_light;
+  j["censor_clipped"] = o.fit.censor_clipped;
   j["images"] = s.images;
   j["width"] = s.width;
   j["height"] = s.height;
@@ -142,15 +143,17 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_option("--basis", o->fit.basis, "auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16")->capture_default_str();
   cmd->add_option("--factoring", o->factoring,
                   "rgb | malzbender | length | plane (default: malzbender for LRGB .ptm, else rgb)");
-  cmd->add_option("--format", o->format, ".ptm layout: lrgb | rgb")->capture_default_str();
+  cmd->add_option("--format", o->format, ".ptm layout: rgb (per channel, most accurate) | lrgb (half the size)")
+      ->capture_default_str();
   cmd->add_flag("--no-refit", o->no_refit, "Fit each sample's own factored luminance (skip the report's refit)");
   cmd->add_flag("--no-chroma-average", o->no_chroma_average, "Chroma of the mean colour, not the mean of per-image chroma");
   cmd->add_flag("--linear", o->fit.linear_light, "Fit in linear light (decode sRGB first); renders re-encode");
+  cmd->add_flag("!--no-censor", o->fit.censor_clipped,
+                "Fit clipped samples as measured values instead of as censored (at least full scale)");
   cmd->add_option("--max-condition", o->fit.solve.max_condition, "Regularise the light matrix above this condition number")->capture_default_str();
   cmd->add_flag("--fail-ill-conditioned", o->fail_ill_conditioned, "Exit 3 instead of regularising an ill-conditioned light matrix");
   cmd->add_option("--report", o->report, "Write a JSON report (conditioning, residuals, timings, selection)");
   cmd->add_option("--holdout", o->holdout, "Leave-k-out check: PSNR at k lights left out of a second fit (in the report)");
-  cmd->add_option("--batch", o->fit.batch, "Images decoded and accumulated together")->capture_default_str();
   cmd->add_option("--threads", o->fit.threads, "Threads (0: all cores)")->capture_default_str();
   cli::AddQuietFlag(cmd);
   cmd->callback([o] { Run(*o); });

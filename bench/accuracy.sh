@@ -29,13 +29,16 @@ for s in "${scenes[@]}"; do
       fi
     done
   done
-  $ptm fit "$cap" -o "$work/$s/default.ptm" --quiet; row "$s" ptm-lrgb-file "$work/$s/default.ptm"
-  $ptm fit "$cap" -o "$work/$s/rgb.ptm" --format rgb --quiet; row "$s" ptm-rgb-file "$work/$s/rgb.ptm"
+  $ptm fit "$cap" -o "$work/$s/default.ptm" --quiet; row "$s" ptm-default-file "$work/$s/default.ptm"
+  $ptm fit "$cap" -o "$work/$s/nocensor.ptm" --no-censor --quiet; row "$s" ptm-nocensor-file "$work/$s/nocensor.ptm"
+  $ptm fit "$cap" -o "$work/$s/lrgb.ptm" --format lrgb --quiet; row "$s" ptm-lrgb-file "$work/$s/lrgb.ptm"
+  $ptm fit "$cap" -o "$work/$s/lrgb-norefit.ptm" --format lrgb --no-refit --quiet; row "$s" ptm-lrgb-norefit-file "$work/$s/lrgb-norefit.ptm"
   $ptm fit "$cap" -o "$work/$s/plane.ptm" --format rgb --factoring plane --quiet; row "$s" ptm-plane-file "$work/$s/plane.ptm"
   for b in hsh9 hsh16; do
     $ptm fit "$cap" -o "$work/$s/$b.rti" --basis $b --quiet; row "$s" "$b-rti-file" "$work/$s/$b.rti"
   done
   $ptm fit "$cap" -o "$work/$s/linear.exr" --linear --quiet; row "$s" default-linear "$work/$s/linear.exr"
+  $ptm fit "$cap" -o "$work/$s/nocensor.exr" --no-censor --quiet; row "$s" default-nocensor "$work/$s/nocensor.exr"
 done
 terms() { case $1 in ptm) echo 6;; hsh4) echo 4;; hsh9) echo 9;; hsh16) echo 16;; esac; }
 {
@@ -44,6 +47,7 @@ terms() { case $1 in ptm) echo 6;; hsh4) echo 4;; hsh9) echo 9;; hsh16) echo 16;
   chosen=$(sed -nE 's/.*"basis": "([a-z0-9]+)".*/\1/p' "$work/relief/default.json" | head -1)
   line() { echo "| $1 | $2 | ${psnr[relief,$3]} | ${psnr[specular_clip,$3]} | ${psnr[washed_out,$3]} |"; }
   line "**default native .exr** (cross-validated basis, rgb)" "-" default
+  line "default native without censoring clipped samples" "-" default-nocensor
   line "default native, fitted in linear light" "-" default-linear
   for b in ptm hsh4 hsh9 hsh16; do
     t=$(terms $b)
@@ -53,8 +57,10 @@ terms() { case $1 in ptm) echo 6;; hsh4) echo 4;; hsh9) echo 9;; hsh16) echo 16;
       line "$b $f (no refit)" $((t + 3)) "$b-$f-norefit"
     done
   done
-  line "**default .ptm** (LRGB, malzbender + refit, 8-bit)" 9 ptm-lrgb-file
-  line ".ptm RGB (8-bit)" 18 ptm-rgb-file
+  line "**default .ptm** (RGB, censored clipping, 8-bit)" 18 ptm-default-file
+  line ".ptm RGB without censoring (8-bit)" 18 ptm-nocensor-file
+  line ".ptm LRGB (malzbender + refit, 8-bit)" 9 ptm-lrgb-file
+  line ".ptm LRGB (malzbender, no refit, 8-bit)" 9 ptm-lrgb-norefit-file
   line ".ptm RGB from the plane factoring (8-bit)" 18 ptm-plane-file
   line ".rti hsh9 (8-bit)" 27 hsh9-rti-file
   line ".rti hsh16 (8-bit)" 48 hsh16-rti-file

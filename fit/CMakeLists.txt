@@ -8,6 +8,8 @@ add_library(ptm_fit
   light_solve.cpp
   factoring.cpp
   samples.cpp
+  row_reader.cpp
+  band_stream.cpp
   accumulate.cpp
   sample_set.cpp
   fitter.cpp
@@ -17,4 +19,4 @@ add_library(ptm_fit
 )
 target_link_libraries(ptm_fit
   PUBLIC ptm_capture
-  PRIVATE nlohmann_json::nlohmann_json OpenEXR::OpenEXR Imath::Imath)
+  PRIVATE nlohmann_json::nlohmann_json OpenEXR::OpenEXR Imath::Imath PkgConfig::JPEG PkgConfig::PNG)

@@ -1,81 +1,157 @@
 #include "fit/accumulate.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "fit/factoring.h"
 
 namespace ptm {
 namespace {
 
-// T is the number of terms, known at compile time for the bases we have so the innermost
-// loops unroll and vectorise; 0 means "use `terms`".
-template <int T>
-void AccumulateRgb(const std::vector<const float*>& rows, const float* pinv, int width, int cn,
-                   int terms, float* acc) {
-  const int t = T > 0 ? T : terms;
-  const size_t batch = rows.size();
-  for (int x = 0; x < width; ++x) {
-    float* a = acc + static_cast<size_t>(x) * cn * t;
-    for (size_t b = 0; b < batch; ++b) {
-      const float* v = rows[b] + x * cn;
-      const float* p = pinv + b * t;
-      for (int c = 0; c < cn; ++c) {
-        const float s = v[c];
-        for (int k = 0; k < t; ++k) a[c * t + k] += p[k] * s;
-      }
-    }
+constexpr float kBlack = 1e-6f;  // Below this a colour has no chroma (as in factoring.cpp).
+
+// a[x] += sum_i p[i] v_i[x] over all images, four images at a time so the accumulator is read
+// and written once per four products.
+void AddProducts(const std::vector<const float*>& planes, const float* pinv, int terms, int k, int width,
+                 float* __restrict a) {
+  const size_t n = planes.size();
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const float p0 = pinv[i * terms + k], p1 = pinv[(i + 1) * terms + k];
+    const float p2 = pinv[(i + 2) * terms + k], p3 = pinv[(i + 3) * terms + k];
+    const float* __restrict v0 = planes[i];
+    const float* __restrict v1 = planes[i + 1];
+    const float* __restrict v2 = planes[i + 2];
+    const float* __restrict v3 = planes[i + 3];
+    for (int x = 0; x < width; ++x) a[x] += p0 * v0[x] + p1 * v1[x] + p2 * v2[x] + p3 * v3[x];
+  }
+  for (; i < n; ++i) {
+    const float p = pinv[i * terms + k];
+    const float* __restrict v = planes[i];
+    for (int x = 0; x < width; ++x) a[x] += p * v[x];
   }
 }
 
-template <int T>
-void Dispatch(const std::vector<const float*>& rows, const float* pinv, int width, int cn, int terms,
-              float* acc) {
-  AccumulateRgb<T>(rows, pinv, width, cn, terms, acc);
+// Per-image luminance (and chroma) for the malzbender and length factorings, vectorised.
+void LuminanceRow(Factoring f, const float* r, const float* g, const float* b, int width, float* __restrict lum) {
+  if (f == Factoring::kMalzbender) {
+    for (int x = 0; x < width; ++x) lum[x] = (r[x] + g[x] + b[x]) * (1.0f / 3.0f);
+  } else {
+    for (int x = 0; x < width; ++x) lum[x] = std::sqrt(r[x] * r[x] + g[x] * g[x] + b[x] * b[x]);
+  }
 }
 
-void AccumulateFactored(const PassSpec& spec, const std::vector<const float*>& rows,
-                        const float* pinv, int width, int terms, size_t pixel0, Accumulators* acc) {
-  const size_t batch = rows.size();
-  for (int x = 0; x < width; ++x) {
-    const size_t pixel = pixel0 + x;
-    float* lum_acc = spec.lum ? acc->lum.data() + pixel * terms : nullptr;
-    float* csum = spec.chroma ? acc->chroma_sum.data() + pixel * 3 : nullptr;
-    const float* fixed = spec.refit_chroma ? spec.refit_chroma->data() + pixel * 3 : nullptr;
-    for (size_t b = 0; b < batch; ++b) {
-      const float* v = rows[b] + x * 3;
-      float lum, chroma[3];
-      bool has_chroma = FactorColour(spec.factoring, v, &lum, chroma);
-      if (fixed) lum = RefitLuminance(spec.factoring, v, fixed);
-      if (lum_acc) {
-        const float* p = pinv + b * terms;
-        for (int k = 0; k < terms; ++k) lum_acc[k] += p[k] * lum;
-      }
+void AccumulateFactored(const PassSpec& spec, const std::vector<const float*>& rows, const float* pinv,
+                        int row, size_t image_pixel0, Accumulators* acc) {
+  const int w = acc->width, terms = acc->terms;
+  float* lum_acc = spec.lum ? acc->lum.data() + static_cast<size_t>(row) * terms * w : nullptr;
+  float* csum = spec.chroma ? acc->chroma_sum.data() + static_cast<size_t>(row) * 3 * w : nullptr;
+  float* count = spec.chroma ? acc->chroma_count.data() + static_cast<size_t>(row) * w : nullptr;
+  const bool vector_lum = spec.factoring == Factoring::kMalzbender || spec.factoring == Factoring::kLength;
+  std::vector<float> lum_rows(rows.size() * static_cast<size_t>(w));
+  std::vector<const float*> lum_ptrs(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const float *r = rows[i], *g = r + w, *b = g + w;
+    float* __restrict lum = lum_rows.data() + i * w;
+    lum_ptrs[i] = lum;
+    if (vector_lum && !spec.refit_chroma) {
+      LuminanceRow(spec.factoring, r, g, b, w, lum);
       if (!csum) continue;
-      if (spec.chroma_average) {
-        if (!has_chroma) continue;
-        for (int c = 0; c < 3; ++c) csum[c] += chroma[c];
-      } else {
-        for (int c = 0; c < 3; ++c) csum[c] += v[c];
+      for (int x = 0; x < w; ++x) {
+        const bool ok = lum[x] > kBlack;
+        const float inv = ok ? 1.0f / lum[x] : 0.0f;
+        if (spec.chroma_average) {
+          csum[x] += r[x] * inv, csum[w + x] += g[x] * inv, csum[2 * w + x] += b[x] * inv;
+          count[x] += ok ? 1.0f : 0.0f;
+        } else {
+          csum[x] += r[x], csum[w + x] += g[x], csum[2 * w + x] += b[x];
+          count[x] += 1.0f;
+        }
       }
-      acc->chroma_count[pixel] += 1;
+      continue;
+    }
+    // The plane factoring and the plane refit are piecewise: per sample.
+    for (int x = 0; x < w; ++x) {
+      const float c[3] = {r[x], g[x], b[x]};
+      float chroma[3];
+      const bool has_chroma = FactorColour(spec.factoring, c, &lum[x], chroma);
+      if (spec.refit_chroma)
+        lum[x] = RefitLuminance(spec.factoring, c, spec.refit_chroma + (image_pixel0 + x) * 3);
+      if (!csum || (spec.chroma_average && !has_chroma)) continue;
+      for (int k = 0; k < 3; ++k) csum[k * w + x] += spec.chroma_average ? chroma[k] : c[k];
+      count[x] += 1.0f;
     }
   }
+  if (lum_acc)
+    for (int k = 0; k < terms; ++k) AddProducts(lum_ptrs, pinv, terms, k, w, lum_acc + static_cast<size_t>(k) * w);
 }
 
 }  // namespace
 
-void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, const float* pinv,
-                   int width, size_t pixel0, Accumulators* acc) {
-  const int terms = acc->terms, cn = acc->channels;
+void Accumulators::Zero(int rows) {
+  const size_t pixels = static_cast<size_t>(rows) * width;
+  if (use_rgb) rgb.assign(pixels * channels * terms, 0.0f);
+  if (use_lum) lum.assign(pixels * terms, 0.0f);
+  if (use_chroma) chroma_sum.assign(pixels * 3, 0.0f), chroma_count.assign(pixels, 0.0f);
+}
+
+void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, const float* pinv, int row,
+                   size_t image_pixel0, Accumulators* acc) {
+  const int w = acc->width, terms = acc->terms, cn = acc->channels;
   if (spec.rgb) {
-    float* a = acc->rgb.data() + pixel0 * cn * terms;
-    switch (terms) {
-      case 4: Dispatch<4>(rows, pinv, width, cn, terms, a); break;
-      case 6: Dispatch<6>(rows, pinv, width, cn, terms, a); break;
-      case 9: Dispatch<9>(rows, pinv, width, cn, terms, a); break;
-      case 16: Dispatch<16>(rows, pinv, width, cn, terms, a); break;
-      default: Dispatch<0>(rows, pinv, width, cn, terms, a); break;
+    float* a = acc->rgb.data() + static_cast<size_t>(row) * cn * terms * w;
+    std::vector<const float*> planes(rows.size());
+    for (int c = 0; c < cn; ++c) {
+      for (size_t i = 0; i < rows.size(); ++i) planes[i] = rows[i] + static_cast<size_t>(c) * w;
+      for (int k = 0; k < terms; ++k) AddProducts(planes, pinv, terms, k, w, a + static_cast<size_t>(c * terms + k) * w);
     }
   }
-  if (spec.lum || spec.chroma) AccumulateFactored(spec, rows, pinv, width, terms, pixel0, acc);
+  if (spec.lum || spec.chroma) AccumulateFactored(spec, rows, pinv, row, image_pixel0, acc);
+}
+
+void CensorClippedRow(const std::vector<const float*>& rows, const float* design, const float* pinv,
+                      float clip_level, int iterations, int row, Accumulators* acc) {
+  const int w = acc->width, terms = acc->terms, cn = acc->channels, n = static_cast<int>(rows.size());
+  float* a_row = acc->rgb.data() + static_cast<size_t>(row) * cn * terms * w;
+  std::vector<int> clipped;
+  std::vector<float> target, brightest(w);
+  for (int c = 0; c < cn; ++c) {
+    float* a_plane = a_row + static_cast<size_t>(c) * terms * w;
+    // Most pixels have no clipped sample: find the few that do with a vectorised maximum.
+    std::fill(brightest.begin(), brightest.end(), 0.0f);
+    for (int i = 0; i < n; ++i) {
+      const float* __restrict v = rows[i] + static_cast<size_t>(c) * w;
+      for (int x = 0; x < w; ++x) brightest[x] = std::max(brightest[x], v[x]);
+    }
+    for (int x = 0; x < w; ++x) {
+      if (brightest[x] < clip_level) continue;
+      clipped.clear();
+      for (int i = 0; i < n; ++i)
+        if (rows[i][static_cast<size_t>(c) * w + x] >= clip_level) clipped.push_back(i);
+      if (clipped.empty() || static_cast<int>(clipped.size()) == n) continue;
+      float a[kMaxTerms];
+      for (int k = 0; k < terms; ++k) a[k] = a_plane[static_cast<size_t>(k) * w + x];
+      target.resize(clipped.size());  // The values the current fit used.
+      for (size_t j = 0; j < clipped.size(); ++j) target[j] = rows[clipped[j]][static_cast<size_t>(c) * w + x];
+      for (int it = 0; it < iterations; ++it) {
+        for (size_t j = 0; j < clipped.size(); ++j) {
+          const int i = clipped[j];
+          float predicted = 0;
+          for (int k = 0; k < terms; ++k) predicted += design[i * terms + k] * a[k];
+          const float next = std::max(clip_level, predicted);
+          const float change = next - target[j];
+          target[j] = next;
+          for (int k = 0; k < terms; ++k) a[k] += pinv[i * terms + k] * change;
+        }
+      }
+      for (int k = 0; k < terms; ++k) a_plane[static_cast<size_t>(k) * w + x] = a[k];
+    }
+  }
+}
+
+void ToPixelLayout(const float* planar, int planes, int width, float* out) {
+  for (int x = 0; x < width; ++x)
+    for (int p = 0; p < planes; ++p) out[static_cast<size_t>(x) * planes + p] = planar[static_cast<size_t>(p) * width + x];
 }
 
 }  // namespace ptm

@@ -1,5 +1,10 @@
-// The inner loop of the fit: adds one batch of images' samples, times the pseudo-inverse's
-// columns for those images, into every pixel's coefficient accumulators.
+// The inner loop of the fit: for one pixel row of a band, every image's samples times the
+// pseudo-inverse's column for that image, added into the row's coefficient accumulators.
+//
+// Everything here is planar per row (plane-major, pixels contiguous) so the loops over pixels
+// vectorise: a row's samples are `channels` planes of `width` floats (R, G, B), and its
+// accumulators are planes of `width` floats, converted to the Model's per-pixel layout once a
+// band is done (ToModelLayout).
 #pragma once
 
 #include <vector>
@@ -8,13 +13,18 @@
 
 namespace ptm {
 
+// One band's accumulators; pixel row r of the band starts at r * planes * width.
 struct Accumulators {
   int terms = 0;
   int channels = 3;
-  std::vector<float> rgb;           // [pixel][channel][term]: per-channel fit.
-  std::vector<float> lum;           // [pixel][term]: luminance fit.
-  std::vector<float> chroma_sum;    // [pixel][3]: sum of per-image chroma (or of colours).
-  std::vector<float> chroma_count;  // [pixel]: samples in chroma_sum.
+  int width = 0;
+  bool use_rgb = false, use_lum = false, use_chroma = false;  // Which vectors are in use.
+  std::vector<float> rgb;           // Per row: [channel * terms + term][x], the per-channel fit.
+  std::vector<float> lum;           // Per row: [term][x], the luminance fit.
+  std::vector<float> chroma_sum;    // Per row: [c][x], sum of per-image chroma (or of colours).
+  std::vector<float> chroma_count;  // Per row: [x], samples in chroma_sum.
+  // Sizes the vectors in use for `rows` rows and sets them to zero.
+  void Zero(int rows);
 };
 
 struct PassSpec {
@@ -23,13 +33,25 @@ struct PassSpec {
   bool lum = false;            // Accumulate the luminance product.
   bool chroma = false;         // Accumulate chroma.
   bool chroma_average = true;  // Sum per-image chroma (else sum colours).
-  const std::vector<float>* refit_chroma = nullptr;  // Luminance refitted against this chroma.
+  const float* refit_chroma = nullptr;  // Luminance refitted against this chroma (Model layout).
 };
 
-// rows[b] holds width * channels normalised samples (RGB) of image b of the batch for the
-// pixel row starting at `pixel0`; pinv_cols[b * terms + k] is the pseudo-inverse entry of
-// term k for that image.
-void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, const float* pinv_cols,
-                   int width, size_t pixel0, Accumulators* acc);
+// rows[i]: image i's samples for this pixel row, `channels` planes of `width` floats.
+// pinv[i * terms + k]: the pseudo-inverse entry of term k for image i. `row` is the row within
+// the band; `image_pixel0` the index of the row's first pixel in the whole image.
+void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, const float* pinv, int row,
+                   size_t image_pixel0, Accumulators* acc);
+
+// Clipped samples are censored, not measured: the true value is at least the clip level. For
+// each pixel and channel of band row `row` with samples at or above `clip_level`, replaces those
+// samples by max(clip_level, prediction) and refits, `iterations` times (an EM iteration for
+// censored least squares that needs only the shared pseudo-inverse: a += P[:, i] * change_i).
+// `design[i * terms + k]` is the light matrix. Per-channel (rgb) accumulators only.
+void CensorClippedRow(const std::vector<const float*>& rows, const float* design, const float* pinv,
+                      float clip_level, int iterations, int row, Accumulators* acc);
+
+// Copies band row `row`'s plane accumulators of `planar` (planes x width) into per-pixel
+// layout at `out` (width x planes).
+void ToPixelLayout(const float* planar, int planes, int width, float* out);
 
 }  // namespace ptm

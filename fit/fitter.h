@@ -1,6 +1,7 @@
-// Per-pixel fitting: streams the photographs once (twice for the plane factoring with refit),
-// accumulating every pixel's coefficients as a product with the light matrix's
-// pseudo-inverse, so memory holds the coefficients and a few decoded images, never all images.
+// Per-pixel fitting: streams the photographs band by band, all images in lockstep, once (plus a
+// sampling pass for automatic basis choice, and a second pass for the plane factoring's
+// refit), accumulating every pixel's coefficients as a product with the light matrix's
+// pseudo-inverse. Memory holds the model and a few rows of each photograph, never a whole one.
 #pragma once
 
 #include <Eigen/Core>
@@ -19,10 +20,11 @@ struct FitOptions {
   bool chroma_average = true;        // Chroma = mean of per-image chroma (the report); else the chroma of the mean colour.
   bool refit = true;                 // Refit each sample's luminance against the averaged chroma (the report).
   bool linear_light = false;         // Decode sRGB to linear light before fitting (8/16-bit photos).
+  bool censor_clipped = true;        // Treat samples at full scale as "at least" (rgb factoring, 8/16-bit).
+  int censor_iterations = 3;         // EM iterations of the censored refit.
   LightSolveOptions solve;           // Conditioning guard.
   int sample_pixels = 20000;         // Pixels sampled for cross-validation and residual statistics.
   int min_extra_lights = 3;          // Auto selection needs at least terms + this many lights.
-  int batch = 4;                     // Images decoded and accumulated together.
   int threads = 0;                   // 0: all hardware threads.
   bool quiet = false;                // No progress on stderr.
 };

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "fit/basis.h"
+#include "fit/large_buffer.h"
 
 namespace ptm {
 
@@ -35,9 +36,9 @@ struct Model {
   std::string light_frame = "object";
 
   // coeffs[((row * width + col) * CoeffPlanes() + plane) * Terms() + term], rows top first.
-  std::vector<float> coeffs;
+  FloatBuffer coeffs;
   // chroma[(row * width + col) * 3 + c], RGB; empty for the rgb factoring.
-  std::vector<float> chroma;
+  FloatBuffer chroma;
 
   int Terms() const { return BasisTerms(basis); }
   int CoeffPlanes() const { return factoring == Factoring::kRgb ? channels : 1; }

@@ -4,8 +4,11 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <limits>
+#include <mutex>
+#include <opencv2/core.hpp>
 #include <ostream>
 
 #include "capture/atomic_file.h"
@@ -137,21 +140,35 @@ float LrgbScale(const Model& m, PtmFormat format, size_t i) {
 struct Extremes {
   double lo = 0, hi = 0;        // Range of the values, widened to include 0.
   size_t lo_at = 0, hi_at = 0;  // Block index of the smallest and largest value.
+  size_t lo_key = SIZE_MAX, hi_key = SIZE_MAX;  // Their order (pixel, plane): first one wins ties.
+
+  void Add(double a, size_t key, size_t at) {
+    if (a < lo || (a == lo && a < 0 && key < lo_key)) lo = a, lo_at = at, lo_key = key;
+    if (a > hi || (a == hi && a > 0 && key < hi_key)) hi = a, hi_at = at, hi_key = key;
+  }
+  void Merge(const Extremes& o) {
+    if (o.lo < 0) Add(o.lo, o.lo_key, o.lo_at);
+    if (o.hi > 0) Add(o.hi, o.hi_key, o.hi_at);
+  }
 };
 
-// Range of coefficient k (output units) over all pixels and planes.
-Extremes PlaneRange(const Model& m, PtmFormat format, int k) {
-  Extremes e;
+// Range of each coefficient k (output units) over all pixels and planes, in one parallel pass.
+std::array<Extremes, 6> PlaneRanges(const Model& m, PtmFormat format) {
+  std::array<Extremes, 6> total;
+  std::mutex mutex;
   const int planes = m.CoeffPlanes();
-  for (size_t i = 0; i < m.Pixels(); ++i) {
-    const double s = LrgbScale(m, format, i);
-    for (int c = 0; c < planes; ++c) {
-      const double a = 255.0 * s * m.coeffs[i * m.FloatsPerPixel() + c * 6 + k];
-      if (a < e.lo) e.lo = a, e.lo_at = BlockIndex(m, i, c, k);
-      if (a > e.hi) e.hi = a, e.hi_at = BlockIndex(m, i, c, k);
+  cv::parallel_for_(cv::Range(0, m.height), [&](const cv::Range& rows) {
+    std::array<Extremes, 6> part;
+    for (size_t i = static_cast<size_t>(rows.start) * m.width; i < static_cast<size_t>(rows.end) * m.width; ++i) {
+      const double s = LrgbScale(m, format, i);
+      for (int c = 0; c < planes; ++c)
+        for (int k = 0; k < 6; ++k)
+          part[k].Add(255.0 * s * m.coeffs[i * m.FloatsPerPixel() + c * 6 + k], i * planes + c, BlockIndex(m, i, c, k));
     }
-  }
-  return e;
+    std::lock_guard lock(mutex);
+    for (int k = 0; k < 6; ++k) total[k].Merge(part[k]);
+  });
+  return total;
 }
 
 std::string Header(const Model& m, PtmFormat format, const std::array<Quantiser, 6>& q) {
@@ -166,43 +183,56 @@ std::string Header(const Model& m, PtmFormat format, const std::array<Quantiser,
 void WritePtmTo(std::ostream& out, const Model& m, PtmFormat format, const std::string& target) {
   CheckWritable(m, format, target);
   const int planes = m.CoeffPlanes();  // 3 for RGB, 1 (luminance) for LRGB.
-  const size_t n = m.Pixels();
   std::array<Quantiser, 6> q;
-  std::array<Extremes, 6> range;
+  const std::array<Extremes, 6> range = PlaneRanges(m, format);
   for (int k = 0; k < 6; ++k) {
-    range[k] = PlaneRange(m, format, k);
     q[k] = ChooseQuantiser(range[k].lo, range[k].hi);
     if (!(q[k].scale <= kMaxScale))
       throw InputError(target, "coefficient " + std::to_string(k) + " spans more than a PTM holds");
   }
-  std::vector<uint8_t> block(n * 6 * planes + (format == PtmFormat::kLrgb ? n * 3 : 0));
-  for (size_t i = 0; i < n; ++i) {
-    const double s = LrgbScale(m, format, i);
-    for (int c = 0; c < planes; ++c) {
-      for (int k = 0; k < 6; ++k) {
-        const double a = 255.0 * s * m.coeffs[i * m.FloatsPerPixel() + c * 6 + k];
-        block[BlockIndex(m, i, c, k)] = ToByte(a / q[k].scale + q[k].bias);
-      }
-    }
-  }
-  // The plane's extreme values take the end bytes, less than 1.004 steps from their exact
-  // positions (ChooseQuantiser's bias and scale leave under one step of slack at either end), so
-  // the range of the file's own values is the quantiser's.
-  for (int k = 0; k < 6; ++k) {
-    if (range[k].lo < 0) block[range[k].lo_at] = 0;
-    if (range[k].hi > 0) block[range[k].hi_at] = 255;
-  }
-  if (format == PtmFormat::kLrgb) {
-    for (size_t i = 0; i < n; ++i) {
-      const size_t fi = BlockIndex(m, i, 0, 0) / 6;
-      const double s = LrgbScale(m, format, i);
-      for (int c = 0; c < 3; ++c) block[n * 6 + fi * 3 + c] = ToByte(255.0 * m.chroma[i * 3 + c] / s);
-    }
-  }
   const std::string header = Header(m, format, q);
   out.write(header.data(), static_cast<std::streamsize>(header.size()));
-  out.write(reinterpret_cast<const char*>(block.data()),
-            static_cast<std::streamsize>(block.size()));
+  // Written in bands of file rows (bottom to top), so no copy of the whole block is held. The
+  // plane's extreme values take the end bytes, less than 1.004 steps from their exact positions
+  // (ChooseQuantiser's bias and scale leave under one step of slack at either end), so the range
+  // of the file's own values is the quantiser's.
+  constexpr int kBandRows = 64;
+  std::vector<uint8_t> band(static_cast<size_t>(kBandRows) * m.width * 6);
+  for (int c = 0; c < planes; ++c) {
+    for (int fr0 = 0; fr0 < m.height; fr0 += kBandRows) {
+      const int rows = std::min(kBandRows, m.height - fr0);
+      cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range_rows) {
+        for (int j = range_rows.start; j < range_rows.end; ++j) {
+          const size_t row = static_cast<size_t>(m.height - 1 - (fr0 + j));  // Model row, top first.
+          for (int x = 0; x < m.width; ++x) {
+            const size_t i = row * m.width + x;
+            const double s = LrgbScale(m, format, i);
+            uint8_t* dst = band.data() + (static_cast<size_t>(j) * m.width + x) * 6;
+            for (int k = 0; k < 6; ++k) {
+              const size_t at = BlockIndex(m, i, c, k);
+              const double a = 255.0 * s * m.coeffs[i * m.FloatsPerPixel() + c * 6 + k];
+              dst[k] = ToByte(a / q[k].scale + q[k].bias);
+              if (range[k].lo < 0 && at == range[k].lo_at) dst[k] = 0;
+              if (range[k].hi > 0 && at == range[k].hi_at) dst[k] = 255;
+            }
+          }
+        }
+      });
+      out.write(reinterpret_cast<const char*>(band.data()), static_cast<std::streamsize>(rows) * m.width * 6);
+    }
+  }
+  if (format == PtmFormat::kLrgb) {
+    std::vector<uint8_t> rgb(static_cast<size_t>(m.width) * 3);
+    for (int fr = 0; fr < m.height; ++fr) {
+      const size_t row = static_cast<size_t>(m.height - 1 - fr);
+      for (int x = 0; x < m.width; ++x) {
+        const size_t i = row * m.width + x;
+        const double s = LrgbScale(m, format, i);
+        for (int c = 0; c < 3; ++c) rgb[static_cast<size_t>(x) * 3 + c] = ToByte(255.0 * m.chroma[i * 3 + c] / s);
+      }
+      out.write(reinterpret_cast<const char*>(rgb.data()), static_cast<std::streamsize>(rgb.size()));
+    }
+  }
   if (!out) throw InputError(target, "write failed");
 }
 

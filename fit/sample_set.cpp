@@ -19,12 +19,16 @@ void SampleSet::Choose(int width, int height, int count, int cn, int n_lights) {
   values.assign(pixels.size() * lights * channels, 0.0f);
 }
 
-void SampleSet::Gather(const cv::Mat& image, int light, const SampleDecoder& decoder) {
-  std::vector<float> row(static_cast<size_t>(image.cols) * channels);
+void SampleSet::GatherBand(const cv::Mat& band, int row0, int rows, int width, int light,
+                           const SampleDecoder& decoder) {
+  const size_t first = static_cast<size_t>(row0) * width, last = static_cast<size_t>(row0 + rows) * width;
+  auto it = std::lower_bound(pixels.begin(), pixels.end(), first);
+  std::vector<float> row(static_cast<size_t>(width) * channels);
   int current = -1;
-  for (size_t s = 0; s < pixels.size(); ++s) {
-    const int r = static_cast<int>(pixels[s] / image.cols), c = static_cast<int>(pixels[s] % image.cols);
-    if (r != current) decoder.Row(image, r, row.data()), current = r;
+  for (; it != pixels.end() && *it < last; ++it) {
+    const size_t s = static_cast<size_t>(it - pixels.begin());
+    const int r = static_cast<int>(*it / width) - row0, c = static_cast<int>(*it % width);
+    if (r != current) decoder.Row(band, r, row.data()), current = r;
     for (int k = 0; k < channels; ++k)
       values[(s * lights + light) * channels + k] = row[static_cast<size_t>(c) * channels + k];
   }

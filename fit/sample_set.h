@@ -18,8 +18,9 @@ struct SampleSet {
 
   // About `count` pixels spread evenly over a width x height image.
   void Choose(int width, int height, int count, int channels, int lights);
-  // Copies the samples of decoded image `light` (original depth) through `decoder`.
-  void Gather(const cv::Mat& image, int light, const SampleDecoder& decoder);
+  // Copies the samples of image `light` that lie in the rows [row0, row0 + band.rows) from
+  // `band` (that image's rows, original depth) through `decoder`. Thread-safe across lights.
+  void GatherBand(const cv::Mat& band, int row0, int rows, int width, int light, const SampleDecoder& decoder);
 };
 
 // Leave-one-out error of a per-channel fit with each basis, on the sample set (closed form:

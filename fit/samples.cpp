@@ -1,10 +1,7 @@
 #include "fit/samples.h"
 
 #include <cmath>
-#include <thread>
 
-#include "capture/error.h"
-#include "capture/image_io.h"
 
 namespace ptm {
 
@@ -48,32 +45,30 @@ long SampleDecoder::Row(const cv::Mat& image, int r, float* out) const {
   return bad;
 }
 
-std::vector<cv::Mat> DecodeBatch(const std::vector<std::filesystem::path>& paths, size_t first,
-                                 size_t count, cv::Size size, int expected_type) {
-  std::vector<cv::Mat> images(count);
-  std::vector<std::string> errors(count);
-  auto decode = [&](size_t i) {
-    try {
-      cv::Mat m = ReadImage(paths[first + i]);
-      if (m.size() != size)
-        errors[i] = paths[first + i].string() + ": size " + std::to_string(m.cols) + "x" +
-                    std::to_string(m.rows) + " differs from the first image's " +
-                    std::to_string(size.width) + "x" + std::to_string(size.height);
-      else if (m.type() != expected_type)
-        errors[i] = paths[first + i].string() + ": bit depth or channel count differs from the first image";
-      images[i] = std::move(m);
-    } catch (const InputError& e) {
-      errors[i] = e.what();
+long SampleDecoder::RowPlanar(const cv::Mat& image, int r, float* out) const {
+  const int cn = image.channels(), w = image.cols;
+  // Plane of channel c: BGR in memory, so R (plane 0) is element 2 of each pixel.
+  auto source = [cn](int c) { return cn == 3 ? 2 - c : c; };
+  long bad = 0;
+  for (int c = 0; c < cn; ++c) {
+    float* __restrict dst = out + static_cast<size_t>(c) * w;
+    const int s = source(c);
+    if (depth_ == CV_8U) {
+      const uint8_t* p = image.ptr<uint8_t>(r) + s;
+      for (int x = 0; x < w; ++x) dst[x] = lut_[p[x * cn]];
+    } else if (depth_ == CV_16U) {
+      const uint16_t* p = image.ptr<uint16_t>(r) + s;
+      for (int x = 0; x < w; ++x) dst[x] = lut_[p[x * cn]];
+    } else {
+      const float* p = image.ptr<float>(r) + s;
+      for (int x = 0; x < w; ++x) {
+        float v = p[x * cn];
+        if (!std::isfinite(v)) v = 0, ++bad;
+        dst[x] = linear_ ? SrgbToLinear(v) : v;
+      }
     }
-  };
-  // One thread per image of the batch: JPEG and PNG decoding is single-threaded in OpenCV.
-  std::vector<std::thread> threads;
-  for (size_t i = 1; i < count; ++i) threads.emplace_back(decode, i);
-  if (count > 0) decode(0);
-  for (std::thread& t : threads) t.join();
-  for (const std::string& e : errors)
-    if (!e.empty()) throw InputError(e);
-  return images;
+  }
+  return bad;
 }
 
 }  // namespace ptm

@@ -2,7 +2,6 @@
 // 1.0 = full scale, optionally decoded from sRGB to linear light, non-finite values replaced.
 #pragma once
 
-#include <filesystem>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -15,6 +14,8 @@ class SampleDecoder {
   // Writes image.cols * image.channels() floats for row `r` (RGB order for colour images).
   // Returns the number of NaN/Inf values replaced by 0.
   long Row(const cv::Mat& image, int r, float* out) const;
+  // The same as planes: out[c * image.cols + x] for channel c (R, G, B for colour images).
+  long RowPlanar(const cv::Mat& image, int r, float* out) const;
 
  private:
   int depth_;
@@ -25,10 +26,5 @@ class SampleDecoder {
 // sRGB transfer functions on normalised values.
 float SrgbToLinear(float v);
 float LinearToSrgb(float v);
-
-// Decodes `paths[first .. first+count)` with two or more threads; throws InputError naming a
-// file that is missing, corrupt, or differs in size or type from `expected_type`/`size`.
-std::vector<cv::Mat> DecodeBatch(const std::vector<std::filesystem::path>& paths, size_t first,
-                                 size_t count, cv::Size size, int expected_type);
 
 }  // namespace ptm

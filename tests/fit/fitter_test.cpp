@@ -225,3 +225,39 @@ TEST(BadInput, ImagesOfDifferentSizesNameTheImage) {
 
 }  // namespace
 }  // namespace ptm
+
+namespace ptm {
+namespace {
+
+// A surface whose true response exceeds full scale at some lights is photographed clipped.
+// Treating the clipped samples as censored ("at least 1") must recover the true polynomial
+// far better than fitting the clipped values themselves.
+TEST(Censoring, ClippedSamplesAreFittedAsAtLeastFullScale) {
+  test::TempDir dir;
+  Model truth = test::RandomModel(6, 5, Basis::kPtm, Factoring::kRgb, 21, -0.2f, 0.2f);
+  for (size_t p = 0; p < truth.Pixels(); ++p)
+    for (int c = 0; c < 3; ++c) truth.coeffs[p * 18 + c * 6 + 5] = 0.75f + 0.05f * c;  // Bright.
+  const auto lights = test::HemisphereLights(40);
+  const auto images = test::WriteImages(dir.path(), truth.width, truth.height, lights,
+                                        [&](int r, int c, const Eigen::Vector3d& l, float* rgb) {
+                                          float w[kMaxTerms];
+                                          EvalBasis(Basis::kPtm, l, w);
+                                          EvalPixel(truth, static_cast<size_t>(r) * truth.width + c, w, rgb);
+                                          for (int k = 0; k < 3; ++k) rgb[k] = std::min(rgb[k], 1.0f);
+                                        }, ".png");
+  FitOptions on = Options("ptm"), off = Options("ptm");
+  off.censor_clipped = false;
+  on.censor_iterations = 20;
+  Model censored, plain;
+  FitModel(images, lights, on, &censored);
+  FitModel(images, lights, off, &plain);
+  const auto test_lights = test::HemisphereLights(17, 20, 80);
+  const double censored_error = test::MaxRenderDifference(truth, censored, test_lights);
+  const double plain_error = test::MaxRenderDifference(truth, plain, test_lights);
+  // 8-bit rounding of the photos limits either fit to about a level; censoring must at least
+  // halve the error that treating clipped values as measurements leaves.
+  EXPECT_LT(censored_error, 0.5 * plain_error) << censored_error * 255 << " vs " << plain_error * 255 << " levels";
+}
+
+}  // namespace
+}  // namespace ptm

@@ -1,0 +1,61 @@
+#include "fit/band_stream.h"
+
+#include <mutex>
+#include <string>
+
+#include "capture/error.h"
+
+namespace ptm {
+
+BandStream::BandStream(const std::vector<std::filesystem::path>& paths, cv::Size size, int type, int band_rows)
+    : paths_(&paths), size_(size), type_(type), band_rows_(band_rows) {}
+
+void BandStream::Begin() {
+  const std::vector<std::filesystem::path>& paths = *paths_;
+  readers_.clear();
+  readers_.resize(paths.size());
+  std::vector<std::string> errors(paths.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(paths.size())), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      try {
+        auto reader = OpenRowReader(paths[i]);
+        if (reader->width() != size_.width || reader->height() != size_.height)
+          errors[i] = paths[i].string() + ": size " + std::to_string(reader->width()) + "x" +
+                      std::to_string(reader->height()) + " differs from the first image's " +
+                      std::to_string(size_.width) + "x" + std::to_string(size_.height);
+        else if (reader->type() != type_)
+          errors[i] = paths[i].string() + ": bit depth or channel count differs from the first image";
+        readers_[i] = std::move(reader);
+      } catch (const InputError& e) {
+        errors[i] = e.what();
+      }
+    }
+  });
+  for (const std::string& e : errors)
+    if (!e.empty()) throw InputError(e);
+  if (bands_.size() != paths.size()) {
+    bands_.resize(paths.size());
+    for (cv::Mat& band : bands_) band.create(band_rows_, size_.width, type_);
+  }
+}
+
+void BandStream::Read(int count) {
+  std::vector<std::string> errors(readers_.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(readers_.size())), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      try {
+        readers_[i]->ReadRows(count, &bands_[i]);
+      } catch (const InputError& e) {
+        errors[i] = e.what();
+      } catch (const std::exception& e) {
+        errors[i] = (*paths_)[i].string() + ": " + e.what();
+      }
+    }
+  });
+  for (const std::string& e : errors)
+    if (!e.empty()) throw InputError(e);
+}
+
+void BandStream::End() { readers_.clear(); }
+
+}  // namespace ptm
