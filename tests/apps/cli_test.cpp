@@ -137,5 +137,21 @@ TEST_F(Cli, OneRingOfLightsFailsWithExitThreeWhenAsked) {
   EXPECT_NE(lenient.output.find("warning"), std::string::npos) << lenient.output;
 }
 
+TEST_F(Cli, SixteenBitAndFloatPhotosRenderInTheirOwnValueSpace) {
+  for (const std::string output : {R"("output": {"format": "png", "bit_depth": 16})", R"("output": {"format": "exr"})"}) {
+    WriteScene(dir_ / "deep.json", 20, ", " + output);
+    fs::remove_all(dir_ / "deep");
+    ASSERT_EQ(Ptm("simulate " + Path("deep.json") + " -o " + Path("deep") + " -q").code, 0) << output;
+    Result fit = Ptm("fit " + Path("deep/capture.json") + " -o " + Path("deep.exr") + " -q");
+    ASSERT_EQ(fit.code, 0) << fit.output;
+    ASSERT_EQ(Ptm("render " + Path("deep.exr") + " --light 0.2,0.3 -o " + Path("deep.png") + " -q").code, 0);
+    cv::Mat png = cv::imread(Path("deep.png"), cv::IMREAD_UNCHANGED);
+    EXPECT_EQ(png.depth(), CV_16U) << output;  // 16-bit and float photos give 16-bit renders.
+    Result info = Ptm("info " + Path("deep.exr"));
+    EXPECT_NE(info.output.find(output.find("exr") != std::string::npos ? "value_max 1" : "value_max 65535"),
+              std::string::npos) << info.output;
+  }
+}
+
 }  // namespace
 }  // namespace ptm
