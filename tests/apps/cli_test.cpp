@@ -137,6 +137,40 @@ TEST_F(Cli, OneRingOfLightsFailsWithExitThreeWhenAsked) {
   EXPECT_NE(lenient.output.find("warning"), std::string::npos) << lenient.output;
 }
 
+// An .lp as RTIBuilder writes it: absolute Windows paths, CRLF; images matched by basename.
+void WriteWindowsLp(const fs::path& truth_lp, const fs::path& out) {
+  std::ifstream in(truth_lp);
+  std::string line;
+  std::getline(in, line);
+  std::ofstream lp(out, std::ios::binary);
+  lp << line << "\r\n";
+  while (std::getline(in, line)) lp << "H:\\RTI\\jpeg exports\\" << line << "\r\n";
+}
+
+TEST_F(Cli, CaptureAndFitReadLpFilesFromTheWild) {
+  WriteWindowsLp(dir_ / "cap/truth/lights_camera.lp", dir_ / "cap/images/lights.lp");
+  Result capture = Ptm("capture " + Path("cap/images") + " --lp " + Path("cap/images/lights.lp") + " -o " +
+                       Path("manifest.json"));
+  ASSERT_EQ(capture.code, 0) << capture.output;
+  Result info = Ptm("info " + Path("manifest.json"));
+  EXPECT_NE(info.output.find("24 images, 24 with lights"), std::string::npos) << info.output;
+  ASSERT_EQ(Ptm("fit " + Path("manifest.json") + " -o " + Path("a.exr") + " --basis ptm -q").code, 0);
+  ASSERT_EQ(Ptm("fit " + Path("cap/images/lights.lp") + " -o " + Path("b.exr") + " --basis ptm -q").code, 0);
+  Result a = Ptm("evaluate " + Path("a.exr") + " " + Path("cap/truth/heldout.lp"));
+  Result b = Ptm("evaluate " + Path("b.exr") + " " + Path("cap/truth/heldout.lp"));
+  ASSERT_EQ(a.code, 0) << a.output;
+  // The same images and lights by either route: the same model, the same PSNR.
+  EXPECT_EQ(a.output.substr(a.output.find("PSNR")), b.output.substr(b.output.find("PSNR")));
+}
+
+TEST_F(Cli, CaptureNamesTheImageThatDoesNotMatch) {
+  cv::imwrite(Path("cap/images/img_007.png"), cv::Mat(10, 10, CV_8UC3, cv::Scalar(1, 2, 3)));
+  Result r = Ptm("capture " + Path("cap/images") + " -o " + Path("m.json"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("img_007.png"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(Path("m.json")));
+}
+
 TEST_F(Cli, SixteenBitAndFloatPhotosRenderInTheirOwnValueSpace) {
   for (const std::string output : {R"("output": {"format": "png", "bit_depth": 16})", R"("output": {"format": "exr"})"}) {
     WriteScene(dir_ / "deep.json", 20, ", " + output);
