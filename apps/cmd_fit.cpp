@@ -114,9 +114,13 @@ void Run(FitCommandOptions& o) {
   if (Ext(o.output) != ".exr" && model.factoring == Factoring::kPlane) {
     // The plane factoring has no home in .ptm/.rti: export a per-channel fit of its reconstruction.
     model = ConvertToRgb(model, model.basis, input.lights_in_object);
-    std::fprintf(stderr, "fit: plane-factored model converted to a per-channel %s fit for %s\n",
+    if (!cli::QuietRequested())
+      std::fprintf(stderr, "fit: plane-factored model converted to a per-channel %s fit for %s\n",
                  BasisName(model.basis).c_str(), o.output.c_str());
   }
+  if (Ext(o.output) == ".ptm" && model.width % 4 != 0)
+    std::fprintf(stderr, "fit: warning: width %d is not a multiple of 4, which RTIViewer needs for .ptm files\n",
+                 model.width);
   EnsureDirectory(std::filesystem::path(o.output).parent_path());
   WriteModel(o.output, model, ModelWriteOptions{ptm_format});
   std::unique_ptr<HoldoutResult> holdout;

@@ -8,10 +8,12 @@
 #include <ImfIntAttribute.h>
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
+#include <ImfThreading.h>
 
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <thread>
 
 #include "capture/atomic_file.h"
 #include "capture/error.h"
@@ -44,7 +46,19 @@ const A* Attribute(const Imf::Header& h, const char* name, const std::string& sr
 }
 }  // namespace
 
+namespace {
+// OpenEXR compresses and decompresses line blocks on a thread pool; the default is none.
+void UseAllCores() {
+  static const bool once = [] {
+    Imf::setGlobalThreadCount(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+    return true;
+  }();
+  (void)once;
+}
+}  // namespace
+
 void WriteNativeModel(const fs::path& path, const Model& model) {
+  UseAllCores();
   model.Validate(path.string());
   AtomicFile file(path);
   try {
@@ -86,6 +100,7 @@ void WriteNativeModel(const fs::path& path, const Model& model) {
 }
 
 Model ReadNativeModel(const fs::path& path) {
+  UseAllCores();
   const std::string src = path.string();
   Model model;
   try {

@@ -119,12 +119,8 @@ void CheckWritable(const Model& m, PtmFormat format, const std::string& target) 
     throw InputError(target, "the model has non-finite coefficients");
 }
 
-// Where coefficient `k` of plane `c` of model pixel `mi` lands in the coefficient block.
-size_t BlockIndex(const Model& m, size_t mi, int c, int k) {
-  const size_t row = mi / m.width, col = mi % m.width;
-  const size_t fi = (m.height - 1 - row) * m.width + col;  // Rows bottom to top.
-  return c * m.Pixels() * 6 + fi * 6 + k;
-}
+// Coefficient k of plane c of the pixel at file position fi (rows bottom to top) lands at
+// byte c * pixels * 6 + fi * 6 + k of the coefficient block.
 
 // LRGB stores chroma as bytes, so chroma above 1 (a saturated colour under the malzbender
 // factoring, whose chroma is C / mean(C)) would clip. The product chroma * L is what is
@@ -159,11 +155,15 @@ std::array<Extremes, 6> PlaneRanges(const Model& m, PtmFormat format) {
   const int planes = m.CoeffPlanes();
   cv::parallel_for_(cv::Range(0, m.height), [&](const cv::Range& rows) {
     std::array<Extremes, 6> part;
-    for (size_t i = static_cast<size_t>(rows.start) * m.width; i < static_cast<size_t>(rows.end) * m.width; ++i) {
-      const double s = LrgbScale(m, format, i);
-      for (int c = 0; c < planes; ++c)
-        for (int k = 0; k < 6; ++k)
-          part[k].Add(255.0 * s * m.coeffs[i * m.FloatsPerPixel() + c * 6 + k], i * planes + c, BlockIndex(m, i, c, k));
+    for (int row = rows.start; row < rows.end; ++row) {
+      const size_t file_row = static_cast<size_t>(m.height - 1 - row);  // Rows bottom to top.
+      for (int x = 0; x < m.width; ++x) {
+        const size_t i = static_cast<size_t>(row) * m.width + x, fi = file_row * m.width + x;
+        const double s = LrgbScale(m, format, i);
+        const float* a = m.coeffs.data() + i * m.FloatsPerPixel();
+        for (int c = 0; c < planes; ++c)
+          for (int k = 0; k < 6; ++k) part[k].Add(255.0 * s * a[c * 6 + k], i * planes + c, c * m.Pixels() * 6 + fi * 6 + k);
+      }
     }
     std::lock_guard lock(mutex);
     for (int k = 0; k < 6; ++k) total[k].Merge(part[k]);
@@ -208,8 +208,9 @@ void WritePtmTo(std::ostream& out, const Model& m, PtmFormat format, const std::
             const size_t i = row * m.width + x;
             const double s = LrgbScale(m, format, i);
             uint8_t* dst = band.data() + (static_cast<size_t>(j) * m.width + x) * 6;
+            const size_t fi = static_cast<size_t>(fr0 + j) * m.width + x;
             for (int k = 0; k < 6; ++k) {
-              const size_t at = BlockIndex(m, i, c, k);
+              const size_t at = c * m.Pixels() * 6 + fi * 6 + k;
               const double a = 255.0 * s * m.coeffs[i * m.FloatsPerPixel() + c * 6 + k];
               dst[k] = ToByte(a / q[k].scale + q[k].bias);
               if (range[k].lo < 0 && at == range[k].lo_at) dst[k] = 0;
