@@ -1,4 +1,5 @@
 // ptm fit capture.json|LIGHTS.lp -o OUT.{exr,ptm,rti}: the per-pixel fit.
+#include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -69,7 +70,8 @@ void ApplyFormat(FitCommandOptions& o, PtmFormat* ptm_format) {
   o.fit.quiet = cli::QuietRequested();
 }
 
-nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const HoldoutResult* holdout) {
+nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const HoldoutResult* holdout,
+                          double write_seconds) {
   using nlohmann::json;
   json j;
   j["format"] = "ptmkit-fit-report";
@@ -99,7 +101,8 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   j["basis_selection"] = scores;
   j["warnings"] = s.warnings;
   j["nonfinite_samples"] = s.nonfinite_samples;
-  j["seconds"] = {{"total", s.seconds_total}, {"basis_selection", s.seconds_select}, {"fit", s.seconds_fit}};
+  j["seconds"] = {{"total", s.seconds_total}, {"basis_selection", s.seconds_select}, {"fit", s.seconds_fit},
+                  {"write", write_seconds}};
   if (holdout) j["holdout"] = {{"lights", holdout->held_out}, {"psnr_db", holdout->psnr_db}};
   return j;
 }
@@ -122,11 +125,13 @@ void Run(FitCommandOptions& o) {
     std::fprintf(stderr, "fit: warning: width %d is not a multiple of 4, which RTIViewer needs for .ptm files\n",
                  model.width);
   EnsureDirectory(std::filesystem::path(o.output).parent_path());
+  const auto write_start = std::chrono::steady_clock::now();
   WriteModel(o.output, model, ModelWriteOptions{ptm_format});
+  const double write_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   std::unique_ptr<HoldoutResult> holdout;
   if (o.holdout > 0)
     holdout = std::make_unique<HoldoutResult>(LeaveOutCheck(input.images, input.lights_in_object, o.fit, summary.basis, o.holdout));
-  if (!o.report.empty()) WriteFileAtomic(o.report, ReportJson(summary, o, holdout.get()).dump(2) + "\n");
+  if (!o.report.empty()) WriteFileAtomic(o.report, ReportJson(summary, o, holdout.get(), write_seconds).dump(2) + "\n");
   if (!cli::QuietRequested()) {
     std::fprintf(stderr, "fit: %s: %d images %dx%d, basis %s, factoring %s, condition %.3g, residual rms %.2f levels, %s\n",
                  o.output.c_str(), summary.images, summary.width, summary.height, BasisName(summary.basis).c_str(),
