@@ -1,4 +1,5 @@
-// ptm render MODEL --light X,Y,Z -o OUT.png [--mode ...]: the CPU reference renderer.
+// ptm render MODEL --light X,Y,Z -o OUT.png [--mode ...] [--gpu]: the CPU reference renderer,
+// or the GL renderer through headless EGL.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -9,6 +10,7 @@
 #include "capture/error.h"
 #include "fit/model_io.h"
 #include "render/cpu_render.h"
+#include "render/gl_renderer.h"
 
 namespace ptm {
 namespace {
@@ -19,6 +21,7 @@ struct RenderCommandOptions {
   std::string output;                // Output PNG (or TIFF) path.
   std::string mode = "default";      // default | normals | diffuse-gain | specular.
   RenderOptions render;              // Gains and exponents.
+  bool gpu = false;                  // Render with GL (surfaceless EGL, no X server).
 };
 
 std::filesystem::path NumberedOutput(const std::filesystem::path& out, size_t i, size_t n) {
@@ -34,17 +37,21 @@ void Run(RenderCommandOptions& o) {
   const Model model = ReadModel(o.model);
   const std::filesystem::path out = o.output;
   EnsureDirectory(out.parent_path());
+  std::unique_ptr<GlOffscreenRenderer> gpu;  // The model is uploaded once for all lights.
+  if (o.gpu) gpu = std::make_unique<GlOffscreenRenderer>(model);
   for (size_t i = 0; i < lights.size(); ++i) {
     o.render.light_in_object = lights[i];
     auto start = std::chrono::steady_clock::now();
-    cv::Mat render = RenderModel(model, o.render);
+    cv::Mat render;
+    if (gpu) gpu->Render(o.render, &render);
+    else RenderModel(model, o.render, &render);
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const std::filesystem::path path = NumberedOutput(out, i, lights.size());
     WriteImageAtomic(path, RenderToImage(render, model));
     if (!cli::QuietRequested())
-      std::fprintf(stderr, "render: %s (%dx%d, light %.3f,%.3f,%.3f, %s) in %s\n", path.c_str(),
+      std::fprintf(stderr, "render: %s (%dx%d, light %.3f,%.3f,%.3f, %s%s) in %s\n", path.c_str(),
                    model.width, model.height, lights[i].x(), lights[i].y(), lights[i].z(),
-                   o.mode.c_str(), cli::FormatSeconds(seconds).c_str());
+                   o.mode.c_str(), gpu ? ", gpu" : "", cli::FormatSeconds(seconds).c_str());
   }
 }
 
@@ -52,7 +59,7 @@ void Run(RenderCommandOptions& o) {
 
 void AddRenderCommand(CLI::App& app) {
   auto o = std::make_shared<RenderCommandOptions>();
-  CLI::App* cmd = app.add_subcommand("render", "Relight a model on the CPU and write an image");
+  CLI::App* cmd = app.add_subcommand("render", "Relight a model on the CPU (or the GPU, --gpu) and write an image");
   cmd->add_option("model", o->model, "Model file: .exr (native), .ptm or .rti")->required();
   cmd->add_option("-l,--light", o->lights,
                   "Light: x,y,z (e.g. -0.3,0.5,0.8), lu,lv, or az=DEG,el=DEG; repeat for several "
@@ -64,7 +71,8 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--kd", o->render.specular_kd, "Diffuse weight (specular mode)")->capture_default_str();
   cmd->add_option("--ks", o->render.specular_ks, "Specular weight (specular mode)")->capture_default_str();
   cmd->add_option("--exponent", o->render.specular_exponent, "Phong exponent (specular mode)")->capture_default_str();
-  cmd->add_option("--threads", o->render.threads, "Threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--threads", o->render.threads, "Threads (0: all cores; CPU only)")->capture_default_str();
+  cmd->add_flag("--gpu", o->gpu, "Render with OpenGL 3.3 through headless EGL (no X server needed)");
   cli::AddQuietFlag(cmd);
   cmd->callback([o] { Run(*o); });
 }

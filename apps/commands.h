@@ -13,5 +13,7 @@ void AddFitCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
 void AddInfoCommand(CLI::App& app);
 void AddEvaluateCommand(CLI::App& app);
+void AddLightsCommand(CLI::App& app);
+void AddViewCommand(CLI::App& app);
 
 }  // namespace ptm

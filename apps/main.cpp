@@ -12,7 +12,7 @@
 int main(int argc, char** argv) {
   CLI::App app{
       "ptmkit: photographs lit from many directions -> relightable Polynomial Texture Maps.\n"
-      "Stages: simulate | capture | fit | render | info | evaluate. `ptm <stage> --help` for each."};
+      "Stages: simulate | capture | fit | render | view | info | evaluate. `ptm <stage> --help` for each."};
   app.require_subcommand(1);
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "No progress output on stderr");
@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   ptm::AddRenderCommand(app);
   ptm::AddInfoCommand(app);
   ptm::AddEvaluateCommand(app);
+  ptm::AddLightsCommand(app);
+  ptm::AddViewCommand(app);
   app.parse_complete_callback([&] { ptm::Progress::SetQuiet(quiet || ptm::cli::QuietRequested()); });
 
   std::vector<std::string> args = ptm::cli::NormaliseArgs(argc, argv);

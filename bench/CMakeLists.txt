@@ -5,3 +5,14 @@ target_include_directories(decode_bench PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_executable(render_bench render_bench.cpp)
 target_link_libraries(render_bench PRIVATE ptm_render benchmark::benchmark)
+
+# GL (EGL offscreen) versus CPU frames per second at 4096^2.
+add_executable(gl_render_bench gl_render_bench.cpp)
+target_link_libraries(gl_render_bench PRIVATE ptm_render_gl benchmark::benchmark)
+
+# Lights stage: highlight finding per 2048^2 image, joint refinement of 40 and 100 images.
+add_executable(lights_bench lights_bench.cpp)
+target_link_libraries(lights_bench PRIVATE ptm_lights benchmark::benchmark)
+# Scene variants and light-error comparison for bench/lights_accuracy.sh.
+add_executable(lights_tool lights_tool.cpp)
+target_link_libraries(lights_tool PRIVATE ptm_capture nlohmann_json::nlohmann_json)

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "fit/factoring.h"
+
 namespace ptm {
 
 Eigen::MatrixXf HshToPtmMatrix(Basis basis) {
@@ -118,14 +120,15 @@ void RenderDerivedRow(const Model& model, const RenderOptions& options, const Ei
     EvalPixel(model, pixel, w, rgb);
     if (model.channels == 1) rgb[1] = rgb[2] = rgb[0];
     if (options.mode == RenderMode::kDiffuseGain) {
-      // Scale the colour by the ratio of gained to plain luminance, so chroma is kept.
+      // Factored models reconstruct from the gained luminance; per-channel models scale the
+      // colour by the ratio of gained to plain luminance (their mean), so chroma is kept. The
+      // plane factoring's luminance is signed (0 at mid-grey), so it must not go by a ratio.
       float gained[6];
       DiffuseGain(a, n.x(), n.y(), static_cast<float>(options.diffuse_gain), gained);
       float plain = 0, boosted = 0;
       for (int k = 0; k < 6; ++k) plain += a[k] * wp[k], boosted += gained[k] * wp[k];
-      if (lum_model) {
-        const float* chroma = model.chroma.data() + pixel * 3;
-        for (int c = 0; c < 3; ++c) out[c] = chroma[c] * boosted;
+      if (lum_model || model.factoring == Factoring::kPlane) {
+        ReconstructColour(model.factoring, model.chroma.data() + pixel * 3, boosted, out);
       } else {
         float ratio = std::abs(plain) > 1e-6f ? boosted / plain : 0.0f;
         for (int c = 0; c < 3; ++c) out[c] = rgb[c] * ratio;

@@ -18,6 +18,7 @@ add_library(ptm_test_support STATIC support/test_support.cpp)
 target_link_libraries(ptm_test_support PUBLIC ptm_fit)
 
 add_subdirectory(capture)
+add_subdirectory(lights)
 add_subdirectory(fit)
 add_subdirectory(render)
 add_subdirectory(apps)

@@ -1,0 +1,152 @@
+// ptm lights capture.json -o DIR: light directions from glossy reference spheres.
+#include <cstdio>
+#include <sstream>
+
+#include "apps/cli_util.h"
+#include "apps/commands.h"
+#include "capture/error.h"
+#include "lights/lights.h"
+
+namespace ptm {
+namespace {
+
+struct LightsCommandOptions {
+  std::string input;                 // capture.json
+  std::string output;                // Output folder.
+  std::vector<std::string> regions;  // "x,y,w,h" each.
+  bool no_refine = false;            // Closed form only.
+  LightsOptions lights;
+};
+
+cv::Rect ParseRegion(const std::string& text) {
+  std::stringstream in(text);
+  in.imbue(std::locale::classic());
+  int v[4];
+  char comma;
+  if (!(in >> v[0] >> comma >> v[1] >> comma >> v[2] >> comma >> v[3]) || !(in >> std::ws).eof())
+    throw UsageError("--region '" + text +
+                     "': give x,y,width,height in pixels (e.g. 300,0,100,80)");
+  return {v[0], v[1], v[2], v[3]};
+}
+
+void PrintSummary(const LightsCommandOptions& o, const LightsResult& r) {
+  const LightsSummary& s = r.summary;
+  for (const std::string& w : s.warnings) std::fprintf(stderr, "lights: warning: %s\n", w.c_str());
+  if (cli::QuietRequested()) return;
+  for (size_t k = 0; k < r.spheres.size(); ++k) {
+    const SphereFit& f = r.spheres[k];
+    std::fprintf(stderr,
+                 "lights: sphere %zu (%s): centre (%.2f, %.2f) radius %.2f px, +-(%.3f, %.3f, "
+                 "%.3f); outline %d points, rms %.3f px (%s)\n",
+                 k, f.from_hint ? "hint" : "detected", f.geom.x(), f.geom.y(), f.geom.z(),
+                 f.geom_sigma.x(), f.geom_sigma.y(), f.geom_sigma.z(), f.edge_points, f.edge_rms_px,
+                 f.composite.c_str());
+  }
+  std::fprintf(
+      stderr,
+      "lights: %s: %d images: %d ok, %d shadowed, %d no-highlight, %d ambiguous; %d written\n",
+      o.output.c_str(), s.images, s.ok, s.shadowed, s.no_highlight, s.ambiguous, s.written);
+  if (s.refined)
+    std::fprintf(stderr,
+                 "lights: refined: uncertainty mean %.3f, max %.3f deg; moved the closed form by "
+                 "mean %.3f, max %.3f deg\n",
+                 s.mean_uncertainty_deg, s.max_uncertainty_deg, s.mean_refine_change_deg,
+                 s.max_refine_change_deg);
+  if (s.positions > 0)
+    std::fprintf(stderr, "lights: %d near-light positions triangulated\n", s.positions);
+  std::fprintf(stderr,
+               "lights: %.1f ms per image finding highlights (+ %.1f ms decoding), refinement %s + "
+               "covariance %s, total %s\n",
+               s.seconds_per_image_ms, 1000 * s.seconds_decode / std::max(1, s.images),
+               cli::FormatSeconds(s.seconds_refine).c_str(),
+               cli::FormatSeconds(s.seconds_covariance).c_str(),
+               cli::FormatSeconds(s.seconds_total).c_str());
+}
+
+void Run(LightsCommandOptions& o) {
+  for (const std::string& r : o.regions) o.lights.regions.push_back(ParseRegion(r));
+  o.lights.refine = !o.no_refine;
+  o.lights.quiet = cli::QuietRequested();
+  o.lights.Check();
+  LightsResult result;
+  RunLights(o.input, o.output, o.lights, &result);
+  PrintSummary(o, result);
+}
+
+// Where the spheres are and what counts as a highlight.
+void AddFindOptions(CLI::App* cmd, LightsCommandOptions* o) {
+  LightsOptions& l = o->lights;
+  cmd->add_flag("--detect", l.detect, "Find the spheres even when the manifest has hints");
+  cmd->add_option(
+      "--region", o->regions,
+      "Find spheres (ignoring hints) with centres in x,y,width,height (pixels; repeatable)");
+  cmd->add_option("--max-spheres", l.max_spheres, "Most spheres detection keeps")
+      ->capture_default_str();
+  cmd->add_option("--min-radius", l.min_radius_px,
+                  "Smallest sphere radius detection looks for, pixels")
+      ->capture_default_str();
+  cmd->add_option("--max-radius", l.max_radius_px,
+                  "Largest sphere radius, pixels (0: half the shorter side)")
+      ->capture_default_str();
+  cmd->add_option("--detect-images", l.detect_images,
+                  "Images (evenly spaced) decoded to find the spheres")
+      ->capture_default_str();
+  cmd->add_option("--min-highlight-fraction", l.min_highlight_fraction,
+                  "A sphere shows a highlight in at least this share of images")
+      ->capture_default_str();
+  cmd->add_option("--min-contrast", l.min_highlight_contrast,
+                  "Least highlight peak above the median image (full scale 1)")
+      ->capture_default_str();
+  cmd->add_option("--max-highlight-area", l.max_highlight_area,
+                  "Blobs covering more of the disc (at half peak) are not highlights")
+      ->capture_default_str();
+  cmd->add_option("--ambiguous-ratio", l.ambiguous_ratio,
+                  "A second blob with this share of the first's energy: ambiguous")
+      ->capture_default_str();
+  cmd->add_option("--shadowed-ratio", l.shadowed_ratio,
+                  "A peak below this share of the typical peak: shadowed")
+      ->capture_default_str();
+}
+
+void AddRefineOptions(CLI::App* cmd, LightsCommandOptions* o) {
+  LightsOptions& l = o->lights;
+  cmd->add_flag("--no-refine", o->no_refine, "Closed form only: no Ceres refinement or covariance");
+  cmd->add_option("--loss", l.loss, "Robust loss of the refinement: huber | cauchy | none")
+      ->capture_default_str();
+  cmd->add_option("--loss-scale", l.loss_scale,
+                  "Where the robust loss bends, in standard deviations")
+      ->capture_default_str();
+  cmd->add_option("--supersample", l.supersample,
+                  "Sub-samples per pixel side in the highlight model")
+      ->capture_default_str();
+  cmd->add_option("--max-iterations", l.max_iterations, "Ceres iterations per solve")
+      ->capture_default_str();
+}
+
+}  // namespace
+
+void AddLightsCommand(CLI::App& app) {
+  auto o = std::make_shared<LightsCommandOptions>();
+  LightsOptions& l = o->lights;
+  CLI::App* cmd = app.add_subcommand(
+      "lights", "Light directions from glossy reference spheres in the photographs");
+  cmd->add_option("input", o->input, "capture.json (sphere hints in it are used unless --detect)")
+      ->required();
+  cmd->add_option("-o,--output", o->output,
+                  "Folder for lights.json, lights.lp, capture.json and overlays/")
+      ->required();
+  AddFindOptions(cmd, o.get());
+  AddRefineOptions(cmd, o.get());
+  cmd->add_flag("--keep-flagged", l.keep_flagged,
+                "Also write shadowed and ambiguous images to capture.json and lights.lp");
+  cmd->add_option("--min-parallax", l.min_parallax_deg,
+                  "Triangulate near lights only when sphere rays differ by this many degrees")
+      ->capture_default_str();
+  cmd->add_flag("--overlays,!--no-overlays", l.overlays,
+                "Write overlays/ (per-image crops, polar plot, contact sheet); default on");
+  cmd->add_option("--threads", l.threads, "Threads (0: all cores)")->capture_default_str();
+  cli::AddQuietFlag(cmd);
+  cmd->callback([o] { Run(*o); });
+}
+
+}  // namespace ptm

@@ -1,0 +1,130 @@
+#include "lights/highlight.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "lights/outline.h"
+
+namespace ptm::lights {
+namespace {
+
+struct Component {
+  double peak = -HUGE_VAL, energy = 0;
+  Eigen::Vector2i peak_px{0, 0};
+  int pixels = 0, saturated = 0;
+};
+
+// Per-component sums over the labelled pixels.
+std::vector<Component> Summarise(const cv::Mat& diff, const cv::Mat& grey, const cv::Mat& labels,
+                                 int count, double saturation) {
+  std::vector<Component> comps(static_cast<size_t>(count));
+  for (int r = 0; r < labels.rows; ++r) {
+    const int* lab = labels.ptr<int>(r);
+    const float* d = diff.ptr<float>(r);
+    const float* g = grey.ptr<float>(r);
+    for (int c = 0; c < labels.cols; ++c) {
+      if (lab[c] <= 0) continue;
+      Component& k = comps[static_cast<size_t>(lab[c])];
+      k.energy += d[c];
+      ++k.pixels;
+      if (g[c] >= saturation) ++k.saturated;
+      if (d[c] > k.peak) k.peak = d[c], k.peak_px = {c, r};
+    }
+  }
+  return comps;
+}
+
+// Half-peak area, quarter-peak area and the centroid weighted by (d - peak/4).
+Blob Describe(const Component& k, int label, const cv::Mat& diff, const cv::Mat& labels,
+              cv::Point offset) {
+  Blob b;
+  b.peak = k.peak;
+  b.energy = k.energy;
+  b.saturated = k.saturated;
+  b.peak_px = {k.peak_px.x() + offset.x, k.peak_px.y() + offset.y};
+  double sw = 0, sx = 0, sy = 0;
+  int quarter = 0;
+  for (int r = 0; r < labels.rows; ++r) {
+    const int* lab = labels.ptr<int>(r);
+    const float* d = diff.ptr<float>(r);
+    for (int c = 0; c < labels.cols; ++c) {
+      if (lab[c] != label) continue;
+      if (d[c] >= k.peak / 2) ++b.area_half;
+      const double w = d[c] - k.peak / 4;
+      if (w <= 0) continue;
+      ++quarter;
+      sw += w, sx += w * c, sy += w * r;
+    }
+  }
+  b.centroid_px = Eigen::Vector2d(sx / sw + offset.x, sy / sw + offset.y);
+  b.radius_px = std::sqrt(quarter / std::numbers::pi);
+  return b;
+}
+
+}  // namespace
+
+cv::Mat DiscMask(cv::Size crop, cv::Point offset, const Eigen::Vector3d& geom, double margin_px) {
+  cv::Mat mask(crop, CV_8U, cv::Scalar(0));
+  const double r2 = std::pow(std::max(0.0, geom.z() - margin_px), 2);
+  for (int r = 0; r < crop.height; ++r) {
+    uint8_t* m = mask.ptr<uint8_t>(r);
+    const double dy = r + offset.y - geom.y();
+    for (int c = 0; c < crop.width; ++c) {
+      const double dx = c + offset.x - geom.x();
+      if (dx * dx + dy * dy < r2) m[c] = 255;
+    }
+  }
+  return mask;
+}
+
+HighlightObservation FindHighlight(const cv::Mat& grey, const cv::Mat& median, cv::Point offset,
+                                   const Eigen::Vector3d& geom, const HighlightOptions& options) {
+  HighlightObservation obs;
+  const cv::Mat disc = DiscMask(grey.size(), offset, geom, options.rim_margin_px);
+  const int disc_area = cv::countNonZero(disc);
+  if (disc_area == 0) return obs;
+  cv::Mat diff = grey - median;
+  std::vector<double> values, levels;
+  values.reserve(static_cast<size_t>(disc_area));
+  for (int r = 0; r < diff.rows; ++r)
+    for (int c = 0; c < diff.cols; ++c)
+      if (disc.at<uint8_t>(r, c))
+        values.push_back(diff.at<float>(r, c)), levels.push_back(median.at<float>(r, c));
+  obs.noise = RobustSigma(values);
+  std::nth_element(levels.begin(), levels.begin() + static_cast<long>(levels.size() / 2),
+                   levels.end());
+  obs.background = levels[levels.size() / 2];
+  const double threshold = std::max(options.min_contrast, options.noise_factor * obs.noise);
+  cv::Mat above = (diff >= threshold) & disc;
+  cv::Mat labels;
+  const int count = cv::connectedComponents(above, labels, 8, CV_32S);
+  const std::vector<Component> comps = Summarise(diff, grey, labels, count, options.saturation);
+  std::vector<Blob> blobs;
+  double total_energy = 0;
+  for (int label = 1; label < count; ++label) {
+    const Blob b = Describe(comps[static_cast<size_t>(label)], label, diff, labels, offset);
+    total_energy += b.energy;
+    if (b.area_half > options.max_area * disc_area) {
+      ++obs.plateaus;
+      continue;
+    }
+    blobs.push_back(b);
+  }
+  obs.blobs = static_cast<int>(blobs.size());
+  if (blobs.empty()) return obs;
+  std::sort(blobs.begin(), blobs.end(),
+            [](const Blob& a, const Blob& b) { return a.energy > b.energy; });
+  obs.found = true;
+  obs.best = blobs[0];
+  obs.concentration = blobs[0].energy / total_energy;
+  if (blobs.size() > 1) {
+    obs.second_ratio = blobs[1].energy / blobs[0].energy;
+    obs.ambiguous = obs.second_ratio >= options.ambiguous_ratio;
+  }
+  return obs;
+}
+
+}  // namespace ptm::lights

@@ -1,0 +1,202 @@
+#include "lights/image_stack.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+
+#include "capture/error.h"
+#include "capture/image_io.h"
+#include "capture/progress.h"
+
+namespace ptm::lights {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// The brightest channel of `image` (any depth, 1 or 3 channels) as CV_32F, full scale 1.
+cv::Mat BrightestChannel(const cv::Mat& image) {
+  cv::Mat grey;
+  if (image.channels() == 1) {
+    grey = image;
+  } else {
+    std::vector<cv::Mat> planes;
+    cv::split(image, planes);
+    grey = cv::max(planes[0], planes[1]);
+    for (size_t k = 2; k < planes.size(); ++k) grey = cv::max(grey, planes[k]);
+  }
+  cv::Mat out;
+  grey.convertTo(out, CV_32F, 1.0 / FullScale(image.depth()));
+  return out;
+}
+
+}  // namespace
+
+int ThreadCount(int requested) {
+  if (requested > 0) return requested;
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+DecodeTimes ForEachImage(const std::vector<std::filesystem::path>& paths,
+                         const std::vector<int>& which, cv::Size size, int threads,
+                         const std::string& label, bool quiet,
+                         const std::function<void(int, const cv::Mat&)>& process) {
+  const auto start = std::chrono::steady_clock::now();
+  std::atomic<size_t> next{0};
+  std::mutex mutex;
+  std::exception_ptr error;
+  size_t error_at = which.size();
+  double decode_s = 0, process_s = 0;
+  Progress progress(label, static_cast<long>(which.size()), quiet);
+  auto worker = [&] {
+    double decode = 0, work = 0;
+    for (size_t k = next++; k < which.size(); k = next++) {
+      const int i = which[k];
+      try {
+        auto t0 = std::chrono::steady_clock::now();
+        cv::Mat image = ReadImage(paths[static_cast<size_t>(i)]);
+        decode += Seconds(t0);
+        if (!size.empty() && image.size() != size)
+          throw InputError(paths[static_cast<size_t>(i)].string(),
+                           "size " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                               " differs from the first image's " + std::to_string(size.width) +
+                               "x" + std::to_string(size.height));
+        auto t1 = std::chrono::steady_clock::now();
+        process(i, image);
+        work += Seconds(t1);
+      } catch (...) {
+        std::lock_guard lock(mutex);
+        if (k < error_at) error_at = k, error = std::current_exception();
+        next = which.size();  // Stop early: the run fails anyway.
+      }
+      progress.Advance();
+    }
+    std::lock_guard lock(mutex);
+    decode_s += decode, process_s += work;
+  };
+  std::vector<std::thread> helpers;
+  const int n = std::min(ThreadCount(threads), static_cast<int>(std::max<size_t>(1, which.size())));
+  for (int t = 1; t < n; ++t) helpers.emplace_back(worker);
+  worker();
+  for (std::thread& t : helpers) t.join();
+  if (error) std::rethrow_exception(error);
+  return {decode_s, process_s, Seconds(start)};
+}
+
+cv::Mat GreyCrop(const cv::Mat& image, const cv::Rect& rect) {
+  return BrightestChannel(image(rect & cv::Rect(0, 0, image.cols, image.rows)));
+}
+
+int DownsampleFactor(double scale) {
+  return std::max(1, static_cast<int>(std::floor(1 / scale + 1e-9)));
+}
+
+namespace {
+
+// Sums k rows into a float row (vectorised), then k columns per channel and keeps the
+// brightest channel. Single-threaded on purpose: callers decode one image per thread, and
+// OpenCV's own threads inside resize() stall when the cores are busy (1 ms idle, 30 ms loaded).
+template <typename T>
+void BlockMaxRows(const cv::Mat& image, int k, float to_16u, cv::Mat* out) {
+  const int channels = image.channels(), cols = out->cols, width = cols * k * channels;
+  std::vector<float> acc(static_cast<size_t>(width));
+  const float norm = to_16u / static_cast<float>(k * k);
+  for (int r = 0; r < out->rows; ++r) {
+    const T* first = image.ptr<T>(r * k);
+    for (int x = 0; x < width; ++x) acc[static_cast<size_t>(x)] = static_cast<float>(first[x]);
+    for (int i = 1; i < k; ++i) {
+      const T* src = image.ptr<T>(r * k + i);
+      for (int x = 0; x < width; ++x) acc[static_cast<size_t>(x)] += static_cast<float>(src[x]);
+    }
+    uint16_t* dst = out->ptr<uint16_t>(r);
+    for (int c = 0; c < cols; ++c) {
+      float best = 0;
+      for (int ch = 0; ch < channels; ++ch) {
+        float sum = 0;
+        for (int j = 0; j < k; ++j) sum += acc[static_cast<size_t>((c * k + j) * channels + ch)];
+        best = ch == 0 ? sum : std::max(best, sum);
+      }
+      dst[c] = cv::saturate_cast<uint16_t>(best * norm);
+    }
+  }
+}
+
+}  // namespace
+
+cv::Mat GreyDownsampled(const cv::Mat& image, double scale) {
+  const int k = DownsampleFactor(scale);
+  cv::Mat out(std::max(1, image.rows / k), std::max(1, image.cols / k), CV_16U);
+  const float to_16u = static_cast<float>(65535.0 / FullScale(image.depth()));
+  switch (image.depth()) {
+    case CV_8U:
+      BlockMaxRows<uint8_t>(image, k, to_16u, &out);
+      break;
+    case CV_16U:
+      BlockMaxRows<uint16_t>(image, k, to_16u, &out);
+      break;
+    case CV_32F:
+      BlockMaxRows<float>(image, k, to_16u, &out);
+      break;
+    default:
+      throw InputError("lights: detection reads 8-bit, 16-bit and float images only");
+  }
+  return out;
+}
+
+cv::Mat MedianImage(const std::vector<cv::Mat>& stack) {
+  CV_Assert(!stack.empty());
+  const cv::Size size = stack[0].size();
+  cv::Mat out(size, CV_32F);
+  cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& rows) {
+    std::vector<float> values(stack.size());
+    std::vector<cv::Mat> row(stack.size());
+    for (int r = rows.start; r < rows.end; ++r) {
+      for (size_t k = 0; k < stack.size(); ++k) stack[k].row(r).convertTo(row[k], CV_32F);
+      float* dst = out.ptr<float>(r);
+      for (int c = 0; c < size.width; ++c) {
+        for (size_t k = 0; k < stack.size(); ++k) values[k] = row[k].ptr<float>(0)[c];
+        auto mid = values.begin() + static_cast<long>((values.size() - 1) / 2);
+        std::nth_element(values.begin(), mid, values.end());
+        dst[c] = *mid;
+      }
+    }
+  });
+  return out;
+}
+
+cv::Mat MaxImage(const std::vector<cv::Mat>& stack) {
+  CV_Assert(!stack.empty());
+  cv::Mat out;
+  stack[0].convertTo(out, CV_32F);
+  cv::Mat f;
+  for (size_t k = 1; k < stack.size(); ++k) {
+    stack[k].convertTo(f, CV_32F);
+    out = cv::max(out, f);
+  }
+  return out;
+}
+
+double SaturationLevel(int depth) {
+  if (depth == CV_32F || depth == CV_64F || depth == CV_16F) return HUGE_VAL;
+  return 1 - 0.5 / FullScale(depth);
+}
+
+bool SampleBilinear(const cv::Mat& image, double x, double y, double* value) {
+  if (!(x >= 0 && y >= 0 && x <= image.cols - 1 && y <= image.rows - 1)) return false;
+  const int x0 = std::min(static_cast<int>(x), image.cols - 2 < 0 ? 0 : image.cols - 2);
+  const int y0 = std::min(static_cast<int>(y), image.rows - 2 < 0 ? 0 : image.rows - 2);
+  const double fx = x - x0, fy = y - y0;
+  const int x1 = std::min(x0 + 1, image.cols - 1), y1 = std::min(y0 + 1, image.rows - 1);
+  const float* r0 = image.ptr<float>(y0);
+  const float* r1 = image.ptr<float>(y1);
+  *value = (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x1]);
+  return true;
+}
+
+}  // namespace ptm::lights

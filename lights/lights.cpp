@@ -1,0 +1,309 @@
+// FindLights: the spheres, their outlines, the highlights, the closed form and the refinement.
+#include "lights/lights.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+
+#include "capture/error.h"
+#include "capture/image_io.h"
+#include "lights/detect.h"
+#include "lights/highlight.h"
+#include "lights/image_stack.h"
+#include "lights/outline.h"
+#include "lights/refine.h"
+#include "lights/sphere_model.h"
+#include "lights/triangulate.h"
+#include "lights/work.h"
+
+namespace ptm {
+namespace lights {
+namespace {
+
+constexpr double kPoorOutlineRmsPx = 0.3;
+constexpr double kDetectStackBytes = 512e6;
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+std::vector<int> EvenlySpaced(int count, int most) {
+  std::vector<int> which;
+  const int n = std::min(count, std::max(1, most));
+  for (int k = 0; k < n; ++k) which.push_back(static_cast<int>(static_cast<long>(k) * count / n));
+  return which;
+}
+
+std::string Describe(const Eigen::Vector3d& g) {
+  char buffer[96];
+  std::snprintf(buffer, sizeof(buffer), "centre (%.1f, %.1f), radius %.1f px", g.x(), g.y(), g.z());
+  return buffer;
+}
+
+SphereWork StartAt(const Eigen::Vector3d& geom, bool from_hint) {
+  SphereWork w;
+  w.start = geom;
+  w.from_hint = from_hint;
+  return w;
+}
+
+// Detection: a downsampled stack of evenly spaced images, Hough candidates, highlight test.
+std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
+                                   const LightsOptions& o, LightsSummary* summary) {
+  const double scale = DetectScale(size, o.min_radius_px);
+  // At most kDetectStackBytes of downsampled copies (16-bit): fewer images for huge ones.
+  const double per_image = 2.0 * (size.width * scale) * (size.height * scale);
+  const int most =
+      std::max(8, std::min(o.detect_images, static_cast<int>(kDetectStackBytes / per_image)));
+  const std::vector<int> which = EvenlySpaced(static_cast<int>(paths.size()), most);
+  std::vector<cv::Mat> stack(which.size());
+  std::vector<int> slot(paths.size(), -1);
+  for (size_t k = 0; k < which.size(); ++k)
+    slot[static_cast<size_t>(which[k])] = static_cast<int>(k);
+  const DecodeTimes t = ForEachImage(paths, which, size, o.threads, "lights: find spheres", o.quiet,
+                                     [&](int i, const cv::Mat& image) {
+                                       stack[static_cast<size_t>(slot[static_cast<size_t>(i)])] =
+                                           GreyDownsampled(image, scale);
+                                     });
+  summary->seconds_decode += t.decode_s;
+  summary->seconds_per_image_ms += 1000 * t.process_s / static_cast<double>(which.size());
+  const auto t0 = std::chrono::steady_clock::now();
+  DetectOptions d;
+  d.max_spheres = o.max_spheres;
+  d.min_radius_px = o.min_radius_px;
+  d.max_radius_px = o.max_radius_px;
+  d.regions = o.regions;
+  d.min_highlight_fraction = o.min_highlight_fraction;
+  d.min_highlight_contrast = o.min_highlight_contrast;
+  d.max_highlight_area = o.max_highlight_area;
+  DetectReport report;
+  const std::vector<DetectedSphere> found = DetectSpheres(stack, scale, size, d, &report);
+  summary->seconds_detect = Seconds(t0);
+  if (found.empty()) {
+    std::string why = "no glossy sphere found in " + std::to_string(which.size()) + " images (" +
+                      std::to_string(report.candidates) + " candidate circles";
+    if (report.best_rejected.geom.z() > 0) {
+      char buffer[160];
+      std::snprintf(buffer, sizeof(buffer),
+                    "; the best, %s, showed a highlight in %.0f%% of images and a rim on %.0f%% of "
+                    "its outline",
+                    Describe(report.best_rejected.geom).c_str(),
+                    100 * report.best_rejected.highlight_fraction,
+                    100 * report.best_rejected.edge_support);
+      why += buffer;
+    }
+    throw InputError(
+        why +
+        "); add a sphere hint (\"spheres\": [{\"center_px\": [x, y], \"radius_px\": r}]) "
+        "to the manifest or narrow the search with --region");
+  }
+  std::vector<SphereWork> spheres;
+  for (const DetectedSphere& s : found) spheres.push_back(StartAt(s.geom, false));
+  return spheres;
+}
+
+// Reads every image once and keeps each sphere's grey crop.
+void CropPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
+              const LightsOptions& o, std::vector<SphereWork>* spheres, LightsSummary* summary) {
+  for (SphereWork& s : *spheres) {
+    const double margin = std::max(8.0, 0.35 * s.start.z());
+    const double half = s.start.z() + margin;
+    const cv::Rect rect(static_cast<int>(std::floor(s.start.x() - half)),
+                        static_cast<int>(std::floor(s.start.y() - half)),
+                        static_cast<int>(std::ceil(2 * half)) + 1,
+                        static_cast<int>(std::ceil(2 * half)) + 1);
+    s.crop = rect & cv::Rect(0, 0, size.width, size.height);
+    if (s.crop.area() == 0)
+      throw InputError("sphere hint " + Describe(s.start) + " lies outside the images");
+    s.greys.assign(paths.size(), cv::Mat());
+  }
+  std::vector<int> all(paths.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  const DecodeTimes t = ForEachImage(paths, all, size, o.threads, "lights: read images", o.quiet,
+                                     [&](int i, const cv::Mat& image) {
+                                       for (SphereWork& s : *spheres)
+                                         s.greys[static_cast<size_t>(i)] = GreyCrop(image, s.crop);
+                                     });
+  summary->seconds_decode += t.decode_s;
+  summary->seconds_per_image_ms += 1000 * t.process_s / static_cast<double>(paths.size());
+}
+
+void FitOutlines(std::vector<SphereWork>* spheres, LightsSummary* summary) {
+  const auto t0 = std::chrono::steady_clock::now();
+  for (SphereWork& s : *spheres) {
+    s.median = MedianImage(s.greys);
+    s.maximum = MaxImage(s.greys);
+    if (s.greys.size() == 1) {
+      // One image: its median is itself and would cancel the highlight. A grey opening wider
+      // than any highlight stands in for the background instead.
+      const int r = std::max(3, static_cast<int>(s.start.z() / 5));
+      cv::morphologyEx(
+          s.greys[0], s.median, cv::MORPH_OPEN,
+          cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+    }
+    OutlineOptions oo;
+    oo.search_px = std::max(4.0, 0.25 * s.start.z());
+    try {
+      s.outline = FitOutline({{s.median, s.crop.tl(), "median"}, {s.maximum, s.crop.tl(), "max"}},
+                             s.start, oo);
+    } catch (const InputError& e) {
+      if (!s.from_hint) throw;
+      // A hinted sphere whose rim does not show: trust the hint, hold the geometry.
+      summary->warnings.push_back(std::string(e.what()) + "; using the hint as it is");
+      s.outline = OutlineFit{};
+      s.outline.geom = s.start;
+      s.outline.composite = "hint";
+    }
+    // A sphere's rim fits a circle to a few hundredths of a pixel; far worse means something
+    // else (the rim unlit against a dark background, a wrong hint) and lights that are off.
+    if (s.outline.rms_px > kPoorOutlineRmsPx)
+      summary->warnings.push_back(
+          "sphere " + Describe(s.outline.geom) + ": its outline fits poorly (rms " +
+          std::to_string(s.outline.rms_px) + " px over " + std::to_string(s.outline.edges.size()) +
+          " points); check overlays/");
+  }
+  summary->seconds_outline = Seconds(t0);
+}
+
+// Closed-form highlights on every sphere in every image, then each image's status against the
+// typical peak of its sphere.
+void FindHighlights(std::vector<SphereWork>* spheres, const LightsOptions& o, double saturation,
+                    LightsSummary* summary) {
+  const auto t0 = std::chrono::steady_clock::now();
+  HighlightOptions ho;
+  ho.min_contrast = o.min_highlight_contrast;
+  ho.max_area = o.max_highlight_area;
+  ho.ambiguous_ratio = o.ambiguous_ratio;
+  ho.saturation = saturation;
+  for (SphereWork& s : *spheres) {
+    s.obs.resize(s.greys.size());
+    cv::parallel_for_(cv::Range(0, static_cast<int>(s.greys.size())), [&](const cv::Range& range) {
+      for (int i = range.start; i < range.end; ++i)
+        s.obs[static_cast<size_t>(i)] = FindHighlight(s.greys[static_cast<size_t>(i)], s.median,
+                                                      s.crop.tl(), s.outline.geom, ho);
+    });
+    std::vector<double> peaks;
+    for (const HighlightObservation& h : s.obs)
+      if (h.found && !h.ambiguous) peaks.push_back(h.best.peak);
+    std::nth_element(peaks.begin(), peaks.begin() + static_cast<long>(peaks.size() / 2),
+                     peaks.end());
+    s.typical_peak = peaks.empty() ? 0 : peaks[peaks.size() / 2];
+  }
+  const double seconds = Seconds(t0);
+  summary->seconds_highlights = seconds;
+  summary->seconds_per_image_ms +=
+      1000 * seconds / static_cast<double>(spheres->front().greys.size());
+}
+
+LightStatus StatusOf(const HighlightObservation& h, double typical_peak, const LightsOptions& o) {
+  if (!h.found) return LightStatus::kNoHighlight;
+  if (h.ambiguous) return LightStatus::kAmbiguous;
+  if (h.best.peak < o.shadowed_ratio * typical_peak) return LightStatus::kShadowed;
+  return LightStatus::kOk;
+}
+
+}  // namespace
+}  // namespace lights
+
+std::string ToString(LightStatus status) {
+  switch (status) {
+    case LightStatus::kOk:
+      return "ok";
+    case LightStatus::kShadowed:
+      return "shadowed";
+    case LightStatus::kNoHighlight:
+      return "no-highlight";
+    case LightStatus::kAmbiguous:
+      return "ambiguous";
+  }
+  return "?";
+}
+
+bool ParseLightStatus(const std::string& text, LightStatus* status) {
+  for (LightStatus s : {LightStatus::kOk, LightStatus::kShadowed, LightStatus::kNoHighlight,
+                        LightStatus::kAmbiguous})
+    if (ToString(s) == text) return *status = s, true;
+  return false;
+}
+
+void LightsOptions::Check() const {
+  auto fail = [](const std::string& m) { throw UsageError("lights: " + m); };
+  if (max_spheres < 1) fail("--max-spheres must be at least 1");
+  if (!(min_radius_px >= 3)) fail("--min-radius must be at least 3 pixels");
+  if (max_radius_px != 0 && !(max_radius_px > min_radius_px))
+    fail("--max-radius must exceed --min-radius");
+  if (detect_images < 1) fail("--detect-images must be at least 1");
+  if (!(min_highlight_contrast > 0 && min_highlight_contrast < 1))
+    fail("--min-contrast must be in (0, 1)");
+  if (!(max_highlight_area > 0 && max_highlight_area <= 1))
+    fail("--max-highlight-area must be in (0, 1]");
+  if (!(ambiguous_ratio > 0 && ambiguous_ratio <= 1)) fail("--ambiguous-ratio must be in (0, 1]");
+  if (!(shadowed_ratio >= 0 && shadowed_ratio < 1)) fail("--shadowed-ratio must be in [0, 1)");
+  if (!(min_highlight_fraction > 0 && min_highlight_fraction <= 1))
+    fail("--min-highlight-fraction must be in (0, 1]");
+  if (loss != "huber" && loss != "cauchy" && loss != "none")
+    fail("--loss must be huber, cauchy or none");
+  if (!(loss_scale > 0)) fail("--loss-scale must be positive");
+  if (supersample < 1 || supersample > 8) fail("--supersample must be 1..8");
+  if (max_iterations < 1) fail("--max-iterations must be at least 1");
+  if (!(min_parallax_deg >= 0)) fail("--min-parallax must not be negative");
+  if (threads < 0) fail("--threads must not be negative");
+  for (const cv::Rect& r : regions)
+    if (r.width <= 0 || r.height <= 0) fail("--region needs a positive width and height");
+}
+
+LightsResult FindLights(const Capture& capture, const LightsOptions& o) {
+  using namespace lights;
+  o.Check();
+  const auto start = std::chrono::steady_clock::now();
+  if (capture.images.empty()) throw InputError("lights: the capture lists no images");
+  std::vector<std::filesystem::path> paths;
+  for (const CaptureImage& im : capture.images) paths.push_back(im.path);
+  const cv::Mat first = ReadImage(paths.front());
+  LightsResult result;
+  result.image_size = first.size();
+  result.focal_length_px = capture.focal_length_px.value_or(0);
+  LightsSummary& summary = result.summary;
+  std::vector<SphereWork> spheres;
+  if (capture.spheres.empty() || o.detect || !o.regions.empty()) {
+    spheres = DetectPass(paths, first.size(), o, &summary);
+  } else {
+    for (const SphereHint& h : capture.spheres) {
+      if (!(h.radius_px >= 2))
+        throw InputError("sphere hint " +
+                         Describe({h.center_px.x(), h.center_px.y(), h.radius_px}) +
+                         ": the radius must be at least 2 px");
+      spheres.push_back(
+          StartAt(Eigen::Vector3d(h.center_px.x(), h.center_px.y(), h.radius_px), true));
+    }
+  }
+  CropPass(paths, first.size(), o, &spheres, &summary);
+  FitOutlines(&spheres, &summary);
+  FindHighlights(&spheres, o, SaturationLevel(first.depth()), &summary);
+  size_t found = 0;
+  for (const SphereWork& s : spheres)
+    for (const HighlightObservation& h : s.obs) found += h.found;
+  if (found == 0)
+    throw InputError("lights: no highlight on the sphere" +
+                     std::string(spheres.size() > 1 ? "s" : "") + " in any of the " +
+                     std::to_string(paths.size()) + " images");
+  CameraModel camera;
+  camera.focal_px = result.focal_length_px;
+  camera.principal_px = Eigen::Vector2d((first.cols - 1) / 2.0, (first.rows - 1) / 2.0);
+  result.images.resize(paths.size());
+  for (size_t i = 0; i < paths.size(); ++i) result.images[i].path = paths[i];
+  for (SphereWork& s : spheres) {
+    for (size_t i = 0; i < paths.size(); ++i)
+      s.status.push_back(StatusOf(s.obs[i], s.typical_peak, o));
+    SolveSphere(s, camera, o, first.depth(), &result);
+  }
+  CombineSpheres(camera, o, &result);
+  Summarise(&result, &spheres);
+  summary.seconds_total = Seconds(start);
+  return result;
+}
+
+}  // namespace ptm

@@ -1,0 +1,141 @@
+// The lights stage: light directions from the highlights on one or more glossy reference
+// spheres (docs/lights.md).
+//
+//   1. The spheres: hints from the manifest, or found in the per-pixel median of the images
+//      (Hough candidates, kept when most images show a compact moving highlight inside).
+//   2. The outline: a circle fitted to sub-pixel edge points of the median (or max) image.
+//   3. Per image, the highlight: the blobs of (image - median) inside the disc; plateaus too large
+//      to be a highlight are rejected; a weighted centroid, and a status.
+//   4. The closed form: mirror reflection of the view vector at the centroid.
+//   5. Ceres: the outline points and every highlight's pixels, jointly, with a robust loss; the
+//      shared centre and radius and each light direction (with its lobe's height, background and
+//      sharpness) are refined, and ceres::Covariance gives each direction an uncertainty.
+//   6. Two or more spheres: the directions are combined and near-light positions triangulated.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "capture/manifest.h"
+
+namespace ptm {
+
+enum class LightStatus {
+  kOk,           // One clear highlight.
+  kShadowed,     // A highlight much dimmer than the typical one (the lamp is partly blocked).
+  kNoHighlight,  // Nothing on the sphere: no direction.
+  kAmbiguous,    // Two or more comparable highlights: the strongest is reported.
+};
+std::string ToString(LightStatus status);
+bool ParseLightStatus(const std::string& text, LightStatus* status);
+
+struct LightsOptions {
+  bool detect = false;            // Find spheres even when the manifest has hints.
+  std::vector<cv::Rect> regions;  // Find spheres (hints or not), centres inside these (pixels).
+  int max_spheres = 4;            // Most spheres detection keeps.
+  double min_radius_px = 12;      // Smallest sphere detection looks for.
+  double max_radius_px = 0;       // Largest (0: half the shorter image side).
+  int detect_images = 64;         // Images (evenly spaced) detection decodes.
+  double min_highlight_fraction =
+      0.25;  // A sphere shows a highlight in at least this share of images.
+  double min_highlight_contrast = 0.04;  // Least highlight peak above the median (full scale 1).
+  double max_highlight_area =
+      0.05;  // Blobs whose half-peak area is a larger share of the disc are not highlights.
+  double ambiguous_ratio = 0.3;   // A second blob with this share of the first's energy: ambiguous.
+  double shadowed_ratio = 0.25;   // A peak below this share of the typical peak: shadowed.
+  bool refine = true;             // Ceres joint refinement (false: the closed form only).
+  std::string loss = "huber";     // Robust loss of the refinement: huber | cauchy | none.
+  double loss_scale = 2;          // Where the robust loss bends, in standard deviations.
+  int supersample = 3;            // Sub-samples per pixel side in the highlight model.
+  int max_iterations = 50;        // Ceres iterations per solve.
+  bool keep_flagged = false;      // Also write shadowed and ambiguous images to capture.json / .lp.
+  double min_parallax_deg = 0.5;  // Triangulate a light only when its rays differ by this much.
+  bool overlays = true;           // Write DIR/overlays/.
+  int threads = 0;                // Decoding and solver threads (0: all cores).
+  bool quiet = false;             // No progress on stderr.
+
+  // Throws UsageError naming the first bad option.
+  void Check() const;
+};
+
+// One sphere as fitted.
+struct SphereFit {
+  Eigen::Vector3d geom{0, 0, 0};         // Refined {cx, cy, r} in pixels (sphere_model.h).
+  Eigen::Vector3d geom_closed{0, 0, 0};  // The closed-form circle fit.
+  Eigen::Vector3d geom_sigma{0, 0, 0};   // One standard deviation of each, from the covariance.
+  bool from_hint = false;                // The manifest's hint started it (else detection).
+  int edge_points = 0;                   // Outline points used.
+  double edge_rms_px = 0;                // Their RMS distance from the fitted outline.
+  std::string composite = "median";      // The image the outline was found in: median | max.
+  cv::Rect crop;                         // The region around it that was read from every image.
+};
+
+// One sphere's evidence about one image's light.
+struct SphereLight {
+  LightStatus status = LightStatus::kNoHighlight;
+  bool has_direction = false;
+  Eigen::Vector2d highlight_px{0, 0};         // Where the refined light reflects (pixels).
+  Eigen::Vector2d centroid_px{0, 0};          // The highlight's weighted centroid (closed form).
+  Eigen::Vector3d direction{0, 0, 1};         // Refined light, camera frame.
+  Eigen::Vector3d direction_closed{0, 0, 1};  // Closed form, camera frame.
+  double uncertainty_deg = 0;                 // One standard deviation, largest axis.
+  double peak = 0;                            // Highlight peak above the median (full scale 1).
+  int saturated_px = 0;                       // Saturated pixels in the highlight.
+  int blobs = 0;                              // Highlight-like blobs found.
+};
+
+struct ImageLight {
+  std::filesystem::path path;
+  LightStatus status = LightStatus::kNoHighlight;  // The best over the spheres.
+  bool has_direction = false;
+  Eigen::Vector3d light_in_camera{0, 0, 1};  // Spheres with the best status, weighted by 1/sigma^2.
+  double uncertainty_deg = 0;
+  std::vector<SphereLight> spheres;         // One per sphere, in SphereFit order.
+  std::optional<Eigen::Vector3d> position;  // Near light, triangulated (two or more spheres).
+  double position_rms = 0;                  // RMS distance of the position from the rays.
+  double parallax_deg = 0;                  // Largest angle between the per-sphere directions.
+};
+
+struct LightsSummary {
+  int images = 0, spheres = 0;
+  int ok = 0, shadowed = 0, no_highlight = 0, ambiguous = 0;
+  int written = 0;    // Images with a light in capture.json and lights.lp.
+  int positions = 0;  // Near-light positions triangulated.
+  bool refined = false;
+  std::string refine_report;  // Ceres' termination, iterations, costs.
+  double mean_uncertainty_deg = 0, max_uncertainty_deg = 0;      // Over images with a direction.
+  double mean_refine_change_deg = 0, max_refine_change_deg = 0;  // Closed form versus refined.
+  double seconds_decode = 0;        // Summed over images (decoding only).
+  double seconds_per_image_ms = 0;  // Highlight finding per image, excluding decoding.
+  double seconds_detect = 0, seconds_outline = 0, seconds_highlights = 0;
+  double seconds_refine = 0, seconds_covariance = 0, seconds_write = 0, seconds_total = 0;
+  std::vector<std::string> warnings;
+};
+
+struct LightsResult {
+  double focal_length_px = 0;  // 0: orthographic.
+  cv::Size image_size;
+  std::vector<SphereFit> spheres;
+  std::vector<ImageLight> images;
+  LightsSummary summary;
+  // [sphere][image]: the grey crops (CV_32F, full scale 1) at SphereFit::crop, for overlays.
+  std::vector<std::vector<cv::Mat>> crops;
+};
+
+// Finds the spheres and every image's light. Throws InputError for unreadable or inconsistent
+// images, when no sphere is found (naming what was tried) and when no image has a highlight;
+// NumericalError when the refinement fails.
+LightsResult FindLights(const Capture& capture, const LightsOptions& options);
+
+// The stage: reads `capture_path`, runs FindLights and writes into `out_dir` lights.json,
+// lights.lp (camera frame), capture.json (lights filled in, image paths still pointing at the
+// originals) and overlays/ (when asked), every file atomically.
+LightsSummary RunLights(const std::filesystem::path& capture_path,
+                        const std::filesystem::path& out_dir, const LightsOptions& options,
+                        LightsResult* result = nullptr);
+
+}  // namespace ptm

@@ -1,0 +1,239 @@
+#include "lights/lights_io.h"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "capture/error.h"
+
+namespace ptm {
+namespace fs = std::filesystem;
+using nlohmann::json;
+namespace {
+
+constexpr const char* kFormatName = "ptmkit-lights";
+
+json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+json Vec(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
+json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+std::string RelativeTo(const fs::path& path, const fs::path& dir) {
+  const fs::path p = fs::absolute(path).lexically_normal();
+  const fs::path rel = p.lexically_relative(fs::absolute(dir).lexically_normal());
+  return rel.empty() ? p.generic_string() : rel.generic_string();
+}
+
+json SpheresJson(const LightsResult& r) {
+  json spheres = json::array();
+  for (const SphereFit& s : r.spheres) {
+    spheres.push_back(
+        {{"center_px", {s.geom.x(), s.geom.y()}},
+         {"radius_px", s.geom.z()},
+         {"sigma_px", Vec(s.geom_sigma)},
+         {"closed_form",
+          {{"center_px", {s.geom_closed.x(), s.geom_closed.y()}},
+           {"radius_px", s.geom_closed.z()}}},
+         {"source", s.from_hint ? "hint" : "detected"},
+         {"outline",
+          {{"points", s.edge_points}, {"rms_px", s.edge_rms_px}, {"composite", s.composite}}},
+         {"crop_px", {s.crop.x, s.crop.y, s.crop.width, s.crop.height}}});
+  }
+  return spheres;
+}
+
+json SphereLightJson(const SphereLight& l) {
+  json j{{"status", ToString(l.status)}, {"blobs", l.blobs}};
+  if (!l.has_direction) return j;
+  j["direction"] = Vec(l.direction);
+  j["direction_closed_form"] = Vec(l.direction_closed);
+  j["uncertainty_deg"] = Number(l.uncertainty_deg);
+  j["highlight_px"] = Vec(l.highlight_px);
+  j["centroid_px"] = Vec(l.centroid_px);
+  j["peak"] = l.peak;
+  j["saturated_px"] = l.saturated_px;
+  return j;
+}
+
+json ImagesJson(const LightsResult& r, const Capture& capture, const fs::path& out_dir) {
+  json images = json::array();
+  const bool manual = capture.kind == CaptureKind::kManual;
+  for (const ImageLight& im : r.images) {
+    json j{{"path", RelativeTo(im.path, out_dir)}, {"status", ToString(im.status)}};
+    if (im.has_direction) {
+      j["light_in_camera"] = Vec(im.light_in_camera);
+      if (manual) j["light_in_object"] = Vec(im.light_in_camera);
+      j["uncertainty_deg"] = Number(im.uncertainty_deg);
+    }
+    if (r.spheres.size() > 1) j["parallax_deg"] = im.parallax_deg;
+    if (im.position) j["position"] = Vec(*im.position), j["position_rms"] = im.position_rms;
+    json spheres = json::array();
+    for (const SphereLight& l : im.spheres) spheres.push_back(SphereLightJson(l));
+    j["spheres"] = spheres;
+    images.push_back(j);
+  }
+  return images;
+}
+
+json SummaryJson(const LightsSummary& s) {
+  return {{"images", s.images},
+          {"spheres", s.spheres},
+          {"ok", s.ok},
+          {"shadowed", s.shadowed},
+          {"no_highlight", s.no_highlight},
+          {"ambiguous", s.ambiguous},
+          {"written", s.written},
+          {"positions", s.positions},
+          {"refined", s.refined},
+          {"refine_report", s.refine_report},
+          {"mean_uncertainty_deg", s.mean_uncertainty_deg},
+          {"max_uncertainty_deg", s.max_uncertainty_deg},
+          {"mean_refine_change_deg", s.mean_refine_change_deg},
+          {"max_refine_change_deg", s.max_refine_change_deg},
+          {"seconds",
+           {{"decode_summed", s.seconds_decode},
+            {"highlight_finding_per_image_ms", s.seconds_per_image_ms},
+            {"detect", s.seconds_detect},
+            {"outline", s.seconds_outline},
+            {"highlights", s.seconds_highlights},
+            {"refine", s.seconds_refine},
+            {"covariance", s.seconds_covariance},
+            {"write", s.seconds_write},
+            {"total", s.seconds_total}}},
+          {"warnings", s.warnings}};
+}
+
+json OptionsJson(const LightsOptions& o) {
+  json regions = json::array();
+  for (const cv::Rect& r : o.regions) regions.push_back({r.x, r.y, r.width, r.height});
+  return {{"detect", o.detect},
+          {"regions", regions},
+          {"max_spheres", o.max_spheres},
+          {"min_radius_px", o.min_radius_px},
+          {"max_radius_px", o.max_radius_px},
+          {"detect_images", o.detect_images},
+          {"min_highlight_fraction", o.min_highlight_fraction},
+          {"min_highlight_contrast", o.min_highlight_contrast},
+          {"max_highlight_area", o.max_highlight_area},
+          {"ambiguous_ratio", o.ambiguous_ratio},
+          {"shadowed_ratio", o.shadowed_ratio},
+          {"refine", o.refine},
+          {"loss", o.loss},
+          {"loss_scale", o.loss_scale},
+          {"supersample", o.supersample},
+          {"max_iterations", o.max_iterations},
+          {"keep_flagged", o.keep_flagged},
+          {"min_parallax_deg", o.min_parallax_deg}};
+}
+
+Eigen::Vector3d ReadVec3(const json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
+    throw InputError(where + ": expected [x, y, z]");
+  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+}
+
+}  // namespace
+
+json LightsJson(const LightsResult& result, const Capture& capture, const fs::path& capture_path,
+                const fs::path& out_dir, const LightsOptions& options) {
+  json camera{{"model", result.focal_length_px > 0 ? "perspective" : "orthographic"}};
+  if (result.focal_length_px > 0) camera["focal_length_px"] = result.focal_length_px;
+  return {{"format", kFormatName},
+          {"format_version", kLightsFormatVersion},
+          {"capture", RelativeTo(capture_path, out_dir)},
+          {"kind", ToString(capture.kind)},
+          {"camera", camera},
+          {"frames",
+           "directions: x right, y up the image, z toward the camera; light_in_camera is "
+           "where the lamp was; light_in_object (manual captures only) is the same vector"},
+          {"position_units",
+           result.focal_length_px > 0
+               ? "sphere radii; camera at the origin looking along -z"
+               : "pixels; origin at the image centre in the plane of the sphere centres"},
+          {"image_size", {result.image_size.width, result.image_size.height}},
+          {"spheres", SpheresJson(result)},
+          {"images", ImagesJson(result, capture, out_dir)},
+          {"summary", SummaryJson(result.summary)},
+          {"options", OptionsJson(options)}};
+}
+
+LightsFile ReadLightsJson(const fs::path& path) {
+  const std::string src = path.string();
+  std::ifstream in(path);
+  if (!in) throw InputError(src, "cannot open");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::exception& e) {
+    throw InputError(src, std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object() || j.value("format", "") != kFormatName)
+    throw InputError(src,
+                     std::string("not a lights file (\"format\" must be \"") + kFormatName + "\")");
+  if (!j.contains("format_version") || !j["format_version"].is_number_integer())
+    throw InputError(src, "\"format_version\" must be an integer");
+  const int version = j["format_version"].get<int>();
+  if (version < 1 || version > kLightsFormatVersion)
+    throw InputError(src, "format_version " + std::to_string(version) +
+                              " is not one this build reads (1.." +
+                              std::to_string(kLightsFormatVersion) + ")");
+  LightsFile file;
+  if (j.contains("spheres") && j["spheres"].is_array())
+    file.spheres = static_cast<int>(j["spheres"].size());
+  if (!j.contains("images") || !j["images"].is_array())
+    throw InputError(src, "needs an \"images\" array");
+  for (size_t i = 0; i < j["images"].size(); ++i) {
+    const json& ji = j["images"][i];
+    const std::string where = src + ": images[" + std::to_string(i) + "]";
+    LightsFileImage im;
+    im.path = ji.value("path", "");
+    if (!ji.contains("status") || !ji["status"].is_string() ||
+        !ParseLightStatus(ji["status"].get<std::string>(), &im.status))
+      throw InputError(where + ": \"status\" must be ok, shadowed, no-highlight or ambiguous");
+    if (ji.contains("light_in_camera"))
+      im.light_in_camera = ReadVec3(ji["light_in_camera"], where + ".light_in_camera");
+    if (ji.contains("position")) im.position = ReadVec3(ji["position"], where + ".position");
+    const json u = ji.value("uncertainty_deg", json(nullptr));
+    im.uncertainty_deg = u.is_number() ? u.get<double>() : std::nan("");
+    file.images.push_back(im);
+  }
+  return file;
+}
+
+Capture CaptureWithLights(const Capture& capture, const LightsResult& result, bool keep_flagged,
+                          std::vector<std::string>* dropped) {
+  Capture out = capture;
+  out.images.clear();
+  for (size_t i = 0; i < capture.images.size(); ++i) {
+    const ImageLight& im = result.images[i];
+    const bool write = im.has_direction && (im.status == LightStatus::kOk || keep_flagged);
+    if (!write) {
+      dropped->push_back(capture.images[i].path.filename().string() + " (" + ToString(im.status) +
+                         ")");
+      continue;
+    }
+    CaptureImage ci = capture.images[i];
+    ci.light_in_camera = im.light_in_camera;
+    if (capture.kind == CaptureKind::kManual)
+      ci.light_in_object = im.light_in_camera;
+    else
+      ci.light_in_object.reset();
+    out.images.push_back(ci);
+  }
+  out.spheres.clear();
+  for (const SphereFit& s : result.spheres) out.spheres.push_back({s.geom.head<2>(), s.geom.z()});
+  out.notes =
+      capture.notes.empty() ? "lights by ptm lights" : capture.notes + "; lights by ptm lights";
+  return out;
+}
+
+std::vector<LpEntry> LpEntries(const Capture& capture, const fs::path& lp_dir) {
+  std::vector<LpEntry> entries;
+  for (const CaptureImage& im : capture.images) {
+    std::string name = RelativeTo(im.path, lp_dir);
+    if (ResolveLpImage(name, lp_dir).empty()) name = fs::absolute(im.path).generic_string();
+    entries.push_back({name, im.light_in_camera.value_or(Eigen::Vector3d::UnitZ())});
+  }
+  return entries;
+}
+
+}  // namespace ptm

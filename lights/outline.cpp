@@ -1,0 +1,220 @@
+#include "lights/outline.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "capture/error.h"
+#include "lights/image_stack.h"
+
+namespace ptm::lights {
+namespace {
+
+constexpr double kStepPx = 0.25;  // Profile sampling step along a ray.
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  auto mid = v.begin() + static_cast<long>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+struct RayEdge {
+  bool found = false;
+  double radius = 0, contrast = 0;
+};
+
+// The profile along one ray, r - w to r + w in kStepPx steps; false when it leaves the image.
+bool Profile(const Composite& comp, const Eigen::Vector3d& geom, double angle, double w,
+             std::vector<double>* f) {
+  const double dx = std::cos(angle), dy = std::sin(angle);
+  const int n = static_cast<int>(std::ceil(2 * w / kStepPx)) + 1;
+  f->resize(static_cast<size_t>(n));
+  for (int j = 0; j < n; ++j) {
+    const double r = geom.z() - w + j * kStepPx;
+    const double x = geom.x() + r * dx - comp.offset.x, y = geom.y() + r * dy - comp.offset.y;
+    if (!SampleBilinear(comp.image, x, y, &(*f)[static_cast<size_t>(j)])) return false;
+  }
+  return true;
+}
+
+// Least-squares line through (t_j, f_j) for the samples with t in [lo, hi]: {value at 0, slope}.
+Eigen::Vector2d Line(const std::vector<double>& f, double t0, double lo, double hi) {
+  double n = 0, st = 0, sf = 0, stt = 0, stf = 0;
+  for (size_t j = 0; j < f.size(); ++j) {
+    const double t = t0 + static_cast<double>(j) * kStepPx;
+    if (t < lo - 1e-9 || t > hi + 1e-9) continue;
+    n += 1, st += t, sf += f[j], stt += t * t, stf += t * f[j];
+  }
+  const double det = n * stt - st * st;
+  if (n < 2 || std::abs(det) < 1e-12) return {n > 0 ? sf / n : 0, 0};
+  return {(stt * sf - st * stf) / det, (n * stf - st * sf) / det};
+}
+
+// Rough edge (first pass): the halfway crossing with the steepest step within r +- w, levels
+// the medians of the profile's ends.
+RayEdge CrossingEdge(const std::vector<double>& f, double w) {
+  const int n = static_cast<int>(f.size());
+  std::vector<double> inside, outside;
+  for (int j = 0; j < n; ++j) {
+    const double t = -w + j * kStepPx;
+    if (t <= -w / 2) inside.push_back(f[static_cast<size_t>(j)]);
+    if (t >= w / 2) outside.push_back(f[static_cast<size_t>(j)]);
+  }
+  RayEdge edge;
+  const double in = Median(inside), out = Median(outside);
+  edge.contrast = out - in;
+  const double mid = (in + out) / 2;
+  double best_step = 0;
+  for (int j = 0; j + 1 < n; ++j) {
+    const double a = f[static_cast<size_t>(j)] - mid, b = f[static_cast<size_t>(j) + 1] - mid;
+    if ((a < 0) == (b < 0) || a == b) continue;
+    const double step = std::abs(b - a);
+    // The crossing must go the way the levels do (dark to bright when out > in).
+    if ((b - a) * edge.contrast <= 0 || step <= best_step) continue;
+    best_step = step;
+    edge.radius = -w + (j + a / (a - b)) * kStepPx;
+    edge.found = true;
+  }
+  return edge;
+}
+
+// Fine edge: the area under the profile normalised between straight-line inside and outside
+// levels. For a step blurred by any symmetric kernel (pixel integration, bilinear sampling)
+// the area puts the edge exactly where the step is, where a halfway crossing between samples
+// is off by up to 0.08 px depending on the edge's sub-pixel phase; fitted lines keep a sloping
+// background from biasing the levels. Needs the edge within w / 2 - 0.5 of r.
+RayEdge AreaEdge(const std::vector<double>& f, double w) {
+  RayEdge edge;
+  const Eigen::Vector2d in = Line(f, -w, -w, -w / 2), out = Line(f, -w, w / 2, w);
+  edge.contrast = out(0) - in(0);
+  if (edge.contrast == 0) return edge;
+  double area = 0;
+  for (size_t j = 0; j < f.size(); ++j) {
+    const double t = -w + static_cast<double>(j) * kStepPx;
+    if (t < -w / 2 - 1e-9 || t > w / 2 + 1e-9) continue;
+    const double lo = in(0) + in(1) * t, hi = out(0) + out(1) * t;
+    const double phi = std::clamp((f[j] - lo) / (hi - lo), -0.5, 1.5);
+    const bool end = std::abs(std::abs(t) - w / 2) < 1e-9;
+    area += (end ? 0.5 : 1.0) * phi * kStepPx;  // Trapezoid rule.
+  }
+  edge.radius = w / 2 - area;
+  edge.found = std::abs(edge.radius) <= w / 2 - 0.5;
+  return edge;
+}
+
+double RmsAbout(const std::vector<Eigen::Vector2d>& pts, const Eigen::Vector3d& geom,
+                std::vector<double>* residuals) {
+  residuals->clear();
+  double sum = 0;
+  for (const Eigen::Vector2d& p : pts) {
+    const double r = (p - geom.head<2>()).norm() - geom.z();
+    residuals->push_back(r);
+    sum += r * r;
+  }
+  return pts.empty() ? 0 : std::sqrt(sum / static_cast<double>(pts.size()));
+}
+
+}  // namespace
+
+double RobustSigma(std::vector<double> values) {
+  if (values.empty()) return 0;
+  const double med = Median(values);
+  for (double& v : values) v = std::abs(v - med);
+  return 1.4826 * Median(values);
+}
+
+std::vector<Eigen::Vector2d> FindEdgePoints(const Composite& composite, const Eigen::Vector3d& geom,
+                                            double search_px, EdgeMethod method,
+                                            const OutlineOptions& options, double* contrast) {
+  const int rays =
+      std::clamp(static_cast<int>(std::lround(2 * std::numbers::pi * geom.z())), 64, 2880);
+  std::vector<RayEdge> edges;
+  std::vector<double> angles, steps, f;
+  for (int k = 0; k < rays; ++k) {
+    const double angle = 2 * std::numbers::pi * k / rays;
+    if (!Profile(composite, geom, angle, search_px, &f)) continue;
+    const RayEdge e =
+        method == EdgeMethod::kCrossing ? CrossingEdge(f, search_px) : AreaEdge(f, search_px);
+    if (!e.found || std::abs(e.contrast) < options.min_contrast) continue;
+    edges.push_back(e);
+    angles.push_back(angle);
+    steps.push_back(std::abs(e.contrast));
+  }
+  const double typical = Median(steps);
+  if (contrast) *contrast = typical;
+  std::vector<Eigen::Vector2d> points;
+  for (size_t k = 0; k < edges.size(); ++k) {
+    if (steps[k] < options.relative_contrast * typical) continue;
+    const double r = geom.z() + edges[k].radius;
+    points.emplace_back(geom.x() + r * std::cos(angles[k]), geom.y() + r * std::sin(angles[k]));
+  }
+  return points;
+}
+
+Eigen::Vector3d FitCircleAlgebraic(const std::vector<Eigen::Vector2d>& points) {
+  if (points.size() < 3) throw NumericalError("circle fit: fewer than three outline points");
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const Eigen::Vector2d& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  // x^2 + y^2 + D x + E y + F = 0 in coordinates centred on the points' mean.
+  Eigen::MatrixXd a(points.size(), 3);
+  Eigen::VectorXd b(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d q = points[i] - mean;
+    a.row(static_cast<long>(i)) << q.x(), q.y(), 1;
+    b(static_cast<long>(i)) = -q.squaredNorm();
+  }
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+  if (qr.rank() < 3) throw NumericalError("circle fit: the outline points are collinear");
+  const Eigen::Vector3d s = qr.solve(b);
+  const Eigen::Vector2d centre(-s(0) / 2, -s(1) / 2);
+  const double r2 = centre.squaredNorm() - s(2);
+  if (!(r2 > 0)) throw NumericalError("circle fit: no real circle through the outline points");
+  return {centre.x() + mean.x(), centre.y() + mean.y(), std::sqrt(r2)};
+}
+
+OutlineFit FitOutline(const std::vector<Composite>& composites, const Eigen::Vector3d& guess,
+                      const OutlineOptions& options) {
+  // The composite whose rim shows best: most edge points times their median step.
+  const Composite* chosen = &composites.front();
+  double best = -1;
+  for (const Composite& c : composites) {
+    double contrast = 0;
+    const auto pts =
+        FindEdgePoints(c, guess, options.search_px, EdgeMethod::kCrossing, options, &contrast);
+    const double score = static_cast<double>(pts.size()) * contrast;
+    if (score > best) best = score, chosen = &c;
+  }
+  OutlineFit fit;
+  fit.geom = guess;
+  fit.composite = chosen->name;
+  double search = options.search_px;
+  std::vector<double> residuals;
+  for (int pass = 0; pass < options.passes; ++pass) {
+    const EdgeMethod method = pass == 0 ? EdgeMethod::kCrossing : EdgeMethod::kArea;
+    std::vector<Eigen::Vector2d> pts =
+        FindEdgePoints(*chosen, fit.geom, search, method, options, &fit.contrast);
+    if (pts.size() < 12) {
+      throw InputError("sphere near (" + std::to_string(std::lround(guess.x())) + ", " +
+                       std::to_string(std::lround(guess.y())) + "): only " +
+                       std::to_string(pts.size()) +
+                       " outline points found (is it there, and does its rim stand out?)");
+    }
+    Eigen::Vector3d geom = FitCircleAlgebraic(pts);
+    RmsAbout(pts, geom, &residuals);
+    const double limit = std::max(3 * RobustSigma(residuals), 0.3);
+    std::vector<Eigen::Vector2d> kept;
+    for (size_t i = 0; i < pts.size(); ++i)
+      if (std::abs(residuals[i]) <= limit) kept.push_back(pts[i]);
+    if (kept.size() >= 12) geom = FitCircleAlgebraic(kept), pts = kept;
+    fit.geom = geom;
+    fit.edges = pts;
+    fit.rms_px = RmsAbout(pts, geom, &residuals);
+    search = options.fine_search_px;
+  }
+  return fit;
+}
+
+}  // namespace ptm::lights

@@ -1,0 +1,252 @@
+#include "lights/refine.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include "capture/error.h"
+#include "lights/outline.h"
+
+namespace ptm::lights {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+struct EdgeCost {
+  const CameraModel* camera;
+  double x, y;
+  const double* inv_sigma;
+  template <typename T>
+  bool operator()(const T* geom, T* residual) const {
+    residual[0] = OutlineResidual(*camera, geom, x, y) * *inv_sigma;
+    return true;
+  }
+};
+
+struct HighlightPixelCost {
+  const CameraModel* camera;
+  double x, y, value;
+  bool saturated;
+  double saturation;
+  int samples;
+  const double* inv_sigma;
+
+  template <typename T>
+  bool operator()(const T* geom, const T* light, const T* lobe, T* residual) const {
+    using std::exp;
+    using std::sqrt;
+    Vec3<T> l(light[0], light[1], light[2]);
+    l /= sqrt(l.squaredNorm());
+    const T sharpness = exp(lobe[2]);
+    T sum(0);
+    Vec3<T> n, v;
+    // Orthographic: the view vector, and so the half vector, is the same at every sub-sample.
+    const bool fixed_view = !camera->perspective();
+    Vec3<T> h = l + Vec3<T>(T(0), T(0), T(1));
+    h /= sqrt(h.squaredNorm());
+    for (int i = 0; i < samples; ++i) {
+      for (int j = 0; j < samples; ++j) {
+        const T xs(x + (j + 0.5) / samples - 0.5), ys(y + (i + 0.5) / samples - 0.5);
+        SurfaceAt(*camera, geom, xs, ys, &n, &v);
+        if (!fixed_view) {
+          h = l + v;
+          h /= sqrt(h.squaredNorm());
+        }
+        sum += exp(sharpness * (n.dot(h) - T(1)));
+      }
+    }
+    const T model = lobe[1] + lobe[0] * sum / T(samples * samples);
+    if (saturated)
+      residual[0] = model < T(saturation) ? (model - T(saturation)) * *inv_sigma : T(0);
+    else
+      residual[0] = (model - T(value)) * *inv_sigma;
+    return true;
+  }
+};
+
+ceres::LossFunction* MakeLoss(const RefineOptions& o) {
+  if (o.loss == "huber") return new ceres::HuberLoss(o.loss_scale);
+  if (o.loss == "cauchy") return new ceres::CauchyLoss(o.loss_scale);
+  return nullptr;
+}
+
+// Everything the ceres::Problem points into; it must outlive the problem.
+struct State {
+  Eigen::Vector3d geom;
+  std::vector<Eigen::Vector3d> lights, lobes;
+  double inv_edge_sigma = 10, inv_pixel_sigma = 100;
+  std::vector<std::pair<size_t, HighlightPixelCost>> pixels;  // Image index, copy of the cost.
+  std::vector<bool> used;  // Whether image k's blocks are in the problem (it had window pixels).
+};
+
+void AddEdges(const RefineProblem& p, State& s, ceres::Problem& problem, const RefineOptions& o) {
+  for (const Eigen::Vector2d& e : p.edges) {
+    auto* cost = new EdgeCost{&p.camera, e.x(), e.y(), &s.inv_edge_sigma};
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeCost, 1, 3>(cost), MakeLoss(o),
+                             s.geom.data());
+  }
+}
+
+// The highlight window of image k: pixels within a few blob radii of the centroid, inside
+// the disc by the rim margin.
+void AddHighlight(const RefineProblem& p, size_t k, State& s, ceres::Problem& problem,
+                  const RefineOptions& o) {
+  const RefineImage& im = p.images[k];
+  const double w = std::clamp(2.5 * im.blob_radius_px + 2, 3.0, 0.5 * p.geom.z());
+  const double inner = std::max(0.0, p.geom.z() - p.rim_margin_px);
+  const cv::Mat& g = *im.grey;
+  for (int r = 0; r < g.rows; ++r) {
+    const double y = r + im.offset.y;
+    if (std::abs(y - im.centroid_px.y()) > w) continue;
+    for (int c = 0; c < g.cols; ++c) {
+      const double x = c + im.offset.x;
+      if ((Eigen::Vector2d(x, y) - im.centroid_px).norm() > w) continue;
+      if ((Eigen::Vector2d(x, y) - p.geom.head<2>()).norm() >= inner) continue;
+      const double value = g.at<float>(r, c);
+      auto* cost = new HighlightPixelCost{
+          &p.camera,         x, y, value, value >= p.saturation, p.saturation, o.supersample,
+          &s.inv_pixel_sigma};
+      s.pixels.emplace_back(k, *cost);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<HighlightPixelCost, 1, 3, 3, 3>(cost), MakeLoss(o),
+          s.geom.data(), s.lights[k].data(), s.lobes[k].data());
+      s.used[k] = true;
+    }
+  }
+  if (!s.used[k]) return;
+  problem.SetManifold(s.lights[k].data(), new ceres::SphereManifold<3>());
+  problem.SetParameterLowerBound(s.lobes[k].data(), 0, 1e-4);
+  problem.SetParameterLowerBound(s.lobes[k].data(), 2, std::log(2.0));
+  problem.SetParameterUpperBound(s.lobes[k].data(), 2, std::log(1e6));
+}
+
+// The starting lobe: height from the peak (more when clipped), sharpness from the blob's size
+// in normal space (exp(-k theta^2 / 2) = 1/4 at the quarter-peak radius).
+Eigen::Vector3d StartLobe(const RefineProblem& p, const RefineImage& im) {
+  const Eigen::Vector3d n = (im.light + Eigen::Vector3d::UnitZ()).normalized();
+  const double theta = std::max(1e-3, im.blob_radius_px / (p.geom.z() * std::max(0.2, n.z())));
+  const double k = std::clamp(2 * std::log(4.0) / (theta * theta), 4.0, 5e5);
+  return {std::max(1e-3, im.peak * (im.saturated ? 1.5 : 1.0)), im.background, std::log(k)};
+}
+
+// Re-estimates the two groups' deviations robustly from the current (unweighted) residuals.
+void Reweight(const RefineProblem& p, State& s) {
+  if (!p.edges.empty()) {
+    std::vector<double> e;
+    for (const Eigen::Vector2d& q : p.edges)
+      e.push_back(OutlineResidual<double>(p.camera, s.geom.data(), q.x(), q.y()));
+    s.inv_edge_sigma = 1 / std::max(0.01, RobustSigma(e));
+  }
+  std::vector<double> px;
+  const double one = 1;
+  for (const auto& [k, cost] : s.pixels) {
+    if (cost.saturated) continue;
+    HighlightPixelCost unit = cost;
+    unit.inv_sigma = &one;
+    double r = 0;
+    unit(s.geom.data(), s.lights[k].data(), s.lobes[k].data(), &r);
+    px.push_back(r);
+  }
+  if (!px.empty()) s.inv_pixel_sigma = 1 / std::max(p.pixel_sigma_floor, RobustSigma(px));
+}
+
+ceres::Solver::Options SolverOptions(const RefineOptions& o) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = o.max_iterations;
+  so.num_threads = o.threads;
+  so.logging_type = ceres::SILENT;
+  so.function_tolerance = 1e-10;
+  so.parameter_tolerance = 1e-10;
+  return so;
+}
+
+// Per light: the largest standard deviation of its direction, in degrees, from the ambient
+// 3x3 covariance (a unit vector moved by a small angle e moves by e).
+void Covariances(State& s, ceres::Problem& problem, const RefineOptions& o, RefineResult* out) {
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::SPARSE_QR;
+  co.num_threads = o.threads;
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> blocks;
+  const bool geom_free = !problem.IsParameterBlockConstant(s.geom.data());
+  if (geom_free) blocks.emplace_back(s.geom.data(), s.geom.data());
+  for (size_t k = 0; k < s.lights.size(); ++k)
+    if (s.used[k]) blocks.emplace_back(s.lights[k].data(), s.lights[k].data());
+  out->uncertainty_deg.assign(s.lights.size(), std::nan(""));
+  // A rank-deficient Jacobian is reported in RefineResult; keep glog's warning off stderr.
+  const int log_level = FLAGS_minloglevel;
+  FLAGS_minloglevel = google::GLOG_ERROR;
+  const bool computed = covariance.Compute(blocks, &problem);
+  FLAGS_minloglevel = log_level;
+  if (!computed) return;
+  out->covariance_ok = true;
+  if (geom_free)
+    covariance.GetCovarianceBlock(s.geom.data(), s.geom.data(), out->geom_covariance.data());
+  for (size_t k = 0; k < s.lights.size(); ++k) {
+    if (!s.used[k]) continue;
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> c;
+    covariance.GetCovarianceBlock(s.lights[k].data(), s.lights[k].data(), c.data());
+    const double largest =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c).eigenvalues().maxCoeff();
+    out->uncertainty_deg[k] = std::sqrt(std::max(0.0, largest)) * 180 / std::numbers::pi;
+  }
+}
+
+}  // namespace
+
+RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
+  State s;
+  s.geom = p.geom;
+  for (const RefineImage& im : p.images) {
+    s.lights.push_back(im.light.normalized());
+    s.lobes.push_back(StartLobe(p, im));
+  }
+  s.inv_edge_sigma = 1 / std::max(0.01, p.edge_sigma_px);
+  s.inv_pixel_sigma = 1 / std::max(p.pixel_sigma_floor, p.pixel_sigma);
+  s.used.assign(p.images.size(), false);
+  ceres::Problem problem;
+  AddEdges(p, s, problem, o);
+  for (size_t k = 0; k < p.images.size(); ++k) AddHighlight(p, k, s, problem, o);
+  if (p.edges.empty())
+    problem.SetParameterBlockConstant(s.geom.data());
+  else
+    problem.SetParameterLowerBound(s.geom.data(), 2, 2.0);
+  RefineResult out;
+  const auto t0 = std::chrono::steady_clock::now();
+  ceres::Solver::Summary first, second;
+  ceres::Solve(SolverOptions(o), &problem, &first);
+  Reweight(p, s);
+  ceres::Solve(SolverOptions(o), &problem, &second);
+  out.seconds_solve = Seconds(t0);
+  if (!first.IsSolutionUsable() || !second.IsSolutionUsable())
+    throw NumericalError("lights: the sphere refinement failed: " +
+                         (second.IsSolutionUsable() ? first.message : second.message));
+  out.usable = true;
+  out.iterations = static_cast<int>(first.iterations.size() + second.iterations.size());
+  out.initial_cost = first.initial_cost;
+  out.final_cost = second.final_cost;
+  out.residuals = second.num_residuals;
+  out.report = second.BriefReport();
+  out.edge_sigma_px = 1 / s.inv_edge_sigma;
+  out.pixel_sigma = 1 / s.inv_pixel_sigma;
+  const auto t1 = std::chrono::steady_clock::now();
+  Covariances(s, problem, o, &out);
+  out.seconds_covariance = Seconds(t1);
+  out.geom = s.geom;
+  out.refined = s.used;
+  for (size_t k = 0; k < s.lights.size(); ++k) {
+    out.lights.push_back(s.lights[k].normalized());
+    out.lobes.emplace_back(s.lobes[k].x(), s.lobes[k].y(), std::exp(s.lobes[k].z()));
+  }
+  return out;
+}
+
+}  // namespace ptm::lights

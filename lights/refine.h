@@ -1,0 +1,76 @@
+// The joint refinement of one sphere with Ceres.
+//
+// Parameters: the sphere geom = {cx, cy, r} shared by every image, and per image its light
+// direction (a unit vector on ceres::SphereManifold<3>) and lobe {height A, background b,
+// log sharpness k}. Residuals, each through the robust loss and divided by its group's robust
+// standard deviation (re-estimated after a first solve):
+//   * every outline point: its distance from the modelled outline (OutlineResidual), pixels;
+//   * every pixel of every highlight window: b + A * mean over s x s sub-samples of
+//     exp(k (n . h - 1)) minus the observed grey value, h = normalize(l + v), n and v the
+//     normal and view vector at the sub-sample. A saturated pixel only says "at least the
+//     saturation level": its residual is zero once the model reaches it.
+// The lobe is symmetric about h in the sphere's normal space, so foreshortening near the rim,
+// pixel integration and clipped cores, which bias an image-space centroid, are modelled rather
+// than averaged. ceres::Covariance then gives the geometry's and each light's covariance.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "lights/sphere_model.h"
+
+namespace ptm::lights {
+
+struct RefineOptions {
+  std::string loss = "huber";  // huber | cauchy | none
+  double loss_scale = 2;       // In standard deviations.
+  int supersample = 3;         // Sub-samples per pixel side in the lobe model.
+  int max_iterations = 50;     // Per solve.
+  int threads = 1;
+};
+
+struct RefineImage {
+  const cv::Mat* grey = nullptr;  // CV_32F crop, full scale 1.
+  cv::Point offset{0, 0};         // Its top-left in image pixels.
+  Eigen::Vector2d centroid_px{0, 0};
+  double blob_radius_px = 2;       // Radius of the highlight's quarter-peak area.
+  Eigen::Vector3d light{0, 0, 1};  // Closed-form start.
+  double peak = 1, background = 0;
+  bool saturated = false;  // Some of the highlight is saturated.
+};
+
+struct RefineProblem {
+  CameraModel camera;
+  Eigen::Vector3d geom{0, 0, 0};       // Closed-form start.
+  std::vector<Eigen::Vector2d> edges;  // Outline points, image pixels.
+  double edge_sigma_px = 0.1;          // Starting deviations (re-estimated).
+  double pixel_sigma = 0.01;
+  double pixel_sigma_floor = 1e-4;  // Quantisation: the deviation never drops below this.
+  double saturation = HUGE_VAL;     // Grey level counted as saturated.
+  double rim_margin_px = 1.5;       // Window pixels this close to the outline are left out.
+  std::vector<RefineImage> images;
+};
+
+struct RefineResult {
+  Eigen::Vector3d geom{0, 0, 0};
+  Eigen::Matrix3d geom_covariance = Eigen::Matrix3d::Zero();
+  std::vector<Eigen::Vector3d> lights;  // Unit, per RefineProblem::images.
+  std::vector<double> uncertainty_deg;  // One standard deviation along the worst axis.
+  std::vector<Eigen::Vector3d> lobes;   // {A, b, k} (k itself, not its log).
+  std::vector<bool> refined;            // Image k had window pixels (else its light is the start).
+  double edge_sigma_px = 0, pixel_sigma = 0;  // As re-estimated.
+  int iterations = 0, residuals = 0;
+  double initial_cost = 0, final_cost = 0;
+  bool usable = false;
+  bool covariance_ok = false;
+  std::string report;  // Ceres' BriefReport of the final solve.
+  double seconds_solve = 0, seconds_covariance = 0;
+};
+
+// Throws NumericalError when Ceres reports an unusable solution.
+RefineResult RefineSphere(const RefineProblem& problem, const RefineOptions& options);
+
+}  // namespace ptm::lights

@@ -1,0 +1,52 @@
+// RunLights: the stage from a manifest on disk to its output folder.
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "capture/atomic_file.h"
+#include "capture/error.h"
+#include "capture/lp.h"
+#include "capture/manifest.h"
+#include "lights/lights.h"
+#include "lights/lights_io.h"
+#include "lights/overlays.h"
+
+namespace ptm {
+
+LightsSummary RunLights(const std::filesystem::path& capture_path,
+                        const std::filesystem::path& out_dir, const LightsOptions& options,
+                        LightsResult* result_out) {
+  options.Check();
+  const Capture capture = ReadCapture(capture_path);
+  LightsResult result = FindLights(capture, options);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::string> dropped;
+  const Capture with_lights = CaptureWithLights(capture, result, options.keep_flagged, &dropped);
+  LightsSummary& s = result.summary;
+  s.written = static_cast<int>(with_lights.images.size());
+  if (!dropped.empty()) {
+    std::string list;
+    for (size_t i = 0; i < dropped.size() && i < 12; ++i) list += (i ? ", " : "") + dropped[i];
+    if (dropped.size() > 12) list += ", ...";
+    s.warnings.push_back(
+        std::to_string(dropped.size()) + " image(s) left out of capture.json and lights.lp" +
+        (options.keep_flagged ? "" : " (--keep-flagged keeps shadowed and ambiguous ones)") + ": " +
+        list);
+  }
+  if (with_lights.images.empty())
+    throw InputError(capture_path.string(),
+                     "no image has a clear highlight; nothing to write (see the warnings)");
+  EnsureDirectory(out_dir);
+  WriteLp(out_dir / "lights.lp", LpEntries(with_lights, out_dir));
+  WriteCapture(out_dir / "capture.json", with_lights);
+  if (options.overlays) lights::WriteOverlays(out_dir / "overlays", result, options.quiet);
+  s.seconds_write = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.seconds_total += s.seconds_write;
+  // Last, so a lights.json on disk means the other files are complete.
+  WriteFileAtomic(out_dir / "lights.json",
+                  LightsJson(result, capture, capture_path, out_dir, options).dump(2) + "\n");
+  const LightsSummary summary = s;
+  if (result_out) *result_out = std::move(result);
+  return summary;
+}
+
+}  // namespace ptm

@@ -1,0 +1,210 @@
+// After the closed-form highlights: the refinement, combining spheres, the summary.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "capture/image_io.h"
+#include "lights/image_stack.h"
+#include "lights/refine.h"
+#include "lights/triangulate.h"
+#include "lights/work.h"
+
+namespace ptm::lights {
+namespace {
+
+constexpr double kDeg = 180 / std::numbers::pi;
+
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.normalized().cross(b.normalized()).norm(),
+                    a.normalized().dot(b.normalized())) *
+         kDeg;
+}
+
+int Rank(LightStatus s) {
+  switch (s) {
+    case LightStatus::kOk:
+      return 0;
+    case LightStatus::kShadowed:
+      return 1;
+    case LightStatus::kAmbiguous:
+      return 2;
+    case LightStatus::kNoHighlight:
+      return 3;
+  }
+  return 3;
+}
+
+// The refinement problem from the closed form: images with a highlight only.
+RefineProblem BuildProblem(const SphereWork& s, const CameraModel& camera, int depth,
+                           const std::vector<Eigen::Vector3d>& closed, std::vector<size_t>* index) {
+  RefineProblem p;
+  p.camera = camera;
+  p.geom = s.outline.geom;
+  p.edges = s.outline.edges;
+  p.edge_sigma_px = std::max(0.02, s.outline.rms_px);
+  p.saturation = SaturationLevel(depth);
+  p.pixel_sigma_floor = depth == CV_32F ? 1e-5 : std::sqrt(1.0 / 12) / FullScale(depth);
+  std::vector<double> noise;
+  for (size_t i = 0; i < s.obs.size(); ++i) {
+    const HighlightObservation& h = s.obs[i];
+    if (!h.found) continue;
+    RefineImage im;
+    im.grey = &s.greys[i];
+    im.offset = s.crop.tl();
+    im.centroid_px = h.best.centroid_px;
+    im.blob_radius_px = h.best.radius_px;
+    im.light = closed[i];
+    im.peak = h.best.peak;
+    im.background = h.background;
+    im.saturated = h.best.saturated > 0;
+    p.images.push_back(im);
+    index->push_back(i);
+    noise.push_back(h.noise);
+  }
+  std::nth_element(noise.begin(), noise.begin() + static_cast<long>(noise.size() / 2), noise.end());
+  p.pixel_sigma = noise.empty() ? 0.01 : noise[noise.size() / 2];
+  return p;
+}
+
+void Refine(const SphereWork& s, const CameraModel& camera, const LightsOptions& o, int depth,
+            const std::vector<Eigen::Vector3d>& closed, SphereFit* fit,
+            std::vector<SphereLight>* lights, LightsSummary* summary) {
+  std::vector<size_t> index;
+  const RefineProblem problem = BuildProblem(s, camera, depth, closed, &index);
+  if (problem.images.empty()) return;
+  RefineOptions ro;
+  ro.loss = o.loss;
+  ro.loss_scale = o.loss_scale;
+  ro.supersample = o.supersample;
+  ro.max_iterations = o.max_iterations;
+  ro.threads = ThreadCount(o.threads);
+  const RefineResult r = RefineSphere(problem, ro);
+  fit->geom = r.geom;
+  for (int k = 0; k < 3; ++k)
+    fit->geom_sigma[k] = std::sqrt(std::max(0.0, r.geom_covariance(k, k)));
+  for (size_t k = 0; k < index.size(); ++k) {
+    if (!r.refined[k]) continue;
+    SphereLight& l = (*lights)[index[k]];
+    l.direction = r.lights[k];
+    l.uncertainty_deg = r.uncertainty_deg[k];
+  }
+  char line[256];
+  std::snprintf(
+      line, sizeof(line),
+      "sphere %d: %d iterations, cost %.4g -> %.4g over %d residuals, sigma edge %.3f px, "
+      "pixel %.4f, %.3f s + covariance %.3f s%s",
+      summary->spheres, r.iterations, r.initial_cost, r.final_cost, r.residuals, r.edge_sigma_px,
+      r.pixel_sigma, r.seconds_solve, r.seconds_covariance,
+      r.covariance_ok ? "" : " (covariance failed: rank-deficient)");
+  summary->refine_report += std::string(summary->refine_report.empty() ? "" : "; ") + line;
+  if (!r.covariance_ok) summary->warnings.push_back(std::string("lights: ") + line);
+  summary->seconds_refine += r.seconds_solve;
+  summary->seconds_covariance += r.seconds_covariance;
+  summary->refined = true;
+}
+
+}  // namespace
+
+void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOptions& o, int depth,
+                 LightsResult* result) {
+  SphereFit fit;
+  fit.geom = fit.geom_closed = s.outline.geom;
+  fit.from_hint = s.from_hint;
+  fit.edge_points = static_cast<int>(s.outline.edges.size());
+  fit.edge_rms_px = s.outline.rms_px;
+  fit.composite = s.outline.composite;
+  fit.crop = s.crop;
+  const size_t n = s.obs.size();
+  std::vector<Eigen::Vector3d> closed(n, Eigen::Vector3d::UnitZ());
+  std::vector<SphereLight> lights(n);
+  for (size_t i = 0; i < n; ++i) {
+    const HighlightObservation& h = s.obs[i];
+    SphereLight& l = lights[i];
+    l.status = s.status[i];
+    l.blobs = h.blobs;
+    if (!h.found) continue;
+    l.has_direction = true;
+    l.centroid_px = h.best.centroid_px;
+    l.peak = h.best.peak;
+    l.saturated_px = h.best.saturated;
+    closed[i] = MirrorDirection(camera, fit.geom_closed, h.best.centroid_px);
+    l.direction = l.direction_closed = closed[i];
+    l.uncertainty_deg = std::nan("");
+  }
+  if (o.refine) Refine(s, camera, o, depth, closed, &fit, &lights, &result->summary);
+  for (size_t i = 0; i < n; ++i) {
+    if (lights[i].has_direction)
+      lights[i].highlight_px = HighlightPixel(camera, fit.geom, lights[i].direction);
+    result->images[i].spheres.push_back(lights[i]);
+  }
+  result->spheres.push_back(fit);
+  ++result->summary.spheres;
+}
+
+void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsResult* result) {
+  for (ImageLight& im : result->images) {
+    int best = 3;
+    for (const SphereLight& s : im.spheres) best = std::min(best, Rank(s.status));
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double weights = 0;
+    bool all_known = true;
+    std::vector<Ray> rays;
+    for (size_t k = 0; k < im.spheres.size(); ++k) {
+      const SphereLight& s = im.spheres[k];
+      if (Rank(s.status) != best || !s.has_direction) continue;
+      im.status = s.status;
+      const bool known = std::isfinite(s.uncertainty_deg) && s.uncertainty_deg > 0;
+      all_known &= known;
+      const double w = known ? 1 / (s.uncertainty_deg * s.uncertainty_deg) : 1;
+      sum += w * s.direction;
+      weights += w;
+      if (s.status == LightStatus::kOk) {
+        const Eigen::Vector3d& geom = result->spheres[k].geom;
+        Eigen::Vector3d n, v;
+        const Eigen::Vector2d px = HighlightPixel(camera, geom, s.direction);
+        SurfaceAt<double>(camera, geom.data(), px.x(), px.y(), &n, &v);
+        rays.push_back({SurfacePoint3d(camera, geom, n), s.direction});
+      }
+    }
+    if (weights == 0) {
+      im.status = LightStatus::kNoHighlight;
+      continue;
+    }
+    im.has_direction = true;
+    im.light_in_camera = sum.normalized();
+    im.uncertainty_deg = all_known ? 1 / std::sqrt(weights) : std::nan("");
+    const Triangulation t = TriangulateLight(rays, o.min_parallax_deg);
+    im.parallax_deg = t.parallax_deg;
+    if (t.ok) im.position = t.position, im.position_rms = t.rms;
+  }
+}
+
+void Summarise(LightsResult* result, std::vector<SphereWork>* spheres) {
+  LightsSummary& s = result->summary;
+  s.images = static_cast<int>(result->images.size());
+  double sum_u = 0, sum_change = 0;
+  int n_u = 0, n_change = 0;
+  for (const ImageLight& im : result->images) {
+    s.ok += im.status == LightStatus::kOk;
+    s.shadowed += im.status == LightStatus::kShadowed;
+    s.ambiguous += im.status == LightStatus::kAmbiguous;
+    s.no_highlight += im.status == LightStatus::kNoHighlight;
+    s.positions += im.position.has_value();
+    if (im.has_direction && std::isfinite(im.uncertainty_deg)) {
+      sum_u += im.uncertainty_deg, ++n_u;
+      s.max_uncertainty_deg = std::max(s.max_uncertainty_deg, im.uncertainty_deg);
+    }
+    for (const SphereLight& l : im.spheres) {
+      if (!l.has_direction || !s.refined) continue;
+      const double change = AngleDeg(l.direction, l.direction_closed);
+      sum_change += change, ++n_change;
+      s.max_refine_change_deg = std::max(s.max_refine_change_deg, change);
+    }
+  }
+  s.mean_uncertainty_deg = n_u ? sum_u / n_u : 0;
+  s.mean_refine_change_deg = n_change ? sum_change / n_change : 0;
+  for (SphereWork& w : *spheres) result->crops.push_back(std::move(w.greys));
+}
+
+}  // namespace ptm::lights

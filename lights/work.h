@@ -1,0 +1,41 @@
+// Internal to the lights library: what FindLights keeps per sphere between its steps, and the
+// steps after the closed-form highlights (solve.cpp).
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "lights/highlight.h"
+#include "lights/lights.h"
+#include "lights/outline.h"
+#include "lights/sphere_model.h"
+
+namespace ptm::lights {
+
+struct SphereWork {
+  Eigen::Vector3d start{0, 0, 0};  // Hint or detection, {cx, cy, r}.
+  bool from_hint = false;
+  cv::Rect crop;               // Read from every image.
+  std::vector<cv::Mat> greys;  // Per image: CV_32F grey crop, full scale 1.
+  cv::Mat median, maximum;     // Composites of the crops.
+  OutlineFit outline;
+  std::vector<HighlightObservation> obs;  // Per image.
+  std::vector<LightStatus> status;        // Per image.
+  double typical_peak = 0;                // Median peak of the clear highlights.
+};
+
+// The closed form and (when asked) the Ceres refinement of one sphere: appends its SphereFit
+// to result->spheres and its SphereLight to every result->images[i].spheres.
+void SolveSphere(const SphereWork& sphere, const CameraModel& camera, const LightsOptions& options,
+                 int depth, LightsResult* result);
+
+// Per image: the light from the spheres with the best status (weighted by 1 / sigma^2), and
+// with two or more clear spheres a triangulated near-light position.
+void CombineSpheres(const CameraModel& camera, const LightsOptions& options, LightsResult* result);
+
+// Counts, uncertainties and closed-form-versus-refined changes into result->summary; moves the
+// crops into result->crops.
+void Summarise(LightsResult* result, std::vector<SphereWork>* spheres);
+
+}  // namespace ptm::lights
