@@ -19,6 +19,24 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # ---- every dependency, found in one place -------------------------------------------------
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video features2d calib3d)
 find_package(Ceres 2 REQUIRED)
+# Ceres from its shared library where there is one: Debian's Ceres::ceres names the static
+# libceres.a, whose Eigen code was compiled for 16-byte alignment; linked with our -mavx2 objects
+# the linker keeps one copy of each Eigen template for both, so a matrix allocated by one copy is
+# freed by the other (an invalid free inside ceres::Covariance). libceres.so keeps its Eigen
+# symbols hidden, so each side uses its own. Stages link `ptm_ceres`, never Ceres::ceres.
+find_library(PTM_CERES_SHARED NAMES libceres.so.3 libceres.so)
+if(PTM_CERES_SHARED)
+  get_target_property(_ptm_ceres_include Ceres::ceres INTERFACE_INCLUDE_DIRECTORIES)
+  add_library(ptm_ceres SHARED IMPORTED)
+  set_target_properties(ptm_ceres PROPERTIES
+    IMPORTED_LOCATION "${PTM_CERES_SHARED}"
+    INTERFACE_INCLUDE_DIRECTORIES "${_ptm_ceres_include}"
+    INTERFACE_LINK_LIBRARIES "Threads::Threads;glog::glog;Eigen3::Eigen")
+else()
+  message(WARNING "no shared libceres found; linking Ceres::ceres (see the comment above)")
+  add_library(ptm_ceres INTERFACE)
+  target_link_libraries(ptm_ceres INTERFACE Ceres::ceres)
+endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenEXR 3 REQUIRED)
 find_package(Imath 3 REQUIRED)
