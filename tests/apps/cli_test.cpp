@@ -2,7 +2,6 @@
 // people type them, and the exit codes and messages for bad input (design.md: 1 usage,
 // 2 bad input, 3 numerical failure), with no output left behind on failure.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <fstream>
@@ -15,21 +14,9 @@ namespace ptm {
 namespace {
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
+using Result = test::CommandResult;
 
-Result Ptm(const std::string& args) {
-  const std::string cmd = std::string(PTM_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  char buffer[4096];
-  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+Result Ptm(const std::string& args) { return test::RunCommand(std::string(PTM_BINARY) + " " + args); }
 
 // A small scene: 64x48, 24 lights, one bump, 8-bit PNG.
 void WriteScene(const fs::path& path, int lights = 24, const std::string& extra = "") {

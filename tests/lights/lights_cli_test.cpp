@@ -1,32 +1,20 @@
 // `ptm lights` end to end: --help, the files it writes and that `ptm fit` takes its manifest,
 // --no-overlays, and exit code 2 with a clear message when there is no sphere.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <string>
 
 #include "tests/lights/lights_test_util.h"
+#include "tests/support/test_support.h"
 
 namespace ptm {
 namespace {
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
+using Result = test::CommandResult;
 
-Result Ptm(const std::string& args) {
-  const std::string cmd = std::string(PTM_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  char buffer[4096];
-  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+Result Ptm(const std::string& args) { return test::RunCommand(std::string(PTM_BINARY) + " " + args); }
 
 const char* kSpiral =
     R"({"type": "spiral", "count": 16, "min_elevation_deg": 15, "max_elevation_deg": 75})";

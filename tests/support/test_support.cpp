@@ -4,7 +4,10 @@
 #include <cmath>
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cstdio>
 
 #include "capture/image_io.h"
 
@@ -22,6 +25,17 @@ TempDir::TempDir() {
 TempDir::~TempDir() {
   std::error_code ec;
   fs::remove_all(path_, ec);
+}
+
+CommandResult RunCommand(const std::string& command) {
+  CommandResult r;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return r;
+  char buffer[4096];
+  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
 }
 
 std::vector<Eigen::Vector3d> HemisphereLights(int count, double lo, double hi) {

@@ -25,6 +25,13 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// Runs a shell command with stderr folded into stdout; the exit code and everything printed.
+struct CommandResult {
+  int code = -1;
+  std::string output;
+};
+CommandResult RunCommand(const std::string& command);
+
 // `count` lights spread over the hemisphere between the elevations (degrees), deterministic.
 std::vector<Eigen::Vector3d> HemisphereLights(int count, double min_elevation_deg = 15,
                                               double max_elevation_deg = 85);
