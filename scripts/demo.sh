@@ -12,7 +12,7 @@ $ptm fit "$out/capture/capture.json" -o "$out/model.ptm" --quiet
 $ptm fit "$out/capture/capture.json" -o "$out/model_lrgb.ptm" --format lrgb --quiet
 mkdir -p "$out/relit"
 for light in "-0.6,0.3,0.74" "0.6,0.3,0.74" "0,-0.7,0.71" "az=45,el=20"; do
-  name=$(echo "$light" | tr -c 'a-z0-9.-' '_')
+  name=$(printf '%s' "$light" | tr -c 'a-z0-9.-' '_')
   $ptm render "$out/model.exr" --light "$light" -o "$out/relit/native_${name}.png" --quiet
 done
 $ptm render "$out/model.ptm" --light 0.5,0.3 -o "$out/relit/ptm_rgb.png" --quiet
