@@ -11,10 +11,10 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
-#include <random>
 #include <string>
 #include <tuple>
 
+#include "bench/bench_models.h"
 #include "render/cpu_render.h"
 #include "render/gl_renderer.h"
 
@@ -41,14 +41,7 @@ const ptm::Model& CachedModel(int size, Basis basis, Factoring factoring) {
   g_cache.gl.reset();
   g_cache.model = std::make_unique<ptm::Model>();
   ptm::Model& m = *g_cache.model;
-  m.width = m.height = size;
-  m.basis = basis;
-  m.factoring = factoring;
-  m.Allocate();
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
-  for (float& v : m.coeffs) v = u(rng);
-  for (float& v : m.chroma) v = 0.5f + u(rng);
+  ptm::bench::FillRandomModel(size, basis, factoring, &m);
   g_cache.size = size, g_cache.basis = basis, g_cache.factoring = factoring;
   return m;
 }

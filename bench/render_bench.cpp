@@ -2,22 +2,14 @@
 // Target (issue 2): at least 100 MP/s on 2 cores. Run: build/bin/render_bench
 #include <benchmark/benchmark.h>
 
-#include <random>
-
+#include "bench/bench_models.h"
 #include "render/cpu_render.h"
 
 namespace {
 
 ptm::Model MakeModel(int size, ptm::Basis basis, ptm::Factoring factoring) {
   ptm::Model m;
-  m.width = m.height = size;
-  m.basis = basis;
-  m.factoring = factoring;
-  m.Allocate();
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
-  for (float& v : m.coeffs) v = u(rng);
-  for (float& v : m.chroma) v = 0.5f + u(rng);
+  ptm::bench::FillRandomModel(size, basis, factoring, &m);
   return m;
 }
 
