@@ -26,8 +26,6 @@ double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 // band's accumulators stay in cache.
 constexpr int kBandRows = 16;
 
-// Calls finish(row0, rows) after each band's accumulators are filled; the accumulators hold
-// that band only.
 // Censoring of clipped samples, when on: the level at and above which a sample is clipped.
 struct Censor {
   bool on = false;
@@ -35,12 +33,38 @@ struct Censor {
   int iterations = 3;
 };
 
+// Reads every image band by band from its first row, calling visit(row0, rows) after each band
+// is decoded into stream.bands(); progress under `label`.
+template <typename Visit>
+void ForEachBand(BandStream& stream, const std::string& label, bool quiet, Visit visit) {
+  const int height = stream.height();
+  Progress progress(label, height, quiet);
+  stream.Begin();
+  for (int row0 = 0; row0 < height; row0 += stream.band_rows()) {
+    const int rows = std::min(stream.band_rows(), height - row0);
+    stream.Read(rows);
+    visit(row0, rows);
+    progress.Advance(rows);
+  }
+  stream.End();
+}
+
+// Copies the sampled pixels of the band just read into `samples`.
+void GatherBand(const BandStream& stream, int row0, int rows, const SampleDecoder& decoder, SampleSet* samples) {
+  cv::parallel_for_(cv::Range(0, static_cast<int>(stream.size())), [&](const cv::Range& r) {
+    for (int i = r.start; i < r.end; ++i)
+      samples->GatherBand(stream.bands()[i], row0, rows, stream.width(), i, decoder);
+  });
+}
+
+// Calls finish(row0, rows) after each band's accumulators are filled; the accumulators hold
+// that band only.
 template <typename Finish>
 long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, const SampleDecoder& decoder,
              const Censor& censor, SampleSet* gather, const std::string& label, bool quiet, Accumulators* acc,
              Finish finish) {
   const int n = static_cast<int>(stream.size()), terms = acc->terms, cn = acc->channels;
-  const int width = stream.width(), height = stream.height();
+  const int width = stream.width();
   std::vector<float> pinv_cols(static_cast<size_t>(n) * terms), design(static_cast<size_t>(n) * terms);
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < terms; ++k) {
@@ -48,15 +72,8 @@ long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, 
       design[i * terms + k] = static_cast<float>(solve.design(i, k));
     }
   std::atomic<long> nonfinite{0};
-  Progress progress(label, height, quiet);
-  stream.Begin();
-  for (int row0 = 0; row0 < height; row0 += stream.band_rows()) {
-    const int rows = std::min(stream.band_rows(), height - row0);
-    stream.Read(rows);
-    if (gather)
-      cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& r) {
-        for (int i = r.start; i < r.end; ++i) gather->GatherBand(stream.bands()[i], row0, rows, width, i, decoder);
-      });
+  ForEachBand(stream, label, quiet, [&](int row0, int rows) {
+    if (gather) GatherBand(stream, row0, rows, decoder, gather);
     acc->Zero(rows);
     cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
       std::vector<float> buffer(static_cast<size_t>(n) * width * cn);
@@ -74,34 +91,20 @@ long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, 
       nonfinite += bad;
     });
     finish(row0, rows);
-    progress.Advance(rows);
-  }
-  stream.End();
+  });
   return nonfinite;
 }
 
 Basis ChooseBasis(const FitOptions& options, BandStream& stream, const std::vector<Eigen::Vector3d>& lights,
                   const SampleDecoder& decoder, SampleSet* samples, FitSummary* summary) {
-  const int height = stream.height();
   Basis basis;
   if (options.basis != "auto") {
     if (!ParseBasis(options.basis, &basis))
       throw UsageError("unknown basis '" + options.basis + "' (auto, ptm, hsh4, hsh9, hsh16)");
     return basis;
   }
-  const int n = static_cast<int>(stream.size());
-  Progress progress("fit: sampling for basis choice", height, options.quiet);
-  stream.Begin();
-  for (int row0 = 0; row0 < height; row0 += stream.band_rows()) {
-    const int rows = std::min(stream.band_rows(), height - row0);
-    stream.Read(rows);
-    cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& r) {
-      for (int i = r.start; i < r.end; ++i)
-        samples->GatherBand(stream.bands()[i], row0, rows, stream.width(), i, decoder);
-    });
-    progress.Advance(rows);
-  }
-  stream.End();
+  ForEachBand(stream, "fit: sampling for basis choice", options.quiet,
+              [&](int row0, int rows) { GatherBand(stream, row0, rows, decoder, samples); });
   summary->scores = ScoreBases(*samples, lights, options);
   const BasisScore* best = nullptr;
   for (const BasisScore& s : summary->scores)
