@@ -26,8 +26,7 @@ struct CaptureCommandOptions {
 };
 
 bool IsImage(const fs::path& p) {
-  std::string e = p.extension().string();
-  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string e = LowerExtension(p);
   return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".tif" || e == ".tiff" || e == ".exr";
 }
 

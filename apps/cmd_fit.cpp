@@ -8,6 +8,7 @@
 #include "apps/fit_input.h"
 #include "capture/atomic_file.h"
 #include "capture/error.h"
+#include "capture/image_io.h"
 #include "fit/evaluate.h"
 #include "fit/fitter.h"
 #include "fit/model_io.h"
@@ -29,16 +30,10 @@ struct FitCommandOptions {
   FitOptions fit;
 };
 
-std::string Ext(const std::string& path) {
-  std::string e = std::filesystem::path(path).extension().string();
-  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return e;
-}
-
 // Resolves the format's constraints: .ptm is the PTM basis, LRGB needs a luminance
 // factoring; .rti is HSH per channel.
 void ApplyFormat(FitCommandOptions& o, PtmFormat* ptm_format) {
-  const std::string ext = Ext(o.output);
+  const std::string ext = LowerExtension(o.output);
   if (ext != ".exr" && ext != ".ptm" && ext != ".rti")
     throw UsageError("-o " + o.output + ": the extension must be .exr (native), .ptm or .rti");
   if (o.format != "lrgb" && o.format != "rgb") throw UsageError("--format must be lrgb or rgb");
@@ -114,14 +109,14 @@ void Run(FitCommandOptions& o) {
   Model model;
   FitSummary summary = FitModel(input.images, input.lights_in_object, o.fit, &model);
   for (const std::string& w : summary.warnings) std::fprintf(stderr, "fit: warning: %s\n", w.c_str());
-  if (Ext(o.output) != ".exr" && model.factoring == Factoring::kPlane) {
+  if (LowerExtension(o.output) != ".exr" && model.factoring == Factoring::kPlane) {
     // The plane factoring has no home in .ptm/.rti: export a per-channel fit of its reconstruction.
     model = ConvertToRgb(model, model.basis, input.lights_in_object);
     if (!cli::QuietRequested())
       std::fprintf(stderr, "fit: plane-factored model converted to a per-channel %s fit for %s\n",
                  BasisName(model.basis).c_str(), o.output.c_str());
   }
-  if (Ext(o.output) == ".ptm" && model.width % 4 != 0)
+  if (LowerExtension(o.output) == ".ptm" && model.width % 4 != 0)
     std::fprintf(stderr, "fit: warning: width %d is not a multiple of 4, which RTIViewer needs for .ptm files\n",
                  model.width);
   EnsureDirectory(std::filesystem::path(o.output).parent_path());

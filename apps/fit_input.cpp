@@ -1,6 +1,7 @@
 #include "apps/fit_input.h"
 
 #include "capture/error.h"
+#include "capture/image_io.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
 
@@ -8,9 +9,7 @@ namespace ptm {
 
 FitInput LoadFitInput(const std::filesystem::path& input, const std::filesystem::path& images_dir) {
   FitInput in;
-  std::string ext = input.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == ".lp") {
+  if (LowerExtension(input) == ".lp") {
     for (const LpEntry& e : ReadLp(input)) {
       std::filesystem::path p = ResolveLpImage(e.name, input.parent_path(), images_dir);
       if (p.empty())

@@ -21,12 +21,14 @@ namespace ptm {
 namespace fs = std::filesystem;
 
 namespace {
-bool IsExr(const fs::path& path) {
+bool IsExr(const fs::path& path) { return LowerExtension(path) == ".exr"; }
+}  // namespace
+
+std::string LowerExtension(const fs::path& path) {
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".exr";
+  return ext;
 }
-}  // namespace
 
 double FullScale(int depth) {
   switch (depth) {

@@ -13,6 +13,10 @@ namespace ptm {
 // dropped). Throws InputError naming the file when it is missing or does not decode.
 cv::Mat ReadImage(const std::filesystem::path& path);
 
+// The file's extension in lower case, with the dot (".jpg" for "IMG_1.JPG"): how every reader
+// and writer picks a format.
+std::string LowerExtension(const std::filesystem::path& path);
+
 // The value that stands for full scale in an image of this depth: 255, 65535, or 1 for float.
 double FullScale(int depth);
 

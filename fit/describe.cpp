@@ -20,11 +20,6 @@ namespace ptm {
 namespace fs = std::filesystem;
 
 namespace {
-std::string Lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
 double ElevationDeg(const Eigen::Vector3d& d) { return std::asin(std::clamp(d.z(), -1.0, 1.0)) * 180 / std::numbers::pi; }
 
 std::string DescribeLights(const std::vector<Eigen::Vector3d>& lights) {
@@ -44,8 +39,8 @@ std::string DescribeModel(const fs::path& path) {
       << m.Terms() << " terms), factoring " << FactoringName(m.factoring) << ", " << m.channels
       << " channel(s), value_max " << m.value_max << (m.linear_light ? ", linear light" : "")
       << ", lights in " << m.light_frame << " frame";
-  if (Lower(path.extension().string()) == ".ptm") out << "\n  " << DescribePtm(path);
-  if (Lower(path.extension().string()) == ".rti") out << "\n  " << DescribeRti(path);
+  if (LowerExtension(path) == ".ptm") out << "\n  " << DescribePtm(path);
+  if (LowerExtension(path) == ".rti") out << "\n  " << DescribeRti(path);
   return out.str();
 }
 
@@ -60,7 +55,7 @@ bool IsNativeModel(const fs::path& path) {
 }  // namespace
 
 std::string DescribeFile(const fs::path& path) {
-  const std::string ext = Lower(path.extension().string());
+  const std::string ext = LowerExtension(path);
   if (ext == ".ptm" || ext == ".rti" || (ext == ".exr" && IsNativeModel(path))) return DescribeModel(path);
   if (ext == ".lp") {
     std::vector<LpEntry> entries = ReadLp(path);

@@ -17,6 +17,7 @@
 
 #include "capture/atomic_file.h"
 #include "capture/error.h"
+#include "capture/image_io.h"
 #include "fit/rti_format.h"
 
 namespace ptm {
@@ -26,11 +27,6 @@ namespace {
 constexpr const char* kModelFormat = "ptmkit-model";
 constexpr long kMaxModelPixels = 1l << 28;  // 16384 x 16384; bounds every allocation.
 const char* kChromaNames[3] = {"chroma.R", "chroma.G", "chroma.B"};
-
-std::string Lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 std::string CoeffChannel(int plane, int term) {
   char name[32];
@@ -169,7 +165,7 @@ Model ReadNativeModel(const fs::path& path) {
 Model ReadModel(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(path.string(), "model file not found");
-  const std::string ext = Lower(path.extension().string());
+  const std::string ext = LowerExtension(path);
   if (ext == ".exr") return ReadNativeModel(path);
   if (ext == ".ptm") return ReadPtm(path);
   if (ext == ".rti") return ReadRti(path);
@@ -177,7 +173,7 @@ Model ReadModel(const fs::path& path) {
 }
 
 void WriteModel(const fs::path& path, const Model& model, const ModelWriteOptions& options) {
-  const std::string ext = Lower(path.extension().string());
+  const std::string ext = LowerExtension(path);
   if (ext == ".exr") return WriteNativeModel(path, model);
   if (ext == ".ptm") return WritePtm(path, model, options.ptm_format);
   if (ext == ".rti") return WriteRti(path, model);

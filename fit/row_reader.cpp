@@ -24,11 +24,6 @@ void RowReader::CheckRange(int count) const {
 
 namespace {
 
-std::string Lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
 struct FileCloser {
   void operator()(FILE* f) const { if (f) std::fclose(f); }
 };
@@ -203,7 +198,7 @@ class WholeImageRowReader : public RowReader {
 std::unique_ptr<RowReader> OpenRowReader(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(path.string(), "image not found");
-  const std::string ext = Lower(path.extension().string());
+  const std::string ext = LowerExtension(path);
   if (ext == ".jpg" || ext == ".jpeg") return std::make_unique<JpegRowReader>(path);
   if (ext == ".png") {
     auto png = std::make_unique<PngRowReader>(path);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "fit/samples.h"
 #include "render/derived.h"
 
 namespace ptm {
@@ -58,9 +59,7 @@ cv::Mat RenderToImage(const cv::Mat& render, const Model& model) {
   cv::max(v, 0.0, v);
   cv::min(v, 1.0, v);
   if (model.linear_light) {
-    v.forEach<float>([](float& x, const int*) {
-      x = x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
-    });
+    v.forEach<float>([](float& x, const int*) { x = LinearToSrgb(x); });
   }
   if (v.channels() == 3) cv::cvtColor(v, v, cv::COLOR_RGB2BGR);
   cv::Mat image;
