@@ -3,7 +3,6 @@
 // uploaded model across lights; the texture limits; and `ptm render --gpu` end to end.
 // Needs EGL (Mesa's surfaceless platform): skips with the reason when no context can be made.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <memory>
@@ -188,11 +187,9 @@ TEST_F(GlRender, TheEglDevicePlatformRendersTheSameAsSurfaceless) {
 }
 
 int RunPtm(const std::string& args, std::string* output) {
-  FILE* pipe = popen((std::string(PTM_BINARY) + " " + args + " 2>&1").c_str(), "r");
-  char buffer[4096];
-  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) output->append(buffer, n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const test::CommandResult r = test::RunCommand(std::string(PTM_BINARY) + " " + args);
+  output->append(r.output);
+  return r.code;
 }
 
 TEST_F(GlRender, CommandLineGpuRenderMatchesTheCpuRender) {

@@ -4,7 +4,6 @@
 #include "render/viewer.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -190,11 +189,9 @@ TEST(ViewerWindow, TheOverlayMarksTheLightInTheBottomLeftCorner) {
 }
 
 int RunPtm(const std::string& args, std::string* output) {
-  FILE* pipe = popen((std::string(PTM_BINARY) + " " + args + " 2>&1").c_str(), "r");
-  char buffer[4096];
-  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) output->append(buffer, n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const test::CommandResult r = test::RunCommand(std::string(PTM_BINARY) + " " + args);
+  output->append(r.output);
+  return r.code;
 }
 
 TEST(ViewerCommand, ScreenshotMatchesRenderOnTheCpu) {
