@@ -12,6 +12,7 @@
 #include "fit/evaluate.h"
 #include "fit/fitter.h"
 #include "fit/model_io.h"
+#include "fit/ptm_sink.h"
 
 namespace ptm {
 namespace {
@@ -106,22 +107,34 @@ void Run(FitCommandOptions& o) {
   PtmFormat ptm_format;
   ApplyFormat(o, &ptm_format);
   const FitInput input = LoadFitInput(o.input, o.images_dir);
+  const std::string ext = LowerExtension(o.output);
+  // A .ptm of a per-channel or luminance fit streams to the file through a PtmSink, which holds
+  // half the memory of the float model; everything else is fitted into a Model and written.
+  const bool stream_ptm = ext == ".ptm" && o.fit.factoring != Factoring::kPlane;
   Model model;
-  FitSummary summary = FitModel(input.images, input.lights_in_object, o.fit, &model);
+  PtmSink ptm_sink(ptm_format);
+  FitSummary summary;
+  try {
+    summary = stream_ptm ? FitToSink(input.images, input.lights_in_object, o.fit, &ptm_sink)
+                         : FitModel(input.images, input.lights_in_object, o.fit, &model);
+  } catch (const NumericalError& e) {
+    throw NumericalError(o.input + ": " + e.what());  // Name the capture whose lights fail.
+  }
   for (const std::string& w : summary.warnings) std::fprintf(stderr, "fit: warning: %s\n", w.c_str());
-  if (LowerExtension(o.output) != ".exr" && model.factoring == Factoring::kPlane) {
+  if (ext != ".exr" && !stream_ptm && model.factoring == Factoring::kPlane) {
     // The plane factoring has no home in .ptm/.rti: export a per-channel fit of its reconstruction.
     model = ConvertToRgb(model, model.basis, input.lights_in_object);
     if (!cli::QuietRequested())
       std::fprintf(stderr, "fit: plane-factored model converted to a per-channel %s fit for %s\n",
                  BasisName(model.basis).c_str(), o.output.c_str());
   }
-  if (LowerExtension(o.output) == ".ptm" && model.width % 4 != 0)
+  if (ext == ".ptm" && summary.width % 4 != 0)
     std::fprintf(stderr, "fit: warning: width %d is not a multiple of 4, which RTIViewer needs for .ptm files\n",
-                 model.width);
+                 summary.width);
   EnsureDirectory(std::filesystem::path(o.output).parent_path());
   const auto write_start = std::chrono::steady_clock::now();
-  WriteModel(o.output, model, ModelWriteOptions{ptm_format});
+  if (stream_ptm) ptm_sink.Write(o.output);
+  else WriteModel(o.output, model, ModelWriteOptions{ptm_format});
   const double write_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   std::unique_ptr<HoldoutResult> holdout;
   if (o.holdout > 0)

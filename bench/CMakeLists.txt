@@ -12,7 +12,7 @@ target_link_libraries(gl_render_bench PRIVATE ptm_render_gl benchmark::benchmark
 
 # Lights stage: highlight finding per 2048^2 image, joint refinement of 40 and 100 images.
 add_executable(lights_bench lights_bench.cpp)
-target_link_libraries(lights_bench PRIVATE ptm_lights benchmark::benchmark)
+target_link_libraries(lights_bench PRIVATE ptm_lights opencv_imgcodecs benchmark::benchmark)
 # Scene variants and light-error comparison for bench/lights_accuracy.sh.
 add_executable(lights_tool lights_tool.cpp)
 target_link_libraries(lights_tool PRIVATE ptm_capture nlohmann_json::nlohmann_json)

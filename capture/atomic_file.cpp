@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <sstream>
-#include <opencv2/imgcodecs.hpp>
 
 #include "capture/error.h"
 
@@ -55,18 +54,6 @@ void WriteFileAtomic(const fs::path& target, std::string_view contents) {
   WriteStreamAtomic(target, [&](std::ostream& out) {
     out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
   });
-}
-
-void WriteImageAtomic(const fs::path& target, const cv::Mat& image, const std::vector<int>& params) {
-  AtomicFile file(target);
-  bool ok = false;
-  try {
-    ok = cv::imwrite(file.temp_path().string(), image, params);
-  } catch (const cv::Exception& e) {
-    throw InputError(target.string(), std::string("cannot write image: ") + e.what());
-  }
-  if (!ok) throw InputError(target.string(), "cannot write image");
-  file.Commit();
 }
 
 void EnsureDirectory(const fs::path& dir) {

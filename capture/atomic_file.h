@@ -40,9 +40,10 @@ void WriteFileAtomic(const std::filesystem::path& target, std::string_view conte
 void WriteStreamAtomic(const std::filesystem::path& target,
                        const std::function<void(std::ostream&)>& write);
 
-// cv::imwrite through a temporary file; throws InputError naming the file when OpenCV fails.
-void WriteImageAtomic(const std::filesystem::path& target, const cv::Mat& image,
-                      const std::vector<int>& params = {});
+// Writes an image through a temporary file, the format by extension (capture/image_write.cpp):
+// .png (8/16-bit grey, BGR, BGRA), .jpg/.jpeg (8-bit grey or BGR, at `jpeg_quality`), .exr
+// (float). Throws InputError naming the file for an unsupported combination or a failed write.
+void WriteImageAtomic(const std::filesystem::path& target, const cv::Mat& image, int jpeg_quality = 95);
 
 // Creates `dir` (and parents); throws InputError naming it when that fails.
 void EnsureDirectory(const std::filesystem::path& dir);

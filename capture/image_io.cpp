@@ -9,20 +9,15 @@
 
 #include <atomic>
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "capture/atomic_file.h"
 #include "capture/error.h"
 #include "capture/progress.h"
+#include "capture/row_reader.h"
 
 namespace ptm {
 namespace fs = std::filesystem;
-
-namespace {
-bool IsExr(const fs::path& path) { return LowerExtension(path) == ".exr"; }
-}  // namespace
 
 std::string LowerExtension(const fs::path& path) {
   std::string ext = path.extension().string();
@@ -35,42 +30,6 @@ double FullScale(int depth) {
     case CV_8U: return 255.0;
     case CV_16U: return 65535.0;
     default: return 1.0;
-  }
-}
-
-cv::Mat ReadExrImage(const fs::path& path) {
-  try {
-    Imf::InputFile file(path.c_str());
-    const Imf::Header& header = file.header();
-    Imath::Box2i dw = header.dataWindow();
-    long width = static_cast<long>(dw.max.x) - dw.min.x + 1;
-    long height = static_cast<long>(dw.max.y) - dw.min.y + 1;
-    if (width <= 0 || height <= 0 || width > 65536 || height > 65536)
-      throw InputError(path.string(), "EXR data window " + std::to_string(width) + "x" +
-                                          std::to_string(height) + " is out of range");
-    const Imf::ChannelList& channels = header.channels();
-    bool rgb = channels.findChannel("R") && channels.findChannel("G") && channels.findChannel("B");
-    bool grey = channels.findChannel("Y") != nullptr;
-    if (!rgb && !grey) throw InputError(path.string(), "EXR image has neither R,G,B nor Y channels");
-    cv::Mat image(static_cast<int>(height), static_cast<int>(width), rgb ? CV_32FC3 : CV_32FC1);
-    Imf::FrameBuffer fb;
-    const size_t xs = image.elemSize(), ys = image.step[0];
-    char* base = reinterpret_cast<char*>(image.ptr<float>()) - dw.min.x * xs - dw.min.y * ys;
-    if (rgb) {
-      // OpenCV order is BGR.
-      fb.insert("B", Imf::Slice(Imf::FLOAT, base + 0 * sizeof(float), xs, ys));
-      fb.insert("G", Imf::Slice(Imf::FLOAT, base + 1 * sizeof(float), xs, ys));
-      fb.insert("R", Imf::Slice(Imf::FLOAT, base + 2 * sizeof(float), xs, ys));
-    } else {
-      fb.insert("Y", Imf::Slice(Imf::FLOAT, base, xs, ys));
-    }
-    file.setFrameBuffer(fb);
-    file.readPixels(dw.min.y, dw.max.y);
-    return image;
-  } catch (const InputError&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw InputError(path.string(), std::string("cannot read EXR image: ") + e.what());
   }
 }
 
@@ -110,21 +69,8 @@ void WriteExrImage(const fs::path& path, const cv::Mat& image, bool half) {
 }
 
 cv::Mat ReadImage(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw InputError(path.string(), "image not found");
-  if (IsExr(path)) return ReadExrImage(path);
-  cv::Mat image;
-  try {
-    image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw InputError(path.string(), std::string("cannot decode image: ") + e.what());
-  }
-  if (image.empty()) throw InputError(path.string(), "cannot decode image (corrupt or unsupported)");
-  if (image.depth() != CV_8U && image.depth() != CV_16U && image.depth() != CV_32F)
-    throw InputError(path.string(), "unsupported pixel depth (8-bit, 16-bit or float expected)");
-  if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
-  if (image.channels() == 2) throw InputError(path.string(), "two-channel images are not supported");
-  return image;
+  std::unique_ptr<RowReader> reader = OpenRowReader(path);
+  return ReadAllRows(*reader);
 }
 
 ImageSetInfo CheckImageSet(const std::vector<fs::path>& paths, bool quiet) {

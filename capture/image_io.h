@@ -1,5 +1,5 @@
-// Reading photographs: 8- and 16-bit PNG/JPEG/TIFF through OpenCV, float OpenEXR through
-// OpenEXR itself (Debian's OpenCV may be built without EXR). Colour images come back BGR.
+// Reading photographs whole: JPEG, PNG, TIFF and OpenEXR through the row readers
+// (capture/row_reader.h: libjpeg, libpng, libtiff, OpenEXR). Colour images come back BGR.
 #pragma once
 
 #include <filesystem>
@@ -20,8 +20,13 @@ std::string LowerExtension(const std::filesystem::path& path);
 // The value that stands for full scale in an image of this depth: 255, 65535, or 1 for float.
 double FullScale(int depth);
 
-// Reads a float RGB(A) OpenEXR file as CV_32FC3 (BGR order). Throws InputError.
-cv::Mat ReadExrImage(const std::filesystem::path& path);
+// The most decoded bytes one byte of an OpenEXR file can hold: deflate (ZIP, ZIPS, DWA's
+// lossless part) cannot exceed 1032:1, PXR24 deflates 24 of every 32 bits (1376:1), RLE 64:1,
+// PIZ about 450:1 (an all-zero 18-channel float image measures 990, 1013, 1302, 63 and 405).
+// EXR readers reject a header that claims more than this times the file's size (forged or
+// truncated) before allocating for it.
+inline constexpr double kMaxExrExpansion = 2048;
+
 // Writes a CV_32FC1/3 image as a half- or full-float OpenEXR file, atomically.
 void WriteExrImage(const std::filesystem::path& path, const cv::Mat& image, bool half = false);
 

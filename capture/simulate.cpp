@@ -10,7 +10,6 @@
 #include <functional>
 #include <mutex>
 #include <numbers>
-#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "capture/atomic_file.h"
@@ -109,7 +108,7 @@ void WriteRender(const ImageJob& job, const cv::Mat& rgb, int jpeg_quality,
   if (job.format == sim::OutputFormat::kExr) {
     WriteExrImage(job.path, pixels, false);
   } else if (job.format == sim::OutputFormat::kJpeg) {
-    WriteImageAtomic(job.path, pixels, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality});
+    WriteImageAtomic(job.path, pixels, jpeg_quality);
   } else {
     WriteImageAtomic(job.path, pixels);
   }

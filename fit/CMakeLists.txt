@@ -3,12 +3,13 @@ add_library(ptm_fit
   model.cpp
   ptm_reader.cpp
   ptm_writer.cpp
+  ptm_quantise.cpp
+  ptm_sink.cpp
   ptm_jpeg.cpp
   rti_format.cpp
   light_solve.cpp
   factoring.cpp
   samples.cpp
-  row_reader.cpp
   band_stream.cpp
   accumulate.cpp
   sample_set.cpp
@@ -19,4 +20,4 @@ add_library(ptm_fit
 )
 target_link_libraries(ptm_fit
   PUBLIC ptm_capture
-  PRIVATE nlohmann_json::nlohmann_json OpenEXR::OpenEXR Imath::Imath PkgConfig::JPEG PkgConfig::PNG)
+  PRIVATE nlohmann_json::nlohmann_json OpenEXR::OpenEXR Imath::Imath)

@@ -10,25 +10,39 @@ namespace {
 
 constexpr float kBlack = 1e-6f;  // Below this a colour has no chroma (as in factoring.cpp).
 
-// a[x] += sum_i p[i] v_i[x] over all images, four images at a time so the accumulator is read
-// and written once per four products.
-void AddProducts(const std::vector<const float*>& planes, const float* pinv, int terms, int k, int width,
-                 float* __restrict a) {
-  const size_t n = planes.size();
-  size_t i = 0;
-  for (; i + 4 <= n; i += 4) {
-    const float p0 = pinv[i * terms + k], p1 = pinv[(i + 1) * terms + k];
-    const float p2 = pinv[(i + 2) * terms + k], p3 = pinv[(i + 3) * terms + k];
-    const float* __restrict v0 = planes[i];
-    const float* __restrict v1 = planes[i + 1];
-    const float* __restrict v2 = planes[i + 2];
-    const float* __restrict v3 = planes[i + 3];
-    for (int x = 0; x < width; ++x) a[x] += p0 * v0[x] + p1 * v1[x] + p2 * v2[x] + p3 * v3[x];
-  }
-  for (; i < n; ++i) {
-    const float p = pinv[i * terms + k];
-    const float* __restrict v = planes[i];
-    for (int x = 0; x < width; ++x) a[x] += p * v[x];
+// a[k * count + j] += sum_i pinv[i * terms + k] v_i[j] for every term k, over all images: in
+// chunks of the row, so a chunk's samples and accumulators stay in L1 across the terms, and four
+// images at a time, so an accumulator is read and written once per four products.
+// With `assign`, the accumulators' old contents are ignored (no zeroing pass needed).
+void AddProducts(const std::vector<const float*>& rows, const float* pinv, int terms, int count, float* a,
+                 bool assign = false) {
+  constexpr int kChunk = 512;
+  const size_t n = rows.size();
+  for (int j0 = 0; j0 < count; j0 += kChunk) {
+    const int j1 = std::min(count, j0 + kChunk);
+    if (assign)
+      for (int k = 0; k < terms; ++k) std::fill(a + static_cast<size_t>(k) * count + j0, a + static_cast<size_t>(k) * count + j1, 0.0f);
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+      const float* __restrict v0 = rows[i];
+      const float* __restrict v1 = rows[i + 1];
+      const float* __restrict v2 = rows[i + 2];
+      const float* __restrict v3 = rows[i + 3];
+      for (int k = 0; k < terms; ++k) {
+        const float p0 = pinv[i * terms + k], p1 = pinv[(i + 1) * terms + k];
+        const float p2 = pinv[(i + 2) * terms + k], p3 = pinv[(i + 3) * terms + k];
+        float* __restrict ak = a + static_cast<size_t>(k) * count;
+        for (int j = j0; j < j1; ++j) ak[j] += p0 * v0[j] + p1 * v1[j] + p2 * v2[j] + p3 * v3[j];
+      }
+    }
+    for (; i < n; ++i) {
+      const float* __restrict v = rows[i];
+      for (int k = 0; k < terms; ++k) {
+        const float p = pinv[i * terms + k];
+        float* __restrict ak = a + static_cast<size_t>(k) * count;
+        for (int j = j0; j < j1; ++j) ak[j] += p * v[j];
+      }
+    }
   }
 }
 
@@ -82,15 +96,15 @@ void AccumulateFactored(const PassSpec& spec, const std::vector<const float*>& r
       count[x] += 1.0f;
     }
   }
-  if (lum_acc)
-    for (int k = 0; k < terms; ++k) AddProducts(lum_ptrs, pinv, terms, k, w, lum_acc + static_cast<size_t>(k) * w);
+  if (lum_acc) AddProducts(lum_ptrs, pinv, terms, w, lum_acc);
 }
 
 }  // namespace
 
 void Accumulators::Zero(int rows) {
   const size_t pixels = static_cast<size_t>(rows) * width;
-  if (use_rgb) rgb.assign(pixels * channels * terms, 0.0f);
+  if (use_rgb && zero_rgb) rgb.assign(pixels * channels * terms, 0.0f);
+  if (use_rgb && !zero_rgb) rgb.resize(pixels * channels * terms);
   if (use_lum) lum.assign(pixels * terms, 0.0f);
   if (use_chroma) chroma_sum.assign(pixels * 3, 0.0f), chroma_count.assign(pixels, 0.0f);
 }
@@ -100,19 +114,25 @@ void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, 
   const int w = acc->width, terms = acc->terms, cn = acc->channels;
   if (spec.rgb) {
     float* a = acc->rgb.data() + static_cast<size_t>(row) * cn * terms * w;
-    std::vector<const float*> planes(rows.size());
-    for (int c = 0; c < cn; ++c) {
-      for (size_t i = 0; i < rows.size(); ++i) planes[i] = rows[i] + static_cast<size_t>(c) * w;
-      for (int k = 0; k < terms; ++k) AddProducts(planes, pinv, terms, k, w, a + static_cast<size_t>(c * terms + k) * w);
+    if (spec.interleaved) {
+      AddProducts(rows, pinv, terms, w * cn, a, /*assign=*/true);
+    } else {
+      std::vector<const float*> planes(rows.size());
+      for (int c = 0; c < cn; ++c) {
+        for (size_t i = 0; i < rows.size(); ++i) planes[i] = rows[i] + static_cast<size_t>(c) * w;
+        AddProducts(planes, pinv, terms, w, a + static_cast<size_t>(c) * terms * w);
+      }
     }
   }
   if (spec.lum || spec.chroma) AccumulateFactored(spec, rows, pinv, row, image_pixel0, acc);
 }
 
 void CensorClippedRow(const std::vector<const float*>& rows, const float* design, const float* pinv,
-                      float clip_level, int iterations, int row, Accumulators* acc) {
-  const int w = acc->width, terms = acc->terms, cn = acc->channels, n = static_cast<int>(rows.size());
-  float* a_row = acc->rgb.data() + static_cast<size_t>(row) * cn * terms * w;
+                      float clip_level, int iterations, int row, bool interleaved, Accumulators* acc) {
+  const int terms = acc->terms, n = static_cast<int>(rows.size());
+  float* a_row = acc->rgb.data() + static_cast<size_t>(row) * acc->channels * terms * acc->width;
+  // Interleaved rows are one plane of width x channels independent values.
+  const int cn = interleaved ? 1 : acc->channels, w = interleaved ? acc->width * acc->channels : acc->width;
   std::vector<int> clipped;
   std::vector<float> target, brightest(w);
   for (int c = 0; c < cn; ++c) {
@@ -147,6 +167,16 @@ void CensorClippedRow(const std::vector<const float*>& rows, const float* design
       for (int k = 0; k < terms; ++k) a_plane[static_cast<size_t>(k) * w + x] = a[k];
     }
   }
+}
+
+void InterleavedToPixelLayout(const float* a, int channels, int terms, int width, float* out) {
+  const size_t count = static_cast<size_t>(width) * channels;
+  for (int x = 0; x < width; ++x)
+    for (int c = 0; c < channels; ++c) {
+      const size_t j = static_cast<size_t>(x) * channels + (channels == 3 ? 2 - c : c);  // BGR in memory.
+      float* dst = out + (static_cast<size_t>(x) * channels + c) * terms;
+      for (int k = 0; k < terms; ++k) dst[k] = a[k * count + j];
+    }
 }
 
 void ToPixelLayout(const float* planar, int planes, int width, float* out) {

@@ -13,12 +13,15 @@
 
 namespace ptm {
 
-// One band's accumulators; pixel row r of the band starts at r * planes * width.
+// One band's accumulators; pixel row r of the band starts at r * planes * width. For an
+// interleaved pass (PassSpec::interleaved) rgb holds per row [term][x * channels + j], j the
+// channel in the images' memory order (BGR).
 struct Accumulators {
   int terms = 0;
   int channels = 3;
   int width = 0;
   bool use_rgb = false, use_lum = false, use_chroma = false;  // Which vectors are in use.
+  bool zero_rgb = true;  // False for interleaved passes, whose products assign each row's rgb.
   std::vector<float> rgb;           // Per row: [channel * terms + term][x], the per-channel fit.
   std::vector<float> lum;           // Per row: [term][x], the luminance fit.
   std::vector<float> chroma_sum;    // Per row: [c][x], sum of per-image chroma (or of colours).
@@ -30,13 +33,15 @@ struct Accumulators {
 struct PassSpec {
   Factoring factoring = Factoring::kRgb;
   bool rgb = false;            // Accumulate per-channel products.
+  bool interleaved = false;    // Rows (and rgb accumulators) in the images' interleaved order; rgb only.
   bool lum = false;            // Accumulate the luminance product.
   bool chroma = false;         // Accumulate chroma.
   bool chroma_average = true;  // Sum per-image chroma (else sum colours).
   const float* refit_chroma = nullptr;  // Luminance refitted against this chroma (Model layout).
 };
 
-// rows[i]: image i's samples for this pixel row, `channels` planes of `width` floats.
+// rows[i]: image i's samples for this pixel row, `channels` planes of `width` floats, or for an
+// interleaved pass width x channels floats as the image stores them.
 // pinv[i * terms + k]: the pseudo-inverse entry of term k for image i. `row` is the row within
 // the band; `image_pixel0` the index of the row's first pixel in the whole image.
 void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, const float* pinv, int row,
@@ -46,12 +51,17 @@ void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, 
 // each pixel and channel of band row `row` with samples at or above `clip_level`, replaces those
 // samples by max(clip_level, prediction) and refits, `iterations` times (an EM iteration for
 // censored least squares that needs only the shared pseudo-inverse: a += P[:, i] * change_i).
-// `design[i * terms + k]` is the light matrix. Per-channel (rgb) accumulators only.
+// `design[i * terms + k]` is the light matrix. Per-channel (rgb) accumulators only, planar or
+// `interleaved`.
 void CensorClippedRow(const std::vector<const float*>& rows, const float* design, const float* pinv,
-                      float clip_level, int iterations, int row, Accumulators* acc);
+                      float clip_level, int iterations, int row, bool interleaved, Accumulators* acc);
 
 // Copies band row `row`'s plane accumulators of `planar` (planes x width) into per-pixel
 // layout at `out` (width x planes).
 void ToPixelLayout(const float* planar, int planes, int width, float* out);
+
+// Band row accumulators of an interleaved pass, [term][x * channels + j] (BGR memory order),
+// into Model layout at `out`: [x][channel (RGB)][term].
+void InterleavedToPixelLayout(const float* a, int channels, int terms, int width, float* out);
 
 }  // namespace ptm

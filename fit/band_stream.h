@@ -7,7 +7,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "fit/row_reader.h"
+#include "capture/row_reader.h"
 
 namespace ptm {
 

@@ -11,7 +11,8 @@
 #include "fit/accumulate.h"
 #include "fit/band_stream.h"
 #include "fit/factoring.h"
-#include "fit/row_reader.h"
+#include "fit/fit_sink.h"
+#include "capture/row_reader.h"
 #include "fit/sample_set.h"
 #include "fit/samples.h"
 
@@ -72,21 +73,26 @@ long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, 
       design[i * terms + k] = static_cast<float>(solve.design(i, k));
     }
   std::atomic<long> nonfinite{0};
+  // Every image's samples of one pixel row, one buffer per band row, allocated once: a fresh
+  // buffer per band would be zeroed, or page-faulted in, 128 times for a 2048-row image.
+  std::vector<std::vector<float>> buffers(stream.band_rows(), std::vector<float>(static_cast<size_t>(n) * width * cn));
   ForEachBand(stream, label, quiet, [&](int row0, int rows) {
     if (gather) GatherBand(stream, row0, rows, decoder, gather);
     acc->Zero(rows);
     cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
-      std::vector<float> buffer(static_cast<size_t>(n) * width * cn);
       std::vector<const float*> row_ptrs(n);
       long bad = 0;
       for (int r = range.start; r < range.end; ++r) {
         for (int i = 0; i < n; ++i) {
-          float* row = buffer.data() + static_cast<size_t>(i) * width * cn;
-          bad += decoder.RowPlanar(stream.bands()[i], r, row);
+          float* row = buffers[r].data() + static_cast<size_t>(i) * width * cn;
+          bad += spec.interleaved ? decoder.RowInterleaved(stream.bands()[i], r, row)
+                                  : decoder.RowPlanar(stream.bands()[i], r, row);
           row_ptrs[i] = row;
         }
         AccumulateRow(spec, row_ptrs, pinv_cols.data(), r, static_cast<size_t>(row0 + r) * width, acc);
-        if (censor.on) CensorClippedRow(row_ptrs, design.data(), pinv_cols.data(), censor.level, censor.iterations, r, acc);
+        if (censor.on)
+          CensorClippedRow(row_ptrs, design.data(), pinv_cols.data(), censor.level, censor.iterations, r,
+                           spec.interleaved, acc);
       }
       nonfinite += bad;
     });
@@ -119,18 +125,19 @@ Basis ChooseBasis(const FitOptions& options, BandStream& stream, const std::vect
   throw InputError(std::to_string(lights.size()) + " lights are too few for any basis (at least 4)");
 }
 
-// Band row `row` (image row row0 + row) of factored accumulators into the model: chroma from
-// the sums, then the luminance: for malzbender/length with refit from the per-channel
-// accumulators, linear in the colour: a = sum_c (P C_c) chroma_c / |chroma|^2.
-void FinishFactoredRow(const FitOptions& options, const Accumulators& acc, int row, int row0, Model* model) {
-  const int terms = model->Terms(), w = acc.width;
-  const size_t p0 = static_cast<size_t>(row0 + row) * w;
+// Band row `row` of factored accumulators into a row of the model (`coeffs`: width x terms,
+// `chroma`: width x 3): chroma from the sums, then the luminance: for malzbender/length with
+// refit from the per-channel accumulators, linear in the colour:
+// a = sum_c (P C_c) chroma_c / |chroma|^2.
+void FinishFactoredRow(const FitOptions& options, const Accumulators& acc, int row, int terms, float* coeffs,
+                       float* chroma_row) {
+  const int w = acc.width;
   const float* sum = acc.chroma_sum.data() + static_cast<size_t>(row) * 3 * w;
   const float* count = acc.chroma_count.data() + static_cast<size_t>(row) * w;
   const float* rgb = acc.rgb.empty() ? nullptr : acc.rgb.data() + static_cast<size_t>(row) * 3 * terms * w;
   const float* lum = acc.lum.empty() ? nullptr : acc.lum.data() + static_cast<size_t>(row) * terms * w;
   for (int x = 0; x < w; ++x) {
-    float* chroma = model->chroma.data() + (p0 + x) * 3;
+    float* chroma = chroma_row + static_cast<size_t>(x) * 3;
     const float n = count[x];
     const float s[3] = {sum[x], sum[w + x], sum[2 * w + x]};
     if (n <= 0) {
@@ -142,7 +149,7 @@ void FinishFactoredRow(const FitOptions& options, const Accumulators& acc, int r
       float l;
       if (!FactorColour(options.factoring, mean, &l, chroma)) DefaultChroma(options.factoring, chroma);
     }
-    float* out = model->coeffs.data() + (p0 + x) * terms;
+    float* out = coeffs + static_cast<size_t>(x) * terms;
     if (rgb) {
       const float n2 = chroma[0] * chroma[0] + chroma[1] * chroma[1] + chroma[2] * chroma[2];
       for (int k = 0; k < terms; ++k) {
@@ -156,21 +163,54 @@ void FinishFactoredRow(const FitOptions& options, const Accumulators& acc, int r
   }
 }
 
-void InitModel(cv::Size size, int type, Basis basis, const FitOptions& options, Model* model) {
-  *model = Model();
-  model->width = size.width;
-  model->height = size.height;
-  model->basis = basis;
-  model->factoring = options.factoring;
-  model->channels = CV_MAT_CN(type);
-  model->value_max = FullScale(CV_MAT_DEPTH(type));
-  model->linear_light = options.linear_light && CV_MAT_DEPTH(type) != CV_32F;
-  model->Allocate();
+Model ModelShape(cv::Size size, int type, Basis basis, const FitOptions& options) {
+  Model shape;
+  shape.width = size.width;
+  shape.height = size.height;
+  shape.basis = basis;
+  shape.factoring = options.factoring;
+  shape.channels = CV_MAT_CN(type);
+  shape.value_max = FullScale(CV_MAT_DEPTH(type));
+  shape.linear_light = options.linear_light && CV_MAT_DEPTH(type) != CV_32F;
+  return shape;
 }
+
+// The final model at the sampled pixels only, kept as the bands go by, for the residual
+// statistics: a model one row high whose pixel i is sample i.
+class SampleModel {
+ public:
+  SampleModel(const Model& shape, const SampleSet& samples) : samples_(&samples), model_(shape) {
+    model_.width = static_cast<int>(samples.pixels.size());
+    model_.height = 1;
+    model_.Allocate();
+  }
+  // Copies the samples that lie in the band (whose pixels start at row0 * image width).
+  void Capture(const float* coeffs, const float* chroma, int row0, int rows, int image_width) {
+    const size_t begin = static_cast<size_t>(row0) * image_width, end = begin + static_cast<size_t>(rows) * image_width;
+    const size_t per_pixel = model_.FloatsPerPixel();
+    for (size_t i = 0; i < samples_->pixels.size(); ++i) {
+      const size_t p = samples_->pixels[i];
+      if (p < begin || p >= end) continue;
+      std::copy_n(coeffs + (p - begin) * per_pixel, per_pixel, model_.coeffs.data() + i * per_pixel);
+      if (chroma) std::copy_n(chroma + (p - begin) * 3, 3, model_.chroma.data() + i * 3);
+    }
+  }
+  const Model& model() const { return model_; }
+  // The samples, renumbered to match model(): call once their values are all gathered.
+  SampleSet Samples() const {
+    SampleSet local = *samples_;
+    for (size_t i = 0; i < local.pixels.size(); ++i) local.pixels[i] = i;
+    return local;
+  }
+
+ private:
+  const SampleSet* samples_;
+  Model model_;
+};
 }  // namespace
 
-FitSummary FitModel(const std::vector<fs::path>& paths, const std::vector<Eigen::Vector3d>& lights,
-                    const FitOptions& options, Model* model) {
+FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen::Vector3d>& lights,
+                     const FitOptions& options, FitSink* sink) {
   const auto start = Clock::now();
   if (paths.empty()) throw InputError("no images to fit");
   if (paths.size() != lights.size())
@@ -200,11 +240,13 @@ FitSummary FitModel(const std::vector<fs::path>& paths, const std::vector<Eigen:
   summary.seconds_select = Since(start);
   summary.solve = SolveLights(basis, lights, options.solve);
   if (!summary.solve.warning.empty()) summary.warnings.push_back(summary.solve.warning);
-  InitModel(size, type, basis, options, model);
+  const Model shape = ModelShape(size, type, basis, options);
+  sink->Begin(shape);
 
   const bool factored = options.factoring != Factoring::kRgb;
+  const bool plane_refit = options.factoring == Factoring::kPlane && options.refit;
   Accumulators acc;
-  acc.terms = model->Terms();
+  acc.terms = shape.Terms();
   acc.channels = cn;
   acc.width = size.width;
   PassSpec spec;
@@ -213,49 +255,71 @@ FitSummary FitModel(const std::vector<fs::path>& paths, const std::vector<Eigen:
   spec.rgb = !factored || (options.refit && options.factoring != Factoring::kPlane);
   spec.lum = factored && !options.refit;
   spec.chroma = factored;
+  spec.interleaved = !factored;  // Per-channel: no deinterleaving (accumulate.h).
   acc.use_rgb = spec.rgb, acc.use_lum = spec.lum, acc.use_chroma = spec.chroma;
+  acc.zero_rgb = !spec.interleaved;
   const auto fit_start = Clock::now();
   SampleSet* gather = options.basis == "auto" ? nullptr : &samples;
-  const size_t per_pixel = model->FloatsPerPixel();
+  const int terms = shape.Terms();
+  const size_t per_pixel = shape.FloatsPerPixel(), w = static_cast<size_t>(size.width);
   Censor censor;
   censor.on = options.censor_clipped && !factored && depth != CV_32F;
   censor.iterations = options.censor_iterations;
+  // The plane refit needs every pixel's chroma in its second pass: held here, not in the sink.
+  FloatBuffer plane_chroma(plane_refit ? shape.Pixels() * 3 : 0);
+  std::vector<float> discard(plane_refit ? kBandRows * w * per_pixel : 0);
+  SampleModel sampled(shape, samples);
   summary.nonfinite_samples = RunPass(stream, spec, summary.solve, decoder, censor, gather, "fit", options.quiet, &acc,
                                       [&](int row0, int rows) {
+    float* coeffs = plane_refit ? discard.data() : sink->Coeffs(row0, rows);
+    float* chroma = plane_refit ? plane_chroma.data() + row0 * w * 3 : factored ? sink->Chroma(row0, rows) : nullptr;
     cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
       for (int r = range.start; r < range.end; ++r) {
-        const size_t p0 = static_cast<size_t>(row0 + r) * size.width;
-        if (factored) FinishFactoredRow(options, acc, r, row0, model);
-        else ToPixelLayout(acc.rgb.data() + r * per_pixel * size.width, static_cast<int>(per_pixel), size.width,
-                           model->coeffs.data() + p0 * per_pixel);
+        float* row_coeffs = coeffs + r * w * per_pixel;
+        if (factored) FinishFactoredRow(options, acc, r, terms, row_coeffs, chroma + r * w * 3);
+        else InterleavedToPixelLayout(acc.rgb.data() + r * per_pixel * w, cn, terms, size.width, row_coeffs);
       }
     });
+    if (plane_refit) return;
+    sampled.Capture(coeffs, chroma, row0, rows, size.width);
+    sink->Commit(row0, rows);
   });
-  if (options.factoring == Factoring::kPlane && options.refit) {
+  if (plane_refit) {
     // The plane refit is piecewise, not linear in the colour: a second pass with the chroma.
     PassSpec refit;
     refit.factoring = Factoring::kPlane;
     refit.lum = true;
-    refit.refit_chroma = model->chroma.data();
+    refit.refit_chroma = plane_chroma.data();
     acc.use_rgb = acc.use_chroma = false;
     acc.use_lum = true;
     RunPass(stream, refit, summary.solve, decoder, Censor{}, nullptr, "fit: plane refit", options.quiet, &acc,
             [&](int row0, int rows) {
+              float* coeffs = sink->Coeffs(row0, rows);
+              float* chroma = sink->Chroma(row0, rows);
               for (int r = 0; r < rows; ++r)
-                ToPixelLayout(acc.lum.data() + r * per_pixel * size.width, static_cast<int>(per_pixel), size.width,
-                              model->coeffs.data() + static_cast<size_t>(row0 + r) * size.width * per_pixel);
+                ToPixelLayout(acc.lum.data() + r * per_pixel * w, static_cast<int>(per_pixel), size.width,
+                              coeffs + r * w * per_pixel);
+              std::copy_n(plane_chroma.data() + row0 * w * 3, rows * w * 3, chroma);
+              sampled.Capture(coeffs, chroma, row0, rows, size.width);
+              sink->Commit(row0, rows);
             });
   }
   summary.seconds_fit = Since(fit_start);
   if (summary.nonfinite_samples > 0)
     summary.warnings.push_back(std::to_string(summary.nonfinite_samples) + " NaN/Inf input values were replaced by 0");
-  ResidualStatistics(*model, samples, lights, &summary);
+  ResidualStatistics(sampled.model(), sampled.Samples(), lights, &summary);
   summary.basis = basis;
   summary.factoring = options.factoring;
   summary.images = static_cast<int>(paths.size());
-  summary.value_max = model->value_max;
+  summary.value_max = shape.value_max;
   summary.seconds_total = Since(start);
   return summary;
+}
+
+FitSummary FitModel(const std::vector<fs::path>& paths, const std::vector<Eigen::Vector3d>& lights,
+                    const FitOptions& options, Model* model) {
+  ModelSink sink(model);
+  return FitToSink(paths, lights, options, &sink);
 }
 
 }  // namespace ptm

@@ -53,11 +53,18 @@ struct FitSummary {
   double seconds_total = 0, seconds_select = 0, seconds_fit = 0;
 };
 
+class FitSink;  // fit/fit_sink.h
+
 // Fits `model` to the images (all the same size and type; lights in the object frame, one per
 // image). Throws InputError for unreadable or mismatched images and too few lights,
 // NumericalError when the lights cannot support any basis.
 FitSummary FitModel(const std::vector<std::filesystem::path>& images,
                     const std::vector<Eigen::Vector3d>& lights_in_object, const FitOptions& options,
                     Model* model);
+
+// The same fit, its coefficients handed to `sink` band by band instead of held as a Model.
+FitSummary FitToSink(const std::vector<std::filesystem::path>& images,
+                     const std::vector<Eigen::Vector3d>& lights_in_object, const FitOptions& options,
+                     FitSink* sink);
 
 }  // namespace ptm

@@ -21,9 +21,9 @@ bool ParseFactoring(const std::string& name, Factoring* f) {
 }
 
 void Model::Allocate() {
-  coeffs.assign(Pixels() * FloatsPerPixel(), 0.0f);
-  if (factoring == Factoring::kRgb) chroma.clear();
-  else chroma.assign(Pixels() * 3, 0.0f);
+  // Fresh buffers: zeros from the allocator, no write pass (fit/large_buffer.h).
+  coeffs = FloatBuffer(Pixels() * FloatsPerPixel());
+  chroma = factoring == Factoring::kRgb ? FloatBuffer() : FloatBuffer(Pixels() * 3);
 }
 
 void Model::Validate(const std::string& source) const {

@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <limits>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
+
+#include "capture/error.h"
+#include "capture/row_reader.h"
 
 namespace ptm::internal {
 namespace {
@@ -77,13 +79,11 @@ std::vector<uint8_t> DecodePlane(const ByteReader& in, const PtmHeader& h, int p
             ", the header says " + std::to_string(h.width) + "x" + std::to_string(h.height));
   cv::Mat image;
   try {
-    const cv::Mat buffer(1, static_cast<int>(jpeg.size()), CV_8U,
-                         const_cast<uint8_t*>(jpeg.data()));
-    image = cv::imdecode(buffer, cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION);
-  } catch (const cv::Exception& e) {
+    std::unique_ptr<RowReader> reader = OpenJpegMemory(jpeg.data(), jpeg.size(), PlaneName(p), true);
+    image = ReadAllRows(*reader);
+  } catch (const InputError& e) {
     in.Fail(PlaneName(p) + " cannot be decoded: " + e.what());
   }
-  if (image.empty()) in.Fail(PlaneName(p) + " cannot be decoded");
   if (image.cols != h.width || image.rows != h.height || image.type() != CV_8UC1)
     in.Fail(PlaneName(p) + " decodes to the wrong size");
   std::vector<uint8_t> out(h.Pixels());

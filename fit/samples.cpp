@@ -45,6 +45,34 @@ long SampleDecoder::Row(const cv::Mat& image, int r, float* out) const {
   return bad;
 }
 
+long SampleDecoder::RowInterleaved(const cv::Mat& image, int r, float* __restrict out) const {
+  const int n = image.cols * image.channels();
+  // The same division as the table (lut_[i] = i / (levels - 1)), so the values are identical.
+  if (depth_ == CV_8U && !linear_) {
+    const uint8_t* __restrict p = image.ptr<uint8_t>(r);
+    for (int i = 0; i < n; ++i) out[i] = static_cast<float>(p[i]) / 255.0f;
+  } else if (depth_ == CV_16U && !linear_) {
+    const uint16_t* __restrict p = image.ptr<uint16_t>(r);
+    for (int i = 0; i < n; ++i) out[i] = static_cast<float>(p[i]) / 65535.0f;
+  } else if (depth_ == CV_8U) {
+    const uint8_t* p = image.ptr<uint8_t>(r);
+    for (int i = 0; i < n; ++i) out[i] = lut_[p[i]];
+  } else if (depth_ == CV_16U) {
+    const uint16_t* p = image.ptr<uint16_t>(r);
+    for (int i = 0; i < n; ++i) out[i] = lut_[p[i]];
+  } else {
+    long bad = 0;
+    const float* p = image.ptr<float>(r);
+    for (int i = 0; i < n; ++i) {
+      float v = p[i];
+      if (!std::isfinite(v)) v = 0, ++bad;
+      out[i] = linear_ ? SrgbToLinear(v) : v;
+    }
+    return bad;
+  }
+  return 0;
+}
+
 long SampleDecoder::RowPlanar(const cv::Mat& image, int r, float* out) const {
   const int cn = image.channels(), w = image.cols;
   // Plane of channel c: BGR in memory, so R (plane 0) is element 2 of each pixel.

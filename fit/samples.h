@@ -16,6 +16,9 @@ class SampleDecoder {
   long Row(const cv::Mat& image, int r, float* out) const;
   // The same as planes: out[c * image.cols + x] for channel c (R, G, B for colour images).
   long RowPlanar(const cv::Mat& image, int r, float* out) const;
+  // The same in the image's own interleaved order (BGR for colour images): out[x * cn + j]
+  // is element j of pixel x. No deinterleaving, so 8- and 16-bit rows convert vectorised.
+  long RowInterleaved(const cv::Mat& image, int r, float* out) const;
 
  private:
   int depth_;

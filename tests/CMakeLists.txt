@@ -6,7 +6,7 @@ include(GoogleTest)
 function(ptm_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} opencv_imgcodecs GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     PTM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PTM_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
@@ -15,7 +15,7 @@ function(ptm_add_test name)
 endfunction()
 
 add_library(ptm_test_support STATIC support/test_support.cpp)
-target_link_libraries(ptm_test_support PUBLIC ptm_fit)
+target_link_libraries(ptm_test_support PUBLIC ptm_fit opencv_imgcodecs)
 
 add_subdirectory(capture)
 add_subdirectory(lights)

@@ -1,11 +1,13 @@
-#include "fit/row_reader.h"
+#include "capture/row_reader.h"
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
 #include <jpeglib.h>
+#include <jerror.h>
 #include <png.h>
+#include <tiffio.h>
 
 #include <csetjmp>
 #include <cstdio>
@@ -23,6 +25,8 @@ void RowReader::CheckRange(int count) const {
 }
 
 namespace {
+
+constexpr size_t kFileBuffer = size_t{256} << 10;
 
 struct FileCloser {
   void operator()(FILE* f) const { if (f) std::fclose(f); }
@@ -50,18 +54,35 @@ void JpegErrorExit(j_common_ptr cinfo) {
   std::longjmp(err->jump, 1);
 }
 
+// Warnings stay quiet, except a premature end of the data: libjpeg would go on with grey rows,
+// which a fit would take for measurements.
+void JpegEmitMessage(j_common_ptr cinfo, int level) {
+  if (level < 0 && cinfo->err->msg_code == JWRN_JPEG_EOF) JpegErrorExit(cinfo);
+}
+
 class JpegRowReader : public RowReader {
  public:
-  explicit JpegRowReader(const fs::path& path) : RowReader(path), file_(OpenFile(path)) {
+  // From a file, or (with `data`) from `size` bytes in memory that outlive the reader, named
+  // `path` in messages; `force_grey` decodes a colour JPEG to its luma.
+  explicit JpegRowReader(const fs::path& path, const uint8_t* data = nullptr, size_t size = 0,
+                         bool force_grey = false)
+      : RowReader(path), file_(data ? nullptr : OpenFile(path)) {
     cinfo_.err = jpeg_std_error(&error_.mgr);
     error_.mgr.error_exit = JpegErrorExit;
-    error_.mgr.output_message = [](j_common_ptr) {};  // Warnings stay quiet.
+    error_.mgr.emit_message = JpegEmitMessage;
     if (setjmp(error_.jump)) Fail();
     jpeg_create_decompress(&cinfo_);
     created_ = true;
-    jpeg_stdio_src(&cinfo_, file_.get());
+    if (data) {
+      jpeg_mem_src(&cinfo_, data, static_cast<unsigned long>(size));
+    } else {
+      // libjpeg reads 4 KiB at a time; a larger stdio buffer turns ~700 read calls per
+      // photograph into a dozen (system calls are dear on the sandboxed machines).
+      std::setvbuf(file_.get(), nullptr, _IOFBF, kFileBuffer);
+      jpeg_stdio_src(&cinfo_, file_.get());
+    }
     jpeg_read_header(&cinfo_, TRUE);
-    const bool grey = cinfo_.jpeg_color_space == JCS_GRAYSCALE;
+    const bool grey = force_grey || cinfo_.jpeg_color_space == JCS_GRAYSCALE;
     cinfo_.out_color_space = grey ? JCS_GRAYSCALE : JCS_EXT_BGR;
     cinfo_.dct_method = JDCT_ISLOW;  // What OpenCV uses: identical samples either way.
     jpeg_start_decompress(&cinfo_);
@@ -108,6 +129,7 @@ class PngRowReader : public RowReader {
     png_set_strip_alpha(png_);
     if (bits == 16) png_set_swap(png_);  // Host (little-endian) order, as OpenCV gives.
     png_set_bgr(png_);
+    if (interlaced_) png_set_interlace_handling(png_);
     png_read_update_info(png_, info_);
     const int channels = png_get_channels(png_, info_);
     width_ = static_cast<int>(png_get_image_width(png_, info_));
@@ -116,11 +138,21 @@ class PngRowReader : public RowReader {
     type_ = CV_MAKETYPE(bits == 16 ? CV_16U : CV_8U, channels);
   }
   ~PngRowReader() override { png_destroy_read_struct(&png_, &info_, nullptr); }
-  bool interlaced() const { return interlaced_; }
   void ReadRows(int count, cv::Mat* band) override {
     CheckRange(count);
     if (setjmp(png_jmpbuf(png_))) throw InputError(path_.string(), "corrupt or truncated PNG data");
-    for (int r = 0; r < count; ++r) png_read_row(png_, band->ptr<png_byte>(r), nullptr);
+    if (!interlaced_) {
+      for (int r = 0; r < count; ++r) png_read_row(png_, band->ptr<png_byte>(r), nullptr);
+    } else {
+      // Interlaced (Adam7) rows are complete only after the last pass: decoded whole, once.
+      if (whole_.empty()) {
+        whole_.create(height_, width_, type_);
+        std::vector<png_bytep> rows(static_cast<size_t>(height_));
+        for (int r = 0; r < height_; ++r) rows[r] = whole_.ptr<png_byte>(r);
+        png_read_image(png_, rows.data());
+      }
+      whole_.rowRange(next_row_, next_row_ + count).copyTo(band->rowRange(0, count));
+    }
     next_row_ += count;
   }
 
@@ -129,6 +161,7 @@ class PngRowReader : public RowReader {
   png_structp png_ = nullptr;
   png_infop info_ = nullptr;
   bool interlaced_ = false;
+  cv::Mat whole_;  // Interlaced images only.
 };
 
 // ---- OpenEXR ----------------------------------------------------------------------------
@@ -175,22 +208,78 @@ class ExrRowReader : public RowReader {
   bool rgb_ = false;
 };
 
-// ---- anything else: decoded whole --------------------------------------------------------
-class WholeImageRowReader : public RowReader {
+// ---- TIFF -------------------------------------------------------------------------------
+// Strip-organised, interleaved ("contiguous") TIFF, the layout cameras and raw converters
+// write: 8- or 16-bit unsigned or 32-bit float samples, grey or RGB (alpha dropped). libtiff
+// reports errors through handlers, silenced here: a failed call returns -1 and names the file.
+class TiffRowReader : public RowReader {
  public:
-  explicit WholeImageRowReader(const fs::path& path) : RowReader(path), image_(ReadImage(path)) {
-    width_ = image_.cols;
-    height_ = image_.rows;
-    type_ = image_.type();
+  explicit TiffRowReader(const fs::path& path) : RowReader(path) {
+    TIFFSetErrorHandler(nullptr);
+    TIFFSetWarningHandler(nullptr);
+    tiff_ = TIFFOpen(path.c_str(), "r");
+    if (!tiff_) throw InputError(path.string(), "cannot open TIFF (corrupt or not a TIFF)");
+    uint32_t w = 0, h = 0;
+    uint16_t bits = 0, spp = 1, format = SAMPLEFORMAT_UINT, planar = PLANARCONFIG_CONTIG, photometric = 0;
+    TIFFGetField(tiff_, TIFFTAG_IMAGEWIDTH, &w);
+    TIFFGetField(tiff_, TIFFTAG_IMAGELENGTH, &h);
+    TIFFGetFieldDefaulted(tiff_, TIFFTAG_BITSPERSAMPLE, &bits);
+    TIFFGetFieldDefaulted(tiff_, TIFFTAG_SAMPLESPERPIXEL, &spp);
+    TIFFGetFieldDefaulted(tiff_, TIFFTAG_SAMPLEFORMAT, &format);
+    TIFFGetFieldDefaulted(tiff_, TIFFTAG_PLANARCONFIG, &planar);
+    TIFFGetFieldDefaulted(tiff_, TIFFTAG_PHOTOMETRIC, &photometric);
+    if (w == 0 || h == 0 || w > 65536 || h > 65536) Unsupported("size " + std::to_string(w) + "x" + std::to_string(h));
+    uint16_t compression = COMPRESSION_NONE;
+    TIFFGetFieldDefaulted(tiff_, TIFFTAG_COMPRESSION, &compression);
+    if (compression == COMPRESSION_SGILOG || compression == COMPRESSION_SGILOG24)
+      Unsupported("LogLuv (SGILOG) high dynamic range coding");
+    if (TIFFIsTiled(tiff_)) Unsupported("tiled layout");
+    if (planar != PLANARCONFIG_CONTIG) Unsupported("separate colour planes");
+    if (photometric == PHOTOMETRIC_PALETTE || photometric == PHOTOMETRIC_YCBCR) Unsupported("palette or YCbCr colour");
+    int depth = -1;
+    if (format == SAMPLEFORMAT_UINT && bits == 8) depth = CV_8U;
+    if (format == SAMPLEFORMAT_UINT && bits == 16) depth = CV_16U;
+    if (format == SAMPLEFORMAT_IEEEFP && bits == 32) depth = CV_32F;
+    if (depth < 0) Unsupported(std::to_string(bits) + "-bit samples of format " + std::to_string(format));
+    if (spp != 1 && spp != 3 && spp != 4) Unsupported(std::to_string(spp) + " samples per pixel");
+    samples_ = spp;
+    width_ = static_cast<int>(w);
+    height_ = static_cast<int>(h);
+    type_ = CV_MAKETYPE(depth, spp == 1 ? 1 : 3);
+    const size_t line = static_cast<size_t>(TIFFScanlineSize(tiff_));
+    if (line != static_cast<size_t>(w) * spp * (bits / 8)) Unsupported("scanline size");
+    line_.resize(line);
+  }
+  ~TiffRowReader() override {
+    if (tiff_) TIFFClose(tiff_);
   }
   void ReadRows(int count, cv::Mat* band) override {
     CheckRange(count);
-    image_.rowRange(next_row_, next_row_ + count).copyTo(band->rowRange(0, count));
+    const size_t sample = CV_ELEM_SIZE1(type_);
+    for (int r = 0; r < count; ++r) {
+      if (TIFFReadScanline(tiff_, line_.data(), static_cast<uint32_t>(next_row_ + r), 0) < 0)
+        throw InputError(path_.string(), "corrupt or truncated TIFF data at row " + std::to_string(next_row_ + r));
+      uint8_t* dst = band->ptr<uint8_t>(r);
+      if (samples_ == 1) {
+        std::memcpy(dst, line_.data(), static_cast<size_t>(width_) * sample);
+        continue;
+      }
+      for (int x = 0; x < width_; ++x)  // RGB(A) to BGR, as OpenCV gives.
+        for (int c = 0; c < 3; ++c)
+          std::memcpy(dst + (static_cast<size_t>(x) * 3 + c) * sample,
+                      line_.data() + (static_cast<size_t>(x) * samples_ + 2 - c) * sample, sample);
+    }
     next_row_ += count;
   }
 
  private:
-  cv::Mat image_;
+  [[noreturn]] void Unsupported(const std::string& what) {
+    throw InputError(path_.string(), "unsupported TIFF variant: " + what +
+                                         " (8/16-bit or float, grey or RGB, strips, interleaved)");
+  }
+  TIFF* tiff_ = nullptr;
+  int samples_ = 1;
+  std::vector<uint8_t> line_;
 };
 
 }  // namespace
@@ -200,12 +289,21 @@ std::unique_ptr<RowReader> OpenRowReader(const fs::path& path) {
   if (!fs::is_regular_file(path, ec)) throw InputError(path.string(), "image not found");
   const std::string ext = LowerExtension(path);
   if (ext == ".jpg" || ext == ".jpeg") return std::make_unique<JpegRowReader>(path);
-  if (ext == ".png") {
-    auto png = std::make_unique<PngRowReader>(path);
-    if (!png->interlaced()) return png;
-  }
+  if (ext == ".png") return std::make_unique<PngRowReader>(path);
   if (ext == ".exr") return std::make_unique<ExrRowReader>(path);
-  return std::make_unique<WholeImageRowReader>(path);
+  if (ext == ".tif" || ext == ".tiff") return std::make_unique<TiffRowReader>(path);
+  throw InputError(path.string(), "unsupported image format '" + ext + "' (JPEG, PNG, TIFF or OpenEXR)");
+}
+
+std::unique_ptr<RowReader> OpenJpegMemory(const uint8_t* data, size_t size, const std::string& name,
+                                          bool force_grey) {
+  return std::make_unique<JpegRowReader>(fs::path(name), data, size, force_grey);
+}
+
+cv::Mat ReadAllRows(RowReader& reader) {
+  cv::Mat image(reader.height(), reader.width(), reader.type());
+  reader.ReadRows(reader.height(), &image);
+  return image;
 }
 
 }  // namespace ptm

@@ -1,12 +1,15 @@
-// Sequential row access to a photograph without decoding it whole, so a fit can stream every
-// image of a capture band by band: JPEG through libjpeg(-turbo), non-interlaced PNG through
-// libpng, OpenEXR by scanline ranges. Other files (TIFF, interlaced PNG) are decoded whole by
-// OpenCV and served from memory. Rows come out as OpenCV would give them: BGR order (or one
-// grey channel), depth CV_8U, CV_16U or CV_32F.
+// The project's photograph decoders: sequential row access without decoding an image whole, so
+// a fit can stream every image of a capture band by band. JPEG through libjpeg(-turbo), PNG
+// through libpng (interlaced ones are decoded whole on the first read), TIFF through libtiff
+// (strips), OpenEXR by scanline ranges. Rows come out as OpenCV's imread would give them: BGR
+// order (or one grey channel), depth CV_8U, CV_16U or CV_32F. ReadImage (image_io.h) reads
+// whole images through these; the binary does not link OpenCV's imgcodecs, whose GDAL plugin
+// drags ~130 shared libraries into every start (docs/design-changes.md).
 #pragma once
 
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <opencv2/core.hpp>
 
 namespace ptm {
@@ -34,5 +37,13 @@ class RowReader {
 // Opens `path`, reading only the header where the format allows. Throws InputError naming the
 // file when it is missing, not an image, or an unsupported variant.
 std::unique_ptr<RowReader> OpenRowReader(const std::filesystem::path& path);
+
+// A JPEG held in memory (`size` bytes at `data`, which must outlive the reader); `name` names
+// it in messages. `force_grey` decodes colour JPEGs to their luma (one channel).
+std::unique_ptr<RowReader> OpenJpegMemory(const uint8_t* data, size_t size, const std::string& name,
+                                          bool force_grey = false);
+
+// The whole image, from a reader that has read no rows yet.
+cv::Mat ReadAllRows(RowReader& reader);
 
 }  // namespace ptm

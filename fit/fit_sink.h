@@ -1,0 +1,43 @@
+// Where a fit's coefficients go. The fitter finishes the model band by band (rows top first)
+// and hands each band to a sink: a Model in memory (ModelSink), or a writer that stores only
+// what its file needs (PtmSink, fit/ptm_sink.h), so a 2048x2048 fit to a .ptm never holds the
+// 300 MB float model.
+#pragma once
+
+#include "fit/model.h"
+
+namespace ptm {
+
+class FitSink {
+ public:
+  virtual ~FitSink() = default;
+  // Once, before the first band: the model's shape (size, basis, factoring, channels,
+  // value_max, linear_light), with empty coefficient and chroma vectors.
+  virtual void Begin(const Model& shape) = 0;
+  // Where rows [row0, row0 + rows) go, in Model layout (rows * width * FloatsPerPixel()
+  // coefficients; rows * width * 3 chroma for factored models, else null). Valid until Commit.
+  virtual float* Coeffs(int row0, int rows) = 0;
+  virtual float* Chroma(int row0, int rows) = 0;
+  // The band's values are final. Bands come in order, from one thread.
+  virtual void Commit(int row0, int rows) = 0;
+};
+
+// Fills a Model in place: Coeffs and Chroma point into it, so nothing is copied.
+class ModelSink : public FitSink {
+ public:
+  explicit ModelSink(Model* model) : model_(model) {}
+  void Begin(const Model& shape) override {
+    *model_ = shape;
+    model_->Allocate();
+  }
+  float* Coeffs(int row0, int) override { return model_->CoeffsAt(row0, 0); }
+  float* Chroma(int row0, int) override {
+    return model_->chroma.empty() ? nullptr : model_->chroma.data() + static_cast<size_t>(row0) * model_->width * 3;
+  }
+  void Commit(int, int) override {}
+
+ private:
+  Model* model_;
+};
+
+}  // namespace ptm

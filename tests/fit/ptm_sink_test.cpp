@@ -1,0 +1,105 @@
+// A fit streamed to a .ptm through PtmSink (half-float storage, fit/ptm_sink.h) gives the file
+// the float model would: same header but for the half rounding of the extremes, every render
+// within the quantisation bound of the float model, the same residual statistics.
+#include "fit/ptm_sink.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "capture/error.h"
+#include "fit/fitter.h"
+#include "tests/support/test_support.h"
+
+namespace ptm {
+namespace {
+namespace fs = std::filesystem;
+
+// Each coefficient of a written model is within half a step (scale_k output units) of the float
+// value by rounding, 1.004 steps for a plane's extreme (ptm_format_test.cpp explains); the half
+// adds at most 2^-11 of the coefficient's largest magnitude, which is at most 255 steps: 1/8 of
+// a step. Chroma bytes are rounded: half a level.
+constexpr double kStepsPerCoefficient = 1.005 + 0.125;
+constexpr double kChromaError = 0.5 / 255;
+// The half-rounded extremes move each written scale by at most 2^-11 relative.
+constexpr double kScaleTolerance = 1.0 / 2048;
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+std::vector<double> ScalesOf(const std::string& file) {  // The fifth header line.
+  std::istringstream in(file);
+  std::string line;
+  for (int i = 0; i < 4; ++i) std::getline(in, line);
+  std::vector<double> s(6);
+  for (double& v : s) in >> v;
+  return s;
+}
+
+void ExpectSinkMatchesModel(Factoring factoring, PtmFormat format) {
+  test::TempDir dir;
+  // An odd width: rows of 37 x 6 values exercise the vector loops' tails.
+  const Model truth = test::RandomModel(37, 13, Basis::kPtm, factoring, 3, -0.25f, 0.35f);
+  const auto lights = test::HemisphereLights(20);
+  const auto images = test::WriteModelImages(dir.path(), truth, lights, ".png");
+  FitOptions options;
+  options.basis = "ptm";
+  options.factoring = factoring;
+  options.quiet = true;
+  Model fitted;
+  const FitSummary by_model = FitModel(images, lights, options, &fitted);
+  PtmSink sink(format);
+  const FitSummary by_sink = FitToSink(images, lights, options, &sink);
+  EXPECT_DOUBLE_EQ(by_sink.residual_rms, by_model.residual_rms);
+  EXPECT_DOUBLE_EQ(by_sink.residual_max, by_model.residual_max);
+  sink.Write(dir / "sink.ptm");
+  WritePtm(dir / "model.ptm", fitted, format);
+  const std::string sink_file = Slurp(dir / "sink.ptm"), model_file = Slurp(dir / "model.ptm");
+  ASSERT_EQ(sink_file.size(), model_file.size());
+  const std::vector<double> scale = ScalesOf(sink_file), model_scale = ScalesOf(model_file);
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(scale[k], model_scale[k], kScaleTolerance * model_scale[k]) << k;
+
+  const Model back = ReadPtm(dir / "sink.ptm");
+  for (const Eigen::Vector3d& light : test::HemisphereLights(9, 20, 80)) {
+    float w[kMaxTerms];
+    EvalBasis(Basis::kPtm, light, w);
+    double dl = 0;
+    for (int k = 0; k < 6; ++k) dl += kStepsPerCoefficient * scale[k] * std::abs(w[k]) / 255;
+    for (size_t i = 0; i < back.Pixels(); ++i) {
+      float expected[3], got[3];
+      EvalPixel(fitted, i, w, expected);
+      EvalPixel(back, i, w, got);
+      double l = 0;
+      for (int k = 0; k < 6; ++k) l += fitted.coeffs[i * fitted.FloatsPerPixel() + k] * w[k];
+      for (int c = 0; c < 3; ++c) {
+        const double bound = format == PtmFormat::kRgb ? dl : back.chroma[i * 3 + c] * dl + kChromaError * std::abs(l);
+        ASSERT_NEAR(got[c], expected[c], bound + 1e-5) << "pixel " << i << " channel " << c;
+      }
+    }
+  }
+}
+
+TEST(PtmSink, RgbFileMatchesTheFloatModelsWithinQuantisation) {
+  ExpectSinkMatchesModel(Factoring::kRgb, PtmFormat::kRgb);
+}
+
+TEST(PtmSink, LrgbFileMatchesTheFloatModelsWithinQuantisation) {
+  ExpectSinkMatchesModel(Factoring::kMalzbender, PtmFormat::kLrgb);
+}
+
+TEST(PtmSink, RefusesFitsAPtmCannotHold) {
+  Model shape;
+  shape.width = 4, shape.height = 2;
+  shape.basis = Basis::kHsh9;
+  PtmSink sink(PtmFormat::kRgb);
+  EXPECT_THROW(sink.Begin(shape), InputError);
+  shape.basis = Basis::kPtm;
+  PtmSink lrgb(PtmFormat::kLrgb);
+  EXPECT_THROW(lrgb.Begin(shape), InputError);  // LRGB of a per-channel fit.
+}
+
+}  // namespace
+}  // namespace ptm
