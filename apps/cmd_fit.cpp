@@ -137,8 +137,17 @@ void Run(FitCommandOptions& o) {
   else WriteModel(o.output, model, ModelWriteOptions{ptm_format});
   const double write_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   std::unique_ptr<HoldoutResult> holdout;
-  if (o.holdout > 0)
-    holdout = std::make_unique<HoldoutResult>(LeaveOutCheck(input.images, input.lights_in_object, o.fit, summary.basis, o.holdout));
+  if (o.holdout > 0) {
+    // A check, not the product: when the lights left cannot carry the basis, the model stands
+    // and the report says why there is no held-out PSNR.
+    try {
+      holdout = std::make_unique<HoldoutResult>(
+          LeaveOutCheck(input.images, input.lights_in_object, o.fit, summary.basis, o.holdout));
+    } catch (const Error& e) {
+      summary.warnings.push_back("leave-" + std::to_string(o.holdout) + "-out check skipped: " + e.what());
+      std::fprintf(stderr, "fit: warning: %s\n", summary.warnings.back().c_str());
+    }
+  }
   if (!o.report.empty()) WriteFileAtomic(o.report, ReportJson(summary, o, holdout.get(), write_seconds).dump(2) + "\n");
   if (!cli::QuietRequested()) {
     std::fprintf(stderr, "fit: %s: %d images %dx%d, basis %s, factoring %s, condition %.3g, residual rms %.2f levels, %s\n",

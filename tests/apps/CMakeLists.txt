@@ -1,3 +1,5 @@
 # End-to-end tests of the ptm command line.
 ptm_add_test(cli_test SOURCES cli_test.cpp LIBS ptm_test_support)
 add_dependencies(cli_test ptm)
+ptm_add_test(pipeline_test SOURCES pipeline_test.cpp LIBS ptm_test_support)
+add_dependencies(pipeline_test ptm)

@@ -1,0 +1,107 @@
+# The ptmkit pipeline as file targets, one stage CLI call each (docs/pipeline.md):
+#
+#   make -f apps/ptm-pipeline.mk CAPTURE=path/capture.json OUT=dir [REGISTER=yes|no|auto]
+#        [LIGHTS=manifest|sphere]
+#   make -f apps/ptm-pipeline.mk IMAGES=photos/ LP=photos/lights.lp OUT=dir      # from photos
+#   make -j2 -f apps/ptm-pipeline.mk CAPTURES="a/capture.json b/capture.json" OUT=batch
+#
+# capture -> [register] -> [lights] -> fit (.exr and .ptm) -> relit renders and normals. Each
+# stage writes its manifest last and atomically, so a finished stage's file is its target: a
+# second run does nothing, touching a manifest reruns what depends on it, a failing stage stops
+# the run (and .DELETE_ON_ERROR removes anything it left). With CAPTURES, each capture gets its
+# own folder OUT/<name of the capture's folder> and `make -j` runs them side by side.
+
+MAKEFILE_DIR := $(dir $(lastword $(MAKEFILE_LIST)))
+PTM ?= $(MAKEFILE_DIR)../build/bin/ptm
+OUT ?= $(error give OUT=folder for the results)
+REGISTER ?= auto
+LIGHTS ?= manifest
+THREADS ?= 0
+# Options passed to every `ptm fit`; the .exr takes the cross-validated basis.
+FIT_ARGS ?=
+PTM_FORMAT ?= rgb
+# Relit renders, NAME:LIGHT with '/' for the commas of the light (ptm render --light).
+RENDERS ?= left:az=180/el=35 right:az=0/el=35 top:az=90/el=60 raking:az=45/el=12
+# Quiet stages unless VERBOSE=1 (progress goes to stderr either way for long work).
+QUIET := $(if $(VERBOSE),,--quiet)
+
+comma := ,
+.DELETE_ON_ERROR:
+.SUFFIXES:
+
+threads_arg = --threads $(THREADS)
+
+# ---- one capture: $(1) manifest, $(2) output folder ----------------------------------------
+define pipeline
+$(2)/.register := $$(if $$(filter auto,$(REGISTER)),$$(shell grep -qE '"kind"[[:space:]]*:[[:space:]]*"turntable"' $(1) 2>/dev/null && echo yes || echo no),$(REGISTER))
+
+ifeq ($$($(2)/.register),yes)
+$(2)/register/capture.json: $(1)
+	$$(PTM) register $$< -o $(2)/register $$(threads_arg) $$(QUIET)
+$(2)/.after_register := $(2)/register/capture.json
+else ifeq ($$($(2)/.register),no)
+$(2)/.after_register := $(1)
+else
+$$(error REGISTER must be yes, no or auto, not '$(REGISTER)')
+endif
+
+ifeq ($(LIGHTS),sphere)
+$(2)/lights/capture.json: $$($(2)/.after_register)
+	$$(PTM) lights $$< -o $(2)/lights $$(threads_arg) $$(QUIET)
+$(2)/.fit_input := $(2)/lights/capture.json
+else ifeq ($(LIGHTS),manifest)
+$(2)/.fit_input := $$($(2)/.after_register)
+else
+$$(error LIGHTS must be manifest or sphere, not '$(LIGHTS)')
+endif
+
+$(2)/model.exr: $$($(2)/.fit_input)
+	@mkdir -p $(2)
+	$$(PTM) fit $$< -o $$@ --report $(2)/fit.json --holdout 4 $$(FIT_ARGS) $$(threads_arg) $$(QUIET)
+
+$(2)/model.ptm: $$($(2)/.fit_input)
+	@mkdir -p $(2)
+	$$(PTM) fit $$< -o $$@ --format $$(PTM_FORMAT) $$(FIT_ARGS) $$(threads_arg) $$(QUIET)
+
+$(2)/relit/normals.png: $(2)/model.exr
+	$$(PTM) render $$< --light 0,0,1 --mode normals -o $$@ $$(threads_arg) $$(QUIET)
+
+$(foreach r,$(RENDERS),$(call render_rule,$(2),$(word 1,$(subst :, ,$(r))),$(word 2,$(subst :, ,$(r)))))
+
+$(2)/done: $(2)/model.exr $(2)/model.ptm $(2)/relit/normals.png \
+           $(foreach r,$(RENDERS),$(2)/relit/$(word 1,$(subst :, ,$(r))).png)
+	@echo "pipeline: $(1) -> $(2)/: model.exr, model.ptm, fit.json, relit/*.png (register/, lights/: overlays/ when run)"
+	@touch $$@
+
+all: $(2)/done
+endef
+
+# $(1) folder, $(2) name, $(3) light with '/' for commas. Expanded inside `pipeline`, so one
+# level of $$ fewer than its recipes there.
+define render_rule
+$(1)/relit/$(2).png: $(1)/model.exr
+	$$(PTM) render $$< --light $(subst /,$(comma),$(3)) -o $$@ $$(threads_arg) $$(QUIET)
+
+endef
+
+.PHONY: all clean
+all:
+
+ifdef IMAGES
+# The capture stage: a manifest for photographs (and an .lp file) on disk.
+CAPTURE := $(OUT)/capture.json
+$(OUT)/capture.json: $(if $(LP),$(LP)) $(wildcard $(IMAGES))
+	@mkdir -p $(OUT)
+	$(PTM) capture $(IMAGES) $(if $(LP),--lp $(LP)) $(if $(filter yes,$(TURNTABLE)),--turntable) -o $@ $(QUIET)
+endif
+
+ifdef CAPTURES
+$(foreach c,$(CAPTURES),$(eval $(call pipeline,$(c),$(OUT)/$(notdir $(patsubst %/,%,$(dir $(c)))))))
+else ifdef CAPTURE
+$(eval $(call pipeline,$(CAPTURE),$(OUT)))
+else
+$(error give CAPTURE=capture.json (or IMAGES=photos/ [LP=lights.lp], or CAPTURES="...") and OUT=folder)
+endif
+
+clean:
+	rm -rf $(OUT)
