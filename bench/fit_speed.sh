@@ -14,15 +14,17 @@ fi
 cp "$work/capture/truth/lights_camera.lp" "$work/capture/images/lights.lp"
 files=$(ls "$work"/capture/images/*.jpg)
 decode=$(build/bin/decode_bench --repeat "$repeat" $files)
-walls=(); rss=()
+walls=(); rss=(); cpus=()
 for i in $(seq "$repeat"); do
-  /usr/bin/time -f "%e %M" -o "$work/time.txt" $ptm fit "$work/capture/images/lights.lp" -o "$work/model.ptm" --quiet
-  read -r w m < "$work/time.txt"
-  walls+=("$w"); rss+=("$m")
+  /usr/bin/time -f "%e %M %U %S" -o "$work/time.txt" $ptm fit "$work/capture/images/lights.lp" -o "$work/model.ptm" --quiet
+  read -r w m u s < "$work/time.txt"
+  walls+=("$w"); rss+=("$m"); cpus+=("$(awk -v u="$u" -v s="$s" 'BEGIN {print u + s}')")
 done
 median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
-wall=$(median "${walls[@]}"); peak=$(median "${rss[@]}")
-awk -v d="$decode" -v w="$wall" -v m="$peak" 'BEGIN {
+wall=$(median "${walls[@]}"); peak=$(median "${rss[@]}"); cpu=$(median "${cpus[@]}")
+load=$(cut -d' ' -f1 /proc/loadavg)
+awk -v d="$decode" -v w="$wall" -v m="$peak" -v c="$cpu" -v l="$load" 'BEGIN {
   printf "one-thread decode of 30 JPEGs: %.3f s\n", d
-  printf "ptm fit -> model.ptm:          %.3f s wall (%.2fx decode; target <= 0.75x)\n", w, w / d
-  printf "peak memory:                   %.0f MiB (target <= 350 MiB)\n", m / 1024 }'
+  printf "ptm fit -> model.ptm:          %.3f s wall (%.2fx decode; target <= 0.75x), %.2f s CPU\n", w, w / d, c
+  printf "peak memory:                   %.0f MiB (target <= 350 MiB)\n", m / 1024
+  printf "load average at the end:       %s (2 cores; above ~0.5 the timings are not quiet)\n", l }'

@@ -60,6 +60,16 @@ void JpegEmitMessage(j_common_ptr cinfo, int level) {
   if (level < 0 && cinfo->err->msg_code == JWRN_JPEG_EOF) JpegErrorExit(cinfo);
 }
 
+// The libjpeg decompressor, destroyed with its reader even when the reader's constructor
+// throws (a member is destroyed then, the reader's destructor does not run).
+struct JpegDecompressor {
+  jpeg_decompress_struct cinfo{};
+  bool created = false;
+  ~JpegDecompressor() {
+    if (created) jpeg_destroy_decompress(&cinfo);
+  }
+};
+
 class JpegRowReader : public RowReader {
  public:
   // From a file, or (with `data`) from `size` bytes in memory that outlive the reader, named
@@ -72,7 +82,7 @@ class JpegRowReader : public RowReader {
     error_.mgr.emit_message = JpegEmitMessage;
     if (setjmp(error_.jump)) Fail();
     jpeg_create_decompress(&cinfo_);
-    created_ = true;
+    jpeg_.created = true;
     if (data) {
       jpeg_mem_src(&cinfo_, data, static_cast<unsigned long>(size));
     } else {
@@ -90,9 +100,6 @@ class JpegRowReader : public RowReader {
     height_ = static_cast<int>(cinfo_.output_height);
     type_ = grey ? CV_8UC1 : CV_8UC3;
   }
-  ~JpegRowReader() override {
-    if (created_) jpeg_destroy_decompress(&cinfo_);
-  }
   void ReadRows(int count, cv::Mat* band) override {
     CheckRange(count);
     if (setjmp(error_.jump)) Fail();
@@ -106,19 +113,36 @@ class JpegRowReader : public RowReader {
  private:
   [[noreturn]] void Fail() { throw InputError(path_.string(), std::string("corrupt JPEG: ") + error_.message); }
   File file_;
-  jpeg_decompress_struct cinfo_{};
   JpegError error_{};
-  bool created_ = false;
+  JpegDecompressor jpeg_;
+  jpeg_decompress_struct& cinfo_ = jpeg_.cinfo;
 };
 
 // ---- PNG --------------------------------------------------------------------------------
+// libpng's structures, destroyed with the reader even when its constructor throws.
+struct PngStructs {
+  png_structp png = nullptr;
+  png_infop info = nullptr;
+  ~PngStructs() {
+    if (png) png_destroy_read_struct(&png, info ? &info : nullptr, nullptr);
+  }
+};
+
+// libpng's messages go into the exception, not to stderr: an error is kept and jumps back to
+// the reader's setjmp; warnings stay quiet.
+void PngError(png_structp png, png_const_charp message) {
+  *static_cast<std::string*>(png_get_error_ptr(png)) = message;
+  png_longjmp(png, 1);
+}
+void PngWarning(png_structp, png_const_charp) {}
+
 class PngRowReader : public RowReader {
  public:
   explicit PngRowReader(const fs::path& path) : RowReader(path), file_(OpenFile(path)) {
-    png_ = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    png_ = png_create_read_struct(PNG_LIBPNG_VER_STRING, &message_, PngError, PngWarning);
     info_ = png_ ? png_create_info_struct(png_) : nullptr;
     if (!png_ || !info_) throw InputError(path.string(), "out of memory opening PNG");
-    if (setjmp(png_jmpbuf(png_))) throw InputError(path.string(), "corrupt PNG header");
+    if (setjmp(png_jmpbuf(png_))) throw InputError(path.string(), "corrupt PNG header: " + message_);
     png_init_io(png_, file_.get());
     png_read_info(png_, info_);
     const int color = png_get_color_type(png_, info_), bits = png_get_bit_depth(png_, info_);
@@ -137,10 +161,9 @@ class PngRowReader : public RowReader {
     if (channels != 1 && channels != 3) throw InputError(path.string(), "unsupported PNG channel layout");
     type_ = CV_MAKETYPE(bits == 16 ? CV_16U : CV_8U, channels);
   }
-  ~PngRowReader() override { png_destroy_read_struct(&png_, &info_, nullptr); }
   void ReadRows(int count, cv::Mat* band) override {
     CheckRange(count);
-    if (setjmp(png_jmpbuf(png_))) throw InputError(path_.string(), "corrupt or truncated PNG data");
+    if (setjmp(png_jmpbuf(png_))) throw InputError(path_.string(), "corrupt or truncated PNG data: " + message_);
     if (!interlaced_) {
       for (int r = 0; r < count; ++r) png_read_row(png_, band->ptr<png_byte>(r), nullptr);
     } else {
@@ -158,8 +181,10 @@ class PngRowReader : public RowReader {
 
  private:
   File file_;
-  png_structp png_ = nullptr;
-  png_infop info_ = nullptr;
+  std::string message_;  // libpng's last error.
+  PngStructs structs_;
+  png_structp& png_ = structs_.png;
+  png_infop& info_ = structs_.info;
   bool interlaced_ = false;
   cv::Mat whole_;  // Interlaced images only.
 };
@@ -217,23 +242,23 @@ class TiffRowReader : public RowReader {
   explicit TiffRowReader(const fs::path& path) : RowReader(path) {
     TIFFSetErrorHandler(nullptr);
     TIFFSetWarningHandler(nullptr);
-    tiff_ = TIFFOpen(path.c_str(), "r");
+    tiff_.reset(TIFFOpen(path.c_str(), "r"));
     if (!tiff_) throw InputError(path.string(), "cannot open TIFF (corrupt or not a TIFF)");
     uint32_t w = 0, h = 0;
     uint16_t bits = 0, spp = 1, format = SAMPLEFORMAT_UINT, planar = PLANARCONFIG_CONTIG, photometric = 0;
-    TIFFGetField(tiff_, TIFFTAG_IMAGEWIDTH, &w);
-    TIFFGetField(tiff_, TIFFTAG_IMAGELENGTH, &h);
-    TIFFGetFieldDefaulted(tiff_, TIFFTAG_BITSPERSAMPLE, &bits);
-    TIFFGetFieldDefaulted(tiff_, TIFFTAG_SAMPLESPERPIXEL, &spp);
-    TIFFGetFieldDefaulted(tiff_, TIFFTAG_SAMPLEFORMAT, &format);
-    TIFFGetFieldDefaulted(tiff_, TIFFTAG_PLANARCONFIG, &planar);
-    TIFFGetFieldDefaulted(tiff_, TIFFTAG_PHOTOMETRIC, &photometric);
+    TIFFGetField(tiff_.get(), TIFFTAG_IMAGEWIDTH, &w);
+    TIFFGetField(tiff_.get(), TIFFTAG_IMAGELENGTH, &h);
+    TIFFGetFieldDefaulted(tiff_.get(), TIFFTAG_BITSPERSAMPLE, &bits);
+    TIFFGetFieldDefaulted(tiff_.get(), TIFFTAG_SAMPLESPERPIXEL, &spp);
+    TIFFGetFieldDefaulted(tiff_.get(), TIFFTAG_SAMPLEFORMAT, &format);
+    TIFFGetFieldDefaulted(tiff_.get(), TIFFTAG_PLANARCONFIG, &planar);
+    TIFFGetFieldDefaulted(tiff_.get(), TIFFTAG_PHOTOMETRIC, &photometric);
     if (w == 0 || h == 0 || w > 65536 || h > 65536) Unsupported("size " + std::to_string(w) + "x" + std::to_string(h));
     uint16_t compression = COMPRESSION_NONE;
-    TIFFGetFieldDefaulted(tiff_, TIFFTAG_COMPRESSION, &compression);
+    TIFFGetFieldDefaulted(tiff_.get(), TIFFTAG_COMPRESSION, &compression);
     if (compression == COMPRESSION_SGILOG || compression == COMPRESSION_SGILOG24)
       Unsupported("LogLuv (SGILOG) high dynamic range coding");
-    if (TIFFIsTiled(tiff_)) Unsupported("tiled layout");
+    if (TIFFIsTiled(tiff_.get())) Unsupported("tiled layout");
     if (planar != PLANARCONFIG_CONTIG) Unsupported("separate colour planes");
     if (photometric == PHOTOMETRIC_PALETTE || photometric == PHOTOMETRIC_YCBCR) Unsupported("palette or YCbCr colour");
     int depth = -1;
@@ -246,18 +271,15 @@ class TiffRowReader : public RowReader {
     width_ = static_cast<int>(w);
     height_ = static_cast<int>(h);
     type_ = CV_MAKETYPE(depth, spp == 1 ? 1 : 3);
-    const size_t line = static_cast<size_t>(TIFFScanlineSize(tiff_));
+    const size_t line = static_cast<size_t>(TIFFScanlineSize(tiff_.get()));
     if (line != static_cast<size_t>(w) * spp * (bits / 8)) Unsupported("scanline size");
     line_.resize(line);
-  }
-  ~TiffRowReader() override {
-    if (tiff_) TIFFClose(tiff_);
   }
   void ReadRows(int count, cv::Mat* band) override {
     CheckRange(count);
     const size_t sample = CV_ELEM_SIZE1(type_);
     for (int r = 0; r < count; ++r) {
-      if (TIFFReadScanline(tiff_, line_.data(), static_cast<uint32_t>(next_row_ + r), 0) < 0)
+      if (TIFFReadScanline(tiff_.get(), line_.data(), static_cast<uint32_t>(next_row_ + r), 0) < 0)
         throw InputError(path_.string(), "corrupt or truncated TIFF data at row " + std::to_string(next_row_ + r));
       uint8_t* dst = band->ptr<uint8_t>(r);
       if (samples_ == 1) {
@@ -277,7 +299,10 @@ class TiffRowReader : public RowReader {
     throw InputError(path_.string(), "unsupported TIFF variant: " + what +
                                          " (8/16-bit or float, grey or RGB, strips, interleaved)");
   }
-  TIFF* tiff_ = nullptr;
+  struct TiffCloser {
+    void operator()(TIFF* t) const { TIFFClose(t); }
+  };
+  std::unique_ptr<TIFF, TiffCloser> tiff_;  // Closed even when the constructor throws.
   int samples_ = 1;
   std::vector<uint8_t> line_;
 };
