@@ -9,8 +9,9 @@ add_executable(ptm
   cmd_info.cpp
   cmd_evaluate.cpp
   cmd_lights.cpp
+  cmd_register.cpp
 )
-target_link_libraries(ptm PRIVATE ptm_render ptm_fit ptm_lights ptm_capture CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(ptm PRIVATE ptm_render ptm_fit ptm_lights ptm_register ptm_capture CLI11::CLI11 nlohmann_json::nlohmann_json)
 # `render --gpu` (GL through EGL) and `view` (GLFW): the only executable that links them.
 target_sources(ptm PRIVATE cmd_view.cpp)
 target_link_libraries(ptm PRIVATE ptm_render_gl ptm_viewer)

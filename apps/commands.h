@@ -14,6 +14,7 @@ void AddRenderCommand(CLI::App& app);
 void AddInfoCommand(CLI::App& app);
 void AddEvaluateCommand(CLI::App& app);
 void AddLightsCommand(CLI::App& app);
+void AddRegisterCommand(CLI::App& app);
 void AddViewCommand(CLI::App& app);
 
 }  // namespace ptm

@@ -12,7 +12,7 @@
 int main(int argc, char** argv) {
   CLI::App app{
       "ptmkit: photographs lit from many directions -> relightable Polynomial Texture Maps.\n"
-      "Stages: simulate | capture | fit | render | view | info | evaluate. `ptm <stage> --help` for each."};
+      "Stages: simulate | capture | register | lights | fit | render | view | info | evaluate. `ptm <stage> --help` for each."};
   app.require_subcommand(1);
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "No progress output on stderr");
@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   ptm::AddInfoCommand(app);
   ptm::AddEvaluateCommand(app);
   ptm::AddLightsCommand(app);
+  ptm::AddRegisterCommand(app);
   ptm::AddViewCommand(app);
   app.parse_complete_callback([&] { ptm::Progress::SetQuiet(quiet || ptm::cli::QuietRequested()); });
 

@@ -1,1 +1,21 @@
-# The register stage library lands with its issue.
+# The register stage: ECC and feature registration, the turntable model (Ceres), the relit
+# refinement, overlays and registration.json (docs/register.md).
+add_library(ptm_register
+  transform.cpp
+  prepare.cpp
+  ecc.cpp
+  features.cpp
+  turntable_model.cpp
+  relit_model.cpp
+  align.cpp
+  relit.cpp
+  steps.cpp
+  register.cpp
+  registration_io.cpp
+  overlays.cpp
+  run.cpp
+)
+target_link_libraries(ptm_register
+  PUBLIC ptm_capture opencv_video opencv_features2d opencv_calib3d
+  PUBLIC nlohmann_json::nlohmann_json
+  PRIVATE ptm_ceres)

@@ -1,0 +1,136 @@
+#include "register/prepare.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "capture/image_io.h"
+
+namespace ptm::reg {
+namespace {
+constexpr float kBlackLevel = 0.02f;  // Below this share of full scale a pixel counts as black.
+constexpr float kLogFloor = 0.01f;   // Keeps log() finite in black pixels.
+constexpr double kTextureSigmaPx = 1.5;  // Smoothing before the texture measure.
+constexpr double kChromaDark = 0.06;     // r + g + b below this: chromaticity is noise.
+
+float Percentile(std::vector<float>& v, double q) {
+  if (v.empty()) return 0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1)));
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return v[k];
+}
+}  // namespace
+
+std::string ToString(Representation r) {
+  return r == Representation::kGradient ? "gradient" : "intensity";
+}
+
+bool ParseRepresentation(const std::string& text, Representation* r) {
+  if (text == "gradient") *r = Representation::kGradient;
+  else if (text == "intensity") *r = Representation::kIntensity;
+  else return false;
+  return true;
+}
+
+cv::Mat ToWorkingGrey(const cv::Mat& image, double scale) {
+  cv::Mat grey;
+  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else grey = image;
+  cv::Mat f;
+  grey.convertTo(f, CV_32F, 1.0 / FullScale(image.depth()));
+  if (scale == 1) return f;
+  cv::Mat small;
+  cv::resize(f, small, cv::Size(), scale, scale, cv::INTER_AREA);
+  return small;
+}
+
+std::vector<cv::Mat> FeatureImages(const cv::Mat& image, double scale) {
+  cv::Mat f;
+  image.convertTo(f, CV_32F, 1.0 / FullScale(image.depth()));
+  if (scale != 1) cv::resize(f, f, cv::Size(), scale, scale, cv::INTER_AREA);
+  if (f.channels() == 1) {
+    cv::Mat eight;
+    f.convertTo(eight, CV_8U, 255);
+    return {eight};
+  }
+  std::vector<cv::Mat> bgr;
+  cv::split(f, bgr);
+  const cv::Mat sum = bgr[0] + bgr[1] + bgr[2];
+  const cv::Mat dark = sum < kChromaDark;
+  cv::Mat inv;
+  cv::divide(1.0, cv::max(sum, kChromaDark), inv);
+  std::vector<cv::Mat> out;
+  for (const cv::Mat& c : {cv::Mat((bgr[2] - bgr[0]).mul(inv)),
+                           cv::Mat((2 * bgr[1] - bgr[2] - bgr[0]).mul(inv))}) {
+    cv::Mat chroma = c.clone();
+    chroma.setTo(0, dark);
+    double lo, hi;
+    cv::minMaxLoc(chroma, &lo, &hi, nullptr, nullptr, ~dark);
+    cv::Mat eight;
+    chroma.convertTo(eight, CV_8U, 255 / std::max(hi - lo, 1e-3), -lo * 255 / std::max(hi - lo, 1e-3));
+    eight.setTo(static_cast<int>(std::lround(-lo * 255 / std::max(hi - lo, 1e-3))), dark);
+    out.push_back(eight);
+  }
+  return out;
+}
+
+double WorkingScale(cv::Size size, int work_size) {
+  const int longer = std::max(size.width, size.height);
+  if (work_size <= 0 || longer <= work_size) return 1;
+  return static_cast<double>(work_size) / longer;
+}
+
+cv::Mat Represent(const cv::Mat& grey, Representation r) {
+  if (r == Representation::kIntensity) return grey;
+  cv::Mat logged, gx, gy, magnitude;
+  cv::max(grey, kLogFloor, logged);
+  cv::log(logged, logged);
+  cv::GaussianBlur(logged, logged, cv::Size(5, 5), 1.0);
+  cv::Sobel(logged, gx, CV_32F, 1, 0, 3, 0.125);
+  cv::Sobel(logged, gy, CV_32F, 0, 1, 3, 0.125);
+  cv::magnitude(gx, gy, magnitude);
+  return magnitude;
+}
+
+TextureCheck CheckTexture(const cv::Mat& grey, const cv::Mat& mask, double min_contrast) {
+  TextureCheck t;
+  // Smoothed first, so sensor noise on a flat image does not count as texture.
+  cv::Mat smooth, gx, gy, magnitude;
+  cv::GaussianBlur(grey, smooth, cv::Size(0, 0), kTextureSigmaPx);
+  cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 0.125);
+  cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 0.125);
+  cv::magnitude(gx, gy, magnitude);
+  std::vector<float> values, gradients;
+  long lit = 0, total = 0;
+  for (int r = 1; r + 1 < grey.rows; ++r)
+    for (int c = 1; c + 1 < grey.cols; ++c) {
+      if (!mask.empty() && !mask.at<uint8_t>(r, c)) continue;
+      const float v = grey.at<float>(r, c);
+      ++total;
+      if (v <= kBlackLevel) continue;
+      ++lit;
+      values.push_back(v);
+      gradients.push_back(magnitude.at<float>(r, c));
+    }
+  t.lit_fraction = total ? static_cast<double>(lit) / total : 0;
+  char text[160];
+  if (t.lit_fraction < 0.05) {
+    std::snprintf(text, sizeof(text), "black: only %.1f%% of the pixels are above %.0f%% of full scale",
+                  100 * t.lit_fraction, 100 * kBlackLevel);
+    t.ok = false, t.reason = text;
+    return t;
+  }
+  const float median = Percentile(values, 0.5);
+  t.contrast = Percentile(gradients, 0.9) / std::max(median, 1e-6f);
+  if (t.contrast < min_contrast) {
+    std::snprintf(text, sizeof(text),
+                  "textureless: gradient contrast %.4f is below %.4f (nothing to register on)",
+                  t.contrast, min_contrast);
+    t.ok = false, t.reason = text;
+  }
+  return t;
+}
+
+}  // namespace ptm::reg

@@ -1,0 +1,243 @@
+#include "register/relit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "capture/error.h"
+#include "capture/progress.h"
+#include "register/align.h"
+#include "register/transform.h"
+
+namespace ptm::reg {
+namespace {
+constexpr int kGridSide = 3;            // Evidence points per side of the common region.
+constexpr double kEvidenceSigmaPx = 0.1;  // Expected error of one relit ECC (working pixels).
+constexpr int kMinCommonPixels = 100;   // Fewer pixels in common: nothing to register on.
+// A pixel the model explains this much better unturned than turned is static background.
+constexpr double kStaticRatio = 0.5;
+constexpr int kInterpolation = cv::INTER_CUBIC;  // Linear measured 1.5x the error.
+
+// Pixels of the reference frame every active image covers (and the mask allows).
+cv::Mat CommonFootprint(const std::vector<RelitImage>& images, const cv::Mat& mask) {
+  cv::Mat valid = mask.clone();
+  const cv::Mat ones(images.front().grey.size(), CV_8U, cv::Scalar(255));
+  for (const RelitImage& im : images) {
+    if (!im.active) continue;
+    cv::Mat footprint;
+    cv::warpAffine(ones, footprint, ToMat(im.reference_from_image, 2), mask.size(),
+                   cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
+    valid &= footprint;
+  }
+  // Cubic resampling reads two pixels beyond: keep away from the footprints' edges.
+  cv::erode(valid, valid, cv::Mat(), cv::Point(-1, -1), 2);
+  return valid;
+}
+
+// Evidence points: a grid over the bounding box of `valid`, in the reference frame.
+std::vector<cv::Point2d> GridPoints(const cv::Mat& valid) {
+  const cv::Rect box = cv::boundingRect(valid);
+  std::vector<cv::Point2d> q;
+  for (int a = 0; a < kGridSide; ++a)
+    for (int b = 0; b < kGridSide; ++b)
+      q.emplace_back(box.x + (box.width - 1) * (a + 0.5) / kGridSide,
+                     box.y + (box.height - 1) * (b + 0.5) / kGridSide);
+  return q;
+}
+
+// Every active image resampled into the reference frame at the common pixels.
+SampleMatrix Sample(const std::vector<RelitImage>& images, const std::vector<size_t>& active,
+                    const std::vector<cv::Point>& pixels, cv::Size size) {
+  SampleMatrix y(static_cast<long>(pixels.size()), static_cast<long>(active.size()));
+  cv::parallel_for_(cv::Range(0, static_cast<int>(active.size())), [&](const cv::Range& range) {
+    cv::Mat warped;
+    for (int k = range.start; k < range.end; ++k) {
+      const RelitImage& im = images[active[static_cast<size_t>(k)]];
+      cv::warpAffine(im.grey, warped, ToMat(im.reference_from_image, 2), size, kInterpolation,
+                     cv::BORDER_CONSTANT, 0);
+      for (size_t q = 0; q < pixels.size(); ++q) y(static_cast<long>(q), k) = warped.at<float>(pixels[q]);
+    }
+  });
+  return y;
+}
+
+// Per pixel, the median over the images of |sample - prediction|.
+cv::Mat MedianResidual(const std::vector<RelitImage>& images, const std::vector<size_t>& active,
+                       const std::vector<cv::Point>& pixels, cv::Size size, const RelitOptions& o) {
+  const SampleMatrix y = Sample(images, active, pixels, size);
+  std::vector<Eigen::Vector3d> lights;
+  for (size_t i : active) {
+    const double angle = RotationDeg(images[i].reference_from_image);
+    lights.push_back(o.turn_lights ? RotateAboutZ(images[i].light, -angle) : images[i].light);
+  }
+  SampleMatrix pred;
+  UseMatrix use;
+  PredictOptions po;
+  po.basis = o.basis;
+  po.outlier_sigmas = o.outlier_sigmas;
+  PredictSamples(y, lights, po, &pred, &use);
+  cv::Mat out(size, CV_32F, cv::Scalar(0));
+  std::vector<float> r(static_cast<size_t>(y.cols()));
+  for (size_t q = 0; q < pixels.size(); ++q) {
+    for (long k = 0; k < y.cols(); ++k)
+      r[static_cast<size_t>(k)] = std::abs(y(static_cast<long>(q), k) - pred(static_cast<long>(q), k));
+    std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+    out.at<float>(pixels[q]) = r[r.size() / 2];
+  }
+  return out;
+}
+
+// Turntable mode: the refitted model from every converged image's evidence.
+void RefitTurntable(std::vector<RelitImage>& images, const std::vector<size_t>& active,
+                    const std::vector<EccResult>& ecc, const std::vector<cv::Point2d>& grid,
+                    int reference, const RelitOptions& o, Eigen::Vector2d* center,
+                    RelitSummary* summary) {
+  std::vector<ModelEvidence> evidence;
+  std::vector<double> angles(images.size(), 0);
+  for (size_t i = 0; i < images.size(); ++i) angles[i] = images[i].angle_deg;
+  for (size_t i : active) {
+    if (!ecc[i].converged) continue;
+    ModelEvidence e;
+    e.image = static_cast<int>(i);
+    e.sigma_px = kEvidenceSigmaPx;
+    const cv::Matx33d image_from_model = ecc[i].reference_from_image.inv();
+    for (const cv::Point2d& q : grid) e.p.push_back(Apply(image_from_model, q)), e.q.push_back(q);
+    evidence.push_back(std::move(e));
+  }
+  const TurntableFit fit = FitTurntable(reference, *center, angles, {}, evidence, o.solve);
+  *center = fit.center_px;
+  summary->report = fit.report;
+  for (size_t i : active) {
+    images[i].angle_deg = fit.angles_deg[i];
+    images[i].residual_px = fit.rms_px[i];
+    images[i].reference_from_image = TurntableReferenceFromImage(fit.angles_deg[i], *center);
+  }
+}
+
+// Free mode: each image's transform, re-anchored on the reference's (the model frame drifts).
+void RefitFree(std::vector<RelitImage>& images, const std::vector<size_t>& active,
+               const std::vector<EccResult>& ecc, int reference) {
+  const size_t r = static_cast<size_t>(reference);
+  const cv::Matx33d reference_from_model =
+      ecc[r].converged ? ecc[r].reference_from_image.inv() : cv::Matx33d::eye();
+  for (size_t i : active)
+    if (ecc[i].converged)
+      images[i].reference_from_image = reference_from_model * ecc[i].reference_from_image;
+  images[r].reference_from_image = cv::Matx33d::eye();
+}
+}  // namespace
+
+cv::Mat StaticRegion(const std::vector<RelitImage>& images, const cv::Mat& mask,
+                     const RelitOptions& o) {
+  std::vector<size_t> active;
+  for (size_t i = 0; i < images.size(); ++i)
+    if (images[i].active) active.push_back(i);
+  const cv::Size size = images.front().grey.size();
+  const cv::Mat valid = CommonFootprint(images, mask);
+  std::vector<cv::Point> pixels;
+  cv::findNonZero(valid, pixels);
+  cv::Mat none(size, CV_8U, cv::Scalar(0));
+  if (static_cast<int>(pixels.size()) < kMinCommonPixels) return none;
+  std::vector<RelitImage> unturned = images;
+  for (RelitImage& im : unturned) im.reference_from_image = cv::Matx33d::eye();
+  const cv::Mat turned = MedianResidual(images, active, pixels, size, o);
+  const cv::Mat still = MedianResidual(unturned, active, pixels, size, o);
+  cv::Mat region = (still < kStaticRatio * turned) & valid;
+  // Specks are noise; a static region is large. Open, then grow a little over its edge.
+  const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
+  cv::morphologyEx(region, region, cv::MORPH_OPEN, disc);
+  cv::dilate(region, region, disc);
+  return region;
+}
+
+RelitSummary RefineRelit(std::vector<RelitImage>& images, int reference, const cv::Mat& mask,
+                         Eigen::Vector2d center_px, const RelitOptions& o,
+                         std::vector<cv::Mat>* predictions) {
+  RelitSummary summary;
+  const size_t n = images.size();
+  const cv::Size size = images.front().grey.size();
+  std::vector<size_t> active;
+  for (size_t i = 0; i < n; ++i)
+    if (images[i].active) active.push_back(i);
+  std::vector<cv::Mat> last_pred(n);
+  PredictOptions po;
+  po.basis = o.basis;
+  po.outlier_sigmas = o.outlier_sigmas;
+  EccOptions eo = o.ecc;
+  eo.motion = o.turntable ? Motion::kEuclidean : o.ecc.motion;
+  eo.smoothing = 1;
+  eo.pyramid_levels = 1;
+  const bool gauss_newton = o.gauss_newton && (eo.motion == Motion::kEuclidean ||
+                                               eo.motion == Motion::kTranslation);
+  AlignOptions ao;
+  ao.rotation = eo.motion == Motion::kEuclidean;
+  ao.steps = o.align_steps;
+  ao.tolerance_px = 0.1 * o.tolerance_px;
+  Progress progress("register: relit", static_cast<long>(o.iterations), o.quiet);
+  for (int iteration = 0; iteration < o.iterations; ++iteration) {
+    const cv::Mat valid = CommonFootprint(images, mask);
+    std::vector<cv::Point> pixels;
+    cv::findNonZero(valid, pixels);
+    if (static_cast<int>(pixels.size()) < kMinCommonPixels)
+      throw NumericalError("relit model: the images have almost no region in common");
+    const SampleMatrix y = Sample(images, active, pixels, size);
+    std::vector<Eigen::Vector3d> lights;
+    for (size_t i : active) {
+      // Free motion of a turntable capture: the turn is the rotation of the transform.
+      const double angle = o.turntable ? images[i].angle_deg : RotationDeg(images[i].reference_from_image);
+      lights.push_back(o.turn_lights ? RotateAboutZ(images[i].light, -angle) : images[i].light);
+    }
+    SampleMatrix pred;
+    UseMatrix use;
+    PredictSamples(y, lights, po, &pred, &use);
+
+    std::vector<EccResult> ecc(n);
+    cv::parallel_for_(cv::Range(0, static_cast<int>(active.size())), [&](const cv::Range& range) {
+      for (int k = range.start; k < range.end; ++k) {
+        const size_t i = active[static_cast<size_t>(k)];
+        cv::Mat pred_image(size, CV_32F, cv::Scalar(0)), trusted(size, CV_8U, cv::Scalar(0));
+        for (size_t q = 0; q < pixels.size(); ++q) {
+          pred_image.at<float>(pixels[q]) = pred(static_cast<long>(q), k);
+          trusted.at<uint8_t>(pixels[q]) = use(static_cast<long>(q), k) ? 255 : 0;
+        }
+        // Shadow and highlight edges blur into their neighbours: one pixel of margin.
+        cv::erode(trusted, trusted, cv::Mat());
+        last_pred[i] = pred_image;
+        if (gauss_newton) {
+          const AlignResult a = AlignToPrediction(images[i].grey, pred_image, trusted,
+                                                  images[i].reference_from_image, ao);
+          ecc[i].converged = a.converged, ecc[i].reason = a.reason, ecc[i].score = a.score;
+          ecc[i].reference_from_image = a.reference_from_image;
+        } else {
+          ecc[i] = RunEcc(images[i].grey, pred_image, trusted, images[i].reference_from_image, eo);
+        }
+      }
+    });
+
+    std::vector<cv::Matx33d> before(n);
+    for (size_t i : active) {
+      before[i] = images[i].reference_from_image;
+      images[i].converged = ecc[i].converged;
+      images[i].reason = ecc[i].reason;
+      if (ecc[i].converged) images[i].score = ecc[i].score;
+      ++images[i].iterations;
+    }
+    if (o.turntable)
+      RefitTurntable(images, active, ecc, GridPoints(valid), reference, o, &center_px, &summary);
+    else
+      RefitFree(images, active, ecc, reference);
+    summary.last_update_px = 0;
+    for (size_t i : active)
+      summary.last_update_px =
+          std::max(summary.last_update_px,
+                   CornerDisplacement(before[i], images[i].reference_from_image, size).max_px);
+    summary.iterations = iteration + 1;
+    progress.Advance();
+    if (summary.last_update_px < o.tolerance_px) break;
+  }
+  summary.center_px = center_px;
+  if (predictions) *predictions = last_pred;
+  return summary;
+}
+
+}  // namespace ptm::reg

@@ -1,0 +1,63 @@
+// The steps of RegisterImages (register.h), sharing one working state. Internal to the library.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "capture/manifest.h"
+#include "register/features.h"
+#include "register/register.h"
+
+namespace ptm::reg {
+
+// Which methods run, resolved from RegisterOptions::methods and the capture's kind.
+struct Methods {
+  bool nominal = false, features = false, ecc = false, turntable = false, relit = false;
+  std::string Describe() const;  // "features,turntable,relit".
+};
+// Throws UsageError for an unknown or impossible combination.
+Methods ResolveMethods(const std::string& text, CaptureKind kind);
+
+struct Work {
+  const Capture* capture = nullptr;
+  const RegisterOptions* options = nullptr;
+  Methods methods;
+  cv::Size size;                 // Full size.
+  double scale = 1;              // Working pixels per full pixel.
+  double feature_scale = 1;      // Feature-image pixels per working pixel.
+  std::vector<cv::Mat> grey;     // Working grey, image frames.
+  std::vector<cv::Mat> originals;                   // Decoded, when kept.
+  std::vector<std::vector<cv::Mat>> feature_images;  // When features run (prepare.h).
+  cv::Mat mask;                  // Working reference-frame mask (255: use).
+  std::vector<ImageRegistration> images;
+  std::vector<cv::Matx33d> transform;  // reference_from_image, working pixels.
+  std::vector<bool> has_estimate;      // Some method (or the nominal start) placed it.
+  std::vector<std::vector<std::string>> parts;  // Methods that produced each transform.
+  std::vector<FeatureMatch> matches;            // Against the reference.
+  std::vector<PairEvidence> feature_pairs;      // Reference and neighbour matches.
+  std::vector<EccResult> ecc;                   // Pairwise ECC against the reference.
+  Eigen::Vector2d center{0, 0};                 // Turntable centre, working pixels.
+  bool center_known = false;
+  std::vector<double> angle_deg;                // Turntable angle per image.
+  std::vector<cv::Mat> predictions;             // Relit predictions (reference frame).
+  int relit_iterations = 0;
+  double static_fraction = 0;                   // Share of the frame found static.
+  double relit_last_update_px = 0;              // Full pixels.
+  std::string turntable_report;
+  int reference = 0;
+  int Threads() const;
+  bool Active(size_t i) const { return images[i].status != RegisterStatus::kFailed; }
+  void Fail(size_t i, const std::string& reason);
+  void Fallback(size_t i, const std::string& reason);
+  void Note(size_t i, const std::string& note);  // Something that did not work, but others did.
+};
+
+void StartNominal(Work& w);      // Nominal turntable angles about the start centre.
+void RunFeatures(Work& w);
+void RunPairwiseEcc(Work& w);
+void RunTurntable(Work& w);      // From the feature and ECC evidence.
+void RunRelit(Work& w);
+
+}  // namespace ptm::reg
