@@ -15,3 +15,6 @@ target_link_libraries(ptm PRIVATE ptm_render ptm_fit ptm_lights ptm_register ptm
 # `render --gpu` (GL through EGL) and `view` (GLFW): the only executable that links them.
 target_sources(ptm PRIVATE cmd_view.cpp)
 target_link_libraries(ptm PRIVATE ptm_render_gl ptm_viewer)
+# `bench`: the accuracy-versus-time sweep (bench/sweep).
+target_sources(ptm PRIVATE cmd_bench.cpp)
+target_link_libraries(ptm PRIVATE ptm_bench_sweep)

@@ -16,5 +16,6 @@ void AddEvaluateCommand(CLI::App& app);
 void AddLightsCommand(CLI::App& app);
 void AddRegisterCommand(CLI::App& app);
 void AddViewCommand(CLI::App& app);
+void AddBenchCommand(CLI::App& app);
 
 }  // namespace ptm

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   ptm::AddLightsCommand(app);
   ptm::AddRegisterCommand(app);
   ptm::AddViewCommand(app);
+  ptm::AddBenchCommand(app);
   app.parse_complete_callback([&] { ptm::Progress::SetQuiet(quiet || ptm::cli::QuietRequested()); });
 
   std::vector<std::string> args = ptm::cli::NormaliseArgs(argc, argv);

@@ -3,3 +3,6 @@ ptm_add_test(cli_test SOURCES cli_test.cpp LIBS ptm_test_support)
 add_dependencies(cli_test ptm)
 ptm_add_test(pipeline_test SOURCES pipeline_test.cpp LIBS ptm_test_support)
 add_dependencies(pipeline_test ptm)
+# `ptm bench --tiny`: the accuracy-versus-time reports (about 15 s).
+ptm_add_test(bench_test SOURCES bench_test.cpp LIBS ptm_test_support)
+add_dependencies(bench_test ptm)
