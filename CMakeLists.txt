@@ -13,6 +13,7 @@ option(PTM_WERROR "Treat warnings as errors" ON)
 option(PTM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(PTM_BUILD_BENCH "Build the benchmarks" ON)
 option(PTM_NATIVE "Optimise for this machine's CPU (-march=native)" OFF)
+option(PTM_BUILD_FUZZ "Build the libFuzzer harnesses of every parser (clang; tests/fuzz/README.md)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -68,6 +69,17 @@ else()
   # rendering loops are written so the compiler vectorises them.
   target_compile_options(ptm_flags INTERFACE $<$<STREQUAL:${CMAKE_SYSTEM_PROCESSOR},x86_64>:-mavx2 -mfma -mf16c>)
 endif()
+if(PTM_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PTM_BUILD_FUZZ needs clang: CC=clang CXX=clang++ cmake ...")
+  endif()
+  # Every library is instrumented for libFuzzer's coverage and for ASan/UBSan; only the
+  # harnesses (tests/fuzz) link libFuzzer's main. UBSan findings abort, so the fuzzer sees them.
+  set(_ptm_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+  target_compile_options(ptm_flags INTERFACE -fsanitize=fuzzer-no-link ${_ptm_sanitizers}
+                         -fno-omit-frame-pointer)
+  target_link_options(ptm_flags INTERFACE ${_ptm_sanitizers})
+endif()
 target_include_directories(ptm_flags INTERFACE ${CMAKE_SOURCE_DIR})
 target_link_libraries(ptm_flags INTERFACE Threads::Threads)
 
@@ -84,4 +96,7 @@ if(PTM_BUILD_TESTS)
 endif()
 if(PTM_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(PTM_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -25,6 +25,27 @@ Eigen::Vector3d ReadDirection(const json& j, const std::string& where) {
 
 json WriteDirection(const Eigen::Vector3d& d) { return json::array({d.x(), d.y(), d.z()}); }
 
+// "format_version" must be an integer in 1..newest; a larger one must not wrap into range.
+void CheckFormatVersion(const json& j, int newest, const std::string& src) {
+  if (!j.contains("format_version") || !j["format_version"].is_number_integer())
+    throw InputError(src, "missing integer \"format_version\"");
+  const json& v = j["format_version"];
+  const bool known = v.is_number_unsigned() ? v.get<uint64_t>() >= 1 &&
+                                                  v.get<uint64_t>() <= static_cast<uint64_t>(newest)
+                                            : v.get<int64_t>() >= 1 && v.get<int64_t>() <= newest;
+  if (!known)
+    throw InputError(src, "format_version " + v.dump() + " is not supported (this ptm reads 1.." +
+                              std::to_string(newest) + ")");
+}
+
+// An optional string member; InputError when present but not a string.
+std::string ReadOptionalString(const json& j, const char* key, const std::string& fallback,
+                               const std::string& where) {
+  if (!j.contains(key) || j[key].is_null()) return fallback;
+  if (!j[key].is_string()) throw InputError(where + ": '" + key + "' must be a string");
+  return j[key].get<std::string>();
+}
+
 std::optional<double> ReadOptionalNumber(const json& j, const char* key, const std::string& where) {
   if (!j.contains(key) || j[key].is_null()) return std::nullopt;
   if (!j[key].is_number()) throw InputError(where + ": '" + key + "' must be a number");
@@ -67,17 +88,11 @@ Capture ReadCapture(const fs::path& path) {
     throw InputError(path.string(), std::string("not valid JSON: ") + e.what());
   }
   const std::string src = path.string();
-  if (!j.is_object() || j.value("format", "") != kFormatName)
+  if (!j.is_object() || !j.contains("format") || j["format"] != kFormatName)
     throw InputError(src, std::string("not a capture manifest (\"format\" must be \"") + kFormatName + "\")");
-  if (!j.contains("format_version") || !j["format_version"].is_number_integer())
-    throw InputError(src, "missing integer \"format_version\"");
-  int version = j["format_version"].get<int>();
-  if (version < 1 || version > kCaptureFormatVersion)
-    throw InputError(src, "format_version " + std::to_string(version) +
-                              " is not supported (this ptm reads 1.." +
-                              std::to_string(kCaptureFormatVersion) + ")");
+  CheckFormatVersion(j, kCaptureFormatVersion, src);
   Capture capture;
-  std::string kind = j.value("kind", "manual");
+  std::string kind = ReadOptionalString(j, "kind", "manual", src);
   if (kind == "manual") capture.kind = CaptureKind::kManual;
   else if (kind == "turntable") capture.kind = CaptureKind::kTurntable;
   else throw InputError(src, "unknown kind '" + kind + "' (manual or turntable)");
@@ -87,7 +102,8 @@ Capture ReadCapture(const fs::path& path) {
   int index = 0;
   for (const json& ji : j["images"]) {
     std::string where = src + ": images[" + std::to_string(index++) + "]";
-    if (!ji.is_object() || !ji.contains("path") || !ji["path"].is_string())
+    if (!ji.is_object() || !ji.contains("path") || !ji["path"].is_string() ||
+        ji["path"].get<std::string>().empty())
       throw InputError(where + ": needs a \"path\" string");
     CaptureImage image;
     fs::path p = ji["path"].get<std::string>();
@@ -103,16 +119,20 @@ Capture ReadCapture(const fs::path& path) {
   if (j.contains("spheres") && j["spheres"].is_array()) {
     for (const json& js : j["spheres"]) {
       SphereHint hint;
-      if (!js.contains("center_px") || !js["center_px"].is_array() || js["center_px"].size() != 2 ||
-          !js.contains("radius_px") || !js["radius_px"].is_number())
+      if (!js.is_object() || !js.contains("center_px") || !js["center_px"].is_array() ||
+          js["center_px"].size() != 2 || !js["center_px"][0].is_number() ||
+          !js["center_px"][1].is_number() || !js.contains("radius_px") ||
+          !js["radius_px"].is_number())
         throw InputError(src, "a sphere hint needs \"center_px\": [x, y] and \"radius_px\"");
       hint.center_px = {js["center_px"][0].get<double>(), js["center_px"][1].get<double>()};
       hint.radius_px = js["radius_px"].get<double>();
+      if (!hint.center_px.allFinite() || !std::isfinite(hint.radius_px) || !(hint.radius_px > 0))
+        throw InputError(src, "a sphere hint needs a finite centre and a positive, finite radius");
       capture.spheres.push_back(hint);
     }
   }
   capture.focal_length_px = ReadOptionalNumber(j, "focal_length_px", src);
-  capture.notes = j.value("notes", "");
+  capture.notes = ReadOptionalString(j, "notes", "", src);
   return capture;
 }
 

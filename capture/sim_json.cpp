@@ -98,6 +98,8 @@ int JsonObject::Integer(const char* key, int fallback, int lo, int hi) {
 int JsonObject::RequiredInteger(const char* key, int lo, int hi) {
   const json& v = Get(key);
   if (!v.is_number_integer()) Fail(key, "must be a whole number");
+  if (v.is_number_unsigned() && v.get<unsigned long long>() > static_cast<unsigned long long>(hi))
+    Fail(key, "must be " + Range(lo, hi) + ", not " + v.dump());  // Would wrap as long long.
   long long x = v.get<long long>();
   if (x < lo || x > hi) Fail(key, "must be " + Range(lo, hi) + ", not " + std::to_string(x));
   return static_cast<int>(x);

@@ -14,7 +14,6 @@ namespace {
 constexpr int kMaxSide = 16384;      // Pixels per side.
 constexpr double kMaxPixels = 64e6;  // Bounds the per-image buffers (~1.5 GB of floats).
 constexpr int kMaxLights = 10000;
-constexpr double kBig = std::numeric_limits<double>::max();
 
 std::string Index(const std::string& place, size_t i) {
   return place + "[" + std::to_string(i) + "]";

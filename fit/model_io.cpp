@@ -127,24 +127,35 @@ Model ReadNativeModel(const fs::path& path) {
     model.height = static_cast<int>(ht);
     if (model.factoring != Factoring::kRgb && model.channels != 3)
       throw InputError(src, "a factored model must have 3 channels");
+    const double floats = static_cast<double>(model.Pixels()) *
+                          (model.FloatsPerPixel() + (model.factoring == Factoring::kRgb ? 0 : 3));
+    if (floats * sizeof(float) > kMaxExrExpansion * static_cast<double>(fs::file_size(path)))
+      throw InputError(src, "model size " + std::to_string(w) + "x" + std::to_string(ht) +
+                                " needs more data than the file can hold (truncated or damaged)");
+    // (Checked before the model, whose memory is committed at once, is allocated.)
     model.Allocate();
     Imf::FrameBuffer fb;
     const size_t per_pixel = model.FloatsPerPixel();
     const size_t xs = per_pixel * sizeof(float), ys = xs * model.width;
-    char* base = reinterpret_cast<char*>(model.coeffs.data()) - dw.min.x * xs - dw.min.y * ys;
+    // Slices are anchored at the data window's corner by Slice::Make: subtracting the window's
+    // origin from the buffer pointer here would be pointer overflow (UB) for a window that does
+    // not start at (0, 0) (what UBSan reports in the row reader's EXR path under fuzz_image).
+    char* base = reinterpret_cast<char*>(model.coeffs.data());
     for (int p = 0; p < model.CoeffPlanes(); ++p)
       for (int k = 0; k < model.Terms(); ++k) {
         const std::string name = CoeffChannel(p, k);
         if (!h.channels().findChannel(name)) throw InputError(src, "model lacks the channel " + name);
-        fb.insert(name, Imf::Slice(Imf::FLOAT, base + (p * model.Terms() + k) * sizeof(float), xs, ys));
+        fb.insert(name, Imf::Slice::Make(Imf::FLOAT, base + (p * model.Terms() + k) * sizeof(float),
+                                         dw, xs, ys));
       }
     if (!model.chroma.empty()) {
       const size_t cx = 3 * sizeof(float), cy = cx * model.width;
-      char* cbase = reinterpret_cast<char*>(model.chroma.data()) - dw.min.x * cx - dw.min.y * cy;
+      char* cbase = reinterpret_cast<char*>(model.chroma.data());
       for (int c = 0; c < 3; ++c) {
         if (!h.channels().findChannel(kChromaNames[c]))
           throw InputError(src, std::string("model lacks the channel ") + kChromaNames[c]);
-        fb.insert(kChromaNames[c], Imf::Slice(Imf::FLOAT, cbase + c * sizeof(float), cx, cy));
+        fb.insert(kChromaNames[c],
+                  Imf::Slice::Make(Imf::FLOAT, cbase + c * sizeof(float), dw, cx, cy));
       }
     }
     file.setFrameBuffer(fb);

@@ -163,6 +163,12 @@ Model ReadRti(std::istream& stream, const std::string& source, size_t size_limit
   float scale[kMaxTerms], bias[kMaxTerms];
   ReadFloats(in, h.terms, "scale", scale);
   ReadFloats(in, h.terms, "bias", bias);
+  // Finite scale and bias can still dequantise beyond float range (3e38 * 1 + 3e38); the value
+  // is monotonic in the byte, so bytes 0 and 255 bound every coefficient of the term.
+  for (int k = 0; k < h.terms; ++k)
+    if (!std::isfinite(Dequantise(0, scale[k], bias[k])) ||
+        !std::isfinite(Dequantise(255, scale[k], bias[k])))
+      in.Fail("term " + std::to_string(k) + ": scale and bias give values beyond float range");
   const std::vector<uint8_t> bytes = in.Bytes(h.DataBytes(), "the coefficient data");
   Model m;
   m.width = h.width;

@@ -128,7 +128,9 @@ json OptionsJson(const LightsOptions& o) {
 Eigen::Vector3d ReadVec3(const json& j, const std::string& where) {
   if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
     throw InputError(where + ": expected [x, y, z]");
-  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+  const Eigen::Vector3d v(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  if (!v.allFinite()) throw InputError(where + ": not finite");
+  return v;
 }
 
 }  // namespace
@@ -166,15 +168,16 @@ LightsFile ReadLightsJson(const fs::path& path) {
   } catch (const json::exception& e) {
     throw InputError(src, std::string("not valid JSON: ") + e.what());
   }
-  if (!j.is_object() || j.value("format", "") != kFormatName)
+  if (!j.is_object() || !j.contains("format") || j["format"] != kFormatName)
     throw InputError(src,
                      std::string("not a lights file (\"format\" must be \"") + kFormatName + "\")");
   if (!j.contains("format_version") || !j["format_version"].is_number_integer())
     throw InputError(src, "\"format_version\" must be an integer");
-  const int version = j["format_version"].get<int>();
-  if (version < 1 || version > kLightsFormatVersion)
-    throw InputError(src, "format_version " + std::to_string(version) +
-                              " is not one this build reads (1.." +
+  const json& version = j["format_version"];  // Compared unconverted: 2^32 + 1 is not 1.
+  if (!(version.is_number_unsigned()
+            ? version.get<uint64_t>() >= 1 && version.get<uint64_t>() <= kLightsFormatVersion
+            : version.get<int64_t>() >= 1 && version.get<int64_t>() <= kLightsFormatVersion))
+    throw InputError(src, "format_version " + version.dump() + " is not one this build reads (1.." +
                               std::to_string(kLightsFormatVersion) + ")");
   LightsFile file;
   if (j.contains("spheres") && j["spheres"].is_array())
@@ -185,6 +188,8 @@ LightsFile ReadLightsJson(const fs::path& path) {
     const json& ji = j["images"][i];
     const std::string where = src + ": images[" + std::to_string(i) + "]";
     LightsFileImage im;
+    if (!ji.is_object() || (ji.contains("path") && !ji["path"].is_string()))
+      throw InputError(where + ": must be an object with a \"path\" string");
     im.path = ji.value("path", "");
     if (!ji.contains("status") || !ji["status"].is_string() ||
         !ParseLightStatus(ji["status"].get<std::string>(), &im.status))

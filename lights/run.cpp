@@ -17,7 +17,14 @@ LightsSummary RunLights(const std::filesystem::path& capture_path,
                         LightsResult* result_out) {
   options.Check();
   const Capture capture = ReadCapture(capture_path);
-  LightsResult result = FindLights(capture, options);
+  LightsResult result;
+  try {
+    result = FindLights(capture, options);
+  } catch (const InputError& e) {  // FindLights sees a Capture, not the file: name it here.
+    throw InputError(capture_path.string(), e.what());
+  } catch (const NumericalError& e) {
+    throw NumericalError(capture_path.string() + ": " + e.what());
+  }
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::string> dropped;
   const Capture with_lights = CaptureWithLights(capture, result, options.keep_flagged, &dropped);
