@@ -92,6 +92,7 @@ class JpegRowReader : public RowReader {
       jpeg_stdio_src(&cinfo_, file_.get());
     }
     jpeg_read_header(&cinfo_, TRUE);
+    CheckClaimedSize(data ? size : FileSize(path));
     const bool grey = force_grey || cinfo_.jpeg_color_space == JCS_GRAYSCALE;
     cinfo_.out_color_space = grey ? JCS_GRAYSCALE : JCS_EXT_BGR;
     cinfo_.dct_method = JDCT_ISLOW;  // What OpenCV uses: identical samples either way.
@@ -112,6 +113,24 @@ class JpegRowReader : public RowReader {
 
  private:
   [[noreturn]] void Fail() { throw InputError(path_.string(), std::string("corrupt JPEG: ") + error_.message); }
+  // A Huffman-coded JPEG spends at least one bit on each 8x8 block (its DC code), so a byte
+  // holds at most 512 pixels (fit/ptm_jpeg.cpp's bound). A header claiming more is forged or
+  // the file is cut short: a 700-byte file claiming 60000x60000 would otherwise be decoded
+  // (or allocated for) at 10 GB before the missing data is noticed.
+  void CheckClaimedSize(size_t bytes) const {
+    constexpr double kMaxJpegPixelsPerByte = 512;
+    const double pixels = static_cast<double>(cinfo_.image_width) * cinfo_.image_height;
+    if (pixels > kMaxJpegPixelsPerByte * static_cast<double>(bytes))
+      throw InputError(path_.string(), "JPEG of " + std::to_string(cinfo_.image_width) + "x" +
+                                           std::to_string(cinfo_.image_height) +
+                                           " pixels cannot be held in " + std::to_string(bytes) +
+                                           " bytes (forged header or truncated file)");
+  }
+  static size_t FileSize(const fs::path& path) {
+    std::error_code ec;
+    const auto size = fs::file_size(path, ec);
+    return ec ? 0 : static_cast<size_t>(size);
+  }
   File file_;
   JpegError error_{};
   JpegDecompressor jpeg_;
@@ -169,10 +188,12 @@ class PngRowReader : public RowReader {
     } else {
       // Interlaced (Adam7) rows are complete only after the last pass: decoded whole, once.
       if (whole_.empty()) {
+        // Members, not locals: libpng longjmps back to the setjmp above on an error, past any
+        // local's destructor.
         whole_.create(height_, width_, type_);
-        std::vector<png_bytep> rows(static_cast<size_t>(height_));
-        for (int r = 0; r < height_; ++r) rows[r] = whole_.ptr<png_byte>(r);
-        png_read_image(png_, rows.data());
+        row_pointers_.resize(static_cast<size_t>(height_));
+        for (int r = 0; r < height_; ++r) row_pointers_[r] = whole_.ptr<png_byte>(r);
+        png_read_image(png_, row_pointers_.data());
       }
       whole_.rowRange(next_row_, next_row_ + count).copyTo(band->rowRange(0, count));
     }
@@ -187,6 +208,7 @@ class PngRowReader : public RowReader {
   png_infop& info_ = structs_.info;
   bool interlaced_ = false;
   cv::Mat whole_;  // Interlaced images only.
+  std::vector<png_bytep> row_pointers_;
 };
 
 // ---- OpenEXR ----------------------------------------------------------------------------
@@ -214,11 +236,15 @@ class ExrRowReader : public RowReader {
     try {
       const size_t xs = band->elemSize(), ys = band->step[0];
       const int y0 = window_.min.y + next_row_;
-      char* base = band->ptr<char>() - window_.min.x * xs - static_cast<ptrdiff_t>(y0) * ys;
+      // Slice::Make offsets by the data window itself, so no out-of-range pointer is formed
+      // for windows that do not start at (0, 0).
+      Imath::Box2i window = window_;
+      window.min.y = y0;
       Imf::FrameBuffer fb;
       const char* names[3] = {"B", "G", "R"};
       for (int c = 0; c < (rgb_ ? 3 : 1); ++c)
-        fb.insert(rgb_ ? names[c] : "Y", Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
+        fb.insert(rgb_ ? names[c] : "Y",
+                  Imf::Slice::Make(Imf::FLOAT, band->ptr<char>() + c * sizeof(float), window, xs, ys));
       file_.setFrameBuffer(fb);
       file_.readPixels(y0, y0 + count - 1);
     } catch (const std::exception& e) {

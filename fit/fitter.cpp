@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <new>
 #include <opencv2/core.hpp>
 
 #include "capture/error.h"
@@ -241,7 +242,14 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen
   summary.solve = SolveLights(basis, lights, options.solve);
   if (!summary.solve.warning.empty()) summary.warnings.push_back(summary.solve.warning);
   const Model shape = ModelShape(size, type, basis, options);
-  sink->Begin(shape);
+  try {
+    sink->Begin(shape);
+  } catch (const std::bad_alloc&) {
+    throw InputError(paths[0].string(), "a " + std::to_string(size.width) + "x" + std::to_string(size.height) + " " +
+                                            BasisName(basis) + " model needs " +
+                                            std::to_string(shape.Pixels() * shape.FloatsPerPixel() * 4 >> 20) +
+                                            " MiB, more than can be allocated");
+  }
 
   const bool factored = options.factoring != Factoring::kRgb;
   const bool plane_refit = options.factoring == Factoring::kPlane && options.refit;

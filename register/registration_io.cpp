@@ -1,6 +1,7 @@
 #include "register/registration_io.h"
 
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -136,12 +137,12 @@ RegistrationFile ReadRegistration(const fs::path& path) {
     throw InputError(path.string(), std::string("not valid JSON: ") + e.what());
   }
   const std::string src = path.string();
-  if (!j.is_object() || j.value("format", "") != kFormatName)
+  if (!j.is_object() || !j.contains("format") || !j["format"].is_string() || j["format"] != kFormatName)
     throw InputError(src, std::string("not a registration file (\"format\" must be \"") +
                               kFormatName + "\")");
   if (!j.contains("format_version") || !j["format_version"].is_number_integer())
     throw InputError(src, "missing integer \"format_version\"");
-  const int version = j["format_version"].get<int>();
+  const int64_t version = j["format_version"].get<int64_t>();  // Not int: 2^32 + 1 is not 1.
   if (version < 1 || version > kRegistrationFormatVersion)
     throw InputError(src, "format_version " + std::to_string(version) +
                               " is not supported (this ptm reads 1.." +
