@@ -3,6 +3,7 @@ add_library(ptm_capture
   progress.cpp
   lp.cpp
   manifest.cpp
+  json_file.cpp
   image_io.cpp
   image_write.cpp
   row_reader.cpp

@@ -6,6 +6,7 @@
 
 #include "capture/atomic_file.h"
 #include "capture/error.h"
+#include "capture/json_file.h"
 
 namespace ptm {
 namespace fs = std::filesystem;
@@ -24,19 +25,6 @@ Eigen::Vector3d ReadDirection(const json& j, const std::string& where) {
 }
 
 json WriteDirection(const Eigen::Vector3d& d) { return json::array({d.x(), d.y(), d.z()}); }
-
-// "format_version" must be an integer in 1..newest; a larger one must not wrap into range.
-void CheckFormatVersion(const json& j, int newest, const std::string& src) {
-  if (!j.contains("format_version") || !j["format_version"].is_number_integer())
-    throw InputError(src, "missing integer \"format_version\"");
-  const json& v = j["format_version"];
-  const bool known = v.is_number_unsigned() ? v.get<uint64_t>() >= 1 &&
-                                                  v.get<uint64_t>() <= static_cast<uint64_t>(newest)
-                                            : v.get<int64_t>() >= 1 && v.get<int64_t>() <= newest;
-  if (!known)
-    throw InputError(src, "format_version " + v.dump() + " is not supported (this ptm reads 1.." +
-                              std::to_string(newest) + ")");
-}
 
 // An optional string member; InputError when present but not a string.
 std::string ReadOptionalString(const json& j, const char* key, const std::string& fallback,
@@ -79,18 +67,8 @@ std::vector<Eigen::Vector3d> Capture::LightsInObject(const std::string& source) 
 }
 
 Capture ReadCapture(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), "cannot open capture manifest");
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError(path.string(), std::string("not valid JSON: ") + e.what());
-  }
+  const json j = ReadVersionedJson(path, kFormatName, kCaptureFormatVersion, "capture manifest");
   const std::string src = path.string();
-  if (!j.is_object() || !j.contains("format") || j["format"] != kFormatName)
-    throw InputError(src, std::string("not a capture manifest (\"format\" must be \"") + kFormatName + "\")");
-  CheckFormatVersion(j, kCaptureFormatVersion, src);
   Capture capture;
   std::string kind = ReadOptionalString(j, "kind", "manual", src);
   if (kind == "manual") capture.kind = CaptureKind::kManual;

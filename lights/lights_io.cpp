@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "capture/error.h"
+#include "capture/json_file.h"
 
 namespace ptm {
 namespace fs = std::filesystem;
@@ -160,25 +161,7 @@ json LightsJson(const LightsResult& result, const Capture& capture, const fs::pa
 
 LightsFile ReadLightsJson(const fs::path& path) {
   const std::string src = path.string();
-  std::ifstream in(path);
-  if (!in) throw InputError(src, "cannot open");
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError(src, std::string("not valid JSON: ") + e.what());
-  }
-  if (!j.is_object() || !j.contains("format") || j["format"] != kFormatName)
-    throw InputError(src,
-                     std::string("not a lights file (\"format\" must be \"") + kFormatName + "\")");
-  if (!j.contains("format_version") || !j["format_version"].is_number_integer())
-    throw InputError(src, "\"format_version\" must be an integer");
-  const json& version = j["format_version"];  // Compared unconverted: 2^32 + 1 is not 1.
-  if (!(version.is_number_unsigned()
-            ? version.get<uint64_t>() >= 1 && version.get<uint64_t>() <= kLightsFormatVersion
-            : version.get<int64_t>() >= 1 && version.get<int64_t>() <= kLightsFormatVersion))
-    throw InputError(src, "format_version " + version.dump() + " is not one this build reads (1.." +
-                              std::to_string(kLightsFormatVersion) + ")");
+  const json j = ReadVersionedJson(path, kFormatName, kLightsFormatVersion, "lights file");
   LightsFile file;
   if (j.contains("spheres") && j["spheres"].is_array())
     file.spheres = static_cast<int>(j["spheres"].size());

@@ -1,11 +1,11 @@
 #include "register/registration_io.h"
 
 #include <cmath>
-#include <cstdint>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "capture/error.h"
+#include "capture/json_file.h"
 #include "register/transform.h"
 
 namespace ptm {
@@ -128,25 +128,8 @@ json RegistrationJson(const RegisterResult& result, const Capture& capture,
 }
 
 RegistrationFile ReadRegistration(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), "cannot open registration file");
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError(path.string(), std::string("not valid JSON: ") + e.what());
-  }
+  const json j = ReadVersionedJson(path, kFormatName, kRegistrationFormatVersion, "registration file");
   const std::string src = path.string();
-  if (!j.is_object() || !j.contains("format") || !j["format"].is_string() || j["format"] != kFormatName)
-    throw InputError(src, std::string("not a registration file (\"format\" must be \"") +
-                              kFormatName + "\")");
-  if (!j.contains("format_version") || !j["format_version"].is_number_integer())
-    throw InputError(src, "missing integer \"format_version\"");
-  const int64_t version = j["format_version"].get<int64_t>();  // Not int: 2^32 + 1 is not 1.
-  if (version < 1 || version > kRegistrationFormatVersion)
-    throw InputError(src, "format_version " + std::to_string(version) +
-                              " is not supported (this ptm reads 1.." +
-                              std::to_string(kRegistrationFormatVersion) + ")");
   RegistrationFile file;
   try {
     file.reference = j.at("reference").get<int>();
