@@ -113,12 +113,8 @@ class JpegRowReader : public RowReader {
 
  private:
   [[noreturn]] void Fail() { throw InputError(path_.string(), std::string("corrupt JPEG: ") + error_.message); }
-  // A Huffman-coded JPEG spends at least one bit on each 8x8 block (its DC code), so a byte
-  // holds at most 512 pixels (fit/ptm_jpeg.cpp's bound). A header claiming more is forged or
-  // the file is cut short: a 700-byte file claiming 60000x60000 would otherwise be decoded
-  // (or allocated for) at 10 GB before the missing data is noticed.
+  // kMaxJpegPixelsPerByte (row_reader.h).
   void CheckClaimedSize(size_t bytes) const {
-    constexpr double kMaxJpegPixelsPerByte = 512;
     const double pixels = static_cast<double>(cinfo_.image_width) * cinfo_.image_height;
     if (pixels > kMaxJpegPixelsPerByte * static_cast<double>(bytes))
       throw InputError(path_.string(), "JPEG of " + std::to_string(cinfo_.image_width) + "x" +

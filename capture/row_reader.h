@@ -14,6 +14,12 @@
 
 namespace ptm {
 
+// A Huffman-coded JPEG spends at least one bit on each 8x8 block (its DC code), so one byte of
+// compressed data holds at most 8 * 64 pixels. A header claiming more is forged or the file is
+// cut short; the JPEG reader refuses it before decoding (a 700-byte file claiming 60000x60000
+// would otherwise cost 10 GB), and the PTM reader before allocating JPEG planes.
+inline constexpr size_t kMaxJpegPixelsPerByte = 512;
+
 class RowReader {
  public:
   virtual ~RowReader() = default;

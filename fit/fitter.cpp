@@ -127,7 +127,7 @@ Basis ChooseBasis(const FitOptions& options, BandStream& stream, const std::vect
 }
 
 // Band row `row` of factored accumulators into a row of the model (`coeffs`: width x terms,
-// `chroma`: width x 3): chroma from the sums, then the luminance: for malzbender/length with
+// null when no luminance accumulators are in use; `chroma`: width x 3): chroma from the sums, then the luminance: for malzbender/length with
 // refit from the per-channel accumulators, linear in the colour:
 // a = sum_c (P C_c) chroma_c / |chroma|^2.
 void FinishFactoredRow(const FitOptions& options, const Accumulators& acc, int row, int terms, float* coeffs,
@@ -150,6 +150,7 @@ void FinishFactoredRow(const FitOptions& options, const Accumulators& acc, int r
       float l;
       if (!FactorColour(options.factoring, mean, &l, chroma)) DefaultChroma(options.factoring, chroma);
     }
+    if (!coeffs) continue;
     float* out = coeffs + static_cast<size_t>(x) * terms;
     if (rgb) {
       const float n2 = chroma[0] * chroma[0] + chroma[1] * chroma[1] + chroma[2] * chroma[2];
@@ -275,15 +276,15 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen
   censor.iterations = options.censor_iterations;
   // The plane refit needs every pixel's chroma in its second pass: held here, not in the sink.
   FloatBuffer plane_chroma(plane_refit ? shape.Pixels() * 3 : 0);
-  std::vector<float> discard(plane_refit ? kBandRows * w * per_pixel : 0);
   SampleModel sampled(shape, samples);
   summary.nonfinite_samples = RunPass(stream, spec, summary.solve, decoder, censor, gather, "fit", options.quiet, &acc,
                                       [&](int row0, int rows) {
-    float* coeffs = plane_refit ? discard.data() : sink->Coeffs(row0, rows);
+    // The plane refit's first pass yields chroma only (no luminance accumulators in use).
+    float* coeffs = plane_refit ? nullptr : sink->Coeffs(row0, rows);
     float* chroma = plane_refit ? plane_chroma.data() + row0 * w * 3 : factored ? sink->Chroma(row0, rows) : nullptr;
     cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
       for (int r = range.start; r < range.end; ++r) {
-        float* row_coeffs = coeffs + r * w * per_pixel;
+        float* row_coeffs = coeffs ? coeffs + r * w * per_pixel : nullptr;
         if (factored) FinishFactoredRow(options, acc, r, terms, row_coeffs, chroma + r * w * 3);
         else InterleavedToPixelLayout(acc.rgb.data() + r * per_pixel * w, cn, terms, size.width, row_coeffs);
       }

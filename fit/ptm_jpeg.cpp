@@ -13,10 +13,6 @@
 namespace ptm::internal {
 namespace {
 
-// A Huffman-coded JPEG spends at least one bit on each 8x8 block (its DC code), so one byte of
-// compressed data holds at most 8 * 64 pixels. A plane claiming more is not a real JPEG, and the
-// check keeps a forged size from reaching an allocation.
-constexpr size_t kMaxPixelsPerJpegByte = 512;
 // OpenCV's own ceiling on decoded image size (CV_IO_MAX_IMAGE_PIXELS default).
 constexpr size_t kMaxJpegPixels = size_t{1} << 30;
 constexpr size_t kSideInfoRecord = 5;  // 4-byte big-endian pixel index, 1 value byte.
@@ -56,7 +52,7 @@ void CheckPlaneSizes(const ByteReader& in, const PtmHeader& h,
     if (info[p].side_info_size % kSideInfoRecord != 0)
       in.Fail(PlaneName(static_cast<int>(p)) + ": side information size " +
               std::to_string(info[p].side_info_size) + " is not a multiple of 5");
-    if (h.Pixels() / kMaxPixelsPerJpegByte > info[p].compressed_size)
+    if (h.Pixels() / kMaxJpegPixelsPerByte > info[p].compressed_size)  // capture/row_reader.h
       in.Fail(PlaneName(static_cast<int>(p)) + ": " + std::to_string(info[p].compressed_size) +
               " compressed bytes cannot hold " + std::to_string(h.width) + "x" +
               std::to_string(h.height) + " pixels");
