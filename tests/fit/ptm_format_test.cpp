@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "capture/error.h"
+#include "tests/fit/ptm_bound.h"
 
 namespace ptm {
 namespace {
@@ -78,15 +79,6 @@ Model RandomPtmModel(int w, int h, Factoring factoring, unsigned seed) {
   return m;
 }
 
-std::vector<double> ScalesOf(const std::string& file) {  // The fifth header line.
-  std::istringstream in(file);
-  std::string line;
-  for (int i = 0; i < 4; ++i) std::getline(in, line);
-  std::vector<double> s(6);
-  for (double& v : s) in >> v;
-  return s;
-}
-
 // ---- round trips -----------------------------------------------------------------------------
 
 // Bound on the render error of a written-and-read model (see ptm_writer.cpp, ChooseQuantiser):
@@ -96,9 +88,7 @@ std::vector<double> ScalesOf(const std::string& file) {  // The fifth header lin
 // 1.005. Chroma bytes are rounded: half a level. A render at light l then moves by at most
 //   L: sum_k 1.005 scale_k |w_k(l)| / 255,   C = chroma * L: chroma' dL + dchroma |L|.
 constexpr double kStepsPerCoefficient = 1.005;
-constexpr double kChromaError = 0.5 / 255;
-// Float storage and evaluation: a few ulps of values near 1, far below a step (>= 1e-3 here).
-constexpr double kFloatSlack = 1e-5;
+// test::kChromaError and test::kFloatSlack (ptm_bound.h) cover the chroma bytes and float noise.
 
 const std::vector<Eigen::Vector3d> kLights = {{0, 0, 1},
                                               {0.5, 0.3, 0.812404},
@@ -107,25 +97,7 @@ const std::vector<Eigen::Vector3d> kLights = {{0, 0, 1},
                                               {0.99, 0, 0.141067}};
 
 void ExpectRendersWithinBound(const Model& a, const Model& b, const std::vector<double>& scale) {
-  for (const Eigen::Vector3d& light : kLights) {
-    float w[kMaxTerms];
-    EvalBasis(Basis::kPtm, light, w);
-    double dl = 0;
-    for (int k = 0; k < 6; ++k) dl += kStepsPerCoefficient * scale[k] * std::abs(w[k]) / 255;
-    for (size_t i = 0; i < a.Pixels(); ++i) {
-      float ca[3], cb[3];
-      EvalPixel(a, i, w, ca);
-      EvalPixel(b, i, w, cb);
-      double l = 0;
-      for (int k = 0; k < 6; ++k) l += a.coeffs[i * a.FloatsPerPixel() + k] * w[k];
-      for (int c = 0; c < 3; ++c) {
-        const double bound = a.factoring == Factoring::kRgb
-                                 ? dl
-                                 : b.chroma[i * 3 + c] * dl + kChromaError * std::abs(l);
-        ASSERT_NEAR(ca[c], cb[c], bound + kFloatSlack) << "pixel " << i << " channel " << c;
-      }
-    }
-  }
+  test::ExpectRendersWithinBound(a, b, scale, kStepsPerCoefficient, kLights);
 }
 
 // RGB, and both factorings LRGB stores (C = chroma * L), which read back as malzbender.
@@ -141,7 +113,7 @@ TEST(PtmRoundTrip, RendersWithinQuantisationBoundAndRewritesIdentically) {
     EXPECT_EQ(back.factoring, f == Factoring::kRgb ? Factoring::kRgb : Factoring::kMalzbender);
     EXPECT_EQ(back.channels, 3);
     EXPECT_EQ(back.value_max, 255.0);
-    ExpectRendersWithinBound(m, back, ScalesOf(file));
+    ExpectRendersWithinBound(m, back, test::ScalesOf(file));
     EXPECT_EQ(WriteToString(back, format), file) << "seed " << seed;
   }
 }
@@ -154,7 +126,7 @@ TEST(PtmRoundTrip, ConstantAndOneSignedPlanesRewriteIdentically) {
   }
   const std::string file = WriteToString(m, PtmFormat::kLrgb);
   const Model back = ReadBytes(file);
-  ExpectRendersWithinBound(m, back, ScalesOf(file));
+  ExpectRendersWithinBound(m, back, test::ScalesOf(file));
   EXPECT_EQ(WriteToString(back, PtmFormat::kLrgb), file);
 }
 

@@ -6,10 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-#include <sstream>
 
 #include "capture/error.h"
 #include "fit/fitter.h"
+#include "tests/fit/ptm_bound.h"
 #include "tests/support/test_support.h"
 
 namespace ptm {
@@ -19,24 +19,14 @@ namespace fs = std::filesystem;
 // Each coefficient of a written model is within half a step (scale_k output units) of the float
 // value by rounding, 1.004 steps for a plane's extreme (ptm_format_test.cpp explains); the half
 // adds at most 2^-11 of the coefficient's largest magnitude, which is at most 255 steps: 1/8 of
-// a step. Chroma bytes are rounded: half a level.
+// a step. Chroma bytes: ptm_bound.h.
 constexpr double kStepsPerCoefficient = 1.005 + 0.125;
-constexpr double kChromaError = 0.5 / 255;
 // The half-rounded extremes move each written scale by at most 2^-11 relative.
 constexpr double kScaleTolerance = 1.0 / 2048;
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string((std::istreambuf_iterator<char>(in)), {});
-}
-
-std::vector<double> ScalesOf(const std::string& file) {  // The fifth header line.
-  std::istringstream in(file);
-  std::string line;
-  for (int i = 0; i < 4; ++i) std::getline(in, line);
-  std::vector<double> s(6);
-  for (double& v : s) in >> v;
-  return s;
 }
 
 void ExpectSinkMatchesModel(Factoring factoring, PtmFormat format) {
@@ -59,27 +49,11 @@ void ExpectSinkMatchesModel(Factoring factoring, PtmFormat format) {
   WritePtm(dir / "model.ptm", fitted, format);
   const std::string sink_file = Slurp(dir / "sink.ptm"), model_file = Slurp(dir / "model.ptm");
   ASSERT_EQ(sink_file.size(), model_file.size());
-  const std::vector<double> scale = ScalesOf(sink_file), model_scale = ScalesOf(model_file);
+  const std::vector<double> scale = test::ScalesOf(sink_file), model_scale = test::ScalesOf(model_file);
   for (int k = 0; k < 6; ++k) EXPECT_NEAR(scale[k], model_scale[k], kScaleTolerance * model_scale[k]) << k;
 
-  const Model back = ReadPtm(dir / "sink.ptm");
-  for (const Eigen::Vector3d& light : test::HemisphereLights(9, 20, 80)) {
-    float w[kMaxTerms];
-    EvalBasis(Basis::kPtm, light, w);
-    double dl = 0;
-    for (int k = 0; k < 6; ++k) dl += kStepsPerCoefficient * scale[k] * std::abs(w[k]) / 255;
-    for (size_t i = 0; i < back.Pixels(); ++i) {
-      float expected[3], got[3];
-      EvalPixel(fitted, i, w, expected);
-      EvalPixel(back, i, w, got);
-      double l = 0;
-      for (int k = 0; k < 6; ++k) l += fitted.coeffs[i * fitted.FloatsPerPixel() + k] * w[k];
-      for (int c = 0; c < 3; ++c) {
-        const double bound = format == PtmFormat::kRgb ? dl : back.chroma[i * 3 + c] * dl + kChromaError * std::abs(l);
-        ASSERT_NEAR(got[c], expected[c], bound + 1e-5) << "pixel " << i << " channel " << c;
-      }
-    }
-  }
+  test::ExpectRendersWithinBound(fitted, ReadPtm(dir / "sink.ptm"), scale, kStepsPerCoefficient,
+                                 test::HemisphereLights(9, 20, 80));
 }
 
 TEST(PtmSink, RgbFileMatchesTheFloatModelsWithinQuantisation) {
