@@ -6,7 +6,7 @@
 #   make -j2 -f apps/ptm-pipeline.mk CAPTURES="a/capture.json b/capture.json" OUT=batch
 #
 # capture -> [register] -> [lights] -> fit (.exr and .ptm) -> relit renders and normals. Each
-# stage writes its manifest last and atomically, so a finished stage's file is its target: a
+# stage writes its files atomically and one of them last, so that file is its target: a
 # second run does nothing, touching a manifest reruns what depends on it, a failing stage stops
 # the run (and .DELETE_ON_ERROR removes anything it left). With CAPTURES, each capture gets its
 # own folder OUT/<name of the capture's folder> and `make -j` runs them side by side.
@@ -35,33 +35,39 @@ threads_arg = --threads $(THREADS)
 define pipeline
 $(2)/.register := $$(if $$(filter auto,$(REGISTER)),$$(shell grep -qE '"kind"[[:space:]]*:[[:space:]]*"turntable"' $(1) 2>/dev/null && echo yes || echo no),$(REGISTER))
 
+# Each stage's target is the file it writes last (registration.json, lights.json), so an
+# interrupted stage is rerun; the next stage reads the manifest written beside it.
 ifeq ($$($(2)/.register),yes)
-$(2)/register/capture.json: $(1)
-	$$(PTM) register $$< -o $(2)/register $$(threads_arg) $$(QUIET)
+$(2)/register/registration.json: $(1)
+	$$(PTM) register $(1) -o $(2)/register $$(threads_arg) $$(QUIET)
 $(2)/.after_register := $(2)/register/capture.json
+$(2)/.after_register_done := $(2)/register/registration.json
 else ifeq ($$($(2)/.register),no)
 $(2)/.after_register := $(1)
+$(2)/.after_register_done := $(1)
 else
 $$(error REGISTER must be yes, no or auto, not '$(REGISTER)')
 endif
 
 ifeq ($(LIGHTS),sphere)
-$(2)/lights/capture.json: $$($(2)/.after_register)
-	$$(PTM) lights $$< -o $(2)/lights $$(threads_arg) $$(QUIET)
+$(2)/lights/lights.json: $$($(2)/.after_register_done)
+	$$(PTM) lights $$($(2)/.after_register) -o $(2)/lights $$(threads_arg) $$(QUIET)
 $(2)/.fit_input := $(2)/lights/capture.json
+$(2)/.fit_input_done := $(2)/lights/lights.json
 else ifeq ($(LIGHTS),manifest)
 $(2)/.fit_input := $$($(2)/.after_register)
+$(2)/.fit_input_done := $$($(2)/.after_register_done)
 else
 $$(error LIGHTS must be manifest or sphere, not '$(LIGHTS)')
 endif
 
-$(2)/model.exr: $$($(2)/.fit_input)
+$(2)/model.exr: $$($(2)/.fit_input_done)
 	@mkdir -p $(2)
-	$$(PTM) fit $$< -o $$@ --report $(2)/fit.json --holdout 4 $$(FIT_ARGS) $$(threads_arg) $$(QUIET)
+	$$(PTM) fit $$($(2)/.fit_input) -o $$@ --report $(2)/fit.json --holdout 4 $$(FIT_ARGS) $$(threads_arg) $$(QUIET)
 
-$(2)/model.ptm: $$($(2)/.fit_input)
+$(2)/model.ptm: $$($(2)/.fit_input_done)
 	@mkdir -p $(2)
-	$$(PTM) fit $$< -o $$@ --format $$(PTM_FORMAT) $$(FIT_ARGS) $$(threads_arg) $$(QUIET)
+	$$(PTM) fit $$($(2)/.fit_input) -o $$@ --format $$(PTM_FORMAT) $$(FIT_ARGS) $$(threads_arg) $$(QUIET)
 
 $(2)/relit/normals.png: $(2)/model.exr
 	$$(PTM) render $$< --light 0,0,1 --mode normals -o $$@ $$(threads_arg) $$(QUIET)
