@@ -26,16 +26,29 @@ void RowReader::CheckRange(int count) const {
 
 namespace {
 
-constexpr size_t kFileBuffer = size_t{256} << 10;
+constexpr size_t kFileBuffer = size_t{64} << 10;  // Per open image: 45 reads for a 3 MB JPEG.
 
 struct FileCloser {
   void operator()(FILE* f) const { if (f) std::fclose(f); }
 };
 using File = std::unique_ptr<FILE, FileCloser>;
 
-File OpenFile(const fs::path& path) {
-  File f(std::fopen(path.c_str(), "rb"));
-  if (!f) throw InputError(path.string(), "cannot open image");
+// A stdio file with a buffer of its own: libjpeg and libpng read 4 KiB at a time, and glibc's
+// setvbuf ignores the size it is given when it allocates the buffer itself, which leaves one
+// read system call per 4 KiB (21,000 for 30 photographs; system calls are dear on the
+// sandboxed machines). The buffer is declared first so that it outlives the FILE.
+struct BufferedFile {
+  std::unique_ptr<char[]> buffer;
+  File file;
+  FILE* get() const { return file.get(); }
+};
+
+BufferedFile OpenFile(const fs::path& path) {
+  BufferedFile f;
+  f.file.reset(std::fopen(path.c_str(), "rb"));
+  if (!f.file) throw InputError(path.string(), "cannot open image");
+  f.buffer.reset(new char[kFileBuffer]);
+  std::setvbuf(f.file.get(), f.buffer.get(), _IOFBF, kFileBuffer);
   return f;
 }
 
@@ -76,7 +89,7 @@ class JpegRowReader : public RowReader {
   // `path` in messages; `force_grey` decodes a colour JPEG to its luma.
   explicit JpegRowReader(const fs::path& path, const uint8_t* data = nullptr, size_t size = 0,
                          bool force_grey = false)
-      : RowReader(path), file_(data ? nullptr : OpenFile(path)) {
+      : RowReader(path), file_(data ? BufferedFile{} : OpenFile(path)) {
     cinfo_.err = jpeg_std_error(&error_.mgr);
     error_.mgr.error_exit = JpegErrorExit;
     error_.mgr.emit_message = JpegEmitMessage;
@@ -86,9 +99,6 @@ class JpegRowReader : public RowReader {
     if (data) {
       jpeg_mem_src(&cinfo_, data, static_cast<unsigned long>(size));
     } else {
-      // libjpeg reads 4 KiB at a time; a larger stdio buffer turns ~700 read calls per
-      // photograph into a dozen (system calls are dear on the sandboxed machines).
-      std::setvbuf(file_.get(), nullptr, _IOFBF, kFileBuffer);
       jpeg_stdio_src(&cinfo_, file_.get());
     }
     jpeg_read_header(&cinfo_, TRUE);
@@ -127,7 +137,7 @@ class JpegRowReader : public RowReader {
     const auto size = fs::file_size(path, ec);
     return ec ? 0 : static_cast<size_t>(size);
   }
-  File file_;
+  BufferedFile file_;
   JpegError error_{};
   JpegDecompressor jpeg_;
   jpeg_decompress_struct& cinfo_ = jpeg_.cinfo;
@@ -197,7 +207,7 @@ class PngRowReader : public RowReader {
   }
 
  private:
-  File file_;
+  BufferedFile file_;
   std::string message_;  // libpng's last error.
   PngStructs structs_;
   png_structp& png_ = structs_.png;
