@@ -1,5 +1,6 @@
 add_library(ptm_capture
   atomic_file.cpp
+  raw_file.cpp
   progress.cpp
   lp.cpp
   manifest.cpp
