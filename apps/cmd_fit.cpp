@@ -112,7 +112,13 @@ void Run(FitCommandOptions& o) {
   // half the memory of the float model; everything else is fitted into a Model and written.
   const bool stream_ptm = ext == ".ptm" && o.fit.factoring != Factoring::kPlane;
   Model model;
-  PtmSink ptm_sink(ptm_format);
+  // Its scratch file goes beside the output, on the disk chosen for the result (the system's
+  // temporary directory until that folder exists).
+  const std::filesystem::path out_dir = std::filesystem::path(o.output).parent_path();
+  std::error_code ec;
+  PtmSink ptm_sink(ptm_format, std::filesystem::is_directory(out_dir.empty() ? "." : out_dir, ec)
+                                   ? (out_dir.empty() ? std::filesystem::path(".") : out_dir)
+                                   : std::filesystem::temp_directory_path());
   FitSummary summary;
   try {
     summary = stream_ptm ? FitToSink(input.images, input.lights_in_object, o.fit, &ptm_sink)

@@ -20,9 +20,21 @@ void AddProducts(const std::vector<const float*>& rows, const float* pinv, int t
   const size_t n = rows.size();
   for (int j0 = 0; j0 < count; j0 += kChunk) {
     const int j1 = std::min(count, j0 + kChunk);
-    if (assign)
-      for (int k = 0; k < terms; ++k) std::fill(a + static_cast<size_t>(k) * count + j0, a + static_cast<size_t>(k) * count + j1, 0.0f);
     size_t i = 0;
+    if (assign && n >= 4) {  // The first four images' products replace the old contents.
+      const float* __restrict v0 = rows[0];
+      const float* __restrict v1 = rows[1];
+      const float* __restrict v2 = rows[2];
+      const float* __restrict v3 = rows[3];
+      for (int k = 0; k < terms; ++k) {
+        const float p0 = pinv[k], p1 = pinv[terms + k], p2 = pinv[2 * terms + k], p3 = pinv[3 * terms + k];
+        float* __restrict ak = a + static_cast<size_t>(k) * count;
+        for (int j = j0; j < j1; ++j) ak[j] = p0 * v0[j] + p1 * v1[j] + p2 * v2[j] + p3 * v3[j];
+      }
+      i = 4;
+    } else if (assign) {
+      for (int k = 0; k < terms; ++k) std::fill(a + static_cast<size_t>(k) * count + j0, a + static_cast<size_t>(k) * count + j1, 0.0f);
+    }
     for (; i + 4 <= n; i += 4) {
       const float* __restrict v0 = rows[i];
       const float* __restrict v1 = rows[i + 1];
@@ -127,23 +139,28 @@ void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, 
   if (spec.lum || spec.chroma) AccumulateFactored(spec, rows, pinv, row, image_pixel0, acc);
 }
 
-void CensorClippedRow(const std::vector<const float*>& rows, const float* design, const float* pinv,
-                      float clip_level, int iterations, int row, bool interleaved, Accumulators* acc) {
+void CensorClippedRow(const std::vector<const float*>& rows, const float* brightest_row, const float* design,
+                      const float* pinv, float clip_level, int iterations, int row, bool interleaved,
+                      Accumulators* acc) {
   const int terms = acc->terms, n = static_cast<int>(rows.size());
   float* a_row = acc->rgb.data() + static_cast<size_t>(row) * acc->channels * terms * acc->width;
   // Interleaved rows are one plane of width x channels independent values.
   const int cn = interleaved ? 1 : acc->channels, w = interleaved ? acc->width * acc->channels : acc->width;
   std::vector<int> clipped;
-  std::vector<float> target, brightest(w);
+  std::vector<float> target;
+  constexpr int kBlock = 32;  // Most pixels have no clipped sample: skip blocks without one.
   for (int c = 0; c < cn; ++c) {
     float* a_plane = a_row + static_cast<size_t>(c) * terms * w;
-    // Most pixels have no clipped sample: find the few that do with a vectorised maximum.
-    std::fill(brightest.begin(), brightest.end(), 0.0f);
-    for (int i = 0; i < n; ++i) {
-      const float* __restrict v = rows[i] + static_cast<size_t>(c) * w;
-      for (int x = 0; x < w; ++x) brightest[x] = std::max(brightest[x], v[x]);
-    }
+    const float* brightest = brightest_row + static_cast<size_t>(c) * w;
     for (int x = 0; x < w; ++x) {
+      if (x % kBlock == 0 && x + kBlock <= w) {
+        int any = 0;
+        for (int t = 0; t < kBlock; ++t) any |= brightest[x + t] >= clip_level;
+        if (!any) {
+          x += kBlock - 1;
+          continue;
+        }
+      }
       if (brightest[x] < clip_level) continue;
       clipped.clear();
       for (int i = 0; i < n; ++i)

@@ -7,6 +7,7 @@
 // band is done (ToModelLayout).
 #pragma once
 
+#include <cstddef>
 #include <vector>
 
 #include "fit/model.h"
@@ -52,9 +53,17 @@ void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, 
 // samples by max(clip_level, prediction) and refits, `iterations` times (an EM iteration for
 // censored least squares that needs only the shared pseudo-inverse: a += P[:, i] * change_i).
 // `design[i * terms + k]` is the light matrix. Per-channel (rgb) accumulators only, planar or
-// `interleaved`.
-void CensorClippedRow(const std::vector<const float*>& rows, const float* design, const float* pinv,
-                      float clip_level, int iterations, int row, bool interleaved, Accumulators* acc);
+// `interleaved`. `brightest`: the largest of the rows' samples at each position of a row (as
+// BrightestOf keeps it), so that the pixels with no clipped sample are skipped at once.
+void CensorClippedRow(const std::vector<const float*>& rows, const float* brightest, const float* design,
+                      const float* pinv, float clip_level, int iterations, int row, bool interleaved,
+                      Accumulators* acc);
+
+// brightest[j] = max(brightest[j], row[j]) for j < count: called on each image's row while it
+// is still in cache.
+inline void BrightestOf(const float* __restrict row, size_t count, float* __restrict brightest) {
+  for (size_t j = 0; j < count; ++j) brightest[j] = row[j] > brightest[j] ? row[j] : brightest[j];
+}
 
 // Copies band row `row`'s plane accumulators of `planar` (planes x width) into per-pixel
 // layout at `out` (width x planes).

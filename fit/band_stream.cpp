@@ -33,9 +33,20 @@ void BandStream::Begin() {
   });
   for (const std::string& e : errors)
     if (!e.empty()) throw InputError(e);
-  if (bands_.size() != paths.size()) {
-    bands_.resize(paths.size());
-    for (cv::Mat& band : bands_) band.create(band_rows_, size_.width, type_);
+  for (std::vector<cv::Mat>& slot : bands_)
+    if (slot.size() != paths.size()) {
+      slot.resize(paths.size());
+      for (cv::Mat& band : slot) band.create(band_rows_, size_.width, type_);
+    }
+}
+
+void BandStream::ReadImage(int i, int count, int slot) {
+  try {
+    readers_[i]->ReadRows(count, &bands_[slot][i]);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError((*paths_)[i].string(), e.what());
   }
 }
 
@@ -44,11 +55,9 @@ void BandStream::Read(int count) {
   cv::parallel_for_(cv::Range(0, static_cast<int>(readers_.size())), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       try {
-        readers_[i]->ReadRows(count, &bands_[i]);
+        ReadImage(i, count, 0);
       } catch (const InputError& e) {
         errors[i] = e.what();
-      } catch (const std::exception& e) {
-        errors[i] = (*paths_)[i].string() + ": " + e.what();
       }
     }
   });

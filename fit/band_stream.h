@@ -1,5 +1,6 @@
 // Every image of a capture read band by band in lockstep: the fit holds a few rows of each
-// photograph, never a whole one, and decodes the images of a band on all cores.
+// photograph, never a whole one, and decodes the images of a band on all cores. Two slots of
+// band buffers let the next band decode while the current one is used (fitter.cpp).
 #pragma once
 
 #include <filesystem>
@@ -20,9 +21,13 @@ class BandStream {
   void Begin();
   // Decodes the next `count` rows of every image into bands()[i] rows 0..count-1.
   void Read(int count);
+  // Decodes the next `count` rows of image i into band(i, slot) rows 0..count-1. Thread-safe
+  // across images. Throws InputError naming the file.
+  void ReadImage(int i, int count, int slot);
   // Closes the readers (their decoders' memory) until the next Begin().
   void End();
-  const std::vector<cv::Mat>& bands() const { return bands_; }
+  const std::vector<cv::Mat>& bands() const { return bands_[0]; }
+  const cv::Mat& band(int i, int slot) const { return bands_[slot][i]; }
   int band_rows() const { return band_rows_; }
   int width() const { return size_.width; }
   int height() const { return size_.height; }
@@ -34,7 +39,7 @@ class BandStream {
   int type_;
   int band_rows_;
   std::vector<std::unique_ptr<RowReader>> readers_;
-  std::vector<cv::Mat> bands_;
+  std::vector<cv::Mat> bands_[2];  // Two slots of one band per image.
 };
 
 }  // namespace ptm

@@ -18,6 +18,9 @@ class FitSink {
   // coefficients; rows * width * 3 chroma for factored models, else null). Valid until Commit.
   virtual float* Coeffs(int row0, int rows) = 0;
   virtual float* Chroma(int row0, int rows) = 0;
+  // Row r (0-based within the band) of the band at row0 is final. Called once per row, from
+  // worker threads, rows of one band in any order, all before the band's Commit.
+  virtual void CommitRow(int row0, int r) = 0;
   // The band's values are final. Bands come in order, from one thread.
   virtual void Commit(int row0, int rows) = 0;
 };
@@ -34,6 +37,7 @@ class ModelSink : public FitSink {
   float* Chroma(int row0, int) override {
     return model_->chroma.empty() ? nullptr : model_->chroma.data() + static_cast<size_t>(row0) * model_->width * 3;
   }
+  void CommitRow(int, int) override {}
   void Commit(int, int) override {}
 
  private:

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <new>
 #include <opencv2/core.hpp>
 
@@ -59,14 +60,25 @@ void GatherBand(const BandStream& stream, int row0, int rows, const SampleDecode
   });
 }
 
-// Calls finish(row0, rows) after each band's accumulators are filled; the accumulators hold
-// that band only.
-template <typename Finish>
+// What a pass does with each band's accumulators: begin(row0, rows) before the band's rows are
+// accumulated (from this thread), row(r) once band row r's are complete (worker threads, any
+// order), end(row0, rows) after all of them (this thread).
+struct BandHooks {
+  std::function<void(int, int)> begin;
+  std::function<void(int)> row;
+  std::function<void(int, int)> end;
+};
+
+// One pass over the images: band b's rows are accumulated while band b + 1 decodes, all in
+// one parallel loop per band (the decoders of the next band and the rows of this one are
+// independent tasks), so there is one synchronisation per band and no core waits for the
+// other's decoding between phases. Samples for `gather` are taken as each band decodes.
 long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, const SampleDecoder& decoder,
              const Censor& censor, SampleSet* gather, const std::string& label, bool quiet, Accumulators* acc,
-             Finish finish) {
+             const BandHooks& hooks) {
   const int n = static_cast<int>(stream.size()), terms = acc->terms, cn = acc->channels;
-  const int width = stream.width();
+  const int width = stream.width(), height = stream.height(), band_rows = stream.band_rows();
+  const int bands = (height + band_rows - 1) / band_rows;
   std::vector<float> pinv_cols(static_cast<size_t>(n) * terms), design(static_cast<size_t>(n) * terms);
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < terms; ++k) {
@@ -74,31 +86,67 @@ long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, 
       design[i * terms + k] = static_cast<float>(solve.design(i, k));
     }
   std::atomic<long> nonfinite{0};
-  // Every image's samples of one pixel row, one buffer per band row, allocated once: a fresh
-  // buffer per band would be zeroed, or page-faulted in, 128 times for a 2048-row image.
-  std::vector<std::vector<float>> buffers(stream.band_rows(), std::vector<float>(static_cast<size_t>(n) * width * cn));
-  ForEachBand(stream, label, quiet, [&](int row0, int rows) {
-    if (gather) GatherBand(stream, row0, rows, decoder, gather);
+  // Every image's samples of one pixel row: one buffer per thread, reused for every row (a
+  // buffer per band row would be 12 MB of fresh pages for a 30-image 2048-wide capture).
+  const size_t row_floats = static_cast<size_t>(n) * width * cn;
+  auto rows_of = [&](int b) { return std::min(band_rows, height - b * band_rows); };
+  std::vector<std::string> errors(n);
+  auto decode = [&](int i, int b) {  // Image i's band b into slot b % 2, and its samples.
+    try {
+      stream.ReadImage(i, rows_of(b), b % 2);
+      if (gather) gather->GatherBand(stream.band(i, b % 2), b * band_rows, rows_of(b), width, i, decoder);
+    } catch (const InputError& e) {
+      errors[i] = e.what();
+    }
+  };
+  auto check = [&] {
+    for (const std::string& e : errors)
+      if (!e.empty()) throw InputError(e);
+  };
+  Progress progress(label, height, quiet);
+  stream.Begin();
+  cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& r) {
+    for (int i = r.start; i < r.end; ++i) decode(i, 0);
+  });
+  check();
+  for (int b = 0; b < bands; ++b) {
+    const int row0 = b * band_rows, rows = rows_of(b), slot = b % 2;
+    const int decodes = b + 1 < bands ? n : 0;
     acc->Zero(rows);
-    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
+    hooks.begin(row0, rows);
+    cv::parallel_for_(cv::Range(0, decodes + rows), [&](const cv::Range& range) {
       std::vector<const float*> row_ptrs(n);
+      thread_local std::vector<float> buffer, brightest;
+      if (buffer.size() < row_floats) buffer.resize(row_floats);
+      const size_t row_values = static_cast<size_t>(width) * cn;
       long bad = 0;
-      for (int r = range.start; r < range.end; ++r) {
+      for (int t = range.start; t < range.end; ++t) {
+        if (t < decodes) {
+          decode(t, b + 1);
+          continue;
+        }
+        const int r = t - decodes;
+        if (censor.on) brightest.assign(row_values, 0.0f);
         for (int i = 0; i < n; ++i) {
-          float* row = buffers[r].data() + static_cast<size_t>(i) * width * cn;
-          bad += spec.interleaved ? decoder.RowInterleaved(stream.bands()[i], r, row)
-                                  : decoder.RowPlanar(stream.bands()[i], r, row);
+          float* row = buffer.data() + i * row_values;
+          bad += spec.interleaved ? decoder.RowInterleaved(stream.band(i, slot), r, row)
+                                  : decoder.RowPlanar(stream.band(i, slot), r, row);
+          if (censor.on) BrightestOf(row, row_values, brightest.data());
           row_ptrs[i] = row;
         }
         AccumulateRow(spec, row_ptrs, pinv_cols.data(), r, static_cast<size_t>(row0 + r) * width, acc);
         if (censor.on)
-          CensorClippedRow(row_ptrs, design.data(), pinv_cols.data(), censor.level, censor.iterations, r,
-                           spec.interleaved, acc);
+          CensorClippedRow(row_ptrs, brightest.data(), design.data(), pinv_cols.data(), censor.level,
+                           censor.iterations, r, spec.interleaved, acc);
+        hooks.row(r);
       }
       nonfinite += bad;
     });
-    finish(row0, rows);
-  });
+    check();
+    hooks.end(row0, rows);
+    progress.Advance(rows);
+  }
+  stream.End();
   return nonfinite;
 }
 
@@ -185,6 +233,8 @@ class SampleModel {
     model_.width = static_cast<int>(samples.pixels.size());
     model_.height = 1;
     model_.Allocate();
+    pixels_.resize(samples.pixels.size());
+    for (size_t i = 0; i < pixels_.size(); ++i) pixels_[i] = i;
   }
   // Copies the samples that lie in the band (whose pixels start at row0 * image width).
   void Capture(const float* coeffs, const float* chroma, int row0, int rows, int image_width) {
@@ -198,16 +248,13 @@ class SampleModel {
     }
   }
   const Model& model() const { return model_; }
-  // The samples, renumbered to match model(): call once their values are all gathered.
-  SampleSet Samples() const {
-    SampleSet local = *samples_;
-    for (size_t i = 0; i < local.pixels.size(); ++i) local.pixels[i] = i;
-    return local;
-  }
+  // Sample i is pixel i of model().
+  const std::vector<size_t>& pixels() const { return pixels_; }
 
  private:
   const SampleSet* samples_;
   Model model_;
+  std::vector<size_t> pixels_;
 };
 }  // namespace
 
@@ -277,22 +324,29 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen
   // The plane refit needs every pixel's chroma in its second pass: held here, not in the sink.
   FloatBuffer plane_chroma(plane_refit ? shape.Pixels() * 3 : 0);
   SampleModel sampled(shape, samples);
-  summary.nonfinite_samples = RunPass(stream, spec, summary.solve, decoder, censor, gather, "fit", options.quiet, &acc,
-                                      [&](int row0, int rows) {
-    // The plane refit's first pass yields chroma only (no luminance accumulators in use).
-    float* coeffs = plane_refit ? nullptr : sink->Coeffs(row0, rows);
-    float* chroma = plane_refit ? plane_chroma.data() + row0 * w * 3 : factored ? sink->Chroma(row0, rows) : nullptr;
-    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
-      for (int r = range.start; r < range.end; ++r) {
-        float* row_coeffs = coeffs ? coeffs + r * w * per_pixel : nullptr;
-        if (factored) FinishFactoredRow(options, acc, r, terms, row_coeffs, chroma + r * w * 3);
-        else InterleavedToPixelLayout(acc.rgb.data() + r * per_pixel * w, cn, terms, size.width, row_coeffs);
-      }
-    });
+  // The plane refit's first pass yields chroma only (no luminance accumulators in use).
+  float* coeffs = nullptr;
+  float* chroma = nullptr;
+  int band_row0 = 0;
+  BandHooks first;
+  first.begin = [&](int row0, int rows) {
+    band_row0 = row0;
+    coeffs = plane_refit ? nullptr : sink->Coeffs(row0, rows);
+    chroma = plane_refit ? plane_chroma.data() + row0 * w * 3 : factored ? sink->Chroma(row0, rows) : nullptr;
+  };
+  first.row = [&](int r) {
+    float* row_coeffs = coeffs ? coeffs + r * w * per_pixel : nullptr;
+    if (factored) FinishFactoredRow(options, acc, r, terms, row_coeffs, chroma + r * w * 3);
+    else InterleavedToPixelLayout(acc.rgb.data() + r * per_pixel * w, cn, terms, size.width, row_coeffs);
+    if (!plane_refit) sink->CommitRow(band_row0, r);
+  };
+  first.end = [&](int row0, int rows) {
     if (plane_refit) return;
     sampled.Capture(coeffs, chroma, row0, rows, size.width);
     sink->Commit(row0, rows);
-  });
+  };
+  summary.nonfinite_samples =
+      RunPass(stream, spec, summary.solve, decoder, censor, gather, "fit", options.quiet, &acc, first);
   if (plane_refit) {
     // The plane refit is piecewise, not linear in the colour: a second pass with the chroma.
     PassSpec refit;
@@ -301,22 +355,29 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen
     refit.refit_chroma = plane_chroma.data();
     acc.use_rgb = acc.use_chroma = false;
     acc.use_lum = true;
+    BandHooks second;
+    second.begin = [&](int row0, int rows) {
+      band_row0 = row0;
+      coeffs = sink->Coeffs(row0, rows);
+      chroma = sink->Chroma(row0, rows);
+    };
+    second.row = [&](int r) {
+      ToPixelLayout(acc.lum.data() + r * per_pixel * w, static_cast<int>(per_pixel), size.width,
+                    coeffs + r * w * per_pixel);
+      std::copy_n(plane_chroma.data() + (band_row0 + r) * w * 3, w * 3, chroma + r * w * 3);
+      sink->CommitRow(band_row0, r);
+    };
+    second.end = [&](int row0, int rows) {
+      sampled.Capture(coeffs, chroma, row0, rows, size.width);
+      sink->Commit(row0, rows);
+    };
     RunPass(stream, refit, summary.solve, decoder, Censor{}, nullptr, "fit: plane refit", options.quiet, &acc,
-            [&](int row0, int rows) {
-              float* coeffs = sink->Coeffs(row0, rows);
-              float* chroma = sink->Chroma(row0, rows);
-              for (int r = 0; r < rows; ++r)
-                ToPixelLayout(acc.lum.data() + r * per_pixel * w, static_cast<int>(per_pixel), size.width,
-                              coeffs + r * w * per_pixel);
-              std::copy_n(plane_chroma.data() + row0 * w * 3, rows * w * 3, chroma);
-              sampled.Capture(coeffs, chroma, row0, rows, size.width);
-              sink->Commit(row0, rows);
-            });
+            second);
   }
   summary.seconds_fit = Since(fit_start);
   if (summary.nonfinite_samples > 0)
     summary.warnings.push_back(std::to_string(summary.nonfinite_samples) + " NaN/Inf input values were replaced by 0");
-  ResidualStatistics(sampled.model(), sampled.Samples(), lights, &summary);
+  ResidualStatistics(sampled.model(), samples, lights, &summary, &sampled.pixels());
   summary.basis = basis;
   summary.factoring = options.factoring;
   summary.images = static_cast<int>(paths.size());

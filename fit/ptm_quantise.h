@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <immintrin.h>
 #include <limits>
 #include <string>
 
@@ -81,8 +83,32 @@ class RowQuantiser {
   // values: count output-unit values of consecutive pixels, 6 per pixel.
   void Quantise(const float* values, size_t count, uint8_t* out) const {
     size_t j0 = 0;
+#if defined(__AVX2__) && defined(__FMA__)
+    // The same operations as One, eight lanes at a time (GCC leaves One's loop mostly scalar).
+    for (; j0 + kPeriod <= count; j0 += kPeriod) {
+      __m256i q[4];
+      for (int v = 0; v < 3; ++v) {
+        const __m256 x = _mm256_loadu_ps(values + j0 + 8 * v);
+        __m256 b = _mm256_round_ps(_mm256_fmadd_ps(x, _mm256_loadu_ps(inv_scale_ + 8 * v), _mm256_loadu_ps(bias_ + 8 * v)),
+                                   _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+        b = _mm256_min_ps(_mm256_max_ps(b, _mm256_setzero_ps()), _mm256_set1_ps(255.0f));
+        b = _mm256_blendv_ps(b, _mm256_setzero_ps(), _mm256_cmp_ps(x, _mm256_loadu_ps(lo_ + 8 * v), _CMP_LE_OQ));
+        b = _mm256_blendv_ps(b, _mm256_set1_ps(255.0f), _mm256_cmp_ps(x, _mm256_loadu_ps(hi_ + 8 * v), _CMP_GE_OQ));
+        q[v] = _mm256_cvttps_epi32(b);
+      }
+      q[3] = _mm256_setzero_si256();
+      // packs/packus interleave 128-bit lanes; the permutation puts the 32 bytes back in order.
+      const __m256i bytes = _mm256_permutevar8x32_epi32(
+          _mm256_packus_epi16(_mm256_packs_epi32(q[0], q[1]), _mm256_packs_epi32(q[2], q[3])),
+          _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7));
+      alignas(32) uint8_t tmp[32];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(tmp), bytes);
+      std::memcpy(out + j0, tmp, kPeriod);
+    }
+#else
     for (; j0 + kPeriod <= count; j0 += kPeriod)
       for (int t = 0; t < kPeriod; ++t) out[j0 + t] = One(values[j0 + t], t);
+#endif
     for (size_t j = j0; j < count; ++j) out[j] = One(values[j], static_cast<int>(j - j0));
   }
 

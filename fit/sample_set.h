@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "fit/fitter.h"
+#include "fit/large_buffer.h"
 #include "fit/samples.h"
 
 namespace ptm {
@@ -14,7 +15,7 @@ struct SampleSet {
   std::vector<size_t> pixels;  // Pixel indices (row * width + col), on a regular grid.
   int channels = 3;
   int lights = 0;
-  std::vector<float> values;   // [sample][light][channel], normalised.
+  FloatBuffer values;          // [sample][light][channel], normalised.
 
   // About `count` pixels spread evenly over a width x height image.
   void Choose(int width, int height, int count, int channels, int lights);
@@ -28,8 +29,10 @@ struct SampleSet {
 std::vector<BasisScore> ScoreBases(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
                                    const FitOptions& options);
 
-// Residuals of `model` against the samples at the capture lights.
+// Residuals of `model` against the samples at the capture lights; sample s is at pixel
+// model_pixels[s] of the model, or at samples.pixels[s] when model_pixels is null.
 void ResidualStatistics(const Model& model, const SampleSet& samples,
-                        const std::vector<Eigen::Vector3d>& lights, FitSummary* summary);
+                        const std::vector<Eigen::Vector3d>& lights, FitSummary* summary,
+                        const std::vector<size_t>* model_pixels = nullptr);
 
 }  // namespace ptm

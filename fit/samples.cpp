@@ -24,24 +24,26 @@ SampleDecoder::SampleDecoder(int depth, bool linear) : depth_(depth), linear_(li
   }
 }
 
-long SampleDecoder::Row(const cv::Mat& image, int r, float* out) const {
-  const int cn = image.channels(), w = image.cols;
+long SampleDecoder::Row(const cv::Mat& image, int r, float* out) const { return Pixels(image, r, 0, image.cols, out); }
+
+long SampleDecoder::Pixels(const cv::Mat& image, int r, int x0, int x1, float* out) const {
+  const int cn = image.channels();
   long bad = 0;
-  auto put = [&](int x, int c, float v) { out[x * cn + (cn == 3 ? 2 - c : c)] = v; };
-  if (depth_ == CV_8U) {
-    const uint8_t* p = image.ptr<uint8_t>(r);
-    for (int i = 0; i < w * cn; ++i) put(i / cn, i % cn, lut_[p[i]]);
-  } else if (depth_ == CV_16U) {
-    const uint16_t* p = image.ptr<uint16_t>(r);
-    for (int i = 0; i < w * cn; ++i) put(i / cn, i % cn, lut_[p[i]]);
-  } else {
-    const float* p = image.ptr<float>(r);
-    for (int i = 0; i < w * cn; ++i) {
-      float v = p[i];
-      if (!std::isfinite(v)) v = 0, ++bad;
-      put(i / cn, i % cn, linear_ ? SrgbToLinear(v) : v);
+  // Element j of the image's pixel (BGR for colour) is channel cn - 1 - j (RGB) of ours.
+  auto put = [&](int x, int j, float v) { out[(x - x0) * cn + (cn == 3 ? 2 - j : j)] = v; };
+  for (int x = x0; x < x1; ++x)
+    for (int j = 0; j < cn; ++j) {
+      const int i = x * cn + j;
+      if (depth_ == CV_8U) {
+        put(x, j, lut_[image.ptr<uint8_t>(r)[i]]);
+      } else if (depth_ == CV_16U) {
+        put(x, j, lut_[image.ptr<uint16_t>(r)[i]]);
+      } else {
+        float v = image.ptr<float>(r)[i];
+        if (!std::isfinite(v)) v = 0, ++bad;
+        put(x, j, linear_ ? SrgbToLinear(v) : v);
+      }
     }
-  }
   return bad;
 }
 

@@ -14,6 +14,8 @@ class SampleDecoder {
   // Writes image.cols * image.channels() floats for row `r` (RGB order for colour images).
   // Returns the number of NaN/Inf values replaced by 0.
   long Row(const cv::Mat& image, int r, float* out) const;
+  // The same for pixels [x0, x1) of row `r` only.
+  long Pixels(const cv::Mat& image, int r, int x0, int x1, float* out) const;
   // The same as planes: out[c * image.cols + x] for channel c (R, G, B for colour images).
   long RowPlanar(const cv::Mat& image, int r, float* out) const;
   // The same in the image's own interleaved order (BGR for colour images): out[x * cn + j]

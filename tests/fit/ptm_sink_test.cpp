@@ -29,10 +29,11 @@ std::string Slurp(const fs::path& p) {
   return std::string((std::istreambuf_iterator<char>(in)), {});
 }
 
-void ExpectSinkMatchesModel(Factoring factoring, PtmFormat format) {
+void ExpectSinkMatchesModel(Factoring factoring, PtmFormat format, int height = 13) {
   test::TempDir dir;
-  // An odd width: rows of 37 x 6 values exercise the vector loops' tails.
-  const Model truth = test::RandomModel(37, 13, Basis::kPtm, factoring, 3, -0.25f, 0.35f);
+  // An odd width: rows of 37 x 6 values exercise the vector loops' tails. A height over 16
+  // rows spans several bands (the fitter decodes one while it finishes the other).
+  const Model truth = test::RandomModel(37, height, Basis::kPtm, factoring, 3, -0.25f, 0.35f);
   const auto lights = test::HemisphereLights(20);
   const auto images = test::WriteModelImages(dir.path(), truth, lights, ".png");
   FitOptions options;
@@ -41,8 +42,12 @@ void ExpectSinkMatchesModel(Factoring factoring, PtmFormat format) {
   options.quiet = true;
   Model fitted;
   const FitSummary by_model = FitModel(images, lights, options, &fitted);
-  PtmSink sink(format);
+  const fs::path scratch_dir = dir / "scratch";
+  fs::create_directory(scratch_dir);
+  PtmSink sink(format, scratch_dir);
   const FitSummary by_sink = FitToSink(images, lights, options, &sink);
+  // The halves live in an unlinked scratch file: nothing in the folder, during or after.
+  EXPECT_TRUE(fs::is_empty(scratch_dir));
   EXPECT_DOUBLE_EQ(by_sink.residual_rms, by_model.residual_rms);
   EXPECT_DOUBLE_EQ(by_sink.residual_max, by_model.residual_max);
   sink.Write(dir / "sink.ptm");
@@ -62,6 +67,28 @@ TEST(PtmSink, RgbFileMatchesTheFloatModelsWithinQuantisation) {
 
 TEST(PtmSink, LrgbFileMatchesTheFloatModelsWithinQuantisation) {
   ExpectSinkMatchesModel(Factoring::kMalzbender, PtmFormat::kLrgb);
+}
+
+TEST(PtmSink, RgbFileOfSeveralBandsMatchesTheFloatModel) {
+  ExpectSinkMatchesModel(Factoring::kRgb, PtmFormat::kRgb, 41);
+}
+
+TEST(PtmSink, LrgbFileOfSeveralBandsMatchesTheFloatModel) {
+  ExpectSinkMatchesModel(Factoring::kMalzbender, PtmFormat::kLrgb, 41);
+}
+
+TEST(PtmSink, NamesAScratchFolderItCannotUse) {
+  test::TempDir dir;
+  Model shape;
+  shape.width = 4, shape.height = 2;
+  shape.basis = Basis::kPtm;
+  PtmSink sink(PtmFormat::kRgb, dir / "missing");
+  try {
+    sink.Begin(shape);
+    FAIL() << "a scratch file in a missing folder";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos) << e.what();
+  }
 }
 
 TEST(PtmSink, RefusesFitsAPtmCannotHold) {
