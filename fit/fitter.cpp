@@ -1,5 +1,6 @@
 #include "fit/fitter.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -240,9 +241,10 @@ class SampleModel {
   void Capture(const float* coeffs, const float* chroma, int row0, int rows, int image_width) {
     const size_t begin = static_cast<size_t>(row0) * image_width, end = begin + static_cast<size_t>(rows) * image_width;
     const size_t per_pixel = model_.FloatsPerPixel();
-    for (size_t i = 0; i < samples_->pixels.size(); ++i) {
-      const size_t p = samples_->pixels[i];
-      if (p < begin || p >= end) continue;
+    const std::vector<size_t>& pixels = samples_->pixels;  // Sorted.
+    for (size_t i = std::lower_bound(pixels.begin(), pixels.end(), begin) - pixels.begin();
+         i < pixels.size() && pixels[i] < end; ++i) {
+      const size_t p = pixels[i];
       std::copy_n(coeffs + (p - begin) * per_pixel, per_pixel, model_.coeffs.data() + i * per_pixel);
       if (chroma) std::copy_n(chroma + (p - begin) * 3, 3, model_.chroma.data() + i * 3);
     }

@@ -44,6 +44,7 @@ void PtmSink::Begin(const Model& shape) {
   band_chroma_.clear();
   range_ = {};
   finite_ = true;
+  write_error_.clear();
 }
 
 uint64_t PtmSink::HalvesOffset(int plane, int file_row) const {
@@ -54,9 +55,10 @@ uint64_t PtmSink::ColourOffset(int file_row) const {
   return HalvesOffset(planes_, 0) + static_cast<uint64_t>(file_row) * shape_.width * 3;
 }
 
-float* PtmSink::Coeffs(int, int rows) {
+float* PtmSink::Coeffs(int row0, int rows) {
   const size_t w = shape_.width;
-  band_rows_ = rows;
+  band_row0_ = row0, band_rows_ = rows;
+  rows_done_ = 0;
   band_coeffs_.resize(rows * w * shape_.FloatsPerPixel());
   band_halves_.resize(static_cast<size_t>(planes_) * rows * w * 6);
   if (format_ == PtmFormat::kLrgb) band_colour_.resize(rows * w * 3);
@@ -125,21 +127,37 @@ void PtmSink::CommitRow(int, int r) {
       }
     }
   }
-  std::lock_guard lock(mutex_);
-  finite_ = finite_ && ok;
-  for (int k = 0; k < 6; ++k) range_[k].lo = std::min(range_[k].lo, part[k].lo), range_[k].hi = std::max(range_[k].hi, part[k].hi);
+  {
+    std::lock_guard lock(mutex_);
+    finite_ = finite_ && ok;
+    for (int k = 0; k < 6; ++k) range_[k].lo = std::min(range_[k].lo, part[k].lo), range_[k].hi = std::max(range_[k].hi, part[k].hi);
+  }
+  // Whichever worker finishes the band's last row writes the band, usually while the other
+  // still decodes the next one (the band's rows and the next band's decoding share a loop).
+  if (rows_done_.fetch_add(1) + 1 == band_rows_) {
+    try {
+      WriteBand();
+    } catch (const InputError& e) {
+      std::lock_guard lock(mutex_);
+      write_error_ = e.what();
+    }
+  }
 }
 
-void PtmSink::Commit(int row0, int rows) {
-  const int w = shape_.width;
-  const bool lrgb = format_ == PtmFormat::kLrgb;
+void PtmSink::WriteBand() {
+  const int w = shape_.width, rows = band_rows_;
   // The band's file rows are contiguous in each plane: one write per plane.
-  const int first_file_row = shape_.height - row0 - rows;
+  const int first_file_row = shape_.height - band_row0_ - rows;
   const size_t plane_bytes = static_cast<size_t>(rows) * w * 6 * sizeof(uint16_t);
   for (int c = 0; c < planes_; ++c)
     scratch_.WriteAt(HalvesOffset(c, first_file_row), band_halves_.data() + static_cast<size_t>(c) * rows * w * 6,
                      plane_bytes);
-  if (lrgb) scratch_.WriteAt(ColourOffset(first_file_row), band_colour_.data(), band_colour_.size());
+  if (format_ == PtmFormat::kLrgb)
+    scratch_.WriteAt(ColourOffset(first_file_row), band_colour_.data(), band_colour_.size());
+}
+
+void PtmSink::Commit(int, int) {
+  if (!write_error_.empty()) throw InputError(write_error_);
 }
 
 void PtmSink::Write(const std::filesystem::path& path) const {

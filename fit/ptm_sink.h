@@ -9,9 +9,11 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -31,8 +33,9 @@ class PtmSink : public FitSink {
   void Begin(const Model& shape) override;
   float* Coeffs(int row0, int rows) override;
   float* Chroma(int row0, int rows) override;
-  void CommitRow(int row0, int r) override;  // Halves and ranges of one row, into the band.
-  void Commit(int row0, int rows) override;   // The band to the scratch file.
+  // Halves and ranges of one row, into the band; the band's last row writes it to the scratch file.
+  void CommitRow(int row0, int r) override;
+  void Commit(int row0, int rows) override;  // Reports a failed scratch write.
   // Writes the file atomically. Throws InputError naming it when the coefficients are not
   // finite, too large for a half (|a| > 65504 full scales), or span more than a PTM holds.
   void Write(const std::filesystem::path& path) const;
@@ -45,7 +48,11 @@ class PtmSink : public FitSink {
   std::filesystem::path scratch_dir_;
   Model shape_;
   int planes_ = 3;
-  int band_rows_ = 0;
+  void WriteBand();
+
+  int band_row0_ = 0, band_rows_ = 0;
+  std::atomic<int> rows_done_{0};  // Rows of the band committed.
+  std::string write_error_;
   std::vector<float> band_coeffs_, band_chroma_;  // The band being finished.
   std::vector<uint16_t> band_halves_;  // Its halves, [plane][band file row][x][term].
   std::vector<uint8_t> band_colour_;   // Its LRGB chroma bytes, [band file row][x][RGB].
