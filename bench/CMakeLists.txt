@@ -19,3 +19,6 @@ target_link_libraries(lights_tool PRIVATE ptm_capture nlohmann_json::nlohmann_js
 # Register stage: corner error against the simulator's truth, perturbed nominal angles.
 add_executable(register_tool register_tool.cpp)
 target_link_libraries(register_tool PRIVATE ptm_register)
+# What fresh memory costs against a scratch file (bench/README.md).
+add_executable(fresh_memory_bench fresh_memory_bench.cpp)
+target_link_libraries(fresh_memory_bench PRIVATE ptm_flags)
