@@ -14,12 +14,15 @@ constexpr float kBlack = 1e-6f;  // Below this a colour has no chroma (as in fac
 // chunks of the row, so a chunk's samples and accumulators stay in L1 across the terms, and four
 // images at a time, so an accumulator is read and written once per four products.
 // With `assign`, the accumulators' old contents are ignored (no zeroing pass needed).
+// Only positions [0, to) of the rows when given (to >= 0); a term's accumulators are `count`
+// apart either way.
 void AddProducts(const std::vector<const float*>& rows, const float* pinv, int terms, int count, float* a,
-                 bool assign = false) {
+                 bool assign = false, int to = -1) {
   constexpr int kChunk = 512;
   const size_t n = rows.size();
-  for (int j0 = 0; j0 < count; j0 += kChunk) {
-    const int j1 = std::min(count, j0 + kChunk);
+  const int end = to < 0 ? count : to;
+  for (int j0 = 0; j0 < end; j0 += kChunk) {
+    const int j1 = std::min(end, j0 + kChunk);
     size_t i = 0;
     if (assign && n >= 4) {  // The first four images' products replace the old contents.
       const float* __restrict v0 = rows[0];
@@ -121,6 +124,29 @@ void Accumulators::Zero(int rows) {
   if (use_chroma) chroma_sum.assign(pixels * 3, 0.0f), chroma_count.assign(pixels, 0.0f);
 }
 
+void AccumulateRowU8(const std::vector<const uint8_t*>& rows, const float* pinv, int row, float* brightest,
+                     Accumulators* acc) {
+  constexpr int kChunk = 512;  // As AddProducts: a chunk's samples stay in L1 across the terms.
+  const int terms = acc->terms, count = acc->width * acc->channels, n = static_cast<int>(rows.size());
+  float* a = acc->rgb.data() + static_cast<size_t>(row) * terms * count;
+  std::vector<const float*> chunk_rows(n);
+  thread_local std::vector<float> samples;
+  samples.resize(static_cast<size_t>(n) * kChunk);
+  for (int j0 = 0; j0 < count; j0 += kChunk) {
+    const int len = std::min(kChunk, count - j0);
+    for (int i = 0; i < n; ++i) {
+      const uint8_t* __restrict p = rows[i] + j0;
+      float* __restrict v = samples.data() + static_cast<size_t>(i) * kChunk;
+      for (int j = 0; j < len; ++j) v[j] = static_cast<float>(p[j]) / 255.0f;
+      if (brightest) BrightestOf(v, len, brightest + j0);
+      chunk_rows[i] = v;
+    }
+    // Positions 0 .. len of the chunk are j0 .. j0 + len of the row; a term's accumulators
+    // are still `count` apart.
+    AddProducts(chunk_rows, pinv, terms, count, a + j0, /*assign=*/true, len);
+  }
+}
+
 void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, const float* pinv, int row,
                    size_t image_pixel0, Accumulators* acc) {
   const int w = acc->width, terms = acc->terms, cn = acc->channels;
@@ -139,9 +165,8 @@ void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, 
   if (spec.lum || spec.chroma) AccumulateFactored(spec, rows, pinv, row, image_pixel0, acc);
 }
 
-void CensorClippedRow(const std::vector<const float*>& rows, const float* brightest_row, const float* design,
-                      const float* pinv, float clip_level, int iterations, int row, bool interleaved,
-                      Accumulators* acc) {
+void CensorClippedRow(const SampleRows& rows, const float* brightest_row, const float* design, const float* pinv,
+                      float clip_level, int iterations, int row, bool interleaved, Accumulators* acc) {
   const int terms = acc->terms, n = static_cast<int>(rows.size());
   float* a_row = acc->rgb.data() + static_cast<size_t>(row) * acc->channels * terms * acc->width;
   // Interleaved rows are one plane of width x channels independent values.
@@ -164,12 +189,12 @@ void CensorClippedRow(const std::vector<const float*>& rows, const float* bright
       if (brightest[x] < clip_level) continue;
       clipped.clear();
       for (int i = 0; i < n; ++i)
-        if (rows[i][static_cast<size_t>(c) * w + x] >= clip_level) clipped.push_back(i);
+        if (rows(i, static_cast<size_t>(c) * w + x) >= clip_level) clipped.push_back(i);
       if (clipped.empty() || static_cast<int>(clipped.size()) == n) continue;
       float a[kMaxTerms];
       for (int k = 0; k < terms; ++k) a[k] = a_plane[static_cast<size_t>(k) * w + x];
       target.resize(clipped.size());  // The values the current fit used.
-      for (size_t j = 0; j < clipped.size(); ++j) target[j] = rows[clipped[j]][static_cast<size_t>(c) * w + x];
+      for (size_t j = 0; j < clipped.size(); ++j) target[j] = rows(clipped[j], static_cast<size_t>(c) * w + x);
       for (int it = 0; it < iterations; ++it) {
         for (size_t j = 0; j < clipped.size(); ++j) {
           const int i = clipped[j];

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "fit/model.h"
@@ -29,6 +30,17 @@ struct Accumulators {
   std::vector<float> chroma_count;  // Per row: [x], samples in chroma_sum.
   // Sizes the vectors in use for `rows` rows and sets them to zero.
   void Zero(int rows);
+};
+
+// Band row samples for censoring, as floats (AccumulateRow's rows) or as the 8-bit values
+// AccumulateRowU8 reads; (i, j) is element j of image i's row.
+struct SampleRows {
+  const std::vector<const float*>* floats = nullptr;
+  const std::vector<const uint8_t*>* bytes = nullptr;
+  size_t size() const { return floats ? floats->size() : bytes->size(); }
+  float operator()(int i, size_t j) const {
+    return floats ? (*floats)[i][j] : static_cast<float>((*bytes)[i][j]) / 255.0f;
+  }
 };
 
 struct PassSpec {
@@ -55,9 +67,17 @@ void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, 
 // `design[i * terms + k]` is the light matrix. Per-channel (rgb) accumulators only, planar or
 // `interleaved`. `brightest`: the largest of the rows' samples at each position of a row (as
 // BrightestOf keeps it), so that the pixels with no clipped sample are skipped at once.
-void CensorClippedRow(const std::vector<const float*>& rows, const float* brightest, const float* design,
-                      const float* pinv, float clip_level, int iterations, int row, bool interleaved,
-                      Accumulators* acc);
+void CensorClippedRow(const SampleRows& rows, const float* brightest, const float* design, const float* pinv,
+                      float clip_level, int iterations, int row, bool interleaved, Accumulators* acc);
+
+// The interleaved per-channel pass straight from 8-bit rows (rows[i]: image i's row, count
+// values as stored): each chunk of every image's values is converted to samples (v / 255, as
+// SampleDecoder does) in a small buffer while it is in cache, and its products assigned to
+// the accumulators of band row `row`, as AccumulateRow would from converted rows, with the
+// same values and the same arithmetic. With `brightest` (count floats), also keeps the largest
+// sample at each position (as BrightestOf would).
+void AccumulateRowU8(const std::vector<const uint8_t*>& rows, const float* pinv, int row, float* brightest,
+                     Accumulators* acc);
 
 // brightest[j] = max(brightest[j], row[j]) for j < count: called on each image's row while it
 // is still in cache.

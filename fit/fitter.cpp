@@ -90,6 +90,9 @@ long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, 
   // Every image's samples of one pixel row: one buffer per thread, reused for every row (a
   // buffer per band row would be 12 MB of fresh pages for a 30-image 2048-wide capture).
   const size_t row_floats = static_cast<size_t>(n) * width * cn;
+  // 8-bit photographs in their own values, per channel: converted chunk by chunk inside the
+  // products (AccumulateRowU8), never as whole rows of floats.
+  const bool direct_u8 = spec.interleaved && spec.rgb && !spec.lum && !spec.chroma && decoder.IsPlain8Bit();
   auto rows_of = [&](int b) { return std::min(band_rows, height - b * band_rows); };
   std::vector<std::string> errors(n);
   auto decode = [&](int i, int b) {  // Image i's band b into slot b % 2, and its samples.
@@ -117,8 +120,9 @@ long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, 
     hooks.begin(row0, rows);
     cv::parallel_for_(cv::Range(0, decodes + rows), [&](const cv::Range& range) {
       std::vector<const float*> row_ptrs(n);
+      std::vector<const uint8_t*> byte_ptrs(n);
       thread_local std::vector<float> buffer, brightest;
-      if (buffer.size() < row_floats) buffer.resize(row_floats);
+      if (!direct_u8 && buffer.size() < row_floats) buffer.resize(row_floats);
       const size_t row_values = static_cast<size_t>(width) * cn;
       long bad = 0;
       for (int t = range.start; t < range.end; ++t) {
@@ -128,16 +132,24 @@ long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, 
         }
         const int r = t - decodes;
         if (censor.on) brightest.assign(row_values, 0.0f);
-        for (int i = 0; i < n; ++i) {
-          float* row = buffer.data() + i * row_values;
-          bad += spec.interleaved ? decoder.RowInterleaved(stream.band(i, slot), r, row)
-                                  : decoder.RowPlanar(stream.band(i, slot), r, row);
-          if (censor.on) BrightestOf(row, row_values, brightest.data());
-          row_ptrs[i] = row;
+        SampleRows samples;
+        if (direct_u8) {
+          for (int i = 0; i < n; ++i) byte_ptrs[i] = stream.band(i, slot).ptr<uint8_t>(r);
+          AccumulateRowU8(byte_ptrs, pinv_cols.data(), r, censor.on ? brightest.data() : nullptr, acc);
+          samples.bytes = &byte_ptrs;
+        } else {
+          for (int i = 0; i < n; ++i) {
+            float* row = buffer.data() + i * row_values;
+            bad += spec.interleaved ? decoder.RowInterleaved(stream.band(i, slot), r, row)
+                                    : decoder.RowPlanar(stream.band(i, slot), r, row);
+            if (censor.on) BrightestOf(row, row_values, brightest.data());
+            row_ptrs[i] = row;
+          }
+          AccumulateRow(spec, row_ptrs, pinv_cols.data(), r, static_cast<size_t>(row0 + r) * width, acc);
+          samples.floats = &row_ptrs;
         }
-        AccumulateRow(spec, row_ptrs, pinv_cols.data(), r, static_cast<size_t>(row0 + r) * width, acc);
         if (censor.on)
-          CensorClippedRow(row_ptrs, brightest.data(), design.data(), pinv_cols.data(), censor.level,
+          CensorClippedRow(samples, brightest.data(), design.data(), pinv_cols.data(), censor.level,
                            censor.iterations, r, spec.interleaved, acc);
         hooks.row(r);
       }

@@ -21,6 +21,8 @@ class SampleDecoder {
   // The same in the image's own interleaved order (BGR for colour images): out[x * cn + j]
   // is element j of pixel x. No deinterleaving, so 8- and 16-bit rows convert vectorised.
   long RowInterleaved(const cv::Mat& image, int r, float* out) const;
+  // 8-bit values decoded as v / 255 (no sRGB decoding): what AccumulateRowU8 assumes.
+  bool IsPlain8Bit() const { return depth_ == CV_8U && !linear_; }
 
  private:
   int depth_;
