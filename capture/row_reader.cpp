@@ -73,6 +73,59 @@ void JpegEmitMessage(j_common_ptr cinfo, int level) {
   if (level < 0 && cinfo->err->msg_code == JWRN_JPEG_EOF) JpegErrorExit(cinfo);
 }
 
+// libjpeg's source from a file through a 64 KiB buffer of ours. libjpeg-turbo's Huffman
+// decoder takes its fast path only with 512 bytes or more ahead in the buffer, so with the
+// library's own stdio source (4 KiB at a time) an eighth of every photograph went down the
+// slow path. At the end of the file the source says so (JWRN_JPEG_EOF, an error here) and
+// ends the data with an EOI marker, as the library's own does.
+struct JpegFileSource {
+  jpeg_source_mgr mgr{};  // First: libjpeg holds a pointer to it as cinfo->src.
+  FILE* file = nullptr;
+  std::unique_ptr<JOCTET[]> buffer;
+  bool started = false;  // Some data was read: an empty file is an error of its own.
+};
+
+constexpr size_t kJpegSourceBuffer = size_t{64} << 10;
+
+boolean FillJpegSource(j_decompress_ptr cinfo) {
+  auto* src = reinterpret_cast<JpegFileSource*>(cinfo->src);
+  size_t n = std::fread(src->buffer.get(), 1, kJpegSourceBuffer, src->file);
+  if (n == 0) {
+    if (!src->started) ERREXIT(cinfo, JERR_INPUT_EMPTY);
+    WARNMS(cinfo, JWRN_JPEG_EOF);
+    src->buffer[0] = 0xFF, src->buffer[1] = JPEG_EOI, n = 2;
+  }
+  src->started = true;
+  src->mgr.next_input_byte = src->buffer.get();
+  src->mgr.bytes_in_buffer = n;
+  return TRUE;
+}
+
+void SkipJpegSource(j_decompress_ptr cinfo, long count) {
+  jpeg_source_mgr* src = cinfo->src;
+  if (count <= 0) return;
+  while (static_cast<size_t>(count) > src->bytes_in_buffer) {
+    count -= static_cast<long>(src->bytes_in_buffer);
+    FillJpegSource(cinfo);
+  }
+  src->next_input_byte += count;
+  src->bytes_in_buffer -= static_cast<size_t>(count);
+}
+
+void UseJpegFileSource(j_decompress_ptr cinfo, JpegFileSource* source, FILE* file) {
+  source->file = file;
+  source->buffer.reset(new JOCTET[kJpegSourceBuffer]);
+  source->started = false;
+  source->mgr.init_source = [](j_decompress_ptr) {};
+  source->mgr.fill_input_buffer = FillJpegSource;
+  source->mgr.skip_input_data = SkipJpegSource;
+  source->mgr.resync_to_restart = jpeg_resync_to_restart;
+  source->mgr.term_source = [](j_decompress_ptr) {};
+  source->mgr.bytes_in_buffer = 0;
+  source->mgr.next_input_byte = nullptr;
+  cinfo->src = &source->mgr;
+}
+
 // The libjpeg decompressor, destroyed with its reader even when the reader's constructor
 // throws (a member is destroyed then, the reader's destructor does not run).
 struct JpegDecompressor {
@@ -99,7 +152,7 @@ class JpegRowReader : public RowReader {
     if (data) {
       jpeg_mem_src(&cinfo_, data, static_cast<unsigned long>(size));
     } else {
-      jpeg_stdio_src(&cinfo_, file_.get());
+      UseJpegFileSource(&cinfo_, &source_, file_.get());
     }
     jpeg_read_header(&cinfo_, TRUE);
     CheckClaimedSize(data ? size : FileSize(path));
@@ -114,10 +167,12 @@ class JpegRowReader : public RowReader {
   void ReadRows(int count, cv::Mat* band) override {
     CheckRange(count);
     if (setjmp(error_.jump)) Fail();
-    for (int r = 0; r < count;) {
-      JSAMPROW row = band->ptr<uint8_t>(r);
-      r += static_cast<int>(jpeg_read_scanlines(&cinfo_, &row, 1));
-    }
+    // All the band's rows per call: libjpeg then upsamples into them directly, not through a
+    // spare row it copies from.
+    rows_.resize(static_cast<size_t>(count));
+    for (int r = 0; r < count; ++r) rows_[r] = band->ptr<uint8_t>(r);
+    for (int r = 0; r < count;)
+      r += static_cast<int>(jpeg_read_scanlines(&cinfo_, rows_.data() + r, static_cast<JDIMENSION>(count - r)));
     next_row_ += count;
   }
 
@@ -138,9 +193,11 @@ class JpegRowReader : public RowReader {
     return ec ? 0 : static_cast<size_t>(size);
   }
   BufferedFile file_;
+  JpegFileSource source_;
   JpegError error_{};
   JpegDecompressor jpeg_;
   jpeg_decompress_struct& cinfo_ = jpeg_.cinfo;
+  std::vector<JSAMPROW> rows_;
 };
 
 // ---- PNG --------------------------------------------------------------------------------

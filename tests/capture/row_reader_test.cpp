@@ -141,6 +141,43 @@ TEST(RowReader, JpegInMemoryDecodesAsTheFile) {
   }
 }
 
+// Our JPEG source reads 64 KiB at a time: a photograph of several buffers, with marker
+// segments the decoder skips across buffer boundaries, decodes as OpenCV decodes it, and one
+// cut short after several buffers, or empty, is an error naming the file.
+TEST(RowReader, JpegAcrossManySourceBuffersAndSkippedMarkers) {
+  test::TempDir dir;
+  const fs::path plain = dir / "plain.jpg";
+  cv::imwrite(plain.string(), Noise(480, 640, CV_8UC3), {cv::IMWRITE_JPEG_QUALITY, 98});
+  std::ifstream in(plain, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  ASSERT_GT(bytes.size(), size_t{3} << 16);
+  // Two application segments of 65,535 bytes right after SOI: skipped, each across a buffer end.
+  std::string with_markers = bytes.substr(0, 2);
+  for (int m = 0; m < 2; ++m) {
+    with_markers += "\xFF\xEF\xFF\xFF";  // APP15, length 65535 (the two length bytes included).
+    with_markers += std::string(65533, static_cast<char>('a' + m));
+  }
+  with_markers += bytes.substr(2);
+  const fs::path marked = dir / "marked.jpg";
+  std::ofstream(marked, std::ios::binary) << with_markers;
+  const cv::Mat reference = OpenCvReading(plain);
+  EXPECT_EQ(cv::norm(ReadInBands(plain), reference, cv::NORM_INF), 0);
+  EXPECT_EQ(cv::norm(ReadInBands(marked), reference, cv::NORM_INF), 0);
+
+  const fs::path cut = dir / "cut.jpg";
+  std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() * 2 / 3);
+  const fs::path empty = dir / "empty.jpg";
+  std::ofstream(empty, std::ios::binary).flush();
+  for (const fs::path& broken : {cut, empty}) {
+    try {
+      ReadInBands(broken);
+      ADD_FAILURE() << "accepted " << broken;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(broken.filename().string()), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(RowReader, CorruptFilesAreInputErrorsNamingTheFile) {
   test::TempDir dir;
   cv::imwrite((dir / "c.jpg").string(), Noise(64, 64, CV_8UC3));
