@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <immintrin.h>
 
 #include "fit/factoring.h"
 
@@ -124,11 +125,65 @@ void Accumulators::Zero(int rows) {
   if (use_chroma) chroma_sum.assign(pixels * 3, 0.0f), chroma_count.assign(pixels, 0.0f);
 }
 
+#if defined(__AVX2__) && defined(__FMA__)
+// Products of 8-bit rows for a basis of kTerms <= 6 terms, register-blocked: 16 positions'
+// accumulators for every term stay in registers while all the images go by, each image's 16
+// bytes converted once in registers (v / 255, as SampleDecoder does). One pass over the
+// images instead of one per four: about half the loads of the chunked loop.
+template <int kTerms>
+void ProductsU8Blocked(const std::vector<const uint8_t*>& rows, const float* pinv, int count, float* a,
+                       float* brightest) {
+  const int n = static_cast<int>(rows.size());
+  const __m256 full_scale = _mm256_set1_ps(255.0f);
+  int j = 0;
+  for (; j + 16 <= count; j += 16) {
+    __m256 lo[kTerms], hi[kTerms];
+    for (int k = 0; k < kTerms; ++k) lo[k] = hi[k] = _mm256_setzero_ps();
+    __m256 top_lo = _mm256_setzero_ps(), top_hi = _mm256_setzero_ps();
+    for (int i = 0; i < n; ++i) {
+      const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(rows[i] + j));
+      const __m256 v_lo = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes)), full_scale);
+      const __m256 v_hi = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128(bytes, 8))), full_scale);
+      top_lo = _mm256_max_ps(v_lo, top_lo), top_hi = _mm256_max_ps(v_hi, top_hi);
+      const float* p = pinv + static_cast<size_t>(i) * kTerms;
+      for (int k = 0; k < kTerms; ++k) {
+        const __m256 pk = _mm256_broadcast_ss(p + k);
+        lo[k] = _mm256_fmadd_ps(pk, v_lo, lo[k]);
+        hi[k] = _mm256_fmadd_ps(pk, v_hi, hi[k]);
+      }
+    }
+    for (int k = 0; k < kTerms; ++k) {
+      _mm256_storeu_ps(a + static_cast<size_t>(k) * count + j, lo[k]);
+      _mm256_storeu_ps(a + static_cast<size_t>(k) * count + j + 8, hi[k]);
+    }
+    if (brightest) {
+      _mm256_storeu_ps(brightest + j, _mm256_max_ps(top_lo, _mm256_loadu_ps(brightest + j)));
+      _mm256_storeu_ps(brightest + j + 8, _mm256_max_ps(top_hi, _mm256_loadu_ps(brightest + j + 8)));
+    }
+  }
+  for (; j < count; ++j) {  // The same operations, one position at a time.
+    float sum[kTerms] = {};
+    float top = 0.0f;
+    for (int i = 0; i < n; ++i) {
+      const float v = static_cast<float>(rows[i][j]) / 255.0f;
+      top = v > top ? v : top;
+      for (int k = 0; k < kTerms; ++k) sum[k] = std::fma(pinv[static_cast<size_t>(i) * kTerms + k], v, sum[k]);
+    }
+    for (int k = 0; k < kTerms; ++k) a[static_cast<size_t>(k) * count + j] = sum[k];
+    if (brightest) brightest[j] = top > brightest[j] ? top : brightest[j];
+  }
+}
+#endif
+
 void AccumulateRowU8(const std::vector<const uint8_t*>& rows, const float* pinv, int row, float* brightest,
                      Accumulators* acc) {
   constexpr int kChunk = 512;  // As AddProducts: a chunk's samples stay in L1 across the terms.
   const int terms = acc->terms, count = acc->width * acc->channels, n = static_cast<int>(rows.size());
   float* a = acc->rgb.data() + static_cast<size_t>(row) * terms * count;
+#if defined(__AVX2__) && defined(__FMA__)
+  if (terms == 6) return ProductsU8Blocked<6>(rows, pinv, count, a, brightest);  // PTM.
+  if (terms == 4) return ProductsU8Blocked<4>(rows, pinv, count, a, brightest);  // HSH-4.
+#endif
   std::vector<const float*> chunk_rows(n);
   thread_local std::vector<float> samples;
   samples.resize(static_cast<size_t>(n) * kChunk);
