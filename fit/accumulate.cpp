@@ -127,25 +127,26 @@ void Accumulators::Zero(int rows) {
 
 #if defined(__AVX2__) && defined(__FMA__)
 // Products of 8-bit rows for a basis of kTerms <= 6 terms, register-blocked: 16 positions'
-// accumulators for every term stay in registers while all the images go by, each image's 16
-// bytes converted once in registers (v / 255, as SampleDecoder does). One pass over the
-// images instead of one per four: about half the loads of the chunked loop.
+// accumulators for every term stay in registers while all the images go by (one pass over
+// the images instead of one per four: half the loads of the chunked loop). The 1/255 of the
+// samples is in `scaled_pinv` (pinv / 255, rounded once), so the bytes enter the products as
+// exact integers with no division per sample; the brightest sample is kept as bytes and
+// divided once, as SampleDecoder divides.
 template <int kTerms>
-void ProductsU8Blocked(const std::vector<const uint8_t*>& rows, const float* pinv, int count, float* a,
+void ProductsU8Blocked(const std::vector<const uint8_t*>& rows, const float* scaled_pinv, int count, float* a,
                        float* brightest) {
   const int n = static_cast<int>(rows.size());
-  const __m256 full_scale = _mm256_set1_ps(255.0f);
   int j = 0;
   for (; j + 16 <= count; j += 16) {
     __m256 lo[kTerms], hi[kTerms];
     for (int k = 0; k < kTerms; ++k) lo[k] = hi[k] = _mm256_setzero_ps();
-    __m256 top_lo = _mm256_setzero_ps(), top_hi = _mm256_setzero_ps();
+    __m128i top = _mm_setzero_si128();
     for (int i = 0; i < n; ++i) {
       const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(rows[i] + j));
-      const __m256 v_lo = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes)), full_scale);
-      const __m256 v_hi = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128(bytes, 8))), full_scale);
-      top_lo = _mm256_max_ps(v_lo, top_lo), top_hi = _mm256_max_ps(v_hi, top_hi);
-      const float* p = pinv + static_cast<size_t>(i) * kTerms;
+      top = _mm_max_epu8(top, bytes);
+      const __m256 v_lo = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes));
+      const __m256 v_hi = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128(bytes, 8)));
+      const float* p = scaled_pinv + static_cast<size_t>(i) * kTerms;
       for (int k = 0; k < kTerms; ++k) {
         const __m256 pk = _mm256_broadcast_ss(p + k);
         lo[k] = _mm256_fmadd_ps(pk, v_lo, lo[k]);
@@ -157,20 +158,23 @@ void ProductsU8Blocked(const std::vector<const uint8_t*>& rows, const float* pin
       _mm256_storeu_ps(a + static_cast<size_t>(k) * count + j + 8, hi[k]);
     }
     if (brightest) {
+      const __m256 full_scale = _mm256_set1_ps(255.0f);
+      const __m256 top_lo = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(top)), full_scale);
+      const __m256 top_hi = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128(top, 8))), full_scale);
       _mm256_storeu_ps(brightest + j, _mm256_max_ps(top_lo, _mm256_loadu_ps(brightest + j)));
       _mm256_storeu_ps(brightest + j + 8, _mm256_max_ps(top_hi, _mm256_loadu_ps(brightest + j + 8)));
     }
   }
   for (; j < count; ++j) {  // The same operations, one position at a time.
     float sum[kTerms] = {};
-    float top = 0.0f;
+    uint8_t top = 0;
     for (int i = 0; i < n; ++i) {
-      const float v = static_cast<float>(rows[i][j]) / 255.0f;
-      top = v > top ? v : top;
-      for (int k = 0; k < kTerms; ++k) sum[k] = std::fma(pinv[static_cast<size_t>(i) * kTerms + k], v, sum[k]);
+      top = std::max(top, rows[i][j]);
+      const float v = rows[i][j];
+      for (int k = 0; k < kTerms; ++k) sum[k] = std::fma(scaled_pinv[static_cast<size_t>(i) * kTerms + k], v, sum[k]);
     }
     for (int k = 0; k < kTerms; ++k) a[static_cast<size_t>(k) * count + j] = sum[k];
-    if (brightest) brightest[j] = top > brightest[j] ? top : brightest[j];
+    if (brightest) brightest[j] = std::max(static_cast<float>(top) / 255.0f, brightest[j]);
   }
 }
 #endif
@@ -181,8 +185,13 @@ void AccumulateRowU8(const std::vector<const uint8_t*>& rows, const float* pinv,
   const int terms = acc->terms, count = acc->width * acc->channels, n = static_cast<int>(rows.size());
   float* a = acc->rgb.data() + static_cast<size_t>(row) * terms * count;
 #if defined(__AVX2__) && defined(__FMA__)
-  if (terms == 6) return ProductsU8Blocked<6>(rows, pinv, count, a, brightest);  // PTM.
-  if (terms == 4) return ProductsU8Blocked<4>(rows, pinv, count, a, brightest);  // HSH-4.
+  if (terms == 6 || terms == 4) {  // PTM, HSH-4.
+    thread_local std::vector<float> scaled;
+    scaled.resize(static_cast<size_t>(n) * terms);
+    for (size_t e = 0; e < scaled.size(); ++e) scaled[e] = static_cast<float>(static_cast<double>(pinv[e]) / 255.0);
+    if (terms == 6) return ProductsU8Blocked<6>(rows, scaled.data(), count, a, brightest);
+    return ProductsU8Blocked<4>(rows, scaled.data(), count, a, brightest);
+  }
 #endif
   std::vector<const float*> chunk_rows(n);
   thread_local std::vector<float> samples;
