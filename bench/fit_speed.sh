@@ -3,28 +3,34 @@
 #   ptm fit lights.lp -o model.ptm
 # wall time at most 0.75x the one-thread OpenCV decode time of the 30 files, peak RSS at most
 # 350 MiB. Prints medians of REPEAT runs (default 3). Usage: bench/fit_speed.sh [WORKDIR]
+# FIFO=1 runs both under SCHED_FIFO (chrt -f 10, needs root): on a machine another job keeps
+# busy, that comes near an idle machine's wall times, though the one-thread decode still
+# shares the core's caches with whatever runs on the other core (it then reads a few per cent
+# slow, which flatters the ratio; say so when quoting it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:-/tmp/ptmkit-bench-fit}
 repeat=${REPEAT:-3}
 ptm=build/bin/ptm
+run=()
+if [ "${FIFO:-0}" = 1 ]; then run=(chrt -f 10); fi
 if [ ! -f "$work/capture/capture.json" ]; then
   $ptm simulate samples/big_jpeg.json -o "$work/capture" --quiet
 fi
 cp "$work/capture/truth/lights_camera.lp" "$work/capture/images/lights.lp"
 files=$(ls "$work"/capture/images/*.jpg)
-decode=$(build/bin/decode_bench --repeat "$repeat" $files)
+decode=$("${run[@]}" build/bin/decode_bench --repeat "$repeat" $files)
 walls=(); rss=(); cpus=()
 for i in $(seq "$repeat"); do
-  /usr/bin/time -f "%e %M %U %S" -o "$work/time.txt" $ptm fit "$work/capture/images/lights.lp" -o "$work/model.ptm" --quiet
+  "${run[@]}" /usr/bin/time -f "%e %M %U %S" -o "$work/time.txt" $ptm fit "$work/capture/images/lights.lp" -o "$work/model.ptm" --quiet
   read -r w m u s < "$work/time.txt"
   walls+=("$w"); rss+=("$m"); cpus+=("$(awk -v u="$u" -v s="$s" 'BEGIN {print u + s}')")
 done
 median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 wall=$(median "${walls[@]}"); peak=$(median "${rss[@]}"); cpu=$(median "${cpus[@]}")
 load=$(cut -d' ' -f1 /proc/loadavg)
-awk -v d="$decode" -v w="$wall" -v m="$peak" -v c="$cpu" -v l="$load" 'BEGIN {
+awk -v f="${FIFO:+; run under SCHED_FIFO}" -v d="$decode" -v w="$wall" -v m="$peak" -v c="$cpu" -v l="$load" 'BEGIN {
   printf "one-thread decode of 30 JPEGs: %.3f s\n", d
   printf "ptm fit -> model.ptm:          %.3f s wall (%.2fx decode; target <= 0.75x), %.2f s CPU\n", w, w / d, c
   printf "peak memory:                   %.0f MiB (target <= 350 MiB)\n", m / 1024
-  printf "load average at the end:       %s (2 cores; above ~0.5 the timings are not quiet)\n", l }'
+  printf "load average at the end:       %s (2 cores; above ~0.5 the timings are not quiet%s)\n", l, f }'
