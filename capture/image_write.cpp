@@ -10,6 +10,7 @@
 
 #include <jpeglib.h>  // After <cstdio>: it needs size_t and FILE.
 #include <png.h>
+#include <zlib.h>
 
 #include "capture/atomic_file.h"
 #include "capture/error.h"
@@ -31,9 +32,14 @@ File OpenForWriting(const fs::path& temp, const fs::path& target) {
   return f;
 }
 
-// zlib level 1, as OpenCV's default: renders and simulated captures are written often and read
-// once, so speed matters more than the last few percent of size.
+// Renders, simulated captures and registered photographs are written often and read once, so
+// speed matters more than the last few percent of size. Measured on 2048x2048 8-bit photographs
+// (noisy: LZ77 finds few matches) and normal maps: run-length deflate on the SUB filter writes
+// 2-2.5x faster than zlib level 1 with libpng's adaptive filters, and the files are smaller
+// (photographs 6.1 MB instead of 6.8 MB); decoding is as fast or faster.
 constexpr int kPngCompression = 1;
+constexpr int kPngStrategy = Z_RLE;
+constexpr int kPngFilters = PNG_FILTER_SUB;
 
 // Returns false when libpng fails (it longjmps here; nothing with a destructor is live across
 // the setjmp).
@@ -55,6 +61,8 @@ bool EncodePng(FILE* out, const cv::Mat& image) {
                image.depth() == CV_16U ? 16 : 8, color, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
   png_set_compression_level(png, kPngCompression);
+  png_set_compression_strategy(png, kPngStrategy);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, kPngFilters);
   png_write_info(png, info);
   if (cn >= 3) png_set_bgr(png);
   if (image.depth() == CV_16U) png_set_swap(png);  // Host order (little-endian) in memory.
