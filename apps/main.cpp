@@ -1,6 +1,9 @@
 // `ptm`: one CLI, a subcommand per pipeline stage (design.md).
+#include <malloc.h>
+
 #include <cstdio>
 #include <exception>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -10,6 +13,13 @@
 #include "capture/progress.h"
 
 int main(int argc, char** argv) {
+  // Freed memory stays with the process for the next allocation: no block is mmapped (and
+  // unmapped on free) and the heap is never trimmed. Fresh pages cost 1.4-2.7 ms per MiB on the
+  // sandboxed machines (bench/README.md) and the register stage allocates 50-70 MB image
+  // buffers per image, 0.49 -> 0.47 s per 2048x2048 image; peak memory +7% there. The fit's
+  // large arrays are mmapped directly (fit/large_buffer.h) and do not change.
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
   CLI::App app{
       "ptmkit: photographs lit from many directions -> relightable Polynomial Texture Maps.\n"
       "Stages: simulate | capture | register | lights | fit | render | view | info | evaluate. `ptm <stage> --help` for each."};
