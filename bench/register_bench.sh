@@ -9,7 +9,8 @@
 # The start is what a turntable gives: nominal angles off by up to 0.5 degrees (uniform) and a
 # centre 0.7 px (400x300) or 3.5 px (2048) from the truth. Times are the stage's own total
 # (reading, estimation, writing images; overlays off unless said) as printed by `ptm register`,
-# the median of REPEATS runs; the machine's load average is printed with them.
+# the median of REPEATS runs, and the process's CPU seconds (user + system) per image, also the
+# median; the machine's load average is printed with them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${BUILD:-build}
@@ -23,15 +24,20 @@ mkdir -p "$work"
 run() {
   local name=$1 cap=$2 sim=$3 centre=$4
   shift 4
-  local times=()
+  local times=() cpus=()
   for ((k = 0; k < repeats; k++)); do
     local t
-    t=$($ptm register "$cap" -o "$work/out" --center "$centre" --no-overlays "$@" 2>&1 |
+    t=$(/usr/bin/time -f "cpu %U %S" -o "$work/time.txt" \
+        $ptm register "$cap" -o "$work/out" --center "$centre" --no-overlays "$@" 2>&1 |
         sed -nE 's/.*total ([0-9.]+) s \(([0-9.]+) s per image\).*/\2/p')
     times+=("$t")
+    local images
+    images=$(grep -c '"name"' "$work/out/registration.json")
+    cpus+=("$(awk -v n="$images" '/^cpu/ {printf "%.3f", ($2 + $3) / n}' "$work/time.txt")")
   done
-  local median
+  local median cpu
   median=$(printf '%s\n' "${times[@]}" | sort -g | awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}')
+  cpu=$(printf '%s\n' "${cpus[@]}" | sort -g | awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}')
   local score
   score=$($tool score "$work/out/registration.json" "$sim/truth/turntable.json")
   local mean worst
@@ -43,7 +49,7 @@ run() {
     psnr=$($ptm evaluate "$work/out.exr" "$sim/truth/heldout.lp" --images "$sim/truth/heldout" |
            sed -E 's/.*PSNR ([-0-9.]+) dB.*/\1/')
   fi
-  echo "| $name | $mean | $worst | $psnr | $median |"
+  echo "| $name | $mean | $worst | $psnr | $median | $cpu |"
 }
 
 aligned_psnr() {  # SIM CENTRE: a fit on images turned back with the true angles and centre
@@ -60,8 +66,8 @@ header() {
   echo
   echo "$1 (load average: $(cut -d' ' -f1-3 /proc/loadavg))"
   echo
-  echo "| configuration | mean px | worst px | held-out PSNR dB | s per image |"
-  echo "|---|---|---|---|---|"
+  echo "| configuration | mean px | worst px | held-out PSNR dB | wall s per image | CPU s per image |"
+  echo "|---|---|---|---|---|---|"
 }
 
 small=$work/turntable
@@ -78,7 +84,7 @@ run "relit-levels 1" "$cap" "$small" $c --relit-levels 1
 run "relit-levels 3" "$cap" "$small" $c --relit-levels 3
 run "relit-iterations 3" "$cap" "$small" $c --relit-iterations 3
 run "relit-iterations 10" "$cap" "$small" $c --relit-iterations 10
-run "relit-steps 2" "$cap" "$small" $c --relit-steps 2
+run "relit-steps 5" "$cap" "$small" $c --relit-steps 5
 run "relit-basis linear" "$cap" "$small" $c --relit-basis linear
 run "relit-basis quadratic" "$cap" "$small" $c --relit-basis quadratic
 run "relit-align ecc" "$cap" "$small" $c --relit-align ecc
@@ -97,7 +103,8 @@ if [ "${BIG:-0}" = 1 ]; then
   header "2048x2048, 40 images (samples/turntable_2048.json); perfectly aligned: $(aligned_psnr "$big" 1023.5,1023.5) dB"
   run "**default** (work-size 1024)" "$cap" "$big" $c
   run "work-size 512" "$cap" "$big" $c --work-size 512
-  run "work-size 512, relit-iterations 4" "$cap" "$big" $c --work-size 512 --relit-iterations 4
+  run "work-size 512, relit-steps 5" "$cap" "$big" $c --work-size 512 --relit-steps 5
   run "work-size 1024, relit-iterations 3" "$cap" "$big" $c --relit-iterations 3
+  run "relit-steps 5 (the default before)" "$cap" "$big" $c --relit-steps 5
   run "interpolation linear" "$cap" "$big" $c --interpolation linear
 fi

@@ -23,7 +23,7 @@ struct AlignResult {
   bool converged = false;
   std::string reason;                                     // Why not.
   cv::Matx33d reference_from_image = cv::Matx33d::eye();  // The start when not converged.
-  double score = 0;   // Correlation coefficient of R and P over the trusted pixels.
+  double score = 0;   // Correlation of R and P over the trusted pixels (at the last step).
   int steps = 0;
 };
 

@@ -15,6 +15,35 @@ constexpr float kLogFloor = 0.01f;   // Keeps log() finite in black pixels.
 constexpr double kTextureSigmaPx = 1.5;  // Smoothing before the texture measure.
 constexpr double kChromaDark = 0.06;     // r + g + b below this: chromaticity is noise.
 
+constexpr int kBandRows = 16;  // Output rows converted at a time by ConvertAndShrink.
+
+// `convert` (per pixel, to float) and then INTER_AREA resizing by `scale`. When 1 / scale is a
+// whole number dividing both sides (the usual 1/2, 1/4), band by band: each output pixel is the
+// mean of its own block either way, so the pixels are the same, without a full-size float
+// image (50 MB for a 2048x2048 colour photograph, fresh memory every time).
+template <class Convert>
+cv::Mat ConvertAndShrink(const cv::Mat& image, double scale, Convert convert) {
+  cv::Mat out;
+  const int f = static_cast<int>(std::lround(1 / scale));
+  if (scale == 1 || std::abs(1 / scale - f) > 1e-9 || image.rows % f != 0 || image.cols % f != 0) {
+    cv::Mat converted;
+    convert(image, &converted);
+    if (scale == 1) return converted;
+    cv::resize(converted, out, cv::Size(), scale, scale, cv::INTER_AREA);
+    return out;
+  }
+  const cv::Size size(image.cols / f, image.rows / f);
+  cv::Mat band;
+  for (int r = 0; r < size.height; r += kBandRows) {
+    const int rows = std::min(kBandRows, size.height - r);
+    convert(image.rowRange(r * f, (r + rows) * f), &band);
+    if (out.empty()) out.create(size, band.type());
+    cv::Mat target = out.rowRange(r, r + rows);
+    cv::resize(band, target, target.size(), 0, 0, cv::INTER_AREA);
+  }
+  return out;
+}
+
 float Percentile(std::vector<float>& v, double q) {
   if (v.empty()) return 0;
   const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1)));
@@ -35,21 +64,20 @@ bool ParseRepresentation(const std::string& text, Representation* r) {
 }
 
 cv::Mat ToWorkingGrey(const cv::Mat& image, double scale) {
-  cv::Mat grey;
-  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  else grey = image;
-  cv::Mat f;
-  grey.convertTo(f, CV_32F, 1.0 / FullScale(image.depth()));
-  if (scale == 1) return f;
-  cv::Mat small;
-  cv::resize(f, small, cv::Size(), scale, scale, cv::INTER_AREA);
-  return small;
+  const double full = 1.0 / FullScale(image.depth());
+  return ConvertAndShrink(image, scale, [full](const cv::Mat& in, cv::Mat* out) {
+    cv::Mat grey;
+    if (in.channels() == 3) cv::cvtColor(in, grey, cv::COLOR_BGR2GRAY);
+    else grey = in;
+    grey.convertTo(*out, CV_32F, full);
+  });
 }
 
 std::vector<cv::Mat> FeatureImages(const cv::Mat& image, double scale) {
-  cv::Mat f;
-  image.convertTo(f, CV_32F, 1.0 / FullScale(image.depth()));
-  if (scale != 1) cv::resize(f, f, cv::Size(), scale, scale, cv::INTER_AREA);
+  const double full = 1.0 / FullScale(image.depth());
+  const cv::Mat f = ConvertAndShrink(image, scale, [full](const cv::Mat& in, cv::Mat* out) {
+    in.convertTo(*out, CV_32F, full);
+  });
   if (f.channels() == 1) {
     cv::Mat eight;
     f.convertTo(eight, CV_8U, 255);

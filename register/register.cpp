@@ -86,8 +86,14 @@ cv::Mat WorkingMask(const reg::Work& w) {
 }
 
 void CheckTextures(reg::Work& w) {
+  std::vector<reg::TextureCheck> checks(w.grey.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(w.grey.size())), [&](const cv::Range& r) {
+    for (int i = r.start; i < r.end; ++i)
+      checks[static_cast<size_t>(i)] =
+          reg::CheckTexture(w.grey[static_cast<size_t>(i)], w.mask, w.options->min_contrast);
+  });
   for (size_t i = 0; i < w.grey.size(); ++i) {
-    const reg::TextureCheck t = reg::CheckTexture(w.grey[i], w.mask, w.options->min_contrast);
+    const reg::TextureCheck& t = checks[i];
     if (t.ok) continue;
     if (static_cast<int>(i) == w.reference)
       throw InputError(w.capture->images[i].path.string(),

@@ -58,7 +58,8 @@ struct RegisterOptions {
   std::string relit_basis = "robust";  // robust | linear | quadratic (relit_model.h).
   int relit_levels = 2;              // Pyramid levels of the relit refinement (coarse to fine).
   std::string relit_align = "gn";    // Relit alignment: gn (Gauss-Newton, align.h) | ecc.
-  int relit_steps = 5;               // Gauss-Newton steps per image per relit iteration.
+  int relit_steps = 2;               // Gauss-Newton steps per image per relit iteration (more
+                                     // measured no better: each iteration re-predicts).
   double outlier_sigmas = 3;         // Relit residuals beyond this many robust sigmas are masked.
   int work_size = 1024;              // Estimation at most this long a side (0: full size).
   int feature_size = 512;            // Keypoints on images at most this long a side (0: working).

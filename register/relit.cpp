@@ -17,6 +17,7 @@ constexpr int kMinCommonPixels = 100;   // Fewer pixels in common: nothing to re
 // A pixel the model explains this much better unturned than turned is static background.
 constexpr double kStaticRatio = 0.5;
 constexpr int kInterpolation = cv::INTER_CUBIC;  // Linear measured 1.5x the error.
+constexpr int kBandRows = 16;  // Rows resampled at a time by Sample (every image's band in cache).
 
 // Pixels of the reference frame every active image covers (and the mask allows).
 cv::Mat CommonFootprint(const std::vector<RelitImage>& images, const cv::Mat& mask) {
@@ -45,26 +46,86 @@ std::vector<cv::Point2d> GridPoints(const cv::Mat& valid) {
   return q;
 }
 
-// Every active image resampled into the reference frame at the common pixels.
-SampleMatrix Sample(const std::vector<RelitImage>& images, const std::vector<size_t>& active,
-                    const std::vector<cv::Point>& pixels, cv::Size size) {
-  SampleMatrix y(static_cast<long>(pixels.size()), static_cast<long>(active.size()));
-  cv::parallel_for_(cv::Range(0, static_cast<int>(active.size())), [&](const cv::Range& range) {
-    cv::Mat warped;
-    for (int k = range.start; k < range.end; ++k) {
-      const RelitImage& im = images[active[static_cast<size_t>(k)]];
-      cv::warpAffine(im.grey, warped, ToMat(im.reference_from_image, 2), size, kInterpolation,
-                     cv::BORDER_CONSTANT, 0);
-      for (size_t q = 0; q < pixels.size(); ++q) y(static_cast<long>(q), k) = warped.at<float>(pixels[q]);
+cv::Matx33d Shift(double x, double y) { return {1, 0, x, 0, 1, y, 0, 0, 1}; }
+
+// The pixel indices [begin, end) of `pixels` (raster order, as cv::findNonZero gives them) in
+// each band of kBandRows rows from the first pixel's row.
+std::vector<size_t> BandStarts(const std::vector<cv::Point>& pixels) {
+  std::vector<size_t> starts{0};
+  if (pixels.empty()) return starts;
+  const int top = pixels.front().y;
+  for (size_t q = 0; q < pixels.size(); ++q)
+    while (pixels[q].y >= top + kBandRows * static_cast<int>(starts.size())) starts.push_back(q);
+  starts.push_back(pixels.size());
+  return starts;
+}
+
+// Every active image resampled into the reference frame at the common pixels. Band by band:
+// the band of every image is resampled into a small buffer and the band's pixels gathered from
+// those, so nothing is resampled outside the pixels' bounding box, and the samples are written
+// in order (gathering from one whole-frame warp per image would stride through every pixel's
+// row of samples once per image).
+void Sample(const std::vector<RelitImage>& images, const std::vector<size_t>& active,
+            const std::vector<cv::Point>& pixels, SampleMatrix* samples) {
+  const long m = static_cast<long>(active.size());
+  SampleMatrix& y = *samples;
+  y.resize(static_cast<long>(pixels.size()), m);
+  if (pixels.empty()) return;
+  int left = pixels.front().x, right = left;
+  for (const cv::Point& q : pixels) left = std::min(left, q.x), right = std::max(right, q.x);
+  const std::vector<size_t> starts = BandStarts(pixels);
+  const int top = pixels.front().y, bands = static_cast<int>(starts.size()) - 1;
+  cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
+    std::vector<cv::Mat> warped(static_cast<size_t>(m));
+    for (int b = range.start; b < range.end; ++b) {
+      const size_t first = starts[static_cast<size_t>(b)], last = starts[static_cast<size_t>(b) + 1];
+      if (first == last) continue;
+      const int y0 = top + b * kBandRows, rows = pixels[last - 1].y - y0 + 1;
+      for (long k = 0; k < m; ++k) {
+        const RelitImage& im = images[active[static_cast<size_t>(k)]];
+        cv::warpAffine(im.grey, warped[static_cast<size_t>(k)],
+                       ToMat(Shift(-left, -y0) * im.reference_from_image, 2),
+                       cv::Size(right - left + 1, rows), kInterpolation, cv::BORDER_CONSTANT, 0);
+      }
+      for (size_t q = first; q < last; ++q) {
+        float* row = y.row(static_cast<long>(q)).data();
+        const int r = pixels[q].y - y0, c = pixels[q].x - left;
+        for (long k = 0; k < m; ++k) row[k] = warped[static_cast<size_t>(k)].ptr<float>(r)[c];
+      }
     }
   });
-  return y;
+}
+
+// The predictions and trusted masks (255 where the sample is used) as reference-frame images,
+// one per active image, written into `pred` and `trusted` (reused when their size is right).
+void ScatterPredictions(const SampleMatrix& pred, const UseMatrix& use,
+                        const std::vector<cv::Point>& pixels, cv::Size size,
+                        std::vector<cv::Mat>* pred_images, std::vector<cv::Mat>* trusted) {
+  const size_t m = static_cast<size_t>(pred.cols());
+  pred_images->resize(m), trusted->resize(m);
+  for (size_t k = 0; k < m; ++k) {
+    (*pred_images)[k].create(size, CV_32F), (*pred_images)[k].setTo(0);
+    (*trusted)[k].create(size, CV_8U), (*trusted)[k].setTo(0);
+  }
+  const std::vector<size_t> starts = BandStarts(pixels);
+  cv::parallel_for_(cv::Range(0, static_cast<int>(starts.size()) - 1), [&](const cv::Range& range) {
+    for (size_t q = starts[static_cast<size_t>(range.start)]; q < starts[static_cast<size_t>(range.end)]; ++q) {
+      const float* p = pred.row(static_cast<long>(q)).data();
+      const uint8_t* u = use.row(static_cast<long>(q)).data();
+      const cv::Point& at = pixels[q];
+      for (size_t k = 0; k < m; ++k) {
+        (*pred_images)[k].ptr<float>(at.y)[at.x] = p[k];
+        (*trusted)[k].ptr<uint8_t>(at.y)[at.x] = u[k] ? 255 : 0;
+      }
+    }
+  });
 }
 
 // Per pixel, the median over the images of |sample - prediction|.
 cv::Mat MedianResidual(const std::vector<RelitImage>& images, const std::vector<size_t>& active,
                        const std::vector<cv::Point>& pixels, cv::Size size, const RelitOptions& o) {
-  const SampleMatrix y = Sample(images, active, pixels, size);
+  SampleMatrix y;
+  Sample(images, active, pixels, &y);
   std::vector<Eigen::Vector3d> lights;
   for (size_t i : active) {
     const double angle = RotationDeg(images[i].reference_from_image);
@@ -159,7 +220,12 @@ RelitSummary RefineRelit(std::vector<RelitImage>& images, int reference, const c
   std::vector<size_t> active;
   for (size_t i = 0; i < n; ++i)
     if (images[i].active) active.push_back(i);
-  std::vector<cv::Mat> last_pred(n);
+  // Reused from iteration to iteration (fresh pages are dear): samples, predictions, and the
+  // predictions and trusted masks as images, one per active image.
+  SampleMatrix y, pred;
+  UseMatrix use;
+  std::vector<cv::Mat> pred_images, trusted;
+  size_t capacity = 0;
   PredictOptions po;
   po.basis = o.basis;
   po.outlier_sigmas = o.outlier_sigmas;
@@ -180,36 +246,36 @@ RelitSummary RefineRelit(std::vector<RelitImage>& images, int reference, const c
     cv::findNonZero(valid, pixels);
     if (static_cast<int>(pixels.size()) < kMinCommonPixels)
       throw NumericalError("relit model: the images have almost no region in common");
-    const SampleMatrix y = Sample(images, active, pixels, size);
+    // Eigen reallocates the sample matrices on any change of size, and fresh memory is dear:
+    // the count never shrinks within a level, the last pixel repeated (sampled, predicted and
+    // written twice, to the same values).
+    capacity = std::max(capacity, pixels.size());
+    pixels.resize(capacity, pixels.back());
+    Sample(images, active, pixels, &y);
     std::vector<Eigen::Vector3d> lights;
     for (size_t i : active) {
       // Free motion of a turntable capture: the turn is the rotation of the transform.
       const double angle = o.turntable ? images[i].angle_deg : RotationDeg(images[i].reference_from_image);
       lights.push_back(o.turn_lights ? RotateAboutZ(images[i].light, -angle) : images[i].light);
     }
-    SampleMatrix pred;
-    UseMatrix use;
     PredictSamples(y, lights, po, &pred, &use);
+    ScatterPredictions(pred, use, pixels, size, &pred_images, &trusted);
 
     std::vector<EccResult> ecc(n);
     cv::parallel_for_(cv::Range(0, static_cast<int>(active.size())), [&](const cv::Range& range) {
       for (int k = range.start; k < range.end; ++k) {
         const size_t i = active[static_cast<size_t>(k)];
-        cv::Mat pred_image(size, CV_32F, cv::Scalar(0)), trusted(size, CV_8U, cv::Scalar(0));
-        for (size_t q = 0; q < pixels.size(); ++q) {
-          pred_image.at<float>(pixels[q]) = pred(static_cast<long>(q), k);
-          trusted.at<uint8_t>(pixels[q]) = use(static_cast<long>(q), k) ? 255 : 0;
-        }
+        const cv::Mat& pred_image = pred_images[static_cast<size_t>(k)];
+        cv::Mat& trust = trusted[static_cast<size_t>(k)];
         // Shadow and highlight edges blur into their neighbours: one pixel of margin.
-        cv::erode(trusted, trusted, cv::Mat());
-        last_pred[i] = pred_image;
+        cv::erode(trust, trust, cv::Mat());
         if (gauss_newton) {
-          const AlignResult a = AlignToPrediction(images[i].grey, pred_image, trusted,
+          const AlignResult a = AlignToPrediction(images[i].grey, pred_image, trust,
                                                   images[i].reference_from_image, ao);
           ecc[i].converged = a.converged, ecc[i].reason = a.reason, ecc[i].score = a.score;
           ecc[i].reference_from_image = a.reference_from_image;
         } else {
-          ecc[i] = RunEcc(images[i].grey, pred_image, trusted, images[i].reference_from_image, eo);
+          ecc[i] = RunEcc(images[i].grey, pred_image, trust, images[i].reference_from_image, eo);
         }
       }
     });
@@ -236,7 +302,11 @@ RelitSummary RefineRelit(std::vector<RelitImage>& images, int reference, const c
     if (summary.last_update_px < o.tolerance_px) break;
   }
   summary.center_px = center_px;
-  if (predictions) *predictions = last_pred;
+  if (predictions) {
+    predictions->assign(n, cv::Mat());
+    for (size_t k = 0; k < active.size() && k < pred_images.size(); ++k)
+      (*predictions)[active[k]] = pred_images[k];
+  }
   return summary;
 }
 

@@ -28,7 +28,7 @@ struct RelitOptions {
   double tolerance_px = 0.01;    // Stop when no image's corners move more (working pixels).
   double outlier_sigmas = 3;     // Residuals beyond this many robust sigmas are masked.
   bool gauss_newton = true;      // Align with align.h (else cv::findTransformECC).
-  int align_steps = 5;           // Gauss-Newton steps per image per iteration.
+  int align_steps = 2;           // Gauss-Newton steps per image per iteration.
   EccOptions ecc;                // ECC against each prediction (smoothing forced to 1, 1 level);
                                  // its motion when not turntable (affine, homography: ECC).
   bool turntable = true;         // Refit the turntable model each iteration (else free motion).

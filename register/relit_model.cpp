@@ -56,66 +56,91 @@ void PredictGlobal(const SampleMatrix& y, const std::vector<Eigen::Vector3d>& li
   });
 }
 
-// Robust: every pixel its own fit on its lit, consistent samples.
+// The 10 distinct entries of a a^T for a = (1, x, y, z), in the order of Unpack.
+constexpr int kOuter = 10;
+void Outer(const Eigen::Ref<const Eigen::Vector4d>& a, double* o) {
+  for (int i = 0, e = 0; i < 4; ++i)
+    for (int j = i; j < 4; ++j) o[e++] = a(i) * a(j);
+}
+Eigen::Matrix4d Unpack(const double* o) {
+  Eigen::Matrix4d n;
+  for (int i = 0, e = 0; i < 4; ++i)
+    for (int j = i; j < 4; ++j, ++e) n(i, j) = n(j, i) = o[e];
+  return n;
+}
+
+// Robust: every pixel its own fit on its lit, consistent samples. The normal equations are
+// sums of per-light outer products (computed once for all pixels), the leverages of the
+// leave-one-out read off the inverse normal matrix: a few multiply-adds per sample, without
+// branches (a sample's use is a 0/1 weight: shadows make the branches unpredictable).
 void PredictRobust(const SampleMatrix& y, const std::vector<Eigen::Vector3d>& lights,
                    const PredictOptions& o, SampleMatrix* pred, UseMatrix* use) {
   const long p = y.rows(), m = y.cols();
-  std::vector<Eigen::Vector4d> a(static_cast<size_t>(m));
-  for (long k = 0; k < m; ++k) Basis(RelitBasis::kRobust, lights[static_cast<size_t>(k)], a[static_cast<size_t>(k)].data());
+  const size_t ms = static_cast<size_t>(m);
+  std::vector<double> basis(ms * 4), outer(ms * kOuter);
+  for (size_t k = 0; k < ms; ++k) {
+    Basis(RelitBasis::kRobust, lights[k], &basis[k * 4]);
+    Outer(Eigen::Map<const Eigen::Vector4d>(&basis[k * 4]), &outer[k * kOuter]);
+  }
   pred->resize(p, m);
   use->resize(p, m);
   const size_t quartile = static_cast<size_t>(3 * m / 4);
+  const double sigmas = o.outlier_sigmas, dark_fraction = o.dark_fraction;
   cv::parallel_for_(cv::Range(0, static_cast<int>(p)), [&](const cv::Range& r) {
-    std::vector<float> sorted(static_cast<size_t>(m));
-    std::vector<uint8_t> on(static_cast<size_t>(m));
+    // Locals, so the stores into the outputs cannot alias them (uint8_t aliases everything).
+    const double* const a = basis.data();
+    const double* const products = outer.data();
+    std::vector<float> sorted(ms);
+    std::vector<double> weight(ms), fit(ms), sample(ms);
     for (int q = r.start; q < r.end; ++q) {
       const float* s = y.row(q).data();
       std::copy(s, s + m, sorted.begin());
       std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(quartile), sorted.end());
-      const float dark = static_cast<float>(o.dark_fraction) * sorted[quartile];
-      for (long k = 0; k < m; ++k) on[static_cast<size_t>(k)] = s[k] > dark;
-      Eigen::Matrix4d normal;
+      const double dark = static_cast<float>(dark_fraction) * sorted[quartile];
+      for (size_t k = 0; k < ms; ++k) sample[k] = s[k], weight[k] = sample[k] > dark ? 1 : 0;
       Eigen::Vector4d x = Eigen::Vector4d::Zero();
       Eigen::LDLT<Eigen::Matrix4d> ldlt;
       bool solved = false;
       for (int pass = 0; pass < kRobustPasses; ++pass) {
-        normal.setZero();
-        Eigen::Vector4d rhs = Eigen::Vector4d::Zero();
-        int count = 0;
-        for (long k = 0; k < m; ++k)
-          if (on[static_cast<size_t>(k)]) {
-            const Eigen::Vector4d& ak = a[static_cast<size_t>(k)];
-            normal.noalias() += ak * ak.transpose();
-            rhs += ak * s[k];
-            ++count;
-          }
+        double sums[kOuter] = {}, rhs[4] = {}, count = 0;
+        for (size_t k = 0; k < ms; ++k) {
+          const double wk = weight[k], ws = wk * sample[k];
+          for (int e = 0; e < kOuter; ++e) sums[e] += wk * products[k * kOuter + e];
+          for (int t = 0; t < 4; ++t) rhs[t] += ws * a[k * 4 + t];
+          count += wk;
+        }
         solved = count >= 4 + kMinExtraSamples;
         if (!solved) break;
-        ldlt.compute(normal);
-        x = ldlt.solve(rhs);
+        ldlt.compute(Unpack(sums));
+        x = ldlt.solve(Eigen::Vector4d(rhs[0], rhs[1], rhs[2], rhs[3]));
+        for (size_t k = 0; k < ms; ++k)
+          fit[k] = a[k * 4] * x(0) + a[k * 4 + 1] * x(1) + a[k * 4 + 2] * x(2) + a[k * 4 + 3] * x(3);
         if (pass + 1 == kRobustPasses) break;
         double sum = 0;
-        for (long k = 0; k < m; ++k)
-          if (on[static_cast<size_t>(k)]) {
-            const double e = s[k] - a[static_cast<size_t>(k)].dot(x);
-            sum += e * e;
-          }
-        const double limit = o.outlier_sigmas * std::max<double>(kSigmaFloor, std::sqrt(sum / (count - 4)));
-        for (long k = 0; k < m; ++k) {
-          const double fit = a[static_cast<size_t>(k)].dot(x);
-          on[static_cast<size_t>(k)] = s[k] > dark && fit > 0 && std::abs(s[k] - fit) <= limit;
-        }
+        for (size_t k = 0; k < ms; ++k) sum += weight[k] * (sample[k] - fit[k]) * (sample[k] - fit[k]);
+        const double limit = sigmas * std::max<double>(kSigmaFloor, std::sqrt(sum / (count - 4)));
+        for (size_t k = 0; k < ms; ++k)
+          weight[k] = sample[k] > dark && fit[k] > 0 && std::abs(sample[k] - fit[k]) <= limit ? 1 : 0;
       }
-      for (long k = 0; k < m; ++k) {
-        const Eigen::Vector4d& ak = a[static_cast<size_t>(k)];
-        double fit = solved ? ak.dot(x) : 0;
-        const bool used = solved && on[static_cast<size_t>(k)];
-        if (used) {
-          const double h = ak.dot(ldlt.solve(ak));
-          if (h < kMaxLeverage) fit = (fit - h * s[k]) / (1 - h);
-        }
-        (*pred)(q, k) = static_cast<float>(fit);
-        (*use)(q, k) = used;
+      float* out = pred->row(q).data();
+      uint8_t* used = use->row(q).data();
+      if (!solved) {
+        std::fill(out, out + m, 0.0f);
+        std::fill(used, used + m, uint8_t{0});
+        continue;
+      }
+      // Leverage h = a^T N^-1 a, as the same 10 products of a with the symmetric inverse.
+      const Eigen::Matrix4d inv = ldlt.solve(Eigen::Matrix4d::Identity());
+      double w[kOuter];
+      for (int i = 0, e = 0; i < 4; ++i)
+        for (int j = i; j < 4; ++j) w[e++] = i == j ? inv(i, i) : inv(i, j) + inv(j, i);
+      for (size_t k = 0; k < ms; ++k) {
+        double h = 0;
+        for (int e = 0; e < kOuter; ++e) h += w[e] * products[k * kOuter + e];
+        const double left_out = (fit[k] - h * sample[k]) / (1 - h);
+        const bool on = weight[k] > 0;
+        out[k] = static_cast<float>(on && h < kMaxLeverage ? left_out : fit[k]);
+        used[k] = on;
       }
     }
   });
