@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   cmake g++ make pkg-config
-  libopencv-dev libceres-dev libceres3 libeigen3-dev libjpeg62-turbo-dev libpng-dev libtiff-dev
+  libopencv-dev libceres-dev libceres3 libeigen3-dev libjpeg62-turbo-dev libpng-dev zlib1g-dev libtiff-dev
   libopenexr-dev libimath-dev
   libglfw3-dev libglm-dev libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgbm1
   libgtest-dev libgmock-dev libbenchmark-dev
