@@ -1,5 +1,7 @@
 // Outputs are written to a temporary file beside the target and renamed into place, so an
-// interrupted stage never leaves a half-written file that make (or a person) would trust.
+// interrupted stage never leaves a half-written file that make (or a person) would trust. An
+// interrupt (SIGINT, SIGTERM, SIGHUP) removes the temporaries in flight before the process dies
+// of it, so none is left behind either.
 #pragma once
 
 #include <filesystem>
@@ -31,6 +33,7 @@ class AtomicFile {
   std::filesystem::path target_;
   std::filesystem::path temp_;
   bool committed_ = false;
+  int slot_ = -1;  // In the signal handler's table of temporaries (atomic_file.cpp).
 };
 
 // Writes `contents` to `target` atomically. Throws InputError naming the file on failure.
