@@ -112,13 +112,14 @@ void Run(FitCommandOptions& o) {
   // half the memory of the float model; everything else is fitted into a Model and written.
   const bool stream_ptm = ext == ".ptm" && o.fit.factoring != Factoring::kPlane;
   Model model;
-  // Its scratch file goes beside the output, on the disk chosen for the result (the system's
-  // temporary directory until that folder exists).
-  const std::filesystem::path out_dir = std::filesystem::path(o.output).parent_path();
+  // Its scratch file goes beside the output, on the disk chosen for the result: in the
+  // output's folder, or the nearest folder above it that exists (the output's is created only
+  // when there is something to write).
   std::error_code ec;
-  PtmSink ptm_sink(ptm_format, std::filesystem::is_directory(out_dir.empty() ? "." : out_dir, ec)
-                                   ? (out_dir.empty() ? std::filesystem::path(".") : out_dir)
-                                   : std::filesystem::temp_directory_path());
+  std::filesystem::path scratch_dir = std::filesystem::absolute(o.output, ec).parent_path();
+  while (!std::filesystem::is_directory(scratch_dir, ec) && scratch_dir.has_relative_path())
+    scratch_dir = scratch_dir.parent_path();
+  PtmSink ptm_sink(ptm_format, scratch_dir);
   FitSummary summary;
   try {
     summary = stream_ptm ? FitToSink(input.images, input.lights_in_object, o.fit, &ptm_sink)
