@@ -59,7 +59,10 @@ void WriteNativeModel(const fs::path& path, const Model& model) {
   AtomicFile file(path);
   try {
     Imf::Header header(model.width, model.height);
-    header.compression() = Imf::ZIP_COMPRESSION;
+    // Uncompressed: ZIP saves only 10% on float coefficients (their low mantissa bits are
+    // noise) and took 5.5-6 s of a 2048x2048 HSH-9 fit's 7 s (any zlib level); readers take
+    // any OpenEXR compression.
+    header.compression() = Imf::NO_COMPRESSION;
     header.insert("ptmkit.format", Imf::StringAttribute(kModelFormat));
     header.insert("ptmkit.format_version", Imf::IntAttribute(kModelFormatVersion));
     header.insert("ptmkit.basis", Imf::StringAttribute(BasisName(model.basis)));

@@ -2,6 +2,11 @@
 // files rejected with the file's name.
 #include "fit/model_io.h"
 
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -30,6 +35,40 @@ TEST(NativeModel, RoundTripIsBitExactForEveryKind) {
       EXPECT_TRUE(back.coeffs == m.coeffs) << BasisName(b) << " " << FactoringName(f);
       EXPECT_TRUE(back.chroma == m.chroma);
     }
+}
+
+// Our models are written uncompressed, but a model another tool recompressed (or an earlier
+// ptmkit wrote with ZIP) must read the same.
+void Recompress(const fs::path& src, const fs::path& dst, Imf::Compression compression) {
+  Imf::InputFile in(src.c_str());
+  Imf::Header header = in.header();
+  header.compression() = compression;
+  const Imath::Box2i window = header.dataWindow();
+  const int w = window.max.x - window.min.x + 1, h = window.max.y - window.min.y + 1;
+  std::vector<std::vector<float>> planes;
+  for (auto it = header.channels().begin(); it != header.channels().end(); ++it) planes.emplace_back(size_t(w) * h);
+  Imf::FrameBuffer fb;
+  size_t plane = 0;
+  for (auto it = header.channels().begin(); it != header.channels().end(); ++it, ++plane)
+    fb.insert(it.name(), Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(planes[plane].data()), sizeof(float),
+                                    sizeof(float) * w));
+  in.setFrameBuffer(fb);
+  in.readPixels(window.min.y, window.max.y);
+  Imf::OutputFile out(dst.c_str(), header);
+  out.setFrameBuffer(fb);
+  out.writePixels(h);
+}
+
+TEST(NativeModel, CompressedModelsReadTheSame) {
+  test::TempDir dir;
+  const Model m = test::RandomModel(13, 7, Basis::kHsh9, Factoring::kMalzbender, 3);
+  WriteNativeModel(dir / "plain.exr", m);
+  for (Imf::Compression c : {Imf::ZIP_COMPRESSION, Imf::PIZ_COMPRESSION, Imf::RLE_COMPRESSION}) {
+    Recompress(dir / "plain.exr", dir / "packed.exr", c);
+    const Model back = ReadModel(dir / "packed.exr");
+    EXPECT_TRUE(back.coeffs == m.coeffs) << "compression " << c;
+    EXPECT_TRUE(back.chroma == m.chroma) << "compression " << c;
+  }
 }
 
 TEST(NativeModel, GreyModelsRoundTrip) {
