@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
+#include <opencv2/core.hpp>
 #include <ostream>
 
 #include "capture/atomic_file.h"
@@ -124,13 +126,26 @@ void CheckWritable(const Model& m, const std::string& target) {
 void WriteRtiTo(std::ostream& out, const Model& m, const std::string& target) {
   CheckWritable(m, target);
   const int terms = m.Terms();
+  // Each term's range, rows in parallel; then the bytes a band of rows at a time, quantised in
+  // parallel into one reused buffer (a 2048x2048 HSH-16 file is 201 MB: no copy of it held).
+  const size_t row_values = static_cast<size_t>(m.width) * m.CoeffPlanes() * terms;
   std::vector<float> lo(terms, std::numeric_limits<float>::max());
   std::vector<float> hi(terms, std::numeric_limits<float>::lowest());
-  for (size_t i = 0; i < m.coeffs.size(); ++i) {
-    const int k = static_cast<int>(i % terms);
-    lo[k] = std::min(lo[k], m.coeffs[i]);
-    hi[k] = std::max(hi[k], m.coeffs[i]);
-  }
+  std::mutex mutex;
+  cv::parallel_for_(cv::Range(0, m.height), [&](const cv::Range& rows) {
+    std::vector<float> part_lo(terms, std::numeric_limits<float>::max());
+    std::vector<float> part_hi(terms, std::numeric_limits<float>::lowest());
+    for (int r = rows.start; r < rows.end; ++r) {
+      const float* a = m.coeffs.data() + static_cast<size_t>(r) * row_values;
+      for (size_t j = 0; j < row_values; j += terms)
+        for (int k = 0; k < terms; ++k) {
+          part_lo[k] = std::min(part_lo[k], a[j + k]);
+          part_hi[k] = std::max(part_hi[k], a[j + k]);
+        }
+    }
+    std::lock_guard lock(mutex);
+    for (int k = 0; k < terms; ++k) lo[k] = std::min(lo[k], part_lo[k]), hi[k] = std::max(hi[k], part_hi[k]);
+  });
   std::vector<float> scale(terms);
   for (int k = 0; k < terms; ++k) {
     scale[k] = MinimalScale(lo[k], hi[k]);
@@ -142,16 +157,28 @@ void WriteRtiTo(std::ostream& out, const Model& m, const std::string& target) {
                        std::to_string(terms) + " " + std::to_string(kWrittenBasisType) + " 1\r\n";
   for (int k = 0; k < terms; ++k) AppendFloat(scale[k], &header);
   for (int k = 0; k < terms; ++k) AppendFloat(lo[k], &header);
-  std::vector<uint8_t> bytes(m.coeffs.size());  // Same layout as the model: pixel, colour, term.
-  for (size_t i = 0; i < bytes.size(); ++i) {
-    const int k = static_cast<int>(i % terms);
-    if (scale[k] == 0) continue;  // A constant term: every value is the bias.
-    const double x = (static_cast<double>(m.coeffs[i]) - lo[k]) / scale[k] * 255.0;
-    bytes[i] = static_cast<uint8_t>(std::clamp<long>(std::lround(x), 0, 255));
-  }
   out.write(header.data(), static_cast<std::streamsize>(header.size()));
-  out.write(reinterpret_cast<const char*>(bytes.data()),
-            static_cast<std::streamsize>(bytes.size()));
+  constexpr int kBandRows = 32;
+  std::vector<uint8_t> bytes(static_cast<size_t>(kBandRows) * row_values);  // As the model: pixel, colour, term.
+  for (int r0 = 0; r0 < m.height && out; r0 += kBandRows) {
+    const int rows = std::min(kBandRows, m.height - r0);
+    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+      for (int r = band.start; r < band.end; ++r) {
+        const float* a = m.coeffs.data() + static_cast<size_t>(r0 + r) * row_values;
+        uint8_t* b = bytes.data() + static_cast<size_t>(r) * row_values;
+        for (size_t j = 0; j < row_values; j += terms)
+          for (int k = 0; k < terms; ++k) {
+            if (scale[k] == 0) {  // A constant term: every value is the bias.
+              b[j + k] = 0;
+              continue;
+            }
+            const double x = (static_cast<double>(a[j + k]) - lo[k]) / scale[k] * 255.0;
+            b[j + k] = static_cast<uint8_t>(std::clamp<long>(std::lround(x), 0, 255));
+          }
+      }
+    });
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(rows * row_values));
+  }
   if (!out) throw InputError(target, "write failed");
 }
 
