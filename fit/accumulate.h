@@ -71,11 +71,13 @@ void CensorClippedRow(const SampleRows& rows, const float* brightest, const floa
                       float clip_level, int iterations, int row, bool interleaved, Accumulators* acc);
 
 // The interleaved per-channel pass straight from 8-bit rows (rows[i]: image i's row, count
-// values as stored): each chunk of every image's values is converted to samples (v / 255, as
-// SampleDecoder does) in a small buffer while it is in cache, and its products assigned to
-// the accumulators of band row `row`, as AccumulateRow would from converted rows, with the
-// same values and the same arithmetic. With `brightest` (count floats), also keeps the largest
-// sample at each position (as BrightestOf would).
+// values as stored): the products of the samples (v / 255, as SampleDecoder has them) are
+// assigned to the accumulators of band row `row`, as AccumulateRow would from converted rows,
+// without whole rows of floats. PTM and HSH-4 keep 16 positions' sums in registers and take
+// the bytes as integers against pinv / 255: the same sums to float rounding (other order).
+// Other bases convert chunks of the rows in cache and sum exactly as AccumulateRow does. With
+// `brightest` (count floats), also keeps the largest sample at each position (as BrightestOf
+// would, exactly).
 void AccumulateRowU8(const std::vector<const uint8_t*>& rows, const float* pinv, int row, float* brightest,
                      Accumulators* acc);
 
