@@ -87,12 +87,10 @@ bool HasWarning(const FitSummary& s, const std::string& text) {
 
 // Twelve lamps within 1.5 degrees of one direction: every basis term but the constant and the
 // two slopes is nearly collinear with them.
-TEST(FitHardCases, ClusteredLightsAreRegularisedAndStayBounded) {
-  test::TempDir dir;
-  std::vector<Eigen::Vector3d> lights;
-  for (int i = 0; i < 12; ++i)
-    lights.push_back(FromAzEl(40 + 1.5 * std::cos(i * 0.52), 50 + 1.5 * std::sin(i * 0.52)));
-  const auto capture = hard::Simulate(dir.path(), hard::Scene(hard::ListLights(lights)));
+// Rank-deficient lights under a fixed basis (PTM, HSH-9): the condition number is past the
+// guard, the fit warns naming it, regularises to a finite bounded model, and the
+// regularisation costs little at the capture's own lights.
+void ExpectRegularisedWithAWarning(const std::filesystem::path& capture) {
   for (const std::string basis : {"ptm", "hsh9"}) {
     Model m;
     const FitSummary s = hard::FitCapture(capture, Basis(basis), &m);
@@ -102,6 +100,15 @@ TEST(FitHardCases, ClusteredLightsAreRegularisedAndStayBounded) {
     ExpectFiniteAndBounded(m, s, true);
     ExpectRegularisationCostsLittle(capture, Basis(basis), s);
   }
+}
+
+TEST(FitHardCases, ClusteredLightsAreRegularisedAndStayBounded) {
+  test::TempDir dir;
+  std::vector<Eigen::Vector3d> lights;
+  for (int i = 0; i < 12; ++i)
+    lights.push_back(FromAzEl(40 + 1.5 * std::cos(i * 0.52), 50 + 1.5 * std::sin(i * 0.52)));
+  const auto capture = hard::Simulate(dir.path(), hard::Scene(hard::ListLights(lights)));
+  ExpectRegularisedWithAWarning(capture);
   // Automatic choice steers clear: it takes a basis whose condition passes the guard.
   Model automatic;
   const FitSummary a = hard::FitCapture(capture, Basis("auto"), &automatic);
@@ -161,15 +168,7 @@ TEST(FitHardCases, OneArcOfLightsIsRegularisedAndStaysBounded) {
       dir.path(),
       hard::Scene(
           R"({"type": "arc", "count": 15, "azimuth_deg": 0, "min_elevation_deg": 10, "max_elevation_deg": 170})"));
-  for (const std::string basis : {"ptm", "hsh9"}) {
-    Model m;
-    const FitSummary s = hard::FitCapture(capture, Basis(basis), &m);
-    hard::ReportCondition(s);
-    EXPECT_GT(s.solve.condition, LightSolveOptions().max_condition) << basis;
-    EXPECT_TRUE(HasWarning(s, "condition number")) << basis;
-    ExpectFiniteAndBounded(m, s, true);
-    ExpectRegularisationCostsLittle(capture, Basis(basis), s);
-  }
+  ExpectRegularisedWithAWarning(capture);
   FitOptions strict = Basis("hsh9");
   strict.solve.fail_if_ill_conditioned = true;
   Model m;
