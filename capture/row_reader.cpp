@@ -43,12 +43,18 @@ struct BufferedFile {
   FILE* get() const { return file.get(); }
 };
 
-BufferedFile OpenFile(const fs::path& path) {
+// `buffered`: with that buffer; without, unbuffered, for a reader that reads large blocks
+// into a buffer of its own (the JPEG source below), which stdio would only copy through.
+BufferedFile OpenFile(const fs::path& path, bool buffered = true) {
   BufferedFile f;
   f.file.reset(std::fopen(path.c_str(), "rb"));
   if (!f.file) throw InputError(path.string(), "cannot open image");
-  f.buffer.reset(new char[kFileBuffer]);
-  std::setvbuf(f.file.get(), f.buffer.get(), _IOFBF, kFileBuffer);
+  if (buffered) {
+    f.buffer.reset(new char[kFileBuffer]);
+    std::setvbuf(f.file.get(), f.buffer.get(), _IOFBF, kFileBuffer);
+  } else {
+    std::setvbuf(f.file.get(), nullptr, _IONBF, 0);
+  }
   return f;
 }
 
@@ -142,7 +148,7 @@ class JpegRowReader : public RowReader {
   // `path` in messages; `force_grey` decodes a colour JPEG to its luma.
   explicit JpegRowReader(const fs::path& path, const uint8_t* data = nullptr, size_t size = 0,
                          bool force_grey = false)
-      : RowReader(path), file_(data ? BufferedFile{} : OpenFile(path)) {
+      : RowReader(path), file_(data ? BufferedFile{} : OpenFile(path, /*buffered=*/false)) {
     cinfo_.err = jpeg_std_error(&error_.mgr);
     error_.mgr.error_exit = JpegErrorExit;
     error_.mgr.emit_message = JpegEmitMessage;
