@@ -1,5 +1,5 @@
 # Tests of the lights stage: simulator scenes, synthetic hard cases, the command line.
-ptm_add_test(lights_test SOURCES lights_test.cpp LIBS ptm_lights)
-ptm_add_test(lights_cases_test SOURCES cases_test.cpp LIBS ptm_lights)
+ptm_add_test(lights_test SOURCES lights_test.cpp LIBS ptm_lights ptm_test_support)
+ptm_add_test(lights_cases_test SOURCES cases_test.cpp LIBS ptm_lights ptm_test_support)
 ptm_add_test(lights_cli_test SOURCES lights_cli_test.cpp LIBS ptm_lights ptm_test_support)
 add_dependencies(lights_cli_test ptm)

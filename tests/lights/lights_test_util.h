@@ -3,11 +3,9 @@
 #pragma once
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -19,30 +17,12 @@
 #include "capture/lp.h"
 #include "capture/simulate.h"
 #include "lights/lights.h"
+#include "tests/support/test_support.h"
 
 namespace ptm::test {
 
-// A fresh folder under the system temp dir, named after the test, removed afterwards.
-class LightsTempDir {
- public:
-  LightsTempDir() {
-    static std::atomic<int> counter{0};
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            ("ptm_lights_" + std::string(info->name()) + "_" + std::to_string(::getpid()) + "_" +
-             std::to_string(counter++));
-    std::filesystem::create_directories(path_);
-  }
-  ~LightsTempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::filesystem::path& path() const { return path_; }
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
+// The shared temporary folder (tests/support/test_support.h), under the name these tests use.
+using LightsTempDir = TempDir;
 
 inline double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.normalized().cross(b.normalized()).norm(),

@@ -1,5 +1,5 @@
 # Tests of the register stage: conventions and parts on synthetic data, small simulated
 # turntable scenes (accuracy and the hard cases), the command line.
-ptm_add_test(register_test PREFIX register: SOURCES parts_test.cpp scenes_test.cpp LIBS ptm_register)
+ptm_add_test(register_test PREFIX register: SOURCES parts_test.cpp scenes_test.cpp LIBS ptm_register ptm_test_support)
 ptm_add_test(register_cli_test PREFIX register: SOURCES register_cli_test.cpp LIBS ptm_register ptm_test_support)
 add_dependencies(register_cli_test ptm)

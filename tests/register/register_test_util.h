@@ -3,9 +3,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -17,30 +15,12 @@
 #include "capture/simulate.h"
 #include "register/register.h"
 #include "register/transform.h"
+#include "tests/support/test_support.h"
 
 namespace ptm::test {
 
-// A fresh folder under the system temp dir, named after the test, removed afterwards.
-class RegisterTempDir {
- public:
-  RegisterTempDir() {
-    static std::atomic<int> counter{0};
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            ("ptm_register_" + std::string(info->name()) + "_" + std::to_string(::getpid()) +
-             "_" + std::to_string(counter++));
-    std::filesystem::create_directories(path_);
-  }
-  ~RegisterTempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::filesystem::path& path() const { return path_; }
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
+// The shared temporary folder (tests/support/test_support.h), under the name these tests use.
+using RegisterTempDir = TempDir;
 
 // A small turntable scene in the style of samples/turntable.json: relief with bumps and
 // grooves, painted regions, cast shadows, noise, a dark static surround. `turntable` is the
