@@ -11,10 +11,10 @@ add_executable(ptm
   cmd_lights.cpp
   cmd_register.cpp
 )
-target_link_libraries(ptm PRIVATE ptm_render ptm_fit ptm_lights ptm_register ptm_capture CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(ptm PRIVATE ptm_render ptm_fit ptm_lights ptm_register ptm_sim CLI11::CLI11 nlohmann_json::nlohmann_json)
 # `render --gpu` (GL through EGL) and `view` (GLFW): the only executable that links them.
 target_sources(ptm PRIVATE cmd_view.cpp)
 target_link_libraries(ptm PRIVATE ptm_render_gl ptm_viewer)
-# `bench`: the accuracy-versus-time sweep (bench/sweep).
+# `bench`: the accuracy-versus-time sweep (apps/sweep).
 target_sources(ptm PRIVATE cmd_bench.cpp)
-target_link_libraries(ptm PRIVATE ptm_bench_sweep)
+target_link_libraries(ptm PRIVATE ptm_sweep)

@@ -7,7 +7,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 
 namespace ptm::cli {
 namespace {

@@ -1,10 +1,10 @@
 // ptm bench [--quick] -o DIR: accuracy against time of the settings of every stage, on
-// simulated scenes with ground truth (bench/sweep/sweep.h).
+// simulated scenes with ground truth (apps/sweep/sweep.h).
 #include <cstdio>
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
-#include "bench/sweep/sweep.h"
+#include "apps/sweep/sweep.h"
 
 namespace ptm {
 namespace {

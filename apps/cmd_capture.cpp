@@ -5,8 +5,8 @@
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
-#include "capture/error.h"
-#include "capture/image_io.h"
+#include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
 

@@ -6,7 +6,7 @@
 #include "apps/cli_util.h"
 #include "apps/commands.h"
 #include "apps/fit_input.h"
-#include "capture/atomic_file.h"
+#include "capture/base/atomic_file.h"
 #include "fit/evaluate.h"
 #include "fit/model_io.h"
 

@@ -4,7 +4,7 @@
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "lights/lights.h"
 
 namespace ptm {

@@ -6,7 +6,7 @@
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "capture/manifest.h"
 #include "register/register.h"
 

@@ -6,8 +6,8 @@
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
-#include "capture/atomic_file.h"
-#include "capture/error.h"
+#include "capture/base/atomic_file.h"
+#include "capture/base/error.h"
 #include "fit/model_io.h"
 #include "render/cpu_render.h"
 #include "render/gl_renderer.h"

@@ -7,7 +7,7 @@
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
-#include "capture/simulate.h"
+#include "capture/sim/simulate.h"
 
 namespace ptm {
 namespace {

@@ -1,7 +1,7 @@
 #include "apps/fit_input.h"
 
-#include "capture/error.h"
-#include "capture/image_io.h"
+#include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
 

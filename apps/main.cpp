@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "apps/commands.h"
 #include "apps/cli_util.h"
-#include "capture/error.h"
-#include "capture/progress.h"
+#include "apps/commands.h"
+#include "capture/base/error.h"
+#include "capture/base/progress.h"
 
 int main(int argc, char** argv) {
   // Freed memory stays with the process for the next allocation: no block is mmapped (and

@@ -1,7 +1,7 @@
 // What holding N MiB costs on this machine, the measurement behind the fit's memory layout
 // (bench/README.md): first touch of fresh anonymous memory in 4 KiB pages and in transparent
 // huge pages, rewriting memory already touched, and writing then reading the same bytes
-// through an unlinked file in a folder (the .ptm sink's scratch file, capture/raw_file.h).
+// through an unlinked file in a folder (the .ptm sink's scratch file, capture/base/raw_file.h).
 // Usage: fresh_memory_bench [MIB] [FOLDER]   (defaults 151 MiB, /tmp). Prints ms per MiB for
 // the first round and the median of 5; each round maps fresh memory. The first round is what
 // a new process meets when the kernel hands out pages the host has not backed yet (on these

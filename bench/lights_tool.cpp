@@ -12,7 +12,7 @@
 #include <numbers>
 #include <string>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "capture/lp.h"
 
 namespace {

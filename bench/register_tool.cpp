@@ -16,7 +16,7 @@
 #include <random>
 #include <string>
 
-#include "capture/atomic_file.h"
+#include "capture/base/atomic_file.h"
 #include "capture/manifest.h"
 #include "register/registration_io.h"
 #include "register/transform.h"

@@ -4,9 +4,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "capture/atomic_file.h"
-#include "capture/error.h"
-#include "capture/json_file.h"
+#include "capture/base/atomic_file.h"
+#include "capture/base/error.h"
+#include "capture/base/json_file.h"
 
 namespace ptm {
 namespace fs = std::filesystem;

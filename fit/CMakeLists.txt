@@ -19,5 +19,5 @@ add_library(ptm_fit
   evaluate.cpp
 )
 target_link_libraries(ptm_fit
-  PUBLIC ptm_capture
+  PUBLIC ptm_capture ptm_codecs
   PRIVATE nlohmann_json::nlohmann_json OpenEXR::OpenEXR Imath::Imath)

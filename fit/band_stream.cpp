@@ -3,7 +3,7 @@
 #include <mutex>
 #include <string>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 
 namespace ptm {
 

@@ -8,7 +8,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "capture/row_reader.h"
+#include "capture/codecs/row_reader.h"
 
 namespace ptm {
 

@@ -9,8 +9,8 @@
 #include <numbers>
 #include <sstream>
 
-#include "capture/error.h"
-#include "capture/image_io.h"
+#include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
 #include "fit/model_io.h"

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 
-#include "capture/error.h"
-#include "capture/image_io.h"
+#include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "fit/light_solve.h"
 #include "fit/samples.h"
 

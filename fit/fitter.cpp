@@ -8,14 +8,14 @@
 #include <new>
 #include <opencv2/core.hpp>
 
-#include "capture/error.h"
-#include "capture/image_io.h"
-#include "capture/progress.h"
+#include "capture/base/error.h"
+#include "capture/base/progress.h"
+#include "capture/codecs/image_io.h"
+#include "capture/codecs/row_reader.h"
 #include "fit/accumulate.h"
 #include "fit/band_stream.h"
 #include "fit/factoring.h"
 #include "fit/fit_sink.h"
-#include "capture/row_reader.h"
 #include "fit/sample_set.h"
 #include "fit/samples.h"
 

@@ -5,7 +5,7 @@
 #include <limits>
 #include <sstream>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 
 namespace ptm {
 

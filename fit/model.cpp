@@ -1,6 +1,6 @@
 #include "fit/model.h"
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 
 namespace ptm {
 

@@ -15,9 +15,9 @@
 #include <sstream>
 #include <thread>
 
-#include "capture/atomic_file.h"
-#include "capture/error.h"
-#include "capture/image_io.h"
+#include "capture/base/atomic_file.h"
+#include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "fit/rti_format.h"
 
 namespace ptm {

@@ -7,8 +7,8 @@
 #include <limits>
 #include <opencv2/core.hpp>
 
-#include "capture/error.h"
-#include "capture/row_reader.h"
+#include "capture/base/error.h"
+#include "capture/codecs/row_reader.h"
 
 namespace ptm::internal {
 namespace {
@@ -52,7 +52,7 @@ void CheckPlaneSizes(const ByteReader& in, const PtmHeader& h,
     if (info[p].side_info_size % kSideInfoRecord != 0)
       in.Fail(PlaneName(static_cast<int>(p)) + ": side information size " +
               std::to_string(info[p].side_info_size) + " is not a multiple of 5");
-    if (h.Pixels() / kMaxJpegPixelsPerByte > info[p].compressed_size)  // capture/row_reader.h
+    if (h.Pixels() / kMaxJpegPixelsPerByte > info[p].compressed_size)  // capture/codecs/row_reader.h
       in.Fail(PlaneName(static_cast<int>(p)) + ": " + std::to_string(info[p].compressed_size) +
               " compressed bytes cannot hold " + std::to_string(h.width) + "x" +
               std::to_string(h.height) + " pixels");

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <charconv>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "fit/ptm_jpeg.h"
 
 namespace ptm::internal {

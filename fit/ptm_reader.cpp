@@ -7,7 +7,7 @@
 #include <istream>
 #include <limits>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "fit/ptm_format.h"
 #include "fit/ptm_jpeg.h"
 

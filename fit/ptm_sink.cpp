@@ -6,8 +6,8 @@
 #include <limits>
 #include <opencv2/core.hpp>
 
-#include "capture/atomic_file.h"
-#include "capture/error.h"
+#include "capture/base/atomic_file.h"
+#include "capture/base/error.h"
 
 namespace ptm {
 namespace {

@@ -2,7 +2,7 @@
 // 16-bit float in the file's own order (planes, rows bottom to top) and tracks every
 // coefficient's range as the bands arrive; writing is one parallel pass of quantisation. The
 // halves (151 MB for a 2048x2048 RGB fit, half the float model) go to an unlinked scratch file
-// beside the output (capture/raw_file.h), not into memory: the process holds one band. The
+// beside the output (capture/base/raw_file.h), not into memory: the process holds one band. The
 // half's 11-bit significand puts each value within 2^-12 of a coefficient's largest magnitude,
 // 1/16 of the byte step (range / 255) the file keeps: the bytes are those of the float model
 // but for values within 1/16 step of a rounding boundary (tests/fit/ptm_sink_test.cpp).
@@ -17,7 +17,7 @@
 #include <utility>
 #include <vector>
 
-#include "capture/raw_file.h"
+#include "capture/base/raw_file.h"
 #include "fit/fit_sink.h"
 #include "fit/ptm_format.h"
 #include "fit/ptm_quantise.h"

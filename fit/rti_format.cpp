@@ -12,8 +12,8 @@
 #include <opencv2/core.hpp>
 #include <ostream>
 
-#include "capture/atomic_file.h"
-#include "capture/error.h"
+#include "capture/base/atomic_file.h"
+#include "capture/base/error.h"
 #include "fit/ptm_jpeg.h"
 
 namespace ptm {

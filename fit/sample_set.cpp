@@ -6,7 +6,7 @@
 #include <mutex>
 #include <opencv2/core.hpp>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 
 namespace ptm {
 

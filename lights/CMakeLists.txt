@@ -15,5 +15,5 @@ add_library(ptm_lights
 )
 
 target_link_libraries(ptm_lights
-  PUBLIC ptm_capture nlohmann_json::nlohmann_json
+  PUBLIC ptm_capture ptm_codecs nlohmann_json::nlohmann_json
   PRIVATE ptm_ceres)

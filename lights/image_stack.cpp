@@ -9,9 +9,9 @@
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
-#include "capture/error.h"
-#include "capture/image_io.h"
-#include "capture/progress.h"
+#include "capture/base/error.h"
+#include "capture/base/progress.h"
+#include "capture/codecs/image_io.h"
 
 namespace ptm::lights {
 namespace {

@@ -8,8 +8,8 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
-#include "capture/error.h"
-#include "capture/image_io.h"
+#include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "lights/detect.h"
 #include "lights/highlight.h"
 #include "lights/image_stack.h"

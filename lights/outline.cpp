@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "lights/image_stack.h"
 
 namespace ptm::lights {

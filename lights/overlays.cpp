@@ -6,8 +6,8 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
-#include "capture/atomic_file.h"
-#include "capture/progress.h"
+#include "capture/base/atomic_file.h"
+#include "capture/base/progress.h"
 
 namespace ptm::lights {
 namespace {

@@ -9,7 +9,7 @@
 #include <memory>
 #include <numbers>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "lights/outline.h"
 
 namespace ptm::lights {

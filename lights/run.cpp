@@ -2,8 +2,8 @@
 #include <chrono>
 #include <nlohmann/json.hpp>
 
-#include "capture/atomic_file.h"
-#include "capture/error.h"
+#include "capture/base/atomic_file.h"
+#include "capture/base/error.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
 #include "lights/lights.h"

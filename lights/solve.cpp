@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <numbers>
 
-#include "capture/image_io.h"
+#include "capture/codecs/image_io.h"
 #include "lights/image_stack.h"
 #include "lights/refine.h"
 #include "lights/triangulate.h"

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <random>
 
-#include "capture/atomic_file.h"
+#include "capture/base/atomic_file.h"
 #include "capture/manifest.h"
 #include "lights/sphere_model.h"
 

@@ -16,6 +16,6 @@ add_library(ptm_register
   run.cpp
 )
 target_link_libraries(ptm_register
-  PUBLIC ptm_capture opencv_video opencv_features2d opencv_calib3d
+  PUBLIC ptm_capture ptm_codecs opencv_video opencv_features2d opencv_calib3d
   PUBLIC nlohmann_json::nlohmann_json
   PRIVATE ptm_ceres)

@@ -4,7 +4,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "register/transform.h"
 
 namespace ptm::reg {

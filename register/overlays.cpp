@@ -6,8 +6,8 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "capture/atomic_file.h"
-#include "capture/progress.h"
+#include "capture/base/atomic_file.h"
+#include "capture/base/progress.h"
 #include "register/prepare.h"
 #include "register/transform.h"
 

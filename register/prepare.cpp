@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "capture/image_io.h"
+#include "capture/codecs/image_io.h"
 
 namespace ptm::reg {
 namespace {

@@ -6,9 +6,9 @@
 #include <chrono>
 #include <mutex>
 
-#include "capture/error.h"
-#include "capture/image_io.h"
-#include "capture/progress.h"
+#include "capture/base/error.h"
+#include "capture/base/progress.h"
+#include "capture/codecs/image_io.h"
 #include "register/relit.h"
 #include "register/steps.h"
 #include "register/transform.h"

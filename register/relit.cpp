@@ -4,8 +4,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "capture/error.h"
-#include "capture/progress.h"
+#include "capture/base/error.h"
+#include "capture/base/progress.h"
 #include "register/align.h"
 #include "register/transform.h"
 

@@ -5,11 +5,11 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "capture/atomic_file.h"
-#include "capture/error.h"
-#include "capture/image_io.h"
+#include "capture/base/atomic_file.h"
+#include "capture/base/error.h"
+#include "capture/base/progress.h"
+#include "capture/codecs/image_io.h"
 #include "capture/manifest.h"
-#include "capture/progress.h"
 #include "register/overlays.h"
 #include "register/register.h"
 #include "register/registration_io.h"

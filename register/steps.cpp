@@ -7,8 +7,8 @@
 #include <sstream>
 #include <thread>
 
-#include "capture/error.h"
-#include "capture/progress.h"
+#include "capture/base/error.h"
+#include "capture/base/progress.h"
 #include "register/relit.h"
 
 #include <opencv2/imgproc.hpp>

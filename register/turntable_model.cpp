@@ -7,7 +7,7 @@
 #include <memory>
 #include <numbers>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 
 namespace ptm::reg {
 namespace {

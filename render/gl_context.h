@@ -8,7 +8,7 @@
 #include <memory>
 #include <string>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 
 namespace ptm {
 

@@ -16,7 +16,7 @@ function(ptm_add_test name)
 endfunction()
 
 add_library(ptm_test_support STATIC support/test_support.cpp)
-target_link_libraries(ptm_test_support PUBLIC ptm_fit opencv_imgcodecs)
+target_link_libraries(ptm_test_support PUBLIC ptm_fit ptm_sim opencv_imgcodecs)
 
 add_subdirectory(capture)
 add_subdirectory(lights)

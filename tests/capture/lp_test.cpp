@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "tests/support/test_support.h"
 
 namespace ptm {

@@ -5,7 +5,7 @@
 
 #include <fstream>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "tests/support/test_support.h"
 
 namespace ptm {

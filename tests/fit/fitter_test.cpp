@@ -7,7 +7,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "fit/factoring.h"
 #include "tests/support/test_support.h"
 

@@ -11,8 +11,8 @@
 
 #include <fstream>
 
-#include "capture/error.h"
-#include "capture/image_io.h"
+#include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "tests/support/test_support.h"
 
 namespace ptm {

@@ -13,7 +13,7 @@
 #include <random>
 #include <sstream>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "tests/fit/ptm_bound.h"
 
 namespace ptm {

@@ -7,7 +7,7 @@
 
 #include <fstream>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "fit/fitter.h"
 #include "tests/fit/ptm_bound.h"
 #include "tests/support/test_support.h"

@@ -13,7 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <streambuf>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "fit/ptm_format.h"
 #include "fit/rti_format.h"
 #include "render/cpu_render.h"

@@ -13,7 +13,7 @@
 #include <random>
 #include <sstream>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 
 namespace ptm {
 namespace {

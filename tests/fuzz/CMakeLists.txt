@@ -16,9 +16,9 @@ ptm_add_fuzzer(fuzz_rti LIBS ptm_fit)
 ptm_add_fuzzer(fuzz_native_model LIBS ptm_fit)
 ptm_add_fuzzer(fuzz_lp LIBS ptm_capture)
 ptm_add_fuzzer(fuzz_manifest LIBS ptm_capture)
-ptm_add_fuzzer(fuzz_scene LIBS ptm_capture nlohmann_json::nlohmann_json)
+ptm_add_fuzzer(fuzz_scene LIBS ptm_sim nlohmann_json::nlohmann_json)
 ptm_add_fuzzer(fuzz_lights_json LIBS ptm_lights)
-ptm_add_fuzzer(fuzz_image LIBS ptm_capture)
+ptm_add_fuzzer(fuzz_image LIBS ptm_codecs)
 
 # Writes the seed corpora with our own writers (README.md); not a fuzzer.
 add_executable(fuzz_make_seeds make_seeds.cpp)

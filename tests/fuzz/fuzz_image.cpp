@@ -1,11 +1,11 @@
-// libFuzzer harness: our photograph decoders (capture/row_reader.cpp: libjpeg, libpng, libtiff,
+// libFuzzer harness: our photograph decoders (capture/codecs/row_reader.cpp: libjpeg, libpng, libtiff,
 // OpenEXR). The format is sniffed from the magic bytes (anything else is tried as PNG), the
 // rows are read band by band as the fit reads them, then the whole image through ReadImage as
 // `ptm capture` and `ptm lights` read it.
 #include <cstring>
 
-#include "capture/image_io.h"
-#include "capture/row_reader.h"
+#include "capture/codecs/image_io.h"
+#include "capture/codecs/row_reader.h"
 #include "tests/fuzz/fuzz_support.h"
 
 namespace {

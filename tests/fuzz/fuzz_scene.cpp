@@ -1,6 +1,6 @@
-// libFuzzer harness: the simulator's scene reader (capture/sim_scene_read.cpp,
-// sim_scene_effects.cpp, sim_json.cpp), in memory.
-#include "capture/sim_scene.h"
+// libFuzzer harness: the simulator's scene reader (capture/sim/scene_read.cpp,
+// scene_effects.cpp, json.cpp), in memory.
+#include "capture/sim/scene.h"
 #include "tests/fuzz/fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -15,7 +15,7 @@
 #include <fstream>
 #include <string>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 
 namespace ptm::fuzz {
 
@@ -50,7 +50,7 @@ inline std::filesystem::path WriteInput(const uint8_t* data, size_t size,
 //
 // With `origin_at_zero`, inputs whose data window starts left of column 0 are skipped too: the
 // row reader's EXR path computes its slice base as `ptr - min.x * xs`, pointer overflow that
-// UBSan aborts on (reported, capture/row_reader.cpp is not ours to change here); fuzz_image
+// UBSan aborts on (reported, capture/codecs/row_reader.cpp is not ours to change here); fuzz_image
 // uses it until that is fixed.
 inline bool ExrAttributesFit(const uint8_t* data, size_t size, bool origin_at_zero = false) {
   if (size < 8) return true;

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
-#include "capture/image_io.h"
+#include "capture/codecs/image_io.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
 #include "fit/model_io.h"

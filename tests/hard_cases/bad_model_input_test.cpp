@@ -6,7 +6,7 @@
 #include <cstring>
 #include <random>
 
-#include "capture/image_io.h"
+#include "capture/codecs/image_io.h"
 #include "tests/hard_cases/bad_input_util.h"
 
 namespace ptm {

@@ -14,7 +14,7 @@
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "tests/hard_cases/hard_cases_util.h"
 #include "tests/support/test_support.h"
 

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "capture/manifest.h"
-#include "capture/simulate.h"
+#include "capture/sim/simulate.h"
 #include "fit/fitter.h"
 #include "fit/model.h"
 

@@ -13,7 +13,7 @@
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "capture/manifest.h"
 #include "lights/lights.h"
 #include "lights/synthetic.h"

@@ -8,7 +8,7 @@
 #include <cstring>
 #include <sstream>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "fit/model_io.h"
 #include "fit/rti_format.h"
 #include "lights/lights_io.h"

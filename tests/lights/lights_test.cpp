@@ -9,7 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "capture/manifest.h"
 #include "lights/lights_io.h"
 #include "tests/lights/lights_test_util.h"

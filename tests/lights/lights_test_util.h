@@ -15,7 +15,7 @@
 #include <string>
 
 #include "capture/lp.h"
-#include "capture/simulate.h"
+#include "capture/sim/simulate.h"
 #include "lights/lights.h"
 #include "tests/support/test_support.h"
 

@@ -11,7 +11,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "register/align.h"
 #include "register/ecc.h"
 #include "register/registration_io.h"

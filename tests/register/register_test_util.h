@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "capture/manifest.h"
-#include "capture/simulate.h"
+#include "capture/sim/simulate.h"
 #include "register/register.h"
 #include "register/transform.h"
 #include "tests/support/test_support.h"

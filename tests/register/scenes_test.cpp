@@ -8,7 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "capture/error.h"
+#include "capture/base/error.h"
 #include "capture/lp.h"
 #include "register/register.h"
 #include "register/registration_io.h"

@@ -9,7 +9,7 @@
 
 #include <cstdio>
 
-#include "capture/image_io.h"
+#include "capture/codecs/image_io.h"
 
 namespace ptm::test {
 namespace fs = std::filesystem;

@@ -1,0 +1,12 @@
+# Image codecs: row readers and whole-image reading and writing of PNG, JPEG, TIFF and OpenEXR.
+# Image files are read and written by our own codecs (row_reader.cpp, image_write.cpp), never
+# by OpenCV's imgcodecs: its GDAL plugin loads ~130 shared libraries at every start (0.1 s and
+# 35 MB resident before any work). Only tests and benchmarks link imgcodecs, to cross-check.
+add_library(ptm_codecs
+  image_io.cpp
+  image_write.cpp
+  row_reader.cpp
+)
+target_link_libraries(ptm_codecs
+  PUBLIC ptm_base opencv_core opencv_imgproc
+  PRIVATE OpenEXR::OpenEXR Imath::Imath PkgConfig::JPEG PkgConfig::PNG PkgConfig::TIFF)

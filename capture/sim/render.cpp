@@ -1,0 +1,280 @@
+#include "capture/sim/render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+
+#include "capture/sim/random.h"
+#include "capture/sim/shadow.h"
+
+namespace ptm::sim {
+namespace {
+using Vec3 = Eigen::Vector3f;
+
+Vec3 ToEigen(const cv::Vec3f& v) { return {v[0], v[1], v[2]}; }
+cv::Vec3f ToCv(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+// Bilinear weights at (x, y), clamped to the grid (the border repeats outward).
+struct Bilinear {
+  int x0, y0, x1, y1;
+  float fx, fy;
+  Bilinear(double x, double y, int cols, int rows) {
+    x = std::clamp(x, 0.0, cols - 1.0);
+    y = std::clamp(y, 0.0, rows - 1.0);
+    x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+    x1 = std::min(x0 + 1, cols - 1), y1 = std::min(y0 + 1, rows - 1);
+    fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+  }
+  template <class T>
+  T Sample(const cv::Mat& m) const {
+    T a = m.at<T>(y0, x0), b = m.at<T>(y0, x1), c = m.at<T>(y1, x0), d = m.at<T>(y1, x1);
+    T top = a + (b - a) * fx, bottom = c + (d - c) * fx;
+    return top + (bottom - top) * fy;
+  }
+};
+
+// Blinn-Phong lobe for a viewer along +z: strength (n.h)^exponent where n.l > 0, else 0.
+float Highlight(const Vec3& n, const Vec3& light, const Vec3& half, double strength,
+                double exponent) {
+  if (n.dot(light) <= 0) return 0;
+  float nh = std::max(0.0f, n.dot(half));
+  return static_cast<float>(strength * std::pow(static_cast<double>(nh), exponent));
+}
+
+Vec3 HalfVector(const Eigen::Vector3d& light) {
+  return (light + Eigen::Vector3d::UnitZ()).normalized().cast<float>();
+}
+
+void ShadeObject(const Scene& scene, const PosedMaps& posed, const RenderRequest& request,
+                 cv::Mat* image) {
+  const Vec3 l = request.light_in_object.cast<float>(), half = HalfVector(request.light_in_object);
+  const double shadow_strength = scene.shadows ? scene.shadows->strength : 0;
+  // The surround is flat (normal +z), matte, static; it receives no shadows.
+  cv::Vec3f surround(0, 0, 0);
+  if (scene.turntable)
+    surround = ToCv(scene.turntable->surround_albedo.cast<float>() *
+                    static_cast<float>(std::max(0.0, request.light_in_camera.z())));
+  for (int r = 0; r < image->rows; ++r) {
+    const cv::Vec3f* n = posed.normal.ptr<cv::Vec3f>(r);
+    const cv::Vec3f* a = posed.albedo.ptr<cv::Vec3f>(r);
+    const float* lit = posed.lit.empty() ? nullptr : posed.lit.ptr<float>(r);
+    const uint8_t* object = posed.object.empty() ? nullptr : posed.object.ptr<uint8_t>(r);
+    cv::Vec3f* out = image->ptr<cv::Vec3f>(r);
+    for (int c = 0; c < image->cols; ++c) {
+      if (object && !object[c]) {
+        out[c] = surround;
+        continue;
+      }
+      const Vec3 normal = ToEigen(n[c]);
+      cv::Vec3f v = a[c] * std::max(0.0f, normal.dot(l));
+      if (scene.specular) {
+        float s = Highlight(normal, l, half, scene.specular->strength, scene.specular->exponent);
+        v += cv::Vec3f(s, s, s);
+      }
+      if (lit) v *= static_cast<float>(1 - shadow_strength * (1 - lit[c]));
+      out[c] = v;
+    }
+  }
+}
+
+// Sub-samples per pixel side for spheres: the highlight of a sharp lobe is only a pixel or two
+// wide, so it is averaged over the pixel (4 x 4) to keep its centroid sub-pixel accurate and the
+// rim anti-aliased.
+constexpr int kSphereSamples = 4;
+
+// The sphere's mean colour over pixel (col, row) and the fraction of it the sphere covers.
+float SpherePixel(const SphereSpec& s, int col, int row, const Vec3& l, const Vec3& half,
+                  Vec3* colour) {
+  const Vec3 albedo = s.albedo.cast<float>();
+  Vec3 sum = Vec3::Zero();
+  int inside = 0;
+  for (int i = 0; i < kSphereSamples; ++i) {
+    for (int j = 0; j < kSphereSamples; ++j) {
+      Eigen::Vector3d nd;
+      const double x = col + (j + 0.5) / kSphereSamples - 0.5,
+                   y = row + (i + 0.5) / kSphereSamples - 0.5;
+      if (!SphereNormal(s, x, y, &nd)) continue;
+      const Vec3 n = nd.cast<float>();
+      Vec3 v = albedo * std::max(0.0f, n.dot(l));
+      v.array() += Highlight(n, l, half, s.strength, s.exponent);
+      sum += v;
+      ++inside;
+    }
+  }
+  if (inside > 0) *colour = sum / static_cast<float>(inside);
+  return static_cast<float>(inside) / (kSphereSamples * kSphereSamples);
+}
+
+// Spheres stand in front of the object, fixed in the camera frame, lit by light_in_camera.
+void DrawSpheres(const Scene& scene, const RenderRequest& request, cv::Mat* image) {
+  const Vec3 l = request.light_in_camera.cast<float>(), half = HalfVector(request.light_in_camera);
+  for (const SphereSpec& s : scene.spheres) {
+    const int r0 = std::max(0, static_cast<int>(std::floor(s.center_px.y() - s.radius_px - 1)));
+    const int r1 =
+        std::min(image->rows - 1, static_cast<int>(std::ceil(s.center_px.y() + s.radius_px + 1)));
+    const int c0 = std::max(0, static_cast<int>(std::floor(s.center_px.x() - s.radius_px - 1)));
+    const int c1 =
+        std::min(image->cols - 1, static_cast<int>(std::ceil(s.center_px.x() + s.radius_px + 1)));
+    for (int r = r0; r <= r1; ++r) {
+      cv::Vec3f* out = image->ptr<cv::Vec3f>(r);
+      for (int c = c0; c <= c1; ++c) {
+        if (!SphereTouches(s, c, r)) continue;
+        Vec3 colour;
+        const float cover = SpherePixel(s, c, r, l, half, &colour);
+        if (cover > 0) out[c] += (ToCv(colour) - out[c]) * cover;
+      }
+    }
+  }
+}
+
+// 1 - strength (r / r_corner)^2 about the image centre: the corners get 1 - strength.
+void ApplyVignetting(const VignettingSpec& v, cv::Mat* image) {
+  const double cx = (image->cols - 1) / 2.0, cy = (image->rows - 1) / 2.0;
+  const double corner2 = cx * cx + cy * cy;
+  if (corner2 <= 0) return;
+  for (int r = 0; r < image->rows; ++r) {
+    cv::Vec3f* out = image->ptr<cv::Vec3f>(r);
+    const double dy2 = (r - cy) * (r - cy);
+    for (int c = 0; c < image->cols; ++c)
+      out[c] *= static_cast<float>(1 - v.strength * ((c - cx) * (c - cx) + dy2) / corner2);
+  }
+}
+
+// Read noise sigma plus shot noise of variance shot * signal, per channel; one deterministic
+// stream per row so the result does not depend on threading.
+void AddSensorNoise(const SensorNoiseSpec& noise, uint64_t stream, cv::Mat* image) {
+  const double var0 = noise.sigma * noise.sigma;
+  for (int r = 0; r < image->rows; ++r) {
+    GaussianStream gauss(Hash(stream, static_cast<uint64_t>(r)));
+    float* out = image->ptr<float>(r);
+    for (int i = 0; i < image->cols * 3; ++i) {
+      double sd = std::sqrt(var0 + noise.shot * std::max(0.0f, out[i]));
+      out[i] += static_cast<float>(sd * gauss.Next());
+    }
+  }
+}
+
+// Per-channel shoulder: linear up to the knee, then 1 - (1 - knee) exp(-(x - knee) / (1 - knee)),
+// which has slope 1 at the knee and tends to 1 (C1, never reaches it).
+double Shoulder(double x, double knee) {
+  if (x <= knee) return x;
+  double span = 1 - knee;
+  return 1 - span * std::exp(-(x - knee) / span);
+}
+
+// Figure 4 of the report: bright colours curve toward white instead of clipping along a ray.
+// Each channel goes through the shoulder; then the colour is mixed toward grey at the level of
+// its brightest channel, by desaturation * (1 - exp(-(max - knee) / (1 - knee))), which is 0 up
+// to the knee. As exposure rises the mix -> desaturation and the level -> 1: white.
+void ApplyResponse(const ResponseSpec& response, cv::Mat* image) {
+  const double span = 1 - response.knee;
+  for (int r = 0; r < image->rows; ++r) {
+    cv::Vec3f* out = image->ptr<cv::Vec3f>(r);
+    for (int c = 0; c < image->cols; ++c) {
+      const cv::Vec3f x = out[c];
+      const double peak = std::max({x[0], x[1], x[2]});
+      const double level = Shoulder(peak, response.knee);
+      const double mix =
+          response.desaturation * (1 - std::exp(-std::max(0.0, peak - response.knee) / span));
+      for (int k = 0; k < 3; ++k) {
+        double y = Shoulder(x[k], response.knee);
+        y += mix * (level - y);
+        if (response.gamma != 1 && y > 0) y = std::pow(y, response.gamma);
+        out[c][k] = static_cast<float>(y);
+      }
+    }
+  }
+}
+}  // namespace
+
+bool SphereNormal(const SphereSpec& sphere, double x, double y, Eigen::Vector3d* normal) {
+  const double dx = (x - sphere.center_px.x()) / sphere.radius_px;
+  const double dy = -(y - sphere.center_px.y()) / sphere.radius_px;  // y up.
+  const double rho2 = dx * dx + dy * dy;
+  if (rho2 >= 1) return false;
+  *normal = Eigen::Vector3d(dx, dy, std::sqrt(1 - rho2));
+  return true;
+}
+
+bool SphereTouches(const SphereSpec& sphere, int col, int row) {
+  return std::hypot(col - sphere.center_px.x(), row - sphere.center_px.y()) <
+         sphere.radius_px + 0.75;
+}
+
+void PoseObject(const Scene& scene, const ObjectMaps& maps, double turntable_deg,
+                const cv::Mat& lit_in_object, PosedMaps* posed) {
+  PosedMaps& p = *posed;
+  if (!scene.turntable) {
+    p.normal = maps.normal, p.albedo = maps.albedo, p.lit = lit_in_object;
+    return;
+  }
+  const TurntableSpec& t = *scene.turntable;
+  const int rows = maps.normal.rows, cols = maps.normal.cols;
+  p.normal.create(rows, cols, CV_32FC3);
+  p.albedo.create(rows, cols, CV_32FC3);
+  p.object.create(rows, cols, CV_8U);
+  if (lit_in_object.empty())
+    p.lit.release();
+  else
+    p.lit.create(rows, cols, CV_32F);
+  const double a = -turntable_deg * std::numbers::pi / 180, ca = std::cos(a), sa = std::sin(a);
+  const double cx = t.center_px.x(), cy = t.center_px.y(),
+               r2 = t.surround_radius_px * t.surround_radius_px;
+  const cv::Vec3f surround = ToCv(t.surround_albedo.cast<float>());
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const double dx = c - cx, dy = cy - r;  // y up.
+      const bool inside = dx * dx + dy * dy <= r2;
+      p.object.at<uint8_t>(r, c) = inside;
+      if (!inside) {
+        p.normal.at<cv::Vec3f>(r, c) = cv::Vec3f(0, 0, 1);
+        p.albedo.at<cv::Vec3f>(r, c) = surround;
+        if (!p.lit.empty()) p.lit.at<float>(r, c) = 1;
+        continue;
+      }
+      // Object point seen here: R(-angle) (p - centre) + centre, back in (column, row).
+      const Bilinear b(cx + ca * dx - sa * dy, cy - (sa * dx + ca * dy), cols, rows);
+      p.normal.at<cv::Vec3f>(r, c) = cv::normalize(b.Sample<cv::Vec3f>(maps.normal));
+      p.albedo.at<cv::Vec3f>(r, c) = b.Sample<cv::Vec3f>(maps.albedo);
+      if (!p.lit.empty()) p.lit.at<float>(r, c) = b.Sample<float>(lit_in_object);
+    }
+  }
+}
+
+const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const RenderRequest& request,
+                           RenderBuffers* buffers) {
+  cv::Mat lit;
+  if (scene.shadows) {
+    ComputeLitMap(maps.height, maps.height_t, request.light_in_object, &buffers->lit,
+                  &buffers->lit_scratch);
+    lit = buffers->lit;
+  }
+  PoseObject(scene, maps, request.turntable_deg, lit, &buffers->posed);
+  cv::Mat& image = buffers->image;
+  image.create(maps.normal.size(), CV_32FC3);
+  ShadeObject(scene, buffers->posed, request, &image);
+  if (!scene.spheres.empty()) DrawSpheres(scene, request, &image);
+  if (scene.vignetting) ApplyVignetting(*scene.vignetting, &image);
+  if (scene.exposure) image *= scene.exposure->gain;
+  if (scene.noise && request.noise_stream)
+    AddSensorNoise(*scene.noise, *request.noise_stream, &image);
+  if (scene.response) ApplyResponse(*scene.response, &image);
+  // Per-channel clipping at full scale: a channel that saturates stops while the others go on.
+  if (scene.exposure) {
+    cv::max(image, 0.0, image);
+    cv::min(image, 1.0, image);
+  }
+  return image;
+}
+
+const cv::Mat& ToFilePixels(const cv::Mat& rgb, OutputFormat format, RenderBuffers* buffers) {
+  cv::cvtColor(rgb, buffers->bgr, cv::COLOR_RGB2BGR);
+  if (format == OutputFormat::kExr) return buffers->bgr;
+  const bool sixteen = format == OutputFormat::kPng16;
+  // convertTo rounds to nearest and saturates to [0, full scale].
+  buffers->bgr.convertTo(buffers->pixels, sixteen ? CV_16UC3 : CV_8UC3, sixteen ? 65535.0 : 255.0);
+  return buffers->pixels;
+}
+
+}  // namespace ptm::sim

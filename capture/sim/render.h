@@ -1,0 +1,64 @@
+// Rendering one simulated photograph: each pass runs only when the scene names its effect.
+// Order: pose (turntable) -> Lambert (+ specular) x shadows -> spheres -> vignetting -> exposure
+// gain -> sensor noise -> camera response -> clipping -> quantisation (ToFilePixels).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <optional>
+
+#include "capture/sim/scene.h"
+#include "capture/sim/surface.h"
+
+namespace ptm::sim {
+
+struct RenderRequest {
+  Eigen::Vector3d light_in_camera{0, 0, 1};  // Lights the spheres and the static surround.
+  Eigen::Vector3d light_in_object{0, 0, 1};  // Lights the object (turntable undone).
+  double turntable_deg = 0;                  // Object rotation, CCW with y up; 0 = reference pose.
+  std::optional<uint64_t> noise_stream;      // Sensor noise stream; none for noise-free truth.
+};
+
+// What the camera sees of the object at a turntable angle, per camera pixel.
+struct PosedMaps {
+  cv::Mat normal;  // CV_32FC3, object-frame normal of the surface point seen there.
+  cv::Mat albedo;  // CV_32FC3.
+  cv::Mat lit;     // CV_32F lit fraction; empty when the scene has no shadows.
+  cv::Mat object;  // CV_8U, 1 on the turning object, 0 on the static surround; empty: all object.
+};
+
+// Scratch images kept from one render to the next by one thread: fresh multi-megabyte buffers
+// per image would cost more in page faults than the shading itself.
+struct RenderBuffers {
+  cv::Mat image;             // The render (what RenderImage returns).
+  cv::Mat lit, lit_scratch;  // Shadows in the object frame.
+  PosedMaps posed;           // Turntable scenes only.
+  cv::Mat bgr, pixels;       // ToFilePixels.
+};
+
+// Linear RGB (CV_32FC3, channel 0 red, 1 = full scale) after every named pass, before
+// quantisation, in buffers->image. Single-threaded: the caller runs images in parallel.
+const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const RenderRequest& request,
+                           RenderBuffers* buffers);
+
+// Poses the object maps (and the lit map computed in the object frame, may be empty) at
+// `turntable_deg`: the camera pixel p sees object point R(-angle) (p - centre) + centre, sampled
+// bilinearly, into `posed` (its buffers are reused). Without a turntable the maps are shared,
+// not copied.
+void PoseObject(const Scene& scene, const ObjectMaps& maps, double turntable_deg,
+                const cv::Mat& lit_in_object, PosedMaps* posed);
+
+// The sphere's camera-frame normal at image point (x, y) (pixels, may be fractional); false
+// where the point is off the sphere.
+bool SphereNormal(const SphereSpec& sphere, double x, double y, Eigen::Vector3d* normal);
+
+// Whether any of pixel (col, row) may show the sphere (its centre within radius + 0.75 px, which
+// holds the pixel's corners): such pixels are not pure object surface.
+bool SphereTouches(const SphereSpec& sphere, int col, int row);
+
+// The file's pixels: BGR; 8- and 16-bit rounded to nearest and clamped to [0, full scale], float
+// unchanged (EXR). Uses buffers->bgr and buffers->pixels; returns one of them.
+const cv::Mat& ToFilePixels(const cv::Mat& rgb, OutputFormat format, RenderBuffers* buffers);
+
+}  // namespace ptm::sim

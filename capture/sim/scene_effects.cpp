@@ -1,0 +1,202 @@
+// Reading the optional effects and the output format of a scene; naming the passes that run.
+#include <algorithm>
+#include <cmath>
+
+#include "capture/base/error.h"
+#include "capture/sim/scene_parse.h"
+
+namespace ptm::sim {
+using nlohmann::json;
+
+namespace {
+const json kEmptyObject = json::object();
+
+// An effect is named by an object of its settings; `true` means all defaults, `false` or absence
+// means the pass does not run. Returns nullptr when it does not run.
+const json* EffectObject(JsonObject& top, const char* key) {
+  const json* v = top.Child(key);
+  if (!v || (v->is_boolean() && !v->get<bool>())) return nullptr;
+  if (v->is_boolean()) return &kEmptyObject;
+  if (!v->is_object()) top.Fail(key, "must be an object of settings, true or false");
+  return v;
+}
+
+std::vector<double> TurntableAngles(JsonObject& o, int count) {
+  for (const char* key : {"angles_deg", "max_deg", "step_deg"}) o.Child(key);  // Known keys.
+  int given = o.Has("angles_deg") + o.Has("max_deg") + o.Has("step_deg");
+  if (given != 1) o.Fail("angles_deg", "give exactly one of angles_deg, max_deg and step_deg");
+  std::vector<double> angles(count, 0.0);
+  if (o.Has("angles_deg")) {
+    angles = o.Numbers("angles_deg", -3600, 3600);
+    if (static_cast<int>(angles.size()) != count)
+      o.Fail("angles_deg", "has " + std::to_string(angles.size()) + " angles for " +
+                               std::to_string(count) + " lights (one per image)");
+    if (angles[0] != 0)
+      o.Fail("angles_deg", "the first image is the reference pose: its angle must be 0");
+  } else if (o.Has("max_deg")) {
+    double max_deg = o.RequiredNumber("max_deg", -3600, 3600);
+    for (int i = 1; i < count; ++i) angles[i] = max_deg * i / (count - 1);
+  } else {
+    double step = o.RequiredNumber("step_deg", -360, 360);
+    for (int i = 0; i < count; ++i) angles[i] = step * i;
+  }
+  return angles;
+}
+
+TurntableSpec ReadTurntable(const json& j, const Scene& scene) {
+  JsonObject o(j, "turntable", scene.source);
+  TurntableSpec t;
+  const Eigen::Vector2d middle((scene.width - 1) / 2.0, (scene.height - 1) / 2.0);
+  t.center_px = o.Point("center_px", middle, -1e6, 1e6);
+  t.angles_deg = TurntableAngles(o, scene.lights.Count());
+  const Eigen::Vector2d c = t.center_px;
+  double fits =
+      std::min({c.x() + 0.5, c.y() + 0.5, scene.width - 0.5 - c.x(), scene.height - 0.5 - c.y()});
+  t.surround_radius_px = o.Number("surround_radius_px", fits, 0, 1e6);
+  if (t.surround_radius_px <= 0)
+    o.Fail("surround_radius_px", "is zero: put center_px inside the image or give a radius");
+  t.surround_albedo = o.Color("surround_albedo", t.surround_albedo, 1);
+  o.Finish();
+  return t;
+}
+
+SphereSpec ReadSphere(const json& j, const std::string& place, const Scene& scene) {
+  JsonObject o(j, place, scene.source);
+  SphereSpec s;
+  s.center_px = o.Point("center_px", -1e6, 1e6);
+  s.radius_px = o.RequiredNumber("radius_px", 2, 1e6);
+  s.albedo = o.Color("albedo", s.albedo, 1);
+  s.strength = o.Number("strength", s.strength, 0, 1e3);
+  s.exponent = o.Number("exponent", s.exponent, 1, 1e7);
+  o.Finish();
+  if (s.center_px.x() < 0 || s.center_px.y() < 0 || s.center_px.x() > scene.width - 1 ||
+      s.center_px.y() > scene.height - 1)
+    throw InputError(scene.source, place + ".center_px: must lie inside the image");
+  return s;
+}
+
+void ReadSpheres(JsonObject& top, Scene& scene) {
+  const json* spheres = top.Child("spheres");
+  if (!spheres) return;
+  if (!spheres->is_array()) top.Fail("spheres", "must be an array of sphere objects");
+  for (size_t i = 0; i < spheres->size(); ++i)
+    scene.spheres.push_back(ReadSphere((*spheres)[i], "spheres[" + std::to_string(i) + "]", scene));
+}
+
+void ReadShadingEffects(JsonObject& top, Scene& scene) {
+  const std::string& file = scene.source;
+  if (const json* j = EffectObject(top, "shadows")) {
+    JsonObject o(*j, "shadows", file);
+    scene.shadows = ShadowSpec{o.Number("strength", 1, 0, 1)};
+    o.Finish();
+  }
+  if (const json* j = EffectObject(top, "specular")) {
+    JsonObject o(*j, "specular", file);
+    SpecularSpec s;
+    s.strength = o.Number("strength", s.strength, 0, 1e3);
+    s.exponent = o.Number("exponent", s.exponent, 1, 1e7);
+    o.Finish();
+    scene.specular = s;
+  }
+  ReadSpheres(top, scene);
+  if (const json* j = EffectObject(top, "turntable")) scene.turntable = ReadTurntable(*j, scene);
+}
+
+void ReadSensorEffects(JsonObject& top, Scene& scene) {
+  const std::string& file = scene.source;
+  if (const json* j = EffectObject(top, "vignetting")) {
+    JsonObject o(*j, "vignetting", file);
+    scene.vignetting = VignettingSpec{o.Number("strength", 0.3, 0, 1)};
+    o.Finish();
+  }
+  if (const json* j = EffectObject(top, "exposure")) {
+    JsonObject o(*j, "exposure", file);
+    scene.exposure = ExposureSpec{o.Number("gain", 1, 0, 1e6)};
+    o.Finish();
+  }
+  if (const json* j = EffectObject(top, "noise")) {
+    JsonObject o(*j, "noise", file);
+    SensorNoiseSpec n;
+    n.sigma = o.Number("sigma", n.sigma, 0, 1);
+    n.shot = o.Number("shot", n.shot, 0, 1);
+    o.Finish();
+    scene.noise = n;
+  }
+  if (const json* j = EffectObject(top, "response")) {
+    JsonObject o(*j, "response", file);
+    ResponseSpec r;
+    r.knee = o.Number("knee", r.knee, 0, 0.99);
+    r.desaturation = o.Number("desaturation", r.desaturation, 0, 1);
+    r.gamma = o.Number("gamma", r.gamma, 0.1, 10);
+    o.Finish();
+    scene.response = r;
+  }
+}
+
+OutputSpec ReadOutput(JsonObject& top, const std::string& file) {
+  OutputSpec out;
+  const json* j = top.Child("output");
+  if (!j) return out;
+  JsonObject o(*j, "output", file);
+  std::string format = o.String("format", "png", {"png", "jpeg", "exr"});
+  if (format == "png") {
+    int depth = o.Integer("bit_depth", 8, 8, 16);
+    if (depth != 8 && depth != 16) o.Fail("bit_depth", "must be 8 or 16");
+    out.format = depth == 8 ? OutputFormat::kPng8 : OutputFormat::kPng16;
+  } else if (format == "jpeg") {
+    out.format = OutputFormat::kJpeg;
+    out.jpeg_quality = o.Integer("quality", out.jpeg_quality, 1, 100);
+  } else {
+    out.format = OutputFormat::kExr;
+  }
+  o.Finish();
+  return out;
+}
+}  // namespace
+
+void ReadEffects(JsonObject& top, Scene& scene) {
+  ReadShadingEffects(top, scene);
+  ReadSensorEffects(top, scene);
+  scene.output = ReadOutput(top, scene.source);
+}
+
+int LightSpec::Count() const {
+  switch (type) {
+    case Type::kRings: {
+      int n = 0;
+      for (const Ring& r : rings) n += r.count;
+      return n;
+    }
+    case Type::kList:
+      return static_cast<int>(directions.size());
+    default:
+      return count;
+  }
+}
+
+std::string OutputSpec::Extension() const {
+  switch (format) {
+    case OutputFormat::kJpeg:
+      return ".jpg";
+    case OutputFormat::kExr:
+      return ".exr";
+    default:
+      return ".png";
+  }
+}
+
+std::string Scene::Effects() const {
+  std::string e = "lambert";
+  if (shadows) e += ",shadows";
+  if (specular) e += ",specular";
+  if (turntable) e += ",turntable";
+  if (!spheres.empty()) e += ",sphere";
+  if (vignetting) e += ",vignetting";
+  if (exposure) e += ",exposure";
+  if (noise) e += ",noise";
+  if (response) e += ",response";
+  const char* formats[] = {",png8", ",png16", ",jpeg", ",exr"};
+  return e + formats[static_cast<int>(output.format)];
+}
+
+}  // namespace ptm::sim
