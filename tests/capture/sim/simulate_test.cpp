@@ -19,75 +19,13 @@
 #include "capture/lp.h"
 #include "capture/manifest.h"
 #include "capture/sim/shadow.h"
+#include "tests/capture/sim/simulate_helpers.h"
 
 namespace ptm {
 namespace {
 namespace fs = std::filesystem;
 
-// One 8-bit step, half of it being the rounding error of a correctly rounded value.
-constexpr double kHalf8 = 0.5 / 255;
-constexpr double kHalf16 = 0.5 / 65535;
-// Float arithmetic in the renderer (single precision shading of unit vectors).
-constexpr double kFloat = 2e-6;
-
-// A fresh folder under the system temp dir, named after the test, removed afterwards.
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ =
-        fs::temp_directory_path() / ("ptm_simulate_" + std::string(info->name()) + "_" +
-                                     std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
-};
-
-// A 64x48 scene with the given lights and extra top-level keys (a JSON fragment, may be empty).
-std::string Scene(const std::string& lights, const std::string& extra, int width = 64,
-                  int height = 48) {
-  std::ostringstream s;
-  s << R"({"format": "ptmkit-scene", "format_version": 1, "image": {"width": )" << width
-    << R"(, "height": )" << height << R"(}, "lights": )" << lights;
-  if (!extra.empty()) s << ", " << extra;
-  s << "}";
-  return s.str();
-}
-
-fs::path WriteScene(const TempDir& dir, const std::string& text,
-                    const std::string& name = "scene.json") {
-  fs::path path = dir / name;
-  std::ofstream(path) << text;
-  return path;
-}
-
-SimulateSummary RunScene(const TempDir& dir, const std::string& text,
-                         const std::string& out = "out") {
-  SimulateOptions options;
-  options.quiet = true;
-  return Simulate(WriteScene(dir, text, out + ".json"), dir / out, options);
-}
-
-// Reads an image as float RGB in full-scale units (so 8-bit, 16-bit and EXR compare alike).
-cv::Mat ReadRgb(const fs::path& path) {
-  cv::Mat image = ReadImage(path), rgb;
-  image.convertTo(rgb, CV_32F, 1.0 / FullScale(image.depth()));
-  if (rgb.channels() == 3) cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
-  return rgb;
-}
-
-Eigen::Vector3d At(const cv::Mat& rgb, int row, int col) {
-  cv::Vec3f v = rgb.at<cv::Vec3f>(row, col);
-  return {v[0], v[1], v[2]};
-}
+using namespace sim_test;  // TempDir, Scene, RunScene, ReadRgb, At, tolerances.
 
 const char* kThreeLights =
     R"({"type": "list", "directions": [[0, 0, 1], [0.6, 0, 0.8], [-0.3, 0.4, 0.866]]})";
