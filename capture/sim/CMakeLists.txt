@@ -9,6 +9,8 @@ add_library(ptm_sim
   surface.cpp
   shadow.cpp
   render.cpp
+  spheres.cpp
+  flare.cpp
   output.cpp
 )
 target_link_libraries(ptm_sim

@@ -6,17 +6,20 @@
 #include "capture/base/atomic_file.h"
 #include "capture/codecs/image_io.h"
 #include "capture/sim/render.h"
+#include "capture/sim/spheres.h"
 
 namespace ptm::sim {
 namespace fs = std::filesystem;
 
 namespace {
 // Paints the spheres into the truth maps: their normals and albedo where the pixel centre is on
-// a sphere, and 0 in the mask wherever any of the pixel may show one.
+// a sphere, and 0 in the mask wherever any of the pixel may show one, its backdrop or its stand
+// (those keep the object's normals and albedo beneath them).
 void AddSpheres(const Scene& scene, cv::Mat* normal, cv::Mat* albedo, cv::Mat* mask) {
   for (int r = 0; r < scene.height; ++r) {
     for (int c = 0; c < scene.width; ++c) {
       for (const SphereSpec& s : scene.spheres) {
+        if ((s.backdrop || s.stand) && BackdropOrStandTouches(s, c, r)) mask->at<uint8_t>(r, c) = 0;
         if (!SphereTouches(s, c, r)) continue;
         mask->at<uint8_t>(r, c) = 0;
         Eigen::Vector3d n;

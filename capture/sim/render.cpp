@@ -5,8 +5,10 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
+#include "capture/sim/flare.h"
 #include "capture/sim/random.h"
 #include "capture/sim/shadow.h"
+#include "capture/sim/spheres.h"
 
 namespace ptm::sim {
 namespace {
@@ -78,11 +80,6 @@ void ShadeObject(const Scene& scene, const PosedMaps& posed, const RenderRequest
   }
 }
 
-// Sub-samples per pixel side for spheres: the highlight of a sharp lobe is only a pixel or two
-// wide, so it is averaged over the pixel (4 x 4) to keep its centroid sub-pixel accurate and the
-// rim anti-aliased.
-constexpr int kSphereSamples = 4;
-
 // The sphere's mean colour over pixel (col, row) and the fraction of it the sphere covers.
 float SpherePixel(const SphereSpec& s, int col, int row, const Vec3& l, const Vec3& half,
                   Vec3* colour) {
@@ -106,10 +103,14 @@ float SpherePixel(const SphereSpec& s, int col, int row, const Vec3& l, const Ve
   return static_cast<float>(inside) / (kSphereSamples * kSphereSamples);
 }
 
-// Spheres stand in front of the object, fixed in the camera frame, lit by light_in_camera.
+// Spheres stand in front of the object, fixed in the camera frame, lit by light_in_camera: all
+// the backdrops first, then each ball (glossy or chrome) and its stand, in order.
 void DrawSpheres(const Scene& scene, const RenderRequest& request, cv::Mat* image) {
   const Vec3 l = request.light_in_camera.cast<float>(), half = HalfVector(request.light_in_camera);
+  DrawBackdrops(scene, image);
+  const EnvironmentSpec* env = scene.environment ? &*scene.environment : nullptr;
   for (const SphereSpec& s : scene.spheres) {
+    const bool chrome = s.material == SphereMaterial::kChrome;
     const int r0 = std::max(0, static_cast<int>(std::floor(s.center_px.y() - s.radius_px - 1)));
     const int r1 =
         std::min(image->rows - 1, static_cast<int>(std::ceil(s.center_px.y() + s.radius_px + 1)));
@@ -121,10 +122,17 @@ void DrawSpheres(const Scene& scene, const RenderRequest& request, cv::Mat* imag
       for (int c = c0; c <= c1; ++c) {
         if (!SphereTouches(s, c, r)) continue;
         Vec3 colour;
+        if (chrome) {
+          const float cover = ChromePixel(s, env, c, r, request.light_in_camera, &colour);
+          Cover(ToCv(colour), cover, &out[c]);
+          continue;
+        }
+        // Glossy balls keep the blend they always had (their output is bit-identical to before).
         const float cover = SpherePixel(s, c, r, l, half, &colour);
         if (cover > 0) out[c] += (ToCv(colour) - out[c]) * cover;
       }
     }
+    if (s.stand) DrawStand(s, image);
   }
 }
 
@@ -257,6 +265,8 @@ const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const Ren
   if (!scene.spheres.empty()) DrawSpheres(scene, request, &image);
   if (scene.vignetting) ApplyVignetting(*scene.vignetting, &image);
   if (scene.exposure) image *= scene.exposure->gain;
+  // Lens flare spreads what will clip, so it follows the gain; the sensor's noise comes after.
+  if (scene.flare) ApplyFlare(*scene.flare, &image);
   if (scene.noise && request.noise_stream)
     AddSensorNoise(*scene.noise, *request.noise_stream, &image);
   if (scene.response) ApplyResponse(*scene.response, &image);

@@ -1,6 +1,6 @@
 // Rendering one simulated photograph: each pass runs only when the scene names its effect.
 // Order: pose (turntable) -> Lambert (+ specular) x shadows -> spheres -> vignetting -> exposure
-// gain -> sensor noise -> camera response -> clipping -> quantisation (ToFilePixels).
+// gain -> flare -> sensor noise -> camera response -> clipping -> quantisation (ToFilePixels).
 #pragma once
 
 #include <Eigen/Core>

@@ -81,12 +81,71 @@ struct SpecularSpec {
   double exponent = 30;
 };
 
+// A dark disc painted about a sphere before any ball (a black velvet backdrop), optionally with
+// a table edge: rows below table_y_px take table_color. The same in every image.
+struct BackdropSpec {
+  double radius_px = 0;                        // Default: 1.5 x the sphere's radius.
+  Eigen::Vector3d color{0.004, 0.004, 0.004};  // About one 8-bit level: nearly black.
+  std::optional<double> table_y_px;            // The edge's row; none: no table.
+  Eigen::Vector3d table_color{0.03, 0.03, 0.03};
+};
+
+// A post holding the ball, drawn over its lower rim: from top_px below the centre downward.
+struct StandSpec {
+  double width_px = 0;                      // Default: a third of the sphere's radius.
+  double top_px = 0;                        // Default: 0.8 x the radius (it hides the lower rim).
+  double length_px = 0;                     // 0: down to the bottom of the image.
+  Eigen::Vector3d color{0.02, 0.02, 0.02};  // Matte, unlit: the same in every image.
+};
+
+enum class SphereMaterial { kGlossy, kChrome };
+
 struct SphereSpec {
   Eigen::Vector2d center_px{0, 0};
   double radius_px = 30;
-  Eigen::Vector3d albedo{0.02, 0.02, 0.02};  // Diffuse part: mostly dark.
-  double strength = 1;                       // Specular peak.
-  double exponent = 500;  // Sharp: a highlight of a few pixels at the mirror direction.
+  SphereMaterial material = SphereMaterial::kGlossy;
+  Eigen::Vector3d albedo{0.02, 0.02, 0.02};  // Glossy: diffuse part, mostly dark.
+  double strength = 1;                       // Glossy: specular peak.
+  double exponent = 500;     // Glossy: sharp, a highlight of a few pixels at the mirror direction.
+  double reflectance = 0.8;  // Chrome: fraction of the environment it reflects.
+  double lamp_radius_deg = 2;  // Chrome: angular radius of the lamp's disc.
+  double lamp_radiance = 10;   // Chrome: as seen in the ball; far above full scale, so it clips.
+  std::optional<BackdropSpec> backdrop;
+  std::optional<StandSpec> stand;
+  bool hint = true;  // Written into capture.json as a sphere hint (always in the truth).
+};
+
+// A bright rectangle of the room (a window or softbox) that chrome balls reflect: everything
+// along directions within width_deg x height_deg of `direction` (.lp frame, unit).
+struct WindowSpec {
+  Eigen::Vector3d direction{0, 0, 1};
+  double width_deg = 20, height_deg = 15;
+  Eigen::Vector3d radiance{1.5, 1.5, 1.5};  // Above full scale after reflectance: it clips.
+};
+
+// The floor or table the ball stands on: directions below elevation_deg (y < sin(elevation)).
+struct FloorSpec {
+  double elevation_deg = -10;
+  Eigen::Vector3d color{0.06, 0.06, 0.06};  // Brighter than the room.
+};
+
+// What chrome spheres reflect besides the lamp; the same in every image.
+struct EnvironmentSpec {
+  Eigen::Vector3d room_color{0.02, 0.02, 0.02};  // Radiance of the room at the horizon.
+  double room_gradient = 0.5;       // room_color (1 + gradient r_y): brighter toward the ceiling.
+  std::vector<WindowSpec> windows;  // Over the room and the floor, first one wins.
+  std::optional<FloorSpec> floor;
+};
+
+// Bloom and streaks around pixels that will clip (render.cpp applies it after the exposure gain).
+struct FlareSpec {
+  double threshold = 1;          // Linear signal above which a channel's excess spreads.
+  double bloom_radius_px = 4;    // Gaussian sigma of the halo.
+  double bloom_strength = 0.05;  // Fraction of the excess spread into the halo.
+  int star_points = 6;           // Number of streaks (rays from the source).
+  double star_length_px = 40;    // Length of each streak.
+  double star_strength = 0.05;   // Fraction of the excess spread into all the streaks together.
+  double star_angle_deg = 15;    // Direction of the first streak, CCW from +x (y up).
 };
 
 struct TurntableSpec {
@@ -134,11 +193,13 @@ struct Scene {
   std::optional<ShadowSpec> shadows;
   std::optional<SpecularSpec> specular;
   std::vector<SphereSpec> spheres;
+  std::optional<EnvironmentSpec> environment;  // Reflected by chrome spheres.
   std::optional<TurntableSpec> turntable;
   std::optional<SensorNoiseSpec> noise;
   std::optional<ExposureSpec> exposure;
   std::optional<ResponseSpec> response;
   std::optional<VignettingSpec> vignetting;
+  std::optional<FlareSpec> flare;
   OutputSpec output;
 
   // The passes that run, comma-separated, ending with the output format ("lambert,shadows,png8").

@@ -1,6 +1,8 @@
 // Reading the optional effects and the output format of a scene; naming the passes that run.
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
+#include <string>
 
 #include "capture/base/error.h"
 #include "capture/sim/scene_parse.h"
@@ -60,19 +62,140 @@ TurntableSpec ReadTurntable(const json& j, const Scene& scene) {
   return t;
 }
 
+// A sphere option that may be an object of settings or true (all defaults); nullptr when absent
+// or false.
+const json* OptionObject(JsonObject& o, const char* key) {
+  const json* v = o.Child(key);
+  if (!v || (v->is_boolean() && !v->get<bool>())) return nullptr;
+  if (v->is_boolean()) return &kEmptyObject;
+  if (!v->is_object()) o.Fail(key, "must be an object of settings, true or false");
+  return v;
+}
+
+// The material's own keys; the other material's keys are errors rather than silently unused.
+void ReadMaterial(JsonObject& o, SphereSpec& s) {
+  const bool chrome = o.String("material", "glossy", {"glossy", "chrome"}) == "chrome";
+  const auto refuse = [&o](std::initializer_list<const char*> keys, const char* material) {
+    for (const char* key : keys)
+      if (o.Has(key))
+        o.Fail(key, std::string("is not used by ") + material + " spheres (see \"material\")");
+  };
+  if (chrome) {
+    refuse({"albedo", "strength", "exponent"}, "chrome");
+    s.material = SphereMaterial::kChrome;
+    s.albedo = Eigen::Vector3d::Zero();  // All of its light is reflected: no diffuse part.
+    s.reflectance = o.Number("reflectance", s.reflectance, 0, 1);
+    s.lamp_radius_deg = o.Number("lamp_radius_deg", s.lamp_radius_deg, 0.05, 45);
+    s.lamp_radiance = o.Number("lamp_radiance", s.lamp_radiance, 0, 1e6);
+  } else {
+    refuse({"reflectance", "lamp_radius_deg", "lamp_radiance"}, "glossy");
+    s.albedo = o.Color("albedo", s.albedo, 1);
+    s.strength = o.Number("strength", s.strength, 0, 1e3);
+    s.exponent = o.Number("exponent", s.exponent, 1, 1e7);
+  }
+}
+
+void ReadBackdropAndStand(JsonObject& o, SphereSpec& s) {
+  if (const json* j = OptionObject(o, "backdrop")) {
+    JsonObject b(*j, o.Place("backdrop"), o.file());
+    BackdropSpec d;
+    d.radius_px = b.Number("radius_px", 1.5 * s.radius_px, 0, 1e6);
+    if (d.radius_px < s.radius_px)
+      b.Fail("radius_px",
+             "must be at least the sphere's radius_px (" + std::to_string(s.radius_px) + ")");
+    d.color = b.Color("color", d.color, 1);
+    if (b.Has("table_y_px")) d.table_y_px = b.RequiredNumber("table_y_px", -1e6, 1e6);
+    d.table_color = b.Color("table_color", d.table_color, 1);
+    if (b.Has("table_color") && !d.table_y_px) b.Fail("table_color", "needs table_y_px");
+    b.Finish();
+    s.backdrop = d;
+  }
+  if (const json* j = OptionObject(o, "stand")) {
+    JsonObject t(*j, o.Place("stand"), o.file());
+    StandSpec st;
+    st.width_px = t.Number("width_px", s.radius_px / 3, 0.5, 1e6);
+    st.top_px = t.Number("top_px", 0.8 * s.radius_px, -1e6, 1e6);
+    st.length_px = t.Number("length_px", 0, 0, 1e6);
+    st.color = t.Color("color", st.color, 1);
+    t.Finish();
+    s.stand = st;
+  }
+}
+
+// Radii from 2 px up; the disc may be cut by the image border (a ball in a corner), but its
+// centre must be inside so that a detector can see the middle of it.
 SphereSpec ReadSphere(const json& j, const std::string& place, const Scene& scene) {
   JsonObject o(j, place, scene.source);
   SphereSpec s;
   s.center_px = o.Point("center_px", -1e6, 1e6);
   s.radius_px = o.RequiredNumber("radius_px", 2, 1e6);
-  s.albedo = o.Color("albedo", s.albedo, 1);
-  s.strength = o.Number("strength", s.strength, 0, 1e3);
-  s.exponent = o.Number("exponent", s.exponent, 1, 1e7);
+  ReadMaterial(o, s);
+  ReadBackdropAndStand(o, s);
+  s.hint = o.Bool("hint", true);
   o.Finish();
   if (s.center_px.x() < 0 || s.center_px.y() < 0 || s.center_px.x() > scene.width - 1 ||
       s.center_px.y() > scene.height - 1)
     throw InputError(scene.source, place + ".center_px: must lie inside the image");
   return s;
+}
+
+Eigen::Vector3d ReadDirection(JsonObject& o, const char* key) {
+  const json* v = o.Child(key);
+  if (!v) o.Fail(key, "missing");
+  const Eigen::Vector3d d = ReadVector3(*v, o.Place(key), o.file());
+  if (d.norm() < 1e-12) o.Fail(key, "zero-length direction");
+  return d.normalized();
+}
+
+// Chrome spheres reflect it; without one it would do nothing, which is a mistake in the scene.
+EnvironmentSpec ReadEnvironment(const json& j, const Scene& scene) {
+  JsonObject o(j, "environment", scene.source);
+  EnvironmentSpec e;
+  e.room_color = o.Color("room_color", e.room_color, 1e3);
+  e.room_gradient = o.Number("room_gradient", e.room_gradient, 0, 1);
+  if (const json* windows = o.Child("windows")) {
+    if (!windows->is_array()) o.Fail("windows", "must be an array of window objects");
+    for (size_t i = 0; i < windows->size(); ++i) {
+      JsonObject w((*windows)[i], "environment.windows[" + std::to_string(i) + "]", scene.source);
+      WindowSpec win;
+      win.direction = ReadDirection(w, "direction");
+      win.width_deg = w.Number("width_deg", win.width_deg, 0.1, 170);
+      win.height_deg = w.Number("height_deg", win.height_deg, 0.1, 170);
+      win.radiance = w.Color("radiance", win.radiance, 1e6);
+      w.Finish();
+      e.windows.push_back(win);
+    }
+  }
+  if (const json* f = OptionObject(o, "floor")) {
+    JsonObject fl(*f, "environment.floor", scene.source);
+    FloorSpec floor;
+    floor.elevation_deg = fl.Number("elevation_deg", floor.elevation_deg, -90, 90);
+    floor.color = fl.Color("color", floor.color, 1e3);
+    fl.Finish();
+    e.floor = floor;
+  }
+  o.Finish();
+  const bool any_chrome = std::any_of(scene.spheres.begin(), scene.spheres.end(), [](auto& s) {
+    return s.material == SphereMaterial::kChrome;
+  });
+  if (!any_chrome)
+    throw InputError(scene.source,
+                     "environment: only chrome spheres reflect it, and no sphere is chrome");
+  return e;
+}
+
+FlareSpec ReadFlare(const json& j, const std::string& file) {
+  JsonObject o(j, "flare", file);
+  FlareSpec f;
+  f.threshold = o.Number("threshold", f.threshold, 0.01, 1e6);
+  f.bloom_radius_px = o.Number("bloom_radius_px", f.bloom_radius_px, 0.3, 100);
+  f.bloom_strength = o.Number("bloom_strength", f.bloom_strength, 0, 1);
+  f.star_points = o.Integer("star_points", f.star_points, 0, 64);
+  f.star_length_px = o.Number("star_length_px", f.star_length_px, 1, 4096);
+  f.star_strength = o.Number("star_strength", f.star_strength, 0, 1);
+  f.star_angle_deg = o.Number("star_angle_deg", f.star_angle_deg, -360, 360);
+  o.Finish();
+  return f;
 }
 
 void ReadSpheres(JsonObject& top, Scene& scene) {
@@ -99,6 +222,8 @@ void ReadShadingEffects(JsonObject& top, Scene& scene) {
     scene.specular = s;
   }
   ReadSpheres(top, scene);
+  if (const json* j = EffectObject(top, "environment"))
+    scene.environment = ReadEnvironment(*j, scene);
   if (const json* j = EffectObject(top, "turntable")) scene.turntable = ReadTurntable(*j, scene);
 }
 
@@ -114,6 +239,7 @@ void ReadSensorEffects(JsonObject& top, Scene& scene) {
     scene.exposure = ExposureSpec{o.Number("gain", 1, 0, 1e6)};
     o.Finish();
   }
+  if (const json* j = EffectObject(top, "flare")) scene.flare = ReadFlare(*j, file);
   if (const json* j = EffectObject(top, "noise")) {
     JsonObject o(*j, "noise", file);
     SensorNoiseSpec n;
@@ -191,8 +317,15 @@ std::string Scene::Effects() const {
   if (specular) e += ",specular";
   if (turntable) e += ",turntable";
   if (!spheres.empty()) e += ",sphere";
+  const auto any = [this](auto has) { return std::any_of(spheres.begin(), spheres.end(), has); };
+  if (any([](const SphereSpec& s) { return s.material == SphereMaterial::kChrome; }))
+    e += ",chrome";
+  if (environment) e += ",environment";
+  if (any([](const SphereSpec& s) { return s.backdrop.has_value(); })) e += ",backdrop";
+  if (any([](const SphereSpec& s) { return s.stand.has_value(); })) e += ",stand";
   if (vignetting) e += ",vignetting";
   if (exposure) e += ",exposure";
+  if (flare) e += ",flare";
   if (noise) e += ",noise";
   if (response) e += ",response";
   const char* formats[] = {",png8", ",png16", ",jpeg", ",exr"};

@@ -185,8 +185,9 @@ Capture MakeCapture(const Scene& scene, const std::vector<ImageJob>& jobs,
     image.arc_elevation_deg = lights.arc_elevation_deg[i];
     capture.images.push_back(image);
   }
+  // Spheres with "hint": false are left for a detector to find (they stay in the truth).
   for (const sim::SphereSpec& s : scene.spheres)
-    capture.spheres.push_back({s.center_px, s.radius_px});
+    if (s.hint) capture.spheres.push_back({s.center_px, s.radius_px});
   capture.notes = "simulated by ptm simulate from " + scene_path.filename().string() + " (" +
                   scene.Effects() + ")";
   return capture;

@@ -1,0 +1,48 @@
+// The reference spheres' optional looks (docs/simulator.md, `spheres`): chrome balls reflecting
+// the `environment`, dark backdrops (with a table edge) painted behind them and stands in front
+// of their lower rim. The glossy ball itself is drawn in render.cpp, which calls these.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "capture/sim/scene.h"
+
+namespace ptm::sim {
+
+// Sub-samples per pixel side for spheres: the highlight of a sharp lobe is only a pixel or two
+// wide, so it is averaged over the pixel (4 x 4) to keep its centroid sub-pixel accurate and the
+// rim anti-aliased.
+inline constexpr int kSphereSamples = 4;
+
+// Paints `paint` over `*out` by coverage. A fully covered pixel takes `paint` exactly (not
+// out + (paint - out), which can differ from it in the last bit with what lies beneath), so what
+// does not change between images is bit-identical in all of them.
+inline void Cover(const cv::Vec3f& paint, float cover, cv::Vec3f* out) {
+  if (cover >= 1)
+    *out = paint;
+  else if (cover > 0)
+    *out += (paint - *out) * cover;
+}
+
+// The radiance of the environment seen along direction `r` (unit, .lp frame): the room, with its
+// floor below `floor.elevation_deg` and its windows over both. Never the lamp.
+Eigen::Vector3d EnvironmentRadiance(const EnvironmentSpec& env, const Eigen::Vector3d& r);
+
+// A chrome sphere's mean colour over pixel (col, row) and the fraction of it the sphere covers:
+// at each sub-sample, reflectance x the environment (none: black) along the mirrored view ray
+// r = 2 (n.v) n - v, plus lamp_radiance where r is within lamp_radius_deg of the light.
+float ChromePixel(const SphereSpec& s, const EnvironmentSpec* env, int col, int row,
+                  const Eigen::Vector3d& light_in_camera, Eigen::Vector3f* colour);
+
+// Every sphere's backdrop, painted over the object before any ball is drawn (so a backdrop never
+// hides a neighbouring ball). The same in every image.
+void DrawBackdrops(const Scene& scene, cv::Mat* image);
+
+// The sphere's stand, painted over its ball (and everything else) with anti-aliased edges.
+void DrawStand(const SphereSpec& s, cv::Mat* image);
+
+// Whether any of pixel (col, row) may show the sphere's backdrop or stand (not object surface).
+bool BackdropOrStandTouches(const SphereSpec& s, int col, int row);
+
+}  // namespace ptm::sim
