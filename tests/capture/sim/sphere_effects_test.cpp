@@ -287,6 +287,21 @@ TEST(SphereEffects, NewKeysSwitchedOffChangeNothing) {
         << name;
 }
 
+TEST(SphereEffects, TheNewSampleScenesSimulate) {
+  TempDir dir;
+  SimulateOptions options;
+  options.quiet = true;
+  const fs::path samples = fs::path(PTM_SOURCE_DIR) / "samples";
+  const SimulateSummary chrome = Simulate(samples / "chrome_ball.json", dir / "chrome", options);
+  EXPECT_EQ(chrome.images, 24);
+  EXPECT_EQ(chrome.effects,
+            "lambert,sphere,chrome,environment,backdrop,stand,vignetting,exposure,flare,noise,"
+            "response,png8");
+  EXPECT_EQ(Simulate(samples / "small_spheres.json", dir / "small", options).images, 24);
+  EXPECT_EQ(ReadCapture(dir / "small/capture.json").spheres.size(), 1u);  // One without a hint.
+  EXPECT_EQ(Simulate(samples / "border_spheres.json", dir / "border", options).images, 12);
+}
+
 void ExpectSceneError(const std::string& extra, const std::string& needle) {
   TempDir dir;
   try {
