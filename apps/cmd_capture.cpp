@@ -72,7 +72,7 @@ void Run(const CaptureCommandOptions& o) {
     }
     images = ordered;
   } else {
-    for (const fs::path& p : images) capture.images.push_back(CaptureImage{p, {}, {}, {}, {}});
+    for (const fs::path& p : images) capture.images.emplace_back().path = p;
   }
   const size_t n = capture.images.size();
   if (!o.angles.empty() && o.angles.size() != n)

@@ -14,6 +14,8 @@ struct LightsCommandOptions {
   std::string input;                 // capture.json
   std::string output;                // Output folder.
   std::vector<std::string> regions;  // "x,y,w,h" each.
+  std::vector<std::string> spheres;  // "x,y,r" each.
+  std::string hint_tolerance;        // "PX", "PERCENT%" or both, comma-separated.
   bool no_refine = false;            // Closed form only.
   LightsOptions lights;
 };
@@ -27,6 +29,41 @@ cv::Rect ParseRegion(const std::string& text) {
     throw UsageError("--region '" + text +
                      "': give x,y,width,height in pixels (e.g. 300,0,100,80)");
   return {v[0], v[1], v[2], v[3]};
+}
+
+Eigen::Vector3d ParseSphere(const std::string& text) {
+  std::stringstream in(text);
+  in.imbue(std::locale::classic());
+  double v[3];
+  char comma;
+  if (!(in >> v[0] >> comma >> v[1] >> comma >> v[2]) || !(in >> std::ws).eof() || !(v[2] > 0))
+    throw UsageError("--sphere '" + text +
+                     "': give x,y,radius in pixels (centre column, row; e.g. 350,50,30)");
+  return {v[0], v[1], v[2]};
+}
+
+// "3" (pixels), "5%" (of the radius) or "3,5%" (whichever is larger).
+void ParseHintTolerance(const std::string& text, LightsOptions* o) {
+  if (text.empty()) return;
+  o->hint_tolerance_px = 0;
+  o->hint_tolerance_fraction = 0;
+  std::stringstream in(text);
+  std::string part;
+  while (std::getline(in, part, ',')) {
+    const bool percent = !part.empty() && part.back() == '%';
+    if (percent) part.pop_back();
+    size_t used = 0;
+    double v = -1;
+    try {
+      v = std::stod(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != part.size() || !(v > 0))
+      throw UsageError("--hint-tolerance '" + text +
+                       "': give pixels, a percentage of the radius, or both (e.g. 5,5%)");
+    (percent ? o->hint_tolerance_fraction : o->hint_tolerance_px) = percent ? v / 100 : v;
+  }
 }
 
 void PrintSummary(const LightsCommandOptions& o, const LightsResult& r) {
@@ -44,8 +81,13 @@ void PrintSummary(const LightsCommandOptions& o, const LightsResult& r) {
   }
   std::fprintf(
       stderr,
-      "lights: %s: %d images: %d ok, %d shadowed, %d no-highlight, %d ambiguous; %d written\n",
-      o.output.c_str(), s.images, s.ok, s.shadowed, s.no_highlight, s.ambiguous, s.written);
+      "lights: %s: %d images: %d ok, %d suspect, %d shadowed, %d no-highlight, %d ambiguous; %d "
+      "written\n",
+      o.output.c_str(), s.images, s.ok, s.suspect, s.shadowed, s.no_highlight, s.ambiguous,
+      s.written);
+  if (s.by_hand > 0 || s.dropped > 0)
+    std::fprintf(stderr, "lights: %d light(s) or highlight(s) given by hand, %d image(s) dropped\n",
+                 s.by_hand, s.dropped);
   if (s.refined)
     std::fprintf(stderr,
                  "lights: refined: uncertainty mean %.3f, max %.3f deg; moved the closed form by "
@@ -65,17 +107,30 @@ void PrintSummary(const LightsCommandOptions& o, const LightsResult& r) {
 
 void Run(LightsCommandOptions& o) {
   for (const std::string& r : o.regions) o.lights.regions.push_back(ParseRegion(r));
+  for (const std::string& r : o.spheres) o.lights.spheres.push_back(ParseSphere(r));
+  ParseHintTolerance(o.hint_tolerance, &o.lights);
   o.lights.refine = !o.no_refine;
   o.lights.quiet = cli::QuietRequested();
   o.lights.Check();
   LightsResult result;
-  RunLights(o.input, o.output, o.lights, &result);
+  try {
+    RunLights(o.input, o.output, o.lights, &result);
+  } catch (const NumericalError&) {
+    if (!result.images.empty()) PrintSummary(o, result);  // Too few ok: say what was found.
+    throw;
+  }
   PrintSummary(o, result);
 }
 
 // Where the spheres are and what counts as a highlight.
 void AddFindOptions(CLI::App* cmd, LightsCommandOptions* o) {
   LightsOptions& l = o->lights;
+  cmd->add_option("--sphere", o->spheres,
+                  "A sphere at x,y,radius (pixels; repeatable), used instead of the manifest's "
+                  "hints");
+  cmd->add_option("--hint-tolerance", o->hint_tolerance,
+                  "How rough the hints are: pixels, a percentage of the radius, or both (e.g. "
+                  "5,5%); a hinted sphere moves no further (default: 2,2%)");
   cmd->add_flag("--detect", l.detect, "Find the spheres even when the manifest has hints");
   cmd->add_option(
       "--region", o->regions,
@@ -138,7 +193,15 @@ void AddLightsCommand(CLI::App& app) {
   AddFindOptions(cmd, o.get());
   AddRefineOptions(cmd, o.get());
   cmd->add_flag("--keep-flagged", l.keep_flagged,
-                "Also write shadowed and ambiguous images to capture.json and lights.lp");
+                "Also write shadowed, ambiguous and suspect images to capture.json and lights.lp");
+  cmd->add_option("--drop", l.drop,
+                  "Leave out the image of this file name (repeatable), e.g. one whose light is "
+                  "wrong");
+  cmd->add_flag("--allow-behind", l.allow_behind,
+                "Lamps behind the object's plane (light z <= 0) are not suspect: back lighting");
+  cmd->add_option("--min-ok-fraction", l.min_ok_fraction,
+                  "Fewer images than this share passing every check: exit 3")
+      ->capture_default_str();
   cmd->add_option("--min-parallax", l.min_parallax_deg,
                   "Triangulate near lights only when sphere rays differ by this many degrees")
       ->capture_default_str();

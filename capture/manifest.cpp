@@ -92,6 +92,20 @@ Capture ReadCapture(const fs::path& path) {
       image.light_in_object = ReadDirection(ji["light_in_object"], where + ".light_in_object");
     image.turntable_deg = ReadOptionalNumber(ji, "turntable_deg", where);
     image.arc_elevation_deg = ReadOptionalNumber(ji, "arc_elevation_deg", where);
+    if (ji.contains("highlight_px") && !ji["highlight_px"].is_null()) {
+      const json& h = ji["highlight_px"];
+      if (!h.is_array() || h.size() != 2 || !h[0].is_number() || !h[1].is_number())
+        throw InputError(where + ": \"highlight_px\" must be [x, y] in pixels");
+      image.highlight_px = Eigen::Vector2d(h[0].get<double>(), h[1].get<double>());
+      if (!image.highlight_px->allFinite()) throw InputError(where + ": \"highlight_px\" is not finite");
+    }
+    if (ji.contains("light_by_hand") && !ji["light_by_hand"].is_null()) {
+      if (!ji["light_by_hand"].is_boolean())
+        throw InputError(where + ": \"light_by_hand\" must be true or false");
+      image.light_by_hand = ji["light_by_hand"].get<bool>();
+      if (image.light_by_hand && !image.light_in_camera)
+        throw InputError(where + ": \"light_by_hand\" needs a \"light_in_camera\"");
+    }
     capture.images.push_back(std::move(image));
   }
   if (j.contains("spheres") && j["spheres"].is_array()) {
@@ -130,6 +144,8 @@ void WriteCapture(const fs::path& path, const Capture& capture) {
     if (image.light_in_object) ji["light_in_object"] = WriteDirection(*image.light_in_object);
     if (image.turntable_deg) ji["turntable_deg"] = *image.turntable_deg;
     if (image.arc_elevation_deg) ji["arc_elevation_deg"] = *image.arc_elevation_deg;
+    if (image.highlight_px) ji["highlight_px"] = {image.highlight_px->x(), image.highlight_px->y()};
+    if (image.light_by_hand) ji["light_by_hand"] = true;
     images.push_back(ji);
   }
   j["images"] = images;

@@ -20,6 +20,9 @@ struct CaptureImage {
   std::optional<Eigen::Vector3d> light_in_object;  // What the fit needs (turntable undone).
   std::optional<double> turntable_deg;             // Object rotation about the view axis, CCW.
   std::optional<double> arc_elevation_deg;         // Elevation of the lamp on its arc.
+  // Overrides for `ptm lights`, given by a person when one light comes out wrong:
+  std::optional<Eigen::Vector2d> highlight_px;  // The highlight on a sphere (pixels), by hand.
+  bool light_by_hand = false;  // light_in_camera is a person's: ptm lights keeps it as it is.
 };
 
 // A hint for the lights stage: where a reflective sphere is, in reference-image pixels.

@@ -11,6 +11,7 @@ add_library(ptm_lights
   triangulate.cpp
   lights_io.cpp
   overlays.cpp
+  checks.cpp
   synthetic.cpp
 )
 

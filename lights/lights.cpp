@@ -10,6 +10,7 @@
 
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
+#include "lights/checks.h"
 #include "lights/detect.h"
 #include "lights/highlight.h"
 #include "lights/image_stack.h"
@@ -37,16 +38,23 @@ std::vector<int> EvenlySpaced(int count, int most) {
   return which;
 }
 
+std::string FormatPx(double px) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.1f px", px);
+  return buffer;
+}
+
 std::string Describe(const Eigen::Vector3d& g) {
   char buffer[96];
   std::snprintf(buffer, sizeof(buffer), "centre (%.1f, %.1f), radius %.1f px", g.x(), g.y(), g.z());
   return buffer;
 }
 
-SphereWork StartAt(const Eigen::Vector3d& geom, bool from_hint) {
+SphereWork StartAt(const Eigen::Vector3d& geom, bool from_hint, const LightsOptions& o) {
   SphereWork w;
   w.start = geom;
   w.from_hint = from_hint;
+  w.trust_px = TrustRadius(geom.z(), o);
   return w;
 }
 
@@ -101,7 +109,7 @@ std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& pat
         "to the manifest or narrow the search with --region");
   }
   std::vector<SphereWork> spheres;
-  for (const DetectedSphere& s : found) spheres.push_back(StartAt(s.geom, false));
+  for (const DetectedSphere& s : found) spheres.push_back(StartAt(s.geom, false, o));
   return spheres;
 }
 
@@ -131,9 +139,10 @@ void CropPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
   summary->seconds_per_image_ms += 1000 * t.process_s / static_cast<double>(paths.size());
 }
 
-void FitOutlines(std::vector<SphereWork>* spheres, LightsSummary* summary) {
+void FitOutlines(std::vector<SphereWork>* spheres, int depth, LightsSummary* summary) {
   const auto t0 = std::chrono::steady_clock::now();
-  for (SphereWork& s : *spheres) {
+  for (size_t k = 0; k < spheres->size(); ++k) {
+    SphereWork& s = (*spheres)[k];
     s.median = MedianImage(s.greys);
     s.maximum = MaxImage(s.greys);
     if (s.greys.size() == 1) {
@@ -145,7 +154,14 @@ void FitOutlines(std::vector<SphereWork>* spheres, LightsSummary* summary) {
           cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
     }
     OutlineOptions oo;
-    oo.search_px = std::max(4.0, 0.25 * s.start.z());
+    oo.min_contrast = RimContrastThreshold(s.median, depth, oo.min_contrast);
+    // A hint is trusted: its rim is looked for only where the trust region can put it (the
+    // centre up to sqrt(2) t away, the radius t: the rim within (1 + sqrt(2)) t), a little
+    // more for the profile's width, and fitted robustly from the hint; a detected circle is
+    // rough, so a wider search.
+    const double reach = kRimReachPerTrust * s.trust_px;
+    oo.search_px = s.from_hint ? reach + 2 : std::max(4.0, 0.25 * s.start.z());
+    if (s.from_hint) oo.anchor_scale_px = reach + 1;
     try {
       s.outline = FitOutline({{s.median, s.crop.tl(), "median"}, {s.maximum, s.crop.tl(), "max"}},
                              s.start, oo);
@@ -156,6 +172,21 @@ void FitOutlines(std::vector<SphereWork>* spheres, LightsSummary* summary) {
       s.outline = OutlineFit{};
       s.outline.geom = s.start;
       s.outline.composite = "hint";
+    }
+    if (s.from_hint) {
+      const Eigen::Vector3d wanted = s.outline.geom;
+      const double refused = ClampToTrust(s.start, s.trust_px, &s.outline.geom);
+      if (refused > 0) {
+        s.at_trust_edge = true;
+        s.refused_px = refused;
+        summary->warnings.push_back("sphere " + std::to_string(k) + " (hint " + Describe(s.start) +
+                                    "): its outline wanted " + Describe(wanted) + ", " +
+                                    FormatPx(refused) + " beyond the hint's trust region of " +
+                                    FormatPx(s.trust_px) + "; held at the region's edge");
+      }
+    } else {
+      // The refinement of a detected sphere stays about the outline that was measured.
+      s.start = s.outline.geom;
     }
     // A sphere's rim fits a circle to a few hundredths of a pixel; far worse means something
     // else (the rim unlit against a dark background, a wrong hint) and lights that are off.
@@ -198,6 +229,36 @@ void FindHighlights(std::vector<SphereWork>* spheres, const LightsOptions& o, do
       1000 * seconds / static_cast<double>(spheres->front().greys.size());
 }
 
+// A person's highlight (the manifest's highlight_px) replaces what was found, on the sphere whose
+// disc holds it; it is not refined.
+void ApplyHandHighlights(const Capture& capture, std::vector<SphereWork>* spheres) {
+  for (SphereWork& s : *spheres) s.by_hand.assign(capture.images.size(), false);
+  for (size_t i = 0; i < capture.images.size(); ++i) {
+    const std::optional<Eigen::Vector2d>& p = capture.images[i].highlight_px;
+    if (!p) continue;
+    bool placed = false;
+    for (SphereWork& s : *spheres) {
+      if ((*p - s.outline.geom.head<2>()).norm() >= s.outline.geom.z()) continue;
+      HighlightObservation& h = s.obs[i];
+      h.found = true;
+      h.ambiguous = false;
+      h.best = Blob{};
+      h.best.centroid_px = *p;
+      h.best.peak = std::max(h.best.peak, s.typical_peak);
+      h.best.radius_px = 1;
+      s.by_hand[i] = true;
+      placed = true;
+      break;
+    }
+    if (!placed) {
+      char where[96];
+      std::snprintf(where, sizeof(where), "highlight_px (%.1f, %.1f)", p->x(), p->y());
+      throw InputError(capture.images[i].path.filename().string() + ": " + where +
+                       " lies on none of the spheres");
+    }
+  }
+}
+
 LightStatus StatusOf(const HighlightObservation& h, double typical_peak, const LightsOptions& o) {
   if (!h.found) return LightStatus::kNoHighlight;
   if (h.ambiguous) return LightStatus::kAmbiguous;
@@ -218,13 +279,15 @@ std::string ToString(LightStatus status) {
       return "no-highlight";
     case LightStatus::kAmbiguous:
       return "ambiguous";
+    case LightStatus::kSuspect:
+      return "suspect";
   }
   return "?";
 }
 
 bool ParseLightStatus(const std::string& text, LightStatus* status) {
   for (LightStatus s : {LightStatus::kOk, LightStatus::kShadowed, LightStatus::kNoHighlight,
-                        LightStatus::kAmbiguous})
+                        LightStatus::kAmbiguous, LightStatus::kSuspect})
     if (ToString(s) == text) return *status = s, true;
   return false;
 }
@@ -251,15 +314,41 @@ void LightsOptions::Check() const {
   if (max_iterations < 1) fail("--max-iterations must be at least 1");
   if (!(min_parallax_deg >= 0)) fail("--min-parallax must not be negative");
   if (threads < 0) fail("--threads must not be negative");
+  if (!(hint_tolerance_px >= 0 && hint_tolerance_fraction >= 0) ||
+      !(hint_tolerance_px > 0 || hint_tolerance_fraction > 0))
+    fail("--hint-tolerance must be positive (pixels and/or a percentage of the radius)");
+  if (!(min_ok_fraction >= 0 && min_ok_fraction <= 1)) fail("--min-ok-fraction must be in [0, 1]");
+  for (const Eigen::Vector3d& s : spheres)
+    if (!s.allFinite() || !(s.z() > 0)) fail("--sphere needs a finite centre and a positive radius");
   for (const cv::Rect& r : regions)
     if (r.width <= 0 || r.height <= 0) fail("--region needs a positive width and height");
 }
 
-LightsResult FindLights(const Capture& capture, const LightsOptions& o) {
+Capture WithoutImages(const Capture& capture, const std::vector<std::string>& names) {
+  Capture kept = capture;
+  kept.images.clear();
+  std::vector<bool> used(names.size(), false);
+  for (const CaptureImage& im : capture.images) {
+    const auto it = std::find(names.begin(), names.end(), im.path.filename().string());
+    if (it == names.end())
+      kept.images.push_back(im);
+    else
+      used[static_cast<size_t>(it - names.begin())] = true;
+  }
+  for (size_t k = 0; k < names.size(); ++k)
+    if (!used[k])
+      throw UsageError("lights: --drop '" + names[k] + "': no image of that name in the capture");
+  return kept;
+}
+
+LightsResult FindLights(const Capture& full_capture, const LightsOptions& o) {
   using namespace lights;
   o.Check();
+  const Capture capture = WithoutImages(full_capture, o.drop);
   const auto start = std::chrono::steady_clock::now();
-  if (capture.images.empty()) throw InputError("lights: the capture lists no images");
+  if (capture.images.empty())
+    throw InputError(o.drop.empty() ? "lights: the capture lists no images"
+                                    : "lights: --drop left no images");
   std::vector<std::filesystem::path> paths;
   for (const CaptureImage& im : capture.images) paths.push_back(im.path);
   const cv::Mat first = ReadImage(paths.front());
@@ -268,24 +357,27 @@ LightsResult FindLights(const Capture& capture, const LightsOptions& o) {
   result.focal_length_px = capture.focal_length_px.value_or(0);
   LightsSummary& summary = result.summary;
   std::vector<SphereWork> spheres;
-  if (capture.spheres.empty() || o.detect || !o.regions.empty()) {
+  std::vector<Eigen::Vector3d> hints = o.spheres;  // --sphere replaces the manifest's hints.
+  if (hints.empty())
+    for (const SphereHint& h : capture.spheres)
+      hints.emplace_back(h.center_px.x(), h.center_px.y(), h.radius_px);
+  if (hints.empty() || o.detect || !o.regions.empty()) {
     spheres = DetectPass(paths, first.size(), o, &summary);
   } else {
-    for (const SphereHint& h : capture.spheres) {
-      if (!(h.radius_px >= 2))
-        throw InputError("sphere hint " +
-                         Describe({h.center_px.x(), h.center_px.y(), h.radius_px}) +
-                         ": the radius must be at least 2 px");
-      spheres.push_back(
-          StartAt(Eigen::Vector3d(h.center_px.x(), h.center_px.y(), h.radius_px), true));
+    for (const Eigen::Vector3d& h : hints) {
+      if (!(h.z() >= 2))
+        throw InputError("sphere hint " + Describe(h) + ": the radius must be at least 2 px");
+      spheres.push_back(StartAt(h, true, o));
     }
   }
   CropPass(paths, first.size(), o, &spheres, &summary);
-  FitOutlines(&spheres, &summary);
+  FitOutlines(&spheres, first.depth(), &summary);
   FindHighlights(&spheres, o, SaturationLevel(first.depth()), &summary);
+  ApplyHandHighlights(capture, &spheres);
   size_t found = 0;
   for (const SphereWork& s : spheres)
     for (const HighlightObservation& h : s.obs) found += h.found;
+  for (const CaptureImage& im : capture.images) found += im.light_by_hand;
   if (found == 0)
     throw InputError("lights: no highlight on the sphere" +
                      std::string(spheres.size() > 1 ? "s" : "") + " in any of the " +
@@ -301,7 +393,9 @@ LightsResult FindLights(const Capture& capture, const LightsOptions& o) {
     SolveSphere(s, camera, o, first.depth(), &result);
   }
   CombineSpheres(camera, o, &result);
+  ApplyHandLights(capture, &result);
   Summarise(&result, &spheres);
+  summary.dropped = static_cast<int>(full_capture.images.size() - capture.images.size());
   summary.seconds_total = Seconds(start);
   return result;
 }

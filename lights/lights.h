@@ -29,11 +29,18 @@ enum class LightStatus {
   kShadowed,     // A highlight much dimmer than the typical one (the lamp is partly blocked).
   kNoHighlight,  // Nothing on the sphere: no direction.
   kAmbiguous,    // Two or more comparable highlights: the strongest is reported.
+  kSuspect,      // A direction exists but failed a self-check (the reason says which).
 };
 std::string ToString(LightStatus status);
 bool ParseLightStatus(const std::string& text, LightStatus* status);
 
 struct LightsOptions {
+  std::vector<Eigen::Vector3d> spheres;  // {cx, cy, r} hints (--sphere) used instead of the manifest's.
+  double hint_tolerance_px = 2;          // A hint is refined only within max(this, the next) ...
+  double hint_tolerance_fraction = 0.02;  // ... or this share of its radius (centre and radius).
+  std::vector<std::string> drop;          // Image file names left out of the stage (--drop).
+  double min_ok_fraction = 0.5;           // Fewer `ok` images than this share: NumericalError.
+  bool allow_behind = false;  // Lamps behind the object's plane (z <= 0) are not suspect.
   bool detect = false;            // Find spheres even when the manifest has hints.
   std::vector<cv::Rect> regions;  // Find spheres (hints or not), centres inside these (pixels).
   int max_spheres = 4;            // Most spheres detection keeps.
@@ -52,7 +59,7 @@ struct LightsOptions {
   double loss_scale = 2;          // Where the robust loss bends, in standard deviations.
   int supersample = 3;            // Sub-samples per pixel side in the highlight model.
   int max_iterations = 50;        // Ceres iterations per solve.
-  bool keep_flagged = false;      // Also write shadowed and ambiguous images to capture.json / .lp.
+  bool keep_flagged = false;  // Also write shadowed, ambiguous and suspect images to capture.json / .lp.
   double min_parallax_deg = 0.5;  // Triangulate a light only when its rays differ by this much.
   bool overlays = true;           // Write DIR/overlays/.
   int threads = 0;                // Decoding and solver threads (0: all cores).
@@ -72,6 +79,10 @@ struct SphereFit {
   double edge_rms_px = 0;                // Their RMS distance from the fitted outline.
   std::string composite = "median";      // The image the outline was found in: median | max.
   cv::Rect crop;                         // The region around it that was read from every image.
+  double trust_px = 0;                   // Trust region half-width about the hint or outline.
+  bool at_trust_edge = false;            // The outline or refinement wanted to leave it.
+  bool suspect = false;                  // Failed a self-check: every light from it is suspect.
+  std::string reason;                    // Why, when suspect.
 };
 
 // One sphere's evidence about one image's light.
@@ -86,11 +97,15 @@ struct SphereLight {
   double peak = 0;                            // Highlight peak above the median (full scale 1).
   int saturated_px = 0;                       // Saturated pixels in the highlight.
   int blobs = 0;                              // Highlight-like blobs found.
+  std::string reason;                         // Why the status is not ok (self-checks).
+  bool by_hand = false;                       // The highlight or light came from the manifest.
 };
 
 struct ImageLight {
   std::filesystem::path path;
   LightStatus status = LightStatus::kNoHighlight;  // The best over the spheres.
+  std::string reason;                              // Why the status is not ok, when known.
+  bool by_hand = false;                            // A person gave this light or its highlight.
   bool has_direction = false;
   Eigen::Vector3d light_in_camera{0, 0, 1};  // Spheres with the best status, weighted by 1/sigma^2.
   double uncertainty_deg = 0;
@@ -102,7 +117,9 @@ struct ImageLight {
 
 struct LightsSummary {
   int images = 0, spheres = 0;
-  int ok = 0, shadowed = 0, no_highlight = 0, ambiguous = 0;
+  int ok = 0, shadowed = 0, no_highlight = 0, ambiguous = 0, suspect = 0;
+  int by_hand = 0;    // Images whose light or highlight a person gave in the manifest.
+  int dropped = 0;    // Images left out by --drop.
   int written = 0;    // Images with a light in capture.json and lights.lp.
   int positions = 0;  // Near-light positions triangulated.
   bool refined = false;
@@ -126,7 +143,11 @@ struct LightsResult {
   std::vector<std::vector<cv::Mat>> crops;
 };
 
-// Finds the spheres and every image's light. Throws InputError for unreadable or inconsistent
+// `capture` without the images named in `names` (file names, as --drop gives them). Throws
+// UsageError for a name that is not in the capture.
+Capture WithoutImages(const Capture& capture, const std::vector<std::string>& names);
+
+// Finds the spheres and every image's light (the images of options.drop left out). Throws InputError for unreadable or inconsistent
 // images, when no sphere is found (naming what was tried) and when no image has a highlight;
 // NumericalError when the refinement fails.
 LightsResult FindLights(const Capture& capture, const LightsOptions& options);

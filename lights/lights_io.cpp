@@ -37,13 +37,19 @@ json SpheresJson(const LightsResult& r) {
          {"source", s.from_hint ? "hint" : "detected"},
          {"outline",
           {{"points", s.edge_points}, {"rms_px", s.edge_rms_px}, {"composite", s.composite}}},
-         {"crop_px", {s.crop.x, s.crop.y, s.crop.width, s.crop.height}}});
+         {"crop_px", {s.crop.x, s.crop.y, s.crop.width, s.crop.height}},
+         {"trust_px", s.trust_px},
+         {"at_trust_edge", s.at_trust_edge},
+         {"suspect", s.suspect}});
+    if (s.suspect) spheres.back()["reason"] = s.reason;
   }
   return spheres;
 }
 
 json SphereLightJson(const SphereLight& l) {
   json j{{"status", ToString(l.status)}, {"blobs", l.blobs}};
+  if (!l.reason.empty()) j["reason"] = l.reason;
+  if (l.by_hand) j["by_hand"] = true;
   if (!l.has_direction) return j;
   j["direction"] = Vec(l.direction);
   j["direction_closed_form"] = Vec(l.direction_closed);
@@ -60,6 +66,8 @@ json ImagesJson(const LightsResult& r, const Capture& capture, const fs::path& o
   const bool manual = capture.kind == CaptureKind::kManual;
   for (const ImageLight& im : r.images) {
     json j{{"path", RelativeTo(im.path, out_dir)}, {"status", ToString(im.status)}};
+    if (!im.reason.empty()) j["reason"] = im.reason;
+    if (im.by_hand) j["by_hand"] = true;
     if (im.has_direction) {
       j["light_in_camera"] = Vec(im.light_in_camera);
       if (manual) j["light_in_object"] = Vec(im.light_in_camera);
@@ -82,6 +90,9 @@ json SummaryJson(const LightsSummary& s) {
           {"shadowed", s.shadowed},
           {"no_highlight", s.no_highlight},
           {"ambiguous", s.ambiguous},
+          {"suspect", s.suspect},
+          {"by_hand", s.by_hand},
+          {"dropped", s.dropped},
           {"written", s.written},
           {"positions", s.positions},
           {"refined", s.refined},
@@ -106,7 +117,15 @@ json SummaryJson(const LightsSummary& s) {
 json OptionsJson(const LightsOptions& o) {
   json regions = json::array();
   for (const cv::Rect& r : o.regions) regions.push_back({r.x, r.y, r.width, r.height});
-  return {{"detect", o.detect},
+  json spheres = json::array();
+  for (const Eigen::Vector3d& g : o.spheres) spheres.push_back({g.x(), g.y(), g.z()});
+  return {{"spheres", spheres},
+          {"hint_tolerance_px", o.hint_tolerance_px},
+          {"hint_tolerance_fraction", o.hint_tolerance_fraction},
+          {"drop", o.drop},
+          {"min_ok_fraction", o.min_ok_fraction},
+          {"allow_behind", o.allow_behind},
+          {"detect", o.detect},
           {"regions", regions},
           {"max_spheres", o.max_spheres},
           {"min_radius_px", o.min_radius_px},
@@ -176,7 +195,10 @@ LightsFile ReadLightsJson(const fs::path& path) {
     im.path = ji.value("path", "");
     if (!ji.contains("status") || !ji["status"].is_string() ||
         !ParseLightStatus(ji["status"].get<std::string>(), &im.status))
-      throw InputError(where + ": \"status\" must be ok, shadowed, no-highlight or ambiguous");
+      throw InputError(where +
+                       ": \"status\" must be ok, shadowed, no-highlight, ambiguous or suspect");
+    im.reason = ji.contains("reason") && ji["reason"].is_string() ? ji["reason"].get<std::string>()
+                                                                  : "";
     if (ji.contains("light_in_camera"))
       im.light_in_camera = ReadVec3(ji["light_in_camera"], where + ".light_in_camera");
     if (ji.contains("position")) im.position = ReadVec3(ji["position"], where + ".position");
@@ -196,7 +218,7 @@ Capture CaptureWithLights(const Capture& capture, const LightsResult& result, bo
     const bool write = im.has_direction && (im.status == LightStatus::kOk || keep_flagged);
     if (!write) {
       dropped->push_back(capture.images[i].path.filename().string() + " (" + ToString(im.status) +
-                         ")");
+                         (im.reason.empty() ? "" : ": " + im.reason) + ")");
       continue;
     }
     CaptureImage ci = capture.images[i];

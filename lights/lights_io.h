@@ -15,7 +15,8 @@
 
 namespace ptm {
 
-inline constexpr int kLightsFormatVersion = 1;
+// 2: status "suspect" with a "reason", by-hand lights, trust regions (version 1 still reads).
+inline constexpr int kLightsFormatVersion = 2;
 
 // The lights.json document. Image paths are written relative to `out_dir` when possible.
 nlohmann::json LightsJson(const LightsResult& result, const Capture& capture,
@@ -26,6 +27,7 @@ nlohmann::json LightsJson(const LightsResult& result, const Capture& capture,
 struct LightsFileImage {
   std::string path;
   LightStatus status = LightStatus::kNoHighlight;
+  std::string reason;  // Why the status is not ok (empty when ok or unknown).
   std::optional<Eigen::Vector3d> light_in_camera;
   std::optional<Eigen::Vector3d> position;
   double uncertainty_deg = 0;  // NaN when unknown.

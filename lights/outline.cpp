@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "lights/image_stack.h"
 
 namespace ptm::lights {
@@ -153,18 +154,28 @@ std::vector<Eigen::Vector2d> FindEdgePoints(const Composite& composite, const Ei
   return points;
 }
 
-Eigen::Vector3d FitCircleAlgebraic(const std::vector<Eigen::Vector2d>& points) {
-  if (points.size() < 3) throw NumericalError("circle fit: fewer than three outline points");
+Eigen::Vector3d FitCircleAlgebraic(const std::vector<Eigen::Vector2d>& points,
+                                   const std::vector<double>& weights) {
+  const bool weighted = !weights.empty();
+  double total = 0;
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (const Eigen::Vector2d& p : points) mean += p;
-  mean /= static_cast<double>(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    const double w = weighted ? weights[i] : 1.0;
+    mean += w * points[i], total += w;
+  }
+  size_t used = 0;
+  for (size_t i = 0; i < points.size(); ++i) used += !weighted || weights[i] > 0;
+  if (used < 3 || !(total > 0))
+    throw NumericalError("circle fit: fewer than three outline points");
+  mean /= total;
   // x^2 + y^2 + D x + E y + F = 0 in coordinates centred on the points' mean.
   Eigen::MatrixXd a(points.size(), 3);
   Eigen::VectorXd b(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
+    const double w = std::sqrt(weighted ? weights[i] : 1.0);
     const Eigen::Vector2d q = points[i] - mean;
-    a.row(static_cast<long>(i)) << q.x(), q.y(), 1;
-    b(static_cast<long>(i)) = -q.squaredNorm();
+    a.row(static_cast<long>(i)) << w * q.x(), w * q.y(), w;
+    b(static_cast<long>(i)) = -w * q.squaredNorm();
   }
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
   if (qr.rank() < 3) throw NumericalError("circle fit: the outline points are collinear");
@@ -174,6 +185,47 @@ Eigen::Vector3d FitCircleAlgebraic(const std::vector<Eigen::Vector2d>& points) {
   if (!(r2 > 0)) throw NumericalError("circle fit: no real circle through the outline points");
   return {centre.x() + mean.x(), centre.y() + mean.y(), std::sqrt(r2)};
 }
+
+double RimContrastThreshold(const cv::Mat& composite, int depth, double ceiling) {
+  std::vector<double> diffs;
+  diffs.reserve(composite.total());
+  for (int r = 0; r < composite.rows; ++r) {
+    const float* p = composite.ptr<float>(r);
+    for (int c = 0; c + 1 < composite.cols; ++c) diffs.push_back(std::abs(p[c + 1] - p[c]));
+  }
+  // Most neighbours differ by noise alone: the median absolute difference is 0.954 deviations
+  // of the difference, which is sqrt(2) deviations of a pixel.
+  const double sigma = Median(diffs) / (0.954 * std::sqrt(2.0));
+  const double quantum = depth == CV_32F ? 0 : 1 / FullScale(depth);
+  return std::min(ceiling, std::max({6 * sigma, 1.5 * quantum, 1e-4}));
+}
+
+namespace {
+
+// Tukey-biweight circle fit from `start`: points beyond `scale` px of the current circle carry
+// no weight. Returns the circle; `kept` gets the points with weight.
+Eigen::Vector3d FitCircleAnchored(const std::vector<Eigen::Vector2d>& pts,
+                                  const Eigen::Vector3d& start, double scale,
+                                  std::vector<Eigen::Vector2d>* kept) {
+  Eigen::Vector3d geom = start;
+  std::vector<double> w(pts.size());
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const double u = ((pts[i] - geom.head<2>()).norm() - geom.z()) / scale;
+      w[i] = std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0;
+    }
+    const Eigen::Vector3d next = FitCircleAlgebraic(pts, w);
+    const double moved = (next - geom).norm();
+    geom = next;
+    if (moved < 1e-6) break;
+  }
+  kept->clear();
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (std::abs((pts[i] - geom.head<2>()).norm() - geom.z()) < scale) kept->push_back(pts[i]);
+  return geom;
+}
+
+}  // namespace
 
 OutlineFit FitOutline(const std::vector<Composite>& composites, const Eigen::Vector3d& guess,
                       const OutlineOptions& options) {
@@ -202,13 +254,30 @@ OutlineFit FitOutline(const std::vector<Composite>& composites, const Eigen::Vec
                        std::to_string(pts.size()) +
                        " outline points found (is it there, and does its rim stand out?)");
     }
-    Eigen::Vector3d geom = FitCircleAlgebraic(pts);
-    RmsAbout(pts, geom, &residuals);
-    const double limit = std::max(3 * RobustSigma(residuals), 0.3);
+    Eigen::Vector3d geom;
     std::vector<Eigen::Vector2d> kept;
-    for (size_t i = 0; i < pts.size(); ++i)
-      if (std::abs(residuals[i]) <= limit) kept.push_back(pts[i]);
-    if (kept.size() >= 12) geom = FitCircleAlgebraic(kept), pts = kept;
+    if (options.anchor_scale_px > 0) {
+      // The rough pass weighs the whole trusted band; later ones, the last rim's neighbourhood.
+      const double scale = pass == 0 ? options.anchor_scale_px : std::min(options.anchor_scale_px, 1.5);
+      try {
+        geom = FitCircleAnchored(pts, fit.geom, scale, &kept);
+      } catch (const NumericalError&) {
+        kept.clear();
+      }
+      if (kept.size() < 12)
+        throw InputError("sphere near (" + std::to_string(std::lround(guess.x())) + ", " +
+                         std::to_string(std::lround(guess.y())) + "): only " +
+                         std::to_string(kept.size()) +
+                         " outline points lie on a circle near the hint");
+      pts = kept;
+    } else {
+      geom = FitCircleAlgebraic(pts);
+      RmsAbout(pts, geom, &residuals);
+      const double limit = std::max(3 * RobustSigma(residuals), 0.3);
+      for (size_t i = 0; i < pts.size(); ++i)
+        if (std::abs(residuals[i]) <= limit) kept.push_back(pts[i]);
+      if (kept.size() >= 12) geom = FitCircleAlgebraic(kept), pts = kept;
+    }
     fit.geom = geom;
     fit.edges = pts;
     fit.rms_px = RmsAbout(pts, geom, &residuals);

@@ -23,6 +23,11 @@ struct OutlineOptions {
   double relative_contrast = 0.2;  // Rays whose step is below this share of the median are dropped.
   double fine_search_px = 3;       // Later passes: +- this about the last fit.
   int passes = 3;                  // Rays recast around each new fit (the first rough, then fine).
+  // > 0: a trusted guess (a hint). Each pass fits the circle by Tukey-weighted least squares
+  // started at the last circle, so edge points farther than this from it (a stand, a reflected
+  // edge inside a chrome ball, a table edge behind) carry no weight; 0: Kasa's fit with points
+  // beyond three robust deviations dropped.
+  double anchor_scale_px = 0;
 };
 
 enum class EdgeMethod {
@@ -46,9 +51,17 @@ std::vector<Eigen::Vector2d> FindEdgePoints(const Composite& composite, const Ei
                                             double search_px, EdgeMethod method,
                                             const OutlineOptions& options, double* contrast);
 
-// The circle through `points` in closed form (Kasa's algebraic fit in centred coordinates).
-// Throws NumericalError for fewer than three points or collinear points.
-Eigen::Vector3d FitCircleAlgebraic(const std::vector<Eigen::Vector2d>& points);
+// The circle through `points` in closed form (Kasa's algebraic fit in centred coordinates),
+// each point weighted by `weights` when given (same length). Throws NumericalError for fewer
+// than three (weighted) points or collinear points.
+Eigen::Vector3d FitCircleAlgebraic(const std::vector<Eigen::Vector2d>& points,
+                                   const std::vector<double>& weights = {});
+
+// The least step across a rim that counts, for `composite` (full scale 1) of an image of
+// `depth`: six robust deviations of its noise (from neighbouring pixels' differences), at
+// least 1.5 quantisation steps of the depth, at most `ceiling`. A rim only a few levels above a
+// black background is then found where a fixed threshold would miss it.
+double RimContrastThreshold(const cv::Mat& composite, int depth, double ceiling);
 
 // Passes of FindEdgePoints and FitCircleAlgebraic from the guess, with outliers beyond three
 // robust standard deviations removed; uses whichever composite shows the rim more clearly.

@@ -26,6 +26,8 @@ cv::Scalar StatusColour(LightStatus s) {
       return kOrange;
     case LightStatus::kAmbiguous:
       return kMagenta;
+    case LightStatus::kSuspect:
+      return kRed;
     case LightStatus::kNoHighlight:
       return kGrey;
   }
@@ -63,8 +65,9 @@ std::string Caption(size_t image, const SphereLight& l) {
     const Eigen::Vector3d d = l.direction.normalized();
     const double el = std::asin(std::clamp(d.z(), -1.0, 1.0)) * 180 / std::numbers::pi;
     const double az = std::atan2(d.y(), d.x()) * 180 / std::numbers::pi;
-    std::snprintf(text, sizeof(text), "#%zu %s el %.1f az %.1f +-%.2f", image,
-                  ToString(l.status).c_str(), el, az, l.uncertainty_deg);
+    std::snprintf(text, sizeof(text), "#%zu %s%s el %.1f az %.1f +-%.2f", image,
+                  ToString(l.status).c_str(), l.by_hand ? " (by hand)" : "", el, az,
+                  l.uncertainty_deg);
   }
   return text;
 }
@@ -82,7 +85,12 @@ cv::Mat SpherePanel(const LightsResult& r, size_t sphere, size_t image) {
   cv::cvtColor(big, panel, cv::COLOR_GRAY2BGR);
   const View v{cv::Point2d(fit.crop.x, fit.crop.y), zoom};
   Circle(panel, v, fit.geom_closed, kBlue, 1);
-  Circle(panel, v, fit.geom, kGreen, 1);
+  Circle(panel, v, fit.geom, fit.suspect ? kRed : kGreen, 1);
+  if (fit.trust_px > 0) {  // The trust region's band of radii, about the fitted centre.
+    for (double dr : {-fit.trust_px, fit.trust_px})
+      Circle(panel, v, fit.geom + Eigen::Vector3d(0, 0, dr), fit.at_trust_edge ? kOrange : kGrey,
+             1);
+  }
   if (l.has_direction) {
     const Eigen::Vector3d d = l.direction.normalized();
     const Eigen::Vector2d tip(fit.geom.x() + fit.geom.z() * d.x(),
@@ -92,11 +100,27 @@ cv::Mat SpherePanel(const LightsResult& r, size_t sphere, size_t image) {
     cv::circle(panel, v.At(l.centroid_px.x(), l.centroid_px.y()), static_cast<int>(5 * kFix),
                kYellow, 1, cv::LINE_AA, kShift);
     Cross(panel, v, l.highlight_px, kRed);
+    if (l.by_hand) {  // A person's highlight: a white diamond.
+      const cv::Point c = v.At(l.centroid_px.x(), l.centroid_px.y());
+      const int a = static_cast<int>(8 * kFix);
+      const std::vector<cv::Point> diamond{c + cv::Point(0, -a), c + cv::Point(a, 0),
+                                           c + cv::Point(0, a), c + cv::Point(-a, 0)};
+      cv::polylines(panel, diamond, true, cv::Scalar(255, 255, 255), 1, cv::LINE_AA, kShift);
+    }
   }
-  cv::Mat captioned(panel.rows + 22, std::max(panel.cols, 300), CV_8UC3, cv::Scalar(30, 30, 30));
-  panel.copyTo(captioned(cv::Rect(0, 22, panel.cols, panel.rows)));
+  // The reason, when the status is not ok, on lines of its own under the caption.
+  std::vector<std::string> reason;
+  const int width = std::max(panel.cols, 300), chars = std::max(20, (width - 8) / 7);
+  for (size_t at = 0; l.status != LightStatus::kOk && at < l.reason.size(); at += chars)
+    reason.push_back(l.reason.substr(at, static_cast<size_t>(chars)));
+  const int top = 22 + 16 * static_cast<int>(reason.size());
+  cv::Mat captioned(panel.rows + top, width, CV_8UC3, cv::Scalar(30, 30, 30));
+  panel.copyTo(captioned(cv::Rect(0, top, panel.cols, panel.rows)));
   cv::putText(captioned, Caption(image, l), cv::Point(4, 16), cv::FONT_HERSHEY_SIMPLEX, 0.45,
               StatusColour(l.status), 1, cv::LINE_AA);
+  for (size_t k = 0; k < reason.size(); ++k)
+    cv::putText(captioned, reason[k], cv::Point(4, 32 + 16 * static_cast<int>(k)),
+                cv::FONT_HERSHEY_SIMPLEX, 0.38, StatusColour(l.status), 1, cv::LINE_AA);
   return captioned;
 }
 
@@ -158,7 +182,7 @@ cv::Mat DrawPolarPlot(const LightsResult& result, int size) {
   }
   cv::putText(
       img,
-      "seen from above: ok green, shadowed orange, ambiguous magenta; hollow: below the horizon",
+      "from above: ok green, shadowed orange, ambiguous magenta, suspect red; hollow: below horizon",
       cv::Point(8, size - 10), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   return img;
 }

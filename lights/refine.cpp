@@ -215,10 +215,22 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   ceres::Problem problem;
   AddEdges(p, s, problem, o);
   for (size_t k = 0; k < p.images.size(); ++k) AddHighlight(p, k, s, problem, o);
-  if (p.edges.empty())
+  const bool geom_free = !p.edges.empty();
+  if (!geom_free) {
     problem.SetParameterBlockConstant(s.geom.data());
-  else
+  } else {
     problem.SetParameterLowerBound(s.geom.data(), 2, 2.0);
+    if (std::isfinite(p.trust_px)) {
+      // The trust region: a start outside it (cannot happen from FindLights) is moved in.
+      for (int k = 0; k < 3; ++k) {
+        const double lo = std::max(k == 2 ? 2.0 : -HUGE_VAL, p.trust_center[k] - p.trust_px);
+        const double hi = p.trust_center[k] + p.trust_px;
+        s.geom[k] = std::clamp(s.geom[k], lo, hi);
+        problem.SetParameterLowerBound(s.geom.data(), k, lo);
+        problem.SetParameterUpperBound(s.geom.data(), k, hi);
+      }
+    }
+  }
   RefineResult out;
   const auto t0 = std::chrono::steady_clock::now();
   ceres::Solver::Summary first, second;
@@ -241,6 +253,9 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   Covariances(s, problem, o, &out);
   out.seconds_covariance = Seconds(t1);
   out.geom = s.geom;
+  if (geom_free && std::isfinite(p.trust_px))
+    for (int k = 0; k < 3; ++k)
+      out.at_trust_edge |= std::abs(s.geom[k] - p.trust_center[k]) >= p.trust_px * (1 - 1e-6);
   out.refined = s.used;
   for (size_t k = 0; k < s.lights.size(); ++k) {
     out.lights.push_back(s.lights[k].normalized());

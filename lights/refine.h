@@ -45,6 +45,8 @@ struct RefineImage {
 struct RefineProblem {
   CameraModel camera;
   Eigen::Vector3d geom{0, 0, 0};       // Closed-form start.
+  Eigen::Vector3d trust_center{0, 0, 0};  // The geometry stays within trust_px of this
+  double trust_px = HUGE_VAL;             // on each of cx, cy and r (a box).
   std::vector<Eigen::Vector2d> edges;  // Outline points, image pixels.
   double edge_sigma_px = 0.1;          // Starting deviations (re-estimated).
   double pixel_sigma = 0.01;
@@ -66,6 +68,7 @@ struct RefineResult {
   double initial_cost = 0, final_cost = 0;
   bool usable = false;
   bool covariance_ok = false;
+  bool at_trust_edge = false;  // Some of the geometry ended on its trust region's bound.
   std::string report;  // Ceres' BriefReport of the final solve.
   double seconds_solve = 0, seconds_covariance = 0;
 };

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "capture/codecs/image_io.h"
+#include "lights/checks.h"
 #include "lights/image_stack.h"
 #include "lights/refine.h"
 #include "lights/triangulate.h"
@@ -29,10 +30,12 @@ int Rank(LightStatus s) {
       return 1;
     case LightStatus::kAmbiguous:
       return 2;
-    case LightStatus::kNoHighlight:
+    case LightStatus::kSuspect:
       return 3;
+    case LightStatus::kNoHighlight:
+      return 4;
   }
-  return 3;
+  return 4;
 }
 
 // The refinement problem from the closed form: images with a highlight only.
@@ -41,6 +44,8 @@ RefineProblem BuildProblem(const SphereWork& s, const CameraModel& camera, int d
   RefineProblem p;
   p.camera = camera;
   p.geom = s.outline.geom;
+  p.trust_center = s.start;
+  p.trust_px = s.trust_px;
   p.edges = s.outline.edges;
   p.edge_sigma_px = std::max(0.02, s.outline.rms_px);
   p.saturation = SaturationLevel(depth);
@@ -48,7 +53,7 @@ RefineProblem BuildProblem(const SphereWork& s, const CameraModel& camera, int d
   std::vector<double> noise;
   for (size_t i = 0; i < s.obs.size(); ++i) {
     const HighlightObservation& h = s.obs[i];
-    if (!h.found) continue;
+    if (!h.found || s.by_hand[i]) continue;  // A person's highlight is kept as given.
     RefineImage im;
     im.grey = &s.greys[i];
     im.offset = s.crop.tl();
@@ -81,6 +86,15 @@ void Refine(const SphereWork& s, const CameraModel& camera, const LightsOptions&
   ro.threads = ThreadCount(o.threads);
   const RefineResult r = RefineSphere(problem, ro);
   fit->geom = r.geom;
+  if (r.at_trust_edge) {
+    fit->at_trust_edge = true;
+    char line[224];
+    std::snprintf(line, sizeof(line),
+                  "sphere %d: the refinement wanted to leave its trust region (%.1f px about "
+                  "centre (%.1f, %.1f), radius %.1f); it stopped at the edge",
+                  summary->spheres, s.trust_px, s.start.x(), s.start.y(), s.start.z());
+    summary->warnings.push_back(line);
+  }
   for (int k = 0; k < 3; ++k)
     fit->geom_sigma[k] = std::sqrt(std::max(0.0, r.geom_covariance(k, k)));
   for (size_t k = 0; k < index.size(); ++k) {
@@ -115,6 +129,8 @@ void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOpt
   fit.edge_rms_px = s.outline.rms_px;
   fit.composite = s.outline.composite;
   fit.crop = s.crop;
+  fit.trust_px = s.trust_px;
+  fit.at_trust_edge = s.at_trust_edge;
   const size_t n = s.obs.size();
   std::vector<Eigen::Vector3d> closed(n, Eigen::Vector3d::UnitZ());
   std::vector<SphereLight> lights(n);
@@ -123,6 +139,8 @@ void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOpt
     SphereLight& l = lights[i];
     l.status = s.status[i];
     l.blobs = h.blobs;
+    l.by_hand = s.by_hand[i];
+    if (l.by_hand) l.reason = "highlight given by hand";
     if (!h.found) continue;
     l.has_direction = true;
     l.centroid_px = h.best.centroid_px;
@@ -133,27 +151,33 @@ void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOpt
     l.uncertainty_deg = std::nan("");
   }
   if (o.refine) Refine(s, camera, o, depth, closed, &fit, &lights, &result->summary);
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = 0; i < n; ++i)
     if (lights[i].has_direction)
       lights[i].highlight_px = HighlightPixel(camera, fit.geom, lights[i].direction);
-    result->images[i].spheres.push_back(lights[i]);
-  }
+  CheckSphere(s, o, result->summary.refined, &fit, &lights);
+  if (fit.suspect)
+    result->summary.warnings.push_back("sphere " + std::to_string(result->summary.spheres) + ": " +
+                                       fit.reason + "; its lights are suspect");
+  for (size_t i = 0; i < n; ++i) result->images[i].spheres.push_back(lights[i]);
   result->spheres.push_back(fit);
   ++result->summary.spheres;
 }
 
 void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsResult* result) {
   for (ImageLight& im : result->images) {
-    int best = 3;
-    for (const SphereLight& s : im.spheres) best = std::min(best, Rank(s.status));
+    int best = 4;
+    bool hand = false;
+    for (const SphereLight& s : im.spheres) best = std::min(best, Rank(s.status)), hand |= s.by_hand;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     double weights = 0;
     bool all_known = true;
     std::vector<Ray> rays;
     for (size_t k = 0; k < im.spheres.size(); ++k) {
       const SphereLight& s = im.spheres[k];
-      if (Rank(s.status) != best || !s.has_direction) continue;
+      if (Rank(s.status) != best || !s.has_direction || s.by_hand != hand) continue;
       im.status = s.status;
+      im.by_hand = s.by_hand;
+      if (im.reason.empty()) im.reason = s.reason;
       const bool known = std::isfinite(s.uncertainty_deg) && s.uncertainty_deg > 0;
       all_known &= known;
       const double w = known ? 1 / (s.uncertainty_deg * s.uncertainty_deg) : 1;
@@ -169,6 +193,7 @@ void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsRes
     }
     if (weights == 0) {
       im.status = LightStatus::kNoHighlight;
+      im.reason.clear();
       continue;
     }
     im.has_direction = true;
@@ -177,6 +202,21 @@ void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsRes
     const Triangulation t = TriangulateLight(rays, o.min_parallax_deg);
     im.parallax_deg = t.parallax_deg;
     if (t.ok) im.position = t.position, im.position_rms = t.rms;
+  }
+}
+
+void ApplyHandLights(const Capture& capture, LightsResult* result) {
+  for (size_t i = 0; i < capture.images.size(); ++i) {
+    const CaptureImage& c = capture.images[i];
+    if (!c.light_by_hand) continue;
+    ImageLight& im = result->images[i];
+    im.status = LightStatus::kOk;
+    im.reason = "light given by hand";
+    im.by_hand = true;
+    im.has_direction = true;
+    im.light_in_camera = c.light_in_camera->normalized();
+    im.uncertainty_deg = std::nan("");
+    im.position.reset();
   }
 }
 
@@ -190,6 +230,8 @@ void Summarise(LightsResult* result, std::vector<SphereWork>* spheres) {
     s.shadowed += im.status == LightStatus::kShadowed;
     s.ambiguous += im.status == LightStatus::kAmbiguous;
     s.no_highlight += im.status == LightStatus::kNoHighlight;
+    s.suspect += im.status == LightStatus::kSuspect;
+    s.by_hand += im.by_hand;
     s.positions += im.position.has_value();
     if (im.has_direction && std::isfinite(im.uncertainty_deg)) {
       sum_u += im.uncertainty_deg, ++n_u;

@@ -16,12 +16,16 @@ namespace ptm::lights {
 struct SphereWork {
   Eigen::Vector3d start{0, 0, 0};  // Hint or detection, {cx, cy, r}.
   bool from_hint = false;
+  double trust_px = 0;         // Trust region about `start` (hints) or the outline (detected).
+  bool at_trust_edge = false;  // The outline wanted to leave the trust region ...
+  double refused_px = 0;       // ... by this much (the largest of cx, cy, r).
   cv::Rect crop;               // Read from every image.
   std::vector<cv::Mat> greys;  // Per image: CV_32F grey crop, full scale 1.
   cv::Mat median, maximum;     // Composites of the crops.
   OutlineFit outline;
   std::vector<HighlightObservation> obs;  // Per image.
   std::vector<LightStatus> status;        // Per image.
+  std::vector<bool> by_hand;              // Per image: the highlight came from the manifest.
   double typical_peak = 0;                // Median peak of the clear highlights.
 };
 
@@ -33,6 +37,9 @@ void SolveSphere(const SphereWork& sphere, const CameraModel& camera, const Ligh
 // Per image: the light from the spheres with the best status (weighted by 1 / sigma^2), and
 // with two or more clear spheres a triangulated near-light position.
 void CombineSpheres(const CameraModel& camera, const LightsOptions& options, LightsResult* result);
+
+// Images whose manifest gives the light by hand (light_by_hand): that light, status ok.
+void ApplyHandLights(const Capture& capture, LightsResult* result);
 
 // Counts, uncertainties and closed-form-versus-refined changes into result->summary; moves the
 // crops into result->crops.

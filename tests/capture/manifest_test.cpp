@@ -17,8 +17,18 @@ TEST(Manifest, RoundTripKeepsEverythingAndPathsRelative) {
   test::TempDir dir;
   Capture c;
   c.kind = CaptureKind::kTurntable;
-  CaptureImage a{dir / "images" / "a.png", Eigen::Vector3d(0, 0.6, 0.8), std::nullopt, 0.0, 30.0};
-  CaptureImage b{dir / "images" / "b.png", Eigen::Vector3d(0.6, 0, 0.8), Eigen::Vector3d(0, 0.6, 0.8), 90.0, std::nullopt};
+  CaptureImage a;
+  a.path = dir / "images" / "a.png";
+  a.light_in_camera = Eigen::Vector3d(0, 0.6, 0.8);
+  a.turntable_deg = 0.0;
+  a.arc_elevation_deg = 30.0;
+  CaptureImage b;
+  b.path = dir / "images" / "b.png";
+  b.light_in_camera = Eigen::Vector3d(0.6, 0, 0.8);
+  b.light_in_object = Eigen::Vector3d(0, 0.6, 0.8);
+  b.turntable_deg = 90.0;
+  b.highlight_px = Eigen::Vector2d(81.25, 20.5);  // The overrides of `ptm lights`.
+  a.light_by_hand = true;
   c.images = {a, b};
   c.spheres.push_back({{12.5, 40}, 30});
   c.focal_length_px = 4000;
@@ -34,13 +44,19 @@ TEST(Manifest, RoundTripKeepsEverythingAndPathsRelative) {
   EXPECT_EQ(*back.images[1].turntable_deg, 90.0);
   EXPECT_EQ(*back.images[0].arc_elevation_deg, 30.0);
   EXPECT_FALSE(back.images[1].arc_elevation_deg);
+  EXPECT_EQ(*back.images[1].highlight_px, *b.highlight_px);
+  EXPECT_FALSE(back.images[0].highlight_px);
+  EXPECT_TRUE(back.images[0].light_by_hand);
+  EXPECT_FALSE(back.images[1].light_by_hand);
   EXPECT_EQ(back.spheres[0].radius_px, 30);
   EXPECT_EQ(*back.focal_length_px, 4000);
 }
 
 TEST(Manifest, TurntableLightsNeedRegistrationManualOnesDoNot) {
   Capture c;
-  c.images = {CaptureImage{"a.png", Eigen::Vector3d(0, 0, 1), std::nullopt, std::nullopt, std::nullopt}};
+  c.images.resize(1);
+  c.images[0].path = "a.png";
+  c.images[0].light_in_camera = Eigen::Vector3d(0, 0, 1);
   EXPECT_EQ(c.LightsInObject("m")[0], Eigen::Vector3d(0, 0, 1));
   c.kind = CaptureKind::kTurntable;
   EXPECT_THROW(c.LightsInObject("m"), InputError);
@@ -60,7 +76,11 @@ TEST(Manifest, RejectsUnknownVersionsAndMalformedFilesNamingThem) {
         std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": 3}]})"),
         std::string(R"({"format": "ptmkit-capture", "format_version": 1, "kind": "robot", "images": [{"path": "a"}]})"),
         std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_in_camera": [0, 0]}]})"),
-        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_in_camera": [0, 0, 0]}]})")}) {
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_in_camera": [0, 0, 0]}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "highlight_px": [1]}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "highlight_px": "here"}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_by_hand": 1, "light_in_camera": [0, 0, 1]}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_by_hand": true}]})")}) {
     Write(dir / "bad.json", text);
     try {
       ReadCapture(dir / "bad.json");

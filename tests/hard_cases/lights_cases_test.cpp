@@ -47,7 +47,7 @@ fs::path WriteCapture(const fs::path& dir, const std::vector<SyntheticScene>& sc
     const cv::Mat linear =
         lights::RenderSynthetic(scenes[i], {SyntheticLight{lights[i], std::nullopt, 1}});
     cv::imwrite((dir / "images" / name).string(), lights::QuantiseTo8Bit(linear));
-    capture.images.push_back({fs::absolute(dir / "images" / name), {}, {}, {}, {}});
+    capture.images.emplace_back().path = fs::absolute(dir / "images" / name);
   }
   for (const SyntheticSphere& s : scenes[0].spheres)
     capture.spheres.push_back({s.center_px, s.radius_px});

@@ -3,3 +3,6 @@ ptm_add_test(lights_test SOURCES lights_test.cpp LIBS ptm_lights ptm_test_suppor
 ptm_add_test(lights_cases_test SOURCES cases_test.cpp LIBS ptm_lights ptm_test_support)
 ptm_add_test(lights_cli_test SOURCES lights_cli_test.cpp LIBS ptm_lights ptm_test_support)
 add_dependencies(lights_cli_test ptm)
+# The self-checks (trust regions, suspect lights, exit 3) and a person's overrides.
+ptm_add_test(lights_checks_test SOURCES checks_test.cpp LIBS ptm_lights ptm_test_support)
+add_dependencies(lights_checks_test ptm)

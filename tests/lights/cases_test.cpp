@@ -157,7 +157,7 @@ TEST(LightsCases, TwoHighlightsAreAmbiguous) {
 // Lamps 10-30 degrees behind the sphere's equator: the highlight lies at 0.77-0.87 of the
 // radius, 4-7 px from the rim, foreshortened to half its width. (With ordinary lamps in the
 // set too: lamps from behind leave the background, and so the rim, dark.) Looser: twice the
-// tolerances, for the foreshortening.
+// tolerances, for the foreshortening. Such lights are suspect unless --allow-behind.
 TEST(LightsCases, LampBehindPutsTheHighlightNextToTheRim) {
   test::LightsTempDir dir;
   std::vector<Eigen::Vector3d> dirs;
@@ -167,8 +167,18 @@ TEST(LightsCases, LampBehindPutsTheHighlightNextToTheRim) {
     dirs.emplace_back(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
   }
   for (const Eigen::Vector3d& d : Spiral(12)) dirs.push_back(d);
-  const LightsResult r =
-      FindFrom(lights::WriteSyntheticCapture(dir.path(), OneSphere(), OneEach(dirs), {}, true));
+  const fs::path capture =
+      lights::WriteSyntheticCapture(dir.path(), OneSphere(), OneEach(dirs), {}, true);
+  // By default a light behind the object's plane is suspect (it lights nothing the camera
+  // sees); the others stay ok.
+  const LightsResult flagged = FindFrom(capture);
+  for (size_t i = 0; i < dirs.size(); ++i)
+    EXPECT_EQ(flagged.images[i].status, i < 12 ? LightStatus::kSuspect : LightStatus::kOk) << i;
+  EXPECT_NE(flagged.images[0].reason.find("points away from the camera"), std::string::npos)
+      << flagged.images[0].reason;
+  LightsOptions back_lit;
+  back_lit.allow_behind = true;
+  const LightsResult r = FindFrom(capture, back_lit);
   double mean = 0, worst = 0;
   for (size_t i = 0; i < 12; ++i) {
     ASSERT_EQ(r.images[i].status, LightStatus::kOk) << i;
