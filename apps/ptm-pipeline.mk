@@ -1,11 +1,11 @@
 # The ptmkit pipeline as file targets, one stage CLI call each (docs/pipeline.md):
 #
 #   make -f apps/ptm-pipeline.mk CAPTURE=path/capture.json OUT=dir [REGISTER=yes|no|auto]
-#        [LIGHTS=manifest|sphere]
+#        [LIGHTS=auto|manifest|sphere]
 #   make -f apps/ptm-pipeline.mk IMAGES=photos/ LP=photos/lights.lp OUT=dir      # from photos
 #   make -j2 -f apps/ptm-pipeline.mk CAPTURES="a/capture.json b/capture.json" OUT=batch
 #
-# capture -> [register] -> [lights] -> fit (.exr and .ptm) -> relit renders and normals. Each
+# capture -> [lights] -> [register] -> fit (.exr and .ptm) -> relit renders and normals. Each
 # stage writes its files atomically and one of them last, so that file is its target: a
 # second run does nothing, touching a manifest reruns what depends on it, a failing stage stops
 # the run (and .DELETE_ON_ERROR removes anything it left). With CAPTURES, each capture gets its
@@ -15,7 +15,7 @@ MAKEFILE_DIR := $(dir $(lastword $(MAKEFILE_LIST)))
 PTM ?= $(MAKEFILE_DIR)../build/bin/ptm
 OUT ?= $(error give OUT=folder for the results)
 REGISTER ?= auto
-LIGHTS ?= manifest
+LIGHTS ?= auto
 THREADS ?= 0
 # Options passed to every `ptm fit`; the .exr takes the cross-validated basis.
 FIT_ARGS ?=
@@ -34,31 +34,38 @@ threads_arg = --threads $(THREADS)
 # ---- one capture: $(1) manifest, $(2) output folder ----------------------------------------
 define pipeline
 $(2)/.register := $$(if $$(filter auto,$(REGISTER)),$$(shell grep -qE '"kind"[[:space:]]*:[[:space:]]*"turntable"' $(1) 2>/dev/null && echo yes || echo no),$(REGISTER))
+# LIGHTS=auto: the lights stage runs when some image of the manifest has no light (fewer
+# lights of either frame than images); a manifest the capture stage has yet to write has
+# lights when it is given an .lp.
+$(2)/.lights := $$(if $$(filter auto,$(LIGHTS)),$$(call lights_needed,$(1)),$(LIGHTS))
+$$(if $$(filter auto,$(LIGHTS)),$$(info pipeline: $(1): lights $$(if $$(filter sphere,$$($(2)/.lights)),from the spheres (ptm lights): some image has no light in the manifest,from the manifest: every image has one) (LIGHTS=auto)))
 
-# Each stage's target is the file it writes last (registration.json, lights.json), so an
-# interrupted stage is rerun; the next stage reads the manifest written beside it.
-ifeq ($$($(2)/.register),yes)
-$(2)/register/registration.json: $(1)
-	$$(PTM) register $(1) -o $(2)/register $$(threads_arg) $$(QUIET)
-$(2)/.after_register := $(2)/register/capture.json
-$(2)/.after_register_done := $(2)/register/registration.json
-else ifeq ($$($(2)/.register),no)
-$(2)/.after_register := $(1)
-$(2)/.after_register_done := $(1)
+# Each stage's target is the file it writes last (lights.json, registration.json), so an
+# interrupted stage is rerun; the next stage reads the manifest written beside it. Lights come
+# first, in the camera frame: register's relit step needs a light per image, and turns them
+# into the object's frame.
+ifeq ($$($(2)/.lights),sphere)
+$(2)/lights/lights.json: $(1)
+	$$(PTM) lights $(1) -o $(2)/lights $$(threads_arg) $$(QUIET)
+$(2)/.after_lights := $(2)/lights/capture.json
+$(2)/.after_lights_done := $(2)/lights/lights.json
+else ifeq ($$($(2)/.lights),manifest)
+$(2)/.after_lights := $(1)
+$(2)/.after_lights_done := $(1)
 else
-$$(error REGISTER must be yes, no or auto, not '$(REGISTER)')
+$$(error LIGHTS must be auto, manifest or sphere, not '$(LIGHTS)')
 endif
 
-ifeq ($(LIGHTS),sphere)
-$(2)/lights/lights.json: $$($(2)/.after_register_done)
-	$$(PTM) lights $$($(2)/.after_register) -o $(2)/lights $$(threads_arg) $$(QUIET)
-$(2)/.fit_input := $(2)/lights/capture.json
-$(2)/.fit_input_done := $(2)/lights/lights.json
-else ifeq ($(LIGHTS),manifest)
-$(2)/.fit_input := $$($(2)/.after_register)
-$(2)/.fit_input_done := $$($(2)/.after_register_done)
+ifeq ($$($(2)/.register),yes)
+$(2)/register/registration.json: $$($(2)/.after_lights_done)
+	$$(PTM) register $$($(2)/.after_lights) -o $(2)/register $$(threads_arg) $$(QUIET)
+$(2)/.fit_input := $(2)/register/capture.json
+$(2)/.fit_input_done := $(2)/register/registration.json
+else ifeq ($$($(2)/.register),no)
+$(2)/.fit_input := $$($(2)/.after_lights)
+$(2)/.fit_input_done := $$($(2)/.after_lights_done)
 else
-$$(error LIGHTS must be manifest or sphere, not '$(LIGHTS)')
+$$(error REGISTER must be yes, no or auto, not '$(REGISTER)')
 endif
 
 $(2)/model.exr: $$($(2)/.fit_input_done)
@@ -81,6 +88,11 @@ $(2)/done: $(2)/model.exr $(2)/model.ptm $(2)/relit/normals.png \
 
 all: $(2)/done
 endef
+
+# sphere when the manifest $(1) names fewer lights of either frame than images, else manifest.
+# The capture stage's own manifest (IMAGES=) is not there yet: it has lights when LP is given.
+count_in = $(shell grep -o '"$(2)"' $(1) 2>/dev/null | wc -l)
+lights_needed = $(if $(wildcard $(1)),$(if $(filter $(call count_in,$(1),path),$(call count_in,$(1),light_in_camera) $(call count_in,$(1),light_in_object)),manifest,sphere),$(if $(LP),manifest,sphere))
 
 # $(1) folder, $(2) name, $(3) light with '/' for commas. Expanded inside `pipeline`, so one
 # level of $$ fewer than its recipes there.

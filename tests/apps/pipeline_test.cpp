@@ -7,6 +7,7 @@
 #include <fstream>
 #include <thread>
 
+#include "capture/manifest.h"
 #include "tests/support/test_support.h"
 
 namespace ptm {
@@ -81,6 +82,34 @@ TEST(Pipeline, BatchOfCapturesRunsSideBySide) {
     EXPECT_TRUE(fs::is_regular_file(out / name / "model.exr")) << name << "\n" << r.output;
     EXPECT_TRUE(fs::is_regular_file(out / name / "done")) << name;
   }
+}
+
+// LIGHTS=auto (the default): a manifest without lights goes through `ptm lights` (the sphere
+// in the images), one with lights does not; the run says which it chose.
+TEST(Pipeline, LightsAutoRunsTheLightsStageWhenTheManifestHasNone) {
+  test::TempDir dir;
+  std::ofstream(dir / "sphere.json") << R"({"format":"ptmkit-scene","format_version":1,
+    "image":{"width":96,"height":72},"seed":2,"albedo":{"color":[0.6,0.55,0.5]},
+    "spheres":[{"center_px":[70,24],"radius_px":16}],
+    "lights":{"type":"spiral","count":16,"min_elevation_deg":20,"max_elevation_deg":70}})";
+  ASSERT_EQ(test::RunCommand(std::string(PTM_BINARY) + " simulate " + (dir / "sphere.json").string() +
+                             " -o " + (dir / "sim").string() + " -q").code,
+            0);
+  Capture c = ReadCapture(dir / "sim" / "capture.json");
+  for (CaptureImage& im : c.images) im.light_in_camera.reset(), im.light_in_object.reset();
+  WriteCapture(dir / "sim" / "no_lights.json", c);
+  const std::string common = " RENDERS=side:az=0/el=30 THREADS=1";
+  auto r = test::RunCommand(Make("CAPTURE=" + (dir / "sim" / "no_lights.json").string() + " OUT=" +
+                                 (dir / "a").string() + common));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("lights from the spheres"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::is_regular_file(dir / "a" / "lights" / "lights.json")) << r.output;
+  EXPECT_TRUE(fs::is_regular_file(dir / "a" / "model.exr")) << r.output;
+  r = test::RunCommand(Make("CAPTURE=" + (dir / "sim" / "capture.json").string() + " OUT=" +
+                            (dir / "b").string() + common));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("lights from the manifest"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "b" / "lights")) << r.output;
 }
 
 TEST(Pipeline, RejectsUnknownSettings) {
