@@ -3,6 +3,12 @@
 //                                                       patch: null removes the key)
 //   lights_tool compare FOUND.lp TRUTH.lp              "mean worst n": angles in degrees
 //                                                       between lights matched by basename
+//   lights_tool hints SCENE.json [DX DY DR_FRACTION]   "--sphere x,y,r" for every sphere of the
+//                                                       scene, moved by (DX, DY) px, r scaled
+//   lights_tool score LIGHTS.json SCENE.json TRUTH.lp  one line for bench/lights_real.sh: the
+//     spheres found of the scene's, their worst centre and radius errors (% of the radius),
+//     then over `ok` images: count, mean and worst light error (deg), how many are off by
+//     more than 5 deg; then the images and how many are suspect
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
@@ -47,6 +53,69 @@ int Compare(char** argv) {
   return n ? 0 : 2;
 }
 
+nlohmann::json ReadJson(const char* path) {
+  std::ifstream in(path);
+  if (!in) throw ptm::InputError(path, "cannot open");
+  return nlohmann::json::parse(in);
+}
+
+Eigen::Vector3d Circle(const nlohmann::json& s) {
+  return {s["center_px"][0].get<double>(), s["center_px"][1].get<double>(),
+          s["radius_px"].get<double>()};
+}
+
+int Hints(int argc, char** argv) {
+  const nlohmann::json scene = ReadJson(argv[2]);
+  const double dx = argc > 3 ? std::stod(argv[3]) : 0, dy = argc > 4 ? std::stod(argv[4]) : 0,
+               dr = argc > 5 ? std::stod(argv[5]) : 0;
+  for (const nlohmann::json& s : scene["spheres"]) {
+    const Eigen::Vector3d c = Circle(s);
+    std::printf(" --sphere %.3f,%.3f,%.3f", c.x() + dx, c.y() + dy, c.z() * (1 + dr));
+  }
+  std::printf("\n");
+  return 0;
+}
+
+int Score(char** argv) {
+  const nlohmann::json found = ReadJson(argv[2]), scene = ReadJson(argv[3]);
+  int matched = 0;
+  double centre_pct = 0, radius_pct = 0;
+  for (const nlohmann::json& t : scene["spheres"]) {
+    const Eigen::Vector3d truth = Circle(t);
+    double best = HUGE_VAL;
+    Eigen::Vector3d nearest = Eigen::Vector3d::Zero();
+    for (const nlohmann::json& f : found["spheres"]) {
+      const Eigen::Vector3d g = Circle(f);
+      const double d = (g.head<2>() - truth.head<2>()).norm();
+      if (d < best) best = d, nearest = g;
+    }
+    if (!(best < truth.z())) continue;  // Not found (nothing within the disc).
+    ++matched;
+    centre_pct = std::max(centre_pct, 100 * best / truth.z());
+    radius_pct = std::max(radius_pct, 100 * std::abs(nearest.z() - truth.z()) / truth.z());
+  }
+  std::map<std::string, Eigen::Vector3d> truth;
+  for (const ptm::LpEntry& e : ptm::ReadLp(std::filesystem::path(argv[4])))
+    truth[ptm::LpBasename(e.name)] = e.direction;
+  int ok = 0, bad = 0, suspect = 0, images = 0;
+  double sum = 0, worst = 0;
+  for (const nlohmann::json& im : found["images"]) {
+    ++images;
+    suspect += im["status"] == "suspect";
+    if (im["status"] != "ok" || !im.contains("light_in_camera")) continue;
+    const std::string name = std::filesystem::path(im["path"].get<std::string>()).filename();
+    const Eigen::Vector3d a(im["light_in_camera"][0].get<double>(),
+                            im["light_in_camera"][1].get<double>(),
+                            im["light_in_camera"][2].get<double>());
+    const Eigen::Vector3d b = truth.at(name);
+    const double angle = std::atan2(a.cross(b).norm(), a.dot(b)) * 180 / std::numbers::pi;
+    sum += angle, worst = std::max(worst, angle), ++ok, bad += angle > 5;
+  }
+  std::printf("%d/%zu %.2f %.2f %d %.3f %.3f %d %d %d\n", matched, scene["spheres"].size(),
+              centre_pct, radius_pct, ok, ok ? sum / ok : 0.0, worst, bad, images, suspect);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -54,9 +123,12 @@ int main(int argc, char** argv) {
     const std::string cmd = argc > 1 ? argv[1] : "";
     if (cmd == "variant" && argc >= 4) return Variant(argc, argv);
     if (cmd == "compare" && argc == 4) return Compare(argv);
+    if (cmd == "hints" && (argc == 3 || argc == 6)) return Hints(argc, argv);
+    if (cmd == "score" && argc == 5) return Score(argv);
     std::fprintf(
         stderr,
-        "usage: lights_tool variant IN.json OUT.json key=JSON... | compare FOUND.lp TRUTH.lp\n");
+        "usage: lights_tool variant IN.json OUT.json key=JSON... | compare FOUND.lp TRUTH.lp | "
+        "hints SCENE.json [DX DY DR] | score LIGHTS.json SCENE.json TRUTH.lp\n");
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lights_tool: %s\n", e.what());
