@@ -7,6 +7,7 @@
 
 #include "lights/highlight.h"
 #include "lights/image_stack.h"
+#include "capture/base/error.h"
 #include "lights/outline.h"
 
 namespace ptm::lights {
@@ -18,20 +19,41 @@ constexpr double kMinConcentration = 0.7;       // See HighlightFraction.
 // Hough transform are not. Edge points farther than this RMS from their fitted circle fail.
 constexpr double kMaxRimRms = 0.35;
 
-std::vector<cv::Vec3f> HoughCandidates(const cv::Mat& composite, double min_r, double max_r) {
+// The composite as 8 bits for the Hough transform, linearly between its extremes or through a
+// log stretch that lifts what is a few levels above black (a chrome ball's faint rim against a
+// dark backdrop) to a clear edge.
+cv::Mat ToU8(const cv::Mat& composite, bool log_stretch) {
+  cv::Mat v = composite;
+  if (log_stretch) {
+    constexpr double kEps = 0.01;  // Levels well below this are black; above it, log-spaced.
+    cv::Mat lifted = cv::max(composite, 0.0) / kEps + 1;
+    cv::log(lifted, v);
+    v /= std::log(1 / kEps + 1);
+  }
   double lo = 0, hi = 0;
-  cv::minMaxLoc(composite, &lo, &hi);
+  cv::minMaxLoc(v, &lo, &hi);
   cv::Mat u8;
-  composite.convertTo(u8, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0,
-                      hi > lo ? -255.0 * lo / (hi - lo) : 0);
+  v.convertTo(u8, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -255.0 * lo / (hi - lo) : 0);
   cv::GaussianBlur(u8, u8, cv::Size(5, 5), 1.0);
-  std::vector<cv::Vec3f> circles;
-  // Low thresholds: many candidates, the highlight test below does the choosing.
-  const double votes = std::max(8.0, 0.5 * min_r);
-  cv::HoughCircles(u8, circles, cv::HOUGH_GRADIENT, 1, std::max(3.0, min_r), 80, votes,
-                   static_cast<int>(std::floor(min_r)), static_cast<int>(std::ceil(max_r)));
-  if (circles.size() > kMaxCandidatesPerComposite) circles.resize(kMaxCandidatesPerComposite);
-  return circles;
+  return u8;
+}
+
+// Hough circles, band by band of radius (each an octave): a small sphere competes for the
+// candidate slots only with circles of its own size, not with the many large arcs a textured
+// object offers.
+std::vector<cv::Vec3f> HoughCandidates(const cv::Mat& u8, double min_r, double max_r) {
+  std::vector<cv::Vec3f> all;
+  for (double lo = min_r; lo < max_r; lo *= 2) {
+    const double hi = std::min(max_r, 2 * lo + 1);
+    std::vector<cv::Vec3f> circles;
+    // Low thresholds: many candidates, the highlight test below does the choosing.
+    const double votes = std::max(8.0, 0.5 * lo);
+    cv::HoughCircles(u8, circles, cv::HOUGH_GRADIENT, 1, std::max(3.0, lo), 80, votes,
+                     static_cast<int>(std::floor(lo)), static_cast<int>(std::ceil(hi)));
+    if (circles.size() > kMaxCandidatesPerComposite) circles.resize(kMaxCandidatesPerComposite);
+    all.insert(all.end(), circles.begin(), circles.end());
+  }
+  return all;
 }
 
 // Share of images in which FindHighlight sees one clear, compact highlight inside the circle.
@@ -62,22 +84,36 @@ double HighlightFraction(const std::vector<cv::Mat>& stack, const cv::Mat& media
 
 // The share of rays with a clear rim near the circle, once the circle is refitted to them;
 // 0 when the rim points do not lie on a circle. Updates `geom` to the refit.
-double EdgeSupport(const cv::Mat& median, Eigen::Vector3d* geom) {
+double EdgeSupport(const cv::Mat& median, int depth, Eigen::Vector3d* geom) {
   OutlineOptions oo;
+  oo.min_contrast = RimContrastThreshold(median, depth, oo.min_contrast);
   const Composite comp{median, {0, 0}, "median"};
   const double rays = std::clamp(std::round(2 * std::numbers::pi * geom->z()), 64.0, 2880.0);
-  const auto pts = FindEdgePoints(comp, *geom, std::max(1.5, 0.15 * geom->z()),
-                                  EdgeMethod::kCrossing, oo, nullptr);
+  const double search = std::max(1.5, 0.15 * geom->z());
+  const auto pts = FindEdgePoints(comp, *geom, search, EdgeMethod::kCrossing, oo, nullptr);
   if (pts.size() < 12) return 0;
-  const Eigen::Vector3d fit = FitCircleAlgebraic(pts);
+  // Robustly from the candidate: the band's other edges (a stand, a table edge, a reflected
+  // edge inside a chrome ball) carry no weight once the rim's circle stands out.
+  std::vector<Eigen::Vector2d> band, kept;
+  Eigen::Vector3d fit;
+  try {
+    fit = FitCircleAnchored(pts, *geom, search, &band);
+    fit = FitCircleAnchored(band, fit, std::max(1.0, 2 * kMaxRimRms), &kept);
+  } catch (const NumericalError&) {
+    return 0;
+  }
+  if (kept.size() < 12) return 0;
   std::vector<double> residuals;
-  for (const Eigen::Vector2d& p : pts) residuals.push_back((p - fit.head<2>()).norm() - fit.z());
+  for (const Eigen::Vector2d& p : kept) residuals.push_back((p - fit.head<2>()).norm() - fit.z());
   if (RobustSigma(residuals) > kMaxRimRms || std::abs(fit.z() - geom->z()) > 0.2 * geom->z())
     return 0;
   *geom = fit;
   const auto again = FindEdgePoints(comp, *geom, std::max(1.5, 0.1 * geom->z()),
                                     EdgeMethod::kCrossing, oo, nullptr);
-  return static_cast<double>(again.size()) / rays;
+  int on_rim = 0;
+  for (const Eigen::Vector2d& p : again)
+    on_rim += std::abs((p - geom->head<2>()).norm() - geom->z()) < std::max(1.0, 2 * kMaxRimRms);
+  return static_cast<double>(on_rim) / rays;
 }
 
 bool InRegions(const Eigen::Vector3d& geom, const std::vector<cv::Rect>& regions) {
@@ -107,8 +143,20 @@ std::vector<DetectedSphere> DetectSpheres(const std::vector<cv::Mat>& stack, dou
   const double min_r = std::max(3.0, options.min_radius_px * scale),
                max_r = std::max(min_r + 1, max_full * scale);
   std::vector<DetectedSphere> scored;
+  std::vector<cv::Vec3f> proposals;
   for (const cv::Mat* composite : {&median, &maximum}) {
-    for (const cv::Vec3f& c : HoughCandidates(*composite, min_r, max_r)) {
+    for (bool log_stretch : {false, true}) {
+      for (const cv::Vec3f& c : HoughCandidates(ToU8(*composite, log_stretch), min_r, max_r)) {
+        // The same circle proposed twice (by both stretches, or both composites) is scored once.
+        bool duplicate = false;
+        for (const cv::Vec3f& q : proposals)
+          duplicate |= std::hypot(c[0] - q[0], c[1] - q[1]) < 1 && std::abs(c[2] - q[2]) < 1;
+        if (!duplicate) proposals.push_back(c);
+      }
+    }
+  }
+  {
+    for (const cv::Vec3f& c : proposals) {
       DetectedSphere s;
       s.geom = Eigen::Vector3d(c[0], c[1], c[2]);
       const Eigen::Vector3d full((s.geom.x() + 0.5) / scale - 0.5, (s.geom.y() + 0.5) / scale - 0.5,
@@ -116,8 +164,8 @@ std::vector<DetectedSphere> DetectSpheres(const std::vector<cv::Mat>& stack, dou
       if (!InRegions(full, options.regions)) continue;
       ++report->candidates;
       Eigen::Vector3d on_max = s.geom;
-      s.edge_support = EdgeSupport(median, &s.geom);
-      const double max_support = EdgeSupport(maximum, &on_max);
+      s.edge_support = EdgeSupport(median, options.depth, &s.geom);
+      const double max_support = EdgeSupport(maximum, options.depth, &on_max);
       if (max_support > s.edge_support) s.edge_support = max_support, s.geom = on_max;
       // The centre must be in the image (a sphere mostly outside it is of little use).
       if (s.geom.x() < 0 || s.geom.y() < 0 || s.geom.x() > median.cols - 1 ||
@@ -133,6 +181,8 @@ std::vector<DetectedSphere> DetectSpheres(const std::vector<cv::Mat>& stack, dou
   }
   std::sort(scored.begin(), scored.end(),
             [](const DetectedSphere& a, const DetectedSphere& b) { return a.score > b.score; });
+  report->scored = scored;
+  report->median = median;
   std::vector<DetectedSphere> kept;
   for (const DetectedSphere& s : scored) {
     const bool good = s.highlight_fraction >= options.min_highlight_fraction &&

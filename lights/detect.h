@@ -19,6 +19,7 @@ struct DetectOptions {
   double min_edge_support = 0.35;        // Share of rays around the circle with a clear rim.
   double min_highlight_contrast = 0.04;  // As HighlightOptions::min_contrast.
   double max_highlight_area = 0.05;      // As HighlightOptions::max_area.
+  int depth = CV_8U;                     // The photographs' depth (the rim threshold's floor).
 };
 
 struct DetectedSphere {
@@ -31,6 +32,8 @@ struct DetectedSphere {
 struct DetectReport {
   int candidates = 0;            // Circles the Hough transform proposed.
   DetectedSphere best_rejected;  // The best-scoring circle that was not kept.
+  std::vector<DetectedSphere> scored;  // Every candidate with its scores, best first.
+  cv::Mat median;                      // The stack's median (CV_32F, full scale 1).
 };
 
 // `stack`: grey images downsampled by `scale` (CV_16U, full scale 65535, from

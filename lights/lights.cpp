@@ -60,7 +60,8 @@ SphereWork StartAt(const Eigen::Vector3d& geom, bool from_hint, const LightsOpti
 
 // Detection: a downsampled stack of evenly spaced images, Hough candidates, highlight test.
 std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
-                                   const LightsOptions& o, LightsSummary* summary) {
+                                   int depth, const LightsOptions& o, LightsSummary* summary,
+                                   DetectionView* view) {
   const double scale = DetectScale(size, o.min_radius_px);
   // At most kDetectStackBytes of downsampled copies (16-bit): fewer images for huge ones.
   const double per_image = 2.0 * (size.width * scale) * (size.height * scale);
@@ -87,9 +88,17 @@ std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& pat
   d.min_highlight_fraction = o.min_highlight_fraction;
   d.min_highlight_contrast = o.min_highlight_contrast;
   d.max_highlight_area = o.max_highlight_area;
+  d.depth = depth;
   DetectReport report;
   const std::vector<DetectedSphere> found = DetectSpheres(stack, scale, size, d, &report);
   summary->seconds_detect = Seconds(t0);
+  view->median = report.median;
+  view->scale = scale;
+  for (const DetectedSphere& c : report.scored) {
+    bool kept = false;
+    for (const DetectedSphere& f : found) kept |= f.geom == c.geom;
+    view->candidates.push_back({c.geom, c.highlight_fraction, c.edge_support, c.score, kept});
+  }
   if (found.empty()) {
     std::string why = "no glossy sphere found in " + std::to_string(which.size()) + " images (" +
                       std::to_string(report.candidates) + " candidate circles";
@@ -109,7 +118,10 @@ std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& pat
         "to the manifest or narrow the search with --region");
   }
   std::vector<SphereWork> spheres;
-  for (const DetectedSphere& s : found) spheres.push_back(StartAt(s.geom, false, o));
+  for (const DetectedSphere& s : found) {
+    spheres.push_back(StartAt(s.geom, false, o));
+    spheres.back().confidence = s.score;
+  }
   return spheres;
 }
 
@@ -362,7 +374,7 @@ LightsResult FindLights(const Capture& full_capture, const LightsOptions& o) {
     for (const SphereHint& h : capture.spheres)
       hints.emplace_back(h.center_px.x(), h.center_px.y(), h.radius_px);
   if (hints.empty() || o.detect || !o.regions.empty()) {
-    spheres = DetectPass(paths, first.size(), o, &summary);
+    spheres = DetectPass(paths, first.size(), first.depth(), o, &summary, &result.detection);
   } else {
     for (const Eigen::Vector3d& h : hints) {
       if (!(h.z() >= 2))

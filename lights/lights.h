@@ -69,6 +69,22 @@ struct LightsOptions {
   void Check() const;
 };
 
+// A circle detection considered (no hints), with the evidence that scored it.
+struct DetectionCandidate {
+  Eigen::Vector3d geom{0, 0, 0};  // {cx, cy, r}, full-resolution pixels.
+  double highlight_fraction = 0;  // Share of images with one compact highlight inside.
+  double edge_support = 0;        // Share of the outline with a rim on the circle.
+  double score = 0;               // Their product: the confidence.
+  bool kept = false;
+};
+
+// What detection saw, for the overlays (empty when hints were used).
+struct DetectionView {
+  cv::Mat median;     // The per-pixel median of the detection stack (CV_32F, full scale 1).
+  double scale = 1;   // Its pixels per full-resolution pixel.
+  std::vector<DetectionCandidate> candidates;  // Best first.
+};
+
 // One sphere as fitted.
 struct SphereFit {
   Eigen::Vector3d geom{0, 0, 0};         // Refined {cx, cy, r} in pixels (sphere_model.h).
@@ -81,6 +97,7 @@ struct SphereFit {
   cv::Rect crop;                         // The region around it that was read from every image.
   double trust_px = 0;                   // Trust region half-width about the hint or outline.
   bool at_trust_edge = false;            // The outline or refinement wanted to leave it.
+  double confidence = 0;                 // Detection's score (0 for a hint).
   bool suspect = false;                  // Failed a self-check: every light from it is suspect.
   std::string reason;                    // Why, when suspect.
 };
@@ -138,6 +155,7 @@ struct LightsResult {
   cv::Size image_size;
   std::vector<SphereFit> spheres;
   std::vector<ImageLight> images;
+  DetectionView detection;
   LightsSummary summary;
   // [sphere][image]: the grey crops (CV_32F, full scale 1) at SphereFit::crop, for overlays.
   std::vector<std::vector<cv::Mat>> crops;

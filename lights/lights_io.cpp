@@ -38,6 +38,7 @@ json SpheresJson(const LightsResult& r) {
          {"outline",
           {{"points", s.edge_points}, {"rms_px", s.edge_rms_px}, {"composite", s.composite}}},
          {"crop_px", {s.crop.x, s.crop.y, s.crop.width, s.crop.height}},
+         {"confidence", s.confidence},
          {"trust_px", s.trust_px},
          {"at_trust_edge", s.at_trust_edge},
          {"suspect", s.suspect}});

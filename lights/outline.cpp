@@ -200,10 +200,6 @@ double RimContrastThreshold(const cv::Mat& composite, int depth, double ceiling)
   return std::min(ceiling, std::max({6 * sigma, 1.5 * quantum, 1e-4}));
 }
 
-namespace {
-
-// Tukey-biweight circle fit from `start`: points beyond `scale` px of the current circle carry
-// no weight. Returns the circle; `kept` gets the points with weight.
 Eigen::Vector3d FitCircleAnchored(const std::vector<Eigen::Vector2d>& pts,
                                   const Eigen::Vector3d& start, double scale,
                                   std::vector<Eigen::Vector2d>* kept) {
@@ -224,8 +220,6 @@ Eigen::Vector3d FitCircleAnchored(const std::vector<Eigen::Vector2d>& pts,
     if (std::abs((pts[i] - geom.head<2>()).norm() - geom.z()) < scale) kept->push_back(pts[i]);
   return geom;
 }
-
-}  // namespace
 
 OutlineFit FitOutline(const std::vector<Composite>& composites, const Eigen::Vector3d& guess,
                       const OutlineOptions& options) {

@@ -57,6 +57,14 @@ std::vector<Eigen::Vector2d> FindEdgePoints(const Composite& composite, const Ei
 Eigen::Vector3d FitCircleAlgebraic(const std::vector<Eigen::Vector2d>& points,
                                    const std::vector<double>& weights = {});
 
+// Tukey-biweight circle fit started at `start`: points farther than `scale` px from the current
+// circle carry no weight, so a minority of edges from other things cannot pull it. Returns the
+// circle; `kept` gets the points within `scale` of it. Throws NumericalError as
+// FitCircleAlgebraic does.
+Eigen::Vector3d FitCircleAnchored(const std::vector<Eigen::Vector2d>& points,
+                                  const Eigen::Vector3d& start, double scale,
+                                  std::vector<Eigen::Vector2d>* kept);
+
 // The least step across a rim that counts, for `composite` (full scale 1) of an image of
 // `depth`: six robust deviations of its noise (from neighbouring pixels' differences), at
 // least 1.5 quantisation steps of the depth, at most `ceiling`. A rim only a few levels above a

@@ -187,6 +187,43 @@ cv::Mat DrawPolarPlot(const LightsResult& result, int size) {
   return img;
 }
 
+cv::Mat DrawDetection(const LightsResult& result) {
+  const DetectionView& d = result.detection;
+  if (d.median.empty()) return {};
+  cv::Mat grey, bgr;
+  cv::pow(cv::max(d.median, 0.0), 1 / 2.2, grey);
+  grey.convertTo(grey, CV_8U, 255);
+  const double zoom = std::clamp(800.0 / std::max(grey.cols, grey.rows), 1.0, 4.0);
+  cv::resize(grey, grey, cv::Size(), zoom, zoom, cv::INTER_NEAREST);
+  cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
+  const View v{cv::Point2d(0, 0), zoom * d.scale};
+  constexpr size_t kMostRejected = 24;  // Beyond these the picture is unreadable.
+  size_t rejected = 0;
+  for (auto it = d.candidates.rbegin(); it != d.candidates.rend(); ++it) {  // Best drawn last.
+    if (!it->kept && d.candidates.rend() - it > static_cast<long>(kMostRejected)) continue;
+    rejected += !it->kept;
+    const Eigen::Vector3d& g = it->geom;  // Full-resolution pixels; View scales them.
+    Circle(bgr, v, g, it->kept ? kGreen : kGrey, it->kept ? 2 : 1);
+    char label[96];
+    std::snprintf(label, sizeof(label), "%s %.2f (rim %.0f%%, highlights %.0f%%)",
+                  it->kept ? "kept" : "", it->score, 100 * it->edge_support,
+                  100 * it->highlight_fraction);
+    const cv::Point at = v.At(g.x() - g.z() * 0.7, g.y() - g.z() * 0.7) / kFix;
+    if (it->kept || it->score > 0)
+      cv::putText(bgr, label, at, cv::FONT_HERSHEY_SIMPLEX, 0.4, it->kept ? kGreen : kGrey, 1,
+                  cv::LINE_AA);
+  }
+  cv::Mat out(bgr.rows + 22, bgr.cols, CV_8UC3, cv::Scalar(30, 30, 30));
+  bgr.copyTo(out(cv::Rect(0, 22, bgr.cols, bgr.rows)));
+  char caption[160];
+  std::snprintf(caption, sizeof(caption),
+                "detection: median of the images; kept green, %zu best rejected grey (of %zu)",
+                rejected, d.candidates.size());
+  cv::putText(out, caption, cv::Point(4, 16), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+              cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+  return out;
+}
+
 int WriteOverlays(const std::filesystem::path& dir, const LightsResult& result, bool quiet) {
   EnsureDirectory(dir);
   const size_t n = result.images.size();
@@ -212,6 +249,8 @@ int WriteOverlays(const std::filesystem::path& dir, const LightsResult& result, 
   }
   WriteImageAtomic(dir / "polar.png", DrawPolarPlot(result));
   int written = static_cast<int>(n) + 1;
+  const cv::Mat detection = DrawDetection(result);
+  if (!detection.empty()) WriteImageAtomic(dir / "detection.png", detection), ++written;
   if (!thumbs.empty()) {
     int cell_h = 0;
     for (const cv::Mat& t : thumbs) cell_h = std::max(cell_h, t.rows);

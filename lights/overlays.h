@@ -22,6 +22,10 @@ cv::Mat DrawImageOverlay(const LightsResult& result, size_t image);
 cv::Mat DrawPolarPlot(const LightsResult& result, int size = 600);
 
 // Writes the files above atomically; returns how many.
+// What detection considered: its median image with every candidate circle (grey, rejected;
+// green, kept) labelled with its confidence; empty when the spheres came from hints.
+cv::Mat DrawDetection(const LightsResult& result);
+
 int WriteOverlays(const std::filesystem::path& dir, const LightsResult& result, bool quiet);
 
 }  // namespace ptm::lights

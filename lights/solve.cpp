@@ -130,6 +130,7 @@ void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOpt
   fit.composite = s.outline.composite;
   fit.crop = s.crop;
   fit.trust_px = s.trust_px;
+  fit.confidence = s.confidence;
   fit.at_trust_edge = s.at_trust_edge;
   const size_t n = s.obs.size();
   std::vector<Eigen::Vector3d> closed(n, Eigen::Vector3d::UnitZ());

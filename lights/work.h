@@ -16,6 +16,7 @@ namespace ptm::lights {
 struct SphereWork {
   Eigen::Vector3d start{0, 0, 0};  // Hint or detection, {cx, cy, r}.
   bool from_hint = false;
+  double confidence = 0;       // Detection's score.
   double trust_px = 0;         // Trust region about `start` (hints) or the outline (detected).
   bool at_trust_edge = false;  // The outline wanted to leave the trust region ...
   double refused_px = 0;       // ... by this much (the largest of cx, cy, r).
