@@ -6,3 +6,6 @@ add_dependencies(lights_cli_test ptm)
 # The self-checks (trust regions, suspect lights, exit 3) and a person's overrides.
 ptm_add_test(lights_checks_test SOURCES checks_test.cpp LIBS ptm_lights ptm_test_support)
 add_dependencies(lights_checks_test ptm)
+# Spheres as real photographs show them (samples/chrome_ball, small_spheres, border_spheres).
+ptm_add_test(lights_real_spheres_test SOURCES real_spheres_test.cpp LIBS ptm_lights ptm_test_support
+             nlohmann_json::nlohmann_json)

@@ -1,0 +1,128 @@
+// `ptm lights` on spheres as real photographs show them (the simulator's samples/chrome_ball,
+// small_spheres and border_spheres: a chrome ball with a faint rim on a black backdrop, a table
+// edge, a window and a floor reflected, a stand over the rim, flare; two small glossy balls by
+// the corners; balls cut by the border), each with the true circles as hints, with rough hints
+// given as rough as they are, and with no hint. What must hold in every case: no light that is
+// more than 5 degrees off carries status ok; where a sphere is found, its circle is within 2% of
+// its radius.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "capture/manifest.h"
+#include "lights/lights.h"
+#include "tests/lights/lights_test_util.h"
+
+namespace ptm {
+namespace {
+namespace fs = std::filesystem;
+
+constexpr double kMaxOkErrorDeg = 5;  // The promise: no ok light further off.
+constexpr double kCirclePct = 2;      // Centre and radius within 2% of the radius.
+
+struct Truth {
+  std::vector<Eigen::Vector3d> spheres;  // {cx, cy, r} of the scene.
+  std::map<std::string, Eigen::Vector3d> lights;
+};
+
+Truth Simulate(const fs::path& dir, const std::string& sample) {
+  std::ifstream in(fs::path(PTM_SOURCE_DIR) / "samples" / (sample + ".json"));
+  const nlohmann::json scene = nlohmann::json::parse(in);
+  Truth t;
+  for (const nlohmann::json& s : scene["spheres"])
+    t.spheres.emplace_back(s["center_px"][0].get<double>(), s["center_px"][1].get<double>(),
+                           s["radius_px"].get<double>());
+  SimulateOptions o;
+  o.quiet = true;
+  Simulate(fs::path(PTM_SOURCE_DIR) / "samples" / (sample + ".json"), dir / "sim", o);
+  t.lights = test::TruthLights(dir / "sim");
+  return t;
+}
+
+enum class Hint { kExact, kRough, kNone };
+
+LightsResult FindWith(const fs::path& dir, const Truth& t, Hint hint) {
+  LightsOptions o;
+  o.quiet = true;
+  for (const Eigen::Vector3d& s : t.spheres) {
+    if (hint == Hint::kExact) o.spheres.push_back(s);
+    // 5 px off diagonally, the radius 5% large, and said to be that rough.
+    if (hint == Hint::kRough) o.spheres.emplace_back(s.x() + 3.5355, s.y() - 3.5355, 1.05 * s.z());
+  }
+  if (hint == Hint::kRough) o.hint_tolerance_px = 5, o.hint_tolerance_fraction = 0.05;
+  if (hint == Hint::kNone) o.detect = true;
+  return FindLights(ReadCapture(dir / "sim" / "capture.json"), o);
+}
+
+// Every ok light within kMaxOkErrorDeg of the truth; returns their mean error.
+double CheckOkLights(const LightsResult& r, const Truth& t, const std::string& what) {
+  double sum = 0;
+  int n = 0;
+  for (const ImageLight& im : r.images) {
+    if (im.status != LightStatus::kOk) continue;
+    const double e = test::AngleDeg(im.light_in_camera, t.lights.at(im.path.filename().string()));
+    EXPECT_LT(e, kMaxOkErrorDeg) << what << ": " << im.path.filename() << " is ok";
+    sum += e, ++n;
+  }
+  return n ? sum / n : 0;
+}
+
+// Each found sphere (not suspect) on a true one lies within kCirclePct of it; returns how many
+// were found.
+int CheckCircles(const LightsResult& r, const Truth& t, const std::string& what) {
+  int found = 0;
+  for (const Eigen::Vector3d& truth : t.spheres) {
+    for (const SphereFit& f : r.spheres) {
+      if (f.suspect || (f.geom.head<2>() - truth.head<2>()).norm() > truth.z()) continue;
+      ++found;
+      EXPECT_LT((f.geom.head<2>() - truth.head<2>()).norm(), kCirclePct / 100 * truth.z()) << what;
+      EXPECT_LT(std::abs(f.geom.z() - truth.z()), kCirclePct / 100 * truth.z()) << what;
+    }
+  }
+  return found;
+}
+
+// The chrome ball, its rim 1-6 levels above the backdrop: found from each start, and its lights
+// within 1 degree on average (a 0.7 px error of its centre, the stand and the table edge on its
+// rim, is 0.8 degrees; the target, 0.5, is not reached yet: docs/lights.md).
+TEST(LightsRealSpheres, ChromeBallWithFaintRimStandAndFlare) {
+  test::LightsTempDir dir;
+  const Truth t = Simulate(dir.path(), "chrome_ball");
+  for (Hint h : {Hint::kExact, Hint::kRough, Hint::kNone}) {
+    const std::string what = "hint " + std::to_string(static_cast<int>(h));
+    const LightsResult r = FindWith(dir.path(), t, h);
+    EXPECT_EQ(CheckCircles(r, t, what), 1) << what;
+    EXPECT_GE(r.summary.ok, 20) << what;
+    EXPECT_LT(CheckOkLights(r, t, what), 1.0) << what;
+  }
+}
+
+// Two balls of radius 20 px by the top corners, one without a hint in the manifest: found by
+// detection too, and their lights as accurate as a hint gives (lights_test.cpp: 0.1 deg).
+TEST(LightsRealSpheres, SmallSpheresByTheCorners) {
+  test::LightsTempDir dir;
+  const Truth t = Simulate(dir.path(), "small_spheres");
+  for (Hint h : {Hint::kExact, Hint::kRough, Hint::kNone}) {
+    const std::string what = "hint " + std::to_string(static_cast<int>(h));
+    const LightsResult r = FindWith(dir.path(), t, h);
+    EXPECT_EQ(CheckCircles(r, t, what), 2) << what;
+    EXPECT_EQ(r.summary.ok, 24) << what;
+    EXPECT_LT(CheckOkLights(r, t, what), 0.1) << what;
+  }
+}
+
+// Balls cut by the border (a radius-150 glossy ball in a corner, a radius-15 chrome ball with its
+// centre on the right edge): whatever is found or flagged, no ok light is wrong.
+TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
+  test::LightsTempDir dir;
+  const Truth t = Simulate(dir.path(), "border_spheres");
+  for (Hint h : {Hint::kExact, Hint::kRough, Hint::kNone}) {
+    const std::string what = "hint " + std::to_string(static_cast<int>(h));
+    const LightsResult r = FindWith(dir.path(), t, h);
+    CheckCircles(r, t, what);
+    CheckOkLights(r, t, what);
+  }
+}
+
+}  // namespace
+}  // namespace ptm
