@@ -15,25 +15,40 @@ ptm=${PTM:-build/bin/ptm}
 tool=${LIGHTS_TOOL:-$(dirname "$ptm")/lights_tool}
 mkdir -p "$work"
 
+# Variants of samples/chrome_ball.json, one effect at a time on a plain chrome ball (a dark
+# backdrop, a dim room with a window), then the sample with all of them.
+ball='"center_px": [200, 140], "radius_px": 100, "material": "chrome"'
+backdrop='"backdrop": {"radius_px": 260, "color": [0.004, 0.004, 0.004]'
+plain=("spheres=[{$ball, $backdrop}}]" 'flare=null' 'response=null' 'vignetting=null' 'noise=null'
+  'environment={"room_color": [0.02, 0.02, 0.022], "room_gradient": 0.5, "floor": null}')
+variant() { local name=$1 && shift; $tool variant samples/chrome_ball.json "$work/$name.json" "$@"; }
+variant chrome_plain "${plain[@]}"
+variant chrome_floor "${plain[@]}" 'environment={"floor": {"elevation_deg": -15, "color": [0.07, 0.06, 0.05]}}'
+variant chrome_table "${plain[@]}" "spheres=[{$ball, $backdrop, \"table_y_px\": 205, \"table_color\": [0.02, 0.018, 0.015]}}]"
+variant chrome_stand "${plain[@]}" "spheres=[{$ball, $backdrop}, \"stand\": {\"width_px\": 26, \"color\": [0.012, 0.012, 0.012]}}]"
+variant chrome_flare "${plain[@]}" 'flare={"threshold": 1, "bloom_radius_px": 3, "bloom_strength": 0.06, "star_points": 6, "star_length_px": 45, "star_strength": 0.08, "star_angle_deg": 15}'
+variant chrome_camera "${plain[@]}" 'response={"knee": 0.6}' 'vignetting={"strength": 0.2}' 'noise={"sigma": 0.002}'
+for s in chrome_ball small_spheres border_spheres; do cp "samples/$s.json" "$work/$s.json"; done
+
 echo "| scene | hint | exit | spheres | centre / radius err % | ok / images | suspect | mean / worst deg | ok > 5 deg |"
 echo "|---|---|---|---|---|---|---|---|---|"
-for s in ${SCENES:-chrome_ball small_spheres border_spheres}; do
+for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_flare chrome_camera chrome_ball small_spheres border_spheres}; do
   d=$work/$s
-  $ptm simulate "samples/$s.json" -o "$d/sim" --quiet > /dev/null || { echo "simulate $s failed" >&2; exit 1; }
+  scene=$work/$s.json
+  $ptm simulate "$scene" -o "$d/sim" --quiet > /dev/null || { echo "simulate $s failed" >&2; exit 1; }
   for mode in exact rough none; do
     case $mode in
-      exact) args=$($tool hints "samples/$s.json") ;;
-      rough) args="$($tool hints "samples/$s.json" 3.5355 -3.5355 0.05) --hint-tolerance 5,5%" ;;
+      exact) args=$($tool hints "$scene") ;;
+      rough) args="$($tool hints "$scene" 3.5355 -3.5355 0.05) --hint-tolerance 5,5%" ;;
       none) args="--detect" ;;
     esac
     out=$d/$mode
     rm -rf "$out"
     # shellcheck disable=SC2086
-    $ptm lights "$d/sim/capture.json" -o "$out" --quiet $args \
-      2> "$out.stderr"
+    $ptm lights "$d/sim/capture.json" -o "$out" --quiet $args 2> "$out.stderr"
     code=$?
     if [ -f "$out/lights.json" ]; then
-      read -r found cpct rpct ok mean worst bad images suspect < <($tool score "$out/lights.json" "samples/$s.json" "$d/sim/truth/lights_camera.lp")
+      read -r found cpct rpct ok mean worst bad images suspect < <($tool score "$out/lights.json" "$scene" "$d/sim/truth/lights_camera.lp")
       printf "| %s | %s | %d | %s | %s / %s | %s / %s | %s | %s / %s | %s |\n" "$s" "$mode" "$code" "$found" "$cpct" "$rpct" \
         "$ok" "$images" "$suspect" "$mean" "$worst" "$bad"
     else

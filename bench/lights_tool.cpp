@@ -85,6 +85,7 @@ int Score(char** argv) {
     double best = HUGE_VAL;
     Eigen::Vector3d nearest = Eigen::Vector3d::Zero();
     for (const nlohmann::json& f : found["spheres"]) {
+      if (f.value("suspect", false)) continue;  // Flagged: not found.
       const Eigen::Vector3d g = Circle(f);
       const double d = (g.head<2>() - truth.head<2>()).norm();
       if (d < best) best = d, nearest = g;

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include "capture/base/error.h"
@@ -13,6 +14,12 @@ namespace ptm::lights {
 namespace {
 
 constexpr double kStepPx = 0.25;  // Profile sampling step along a ray.
+// The fine passes' Tukey scale: four robust deviations of the rim points, within these bounds
+// (a sharp rim's points scatter by a few hundredths of a pixel; a noisy one by a few tenths;
+// a systematically displaced arc, such as a chrome ball's floor reflection, by 0.7-1 px).
+constexpr double kMinFineScalePx = 0.3;
+constexpr int kLeastMedianTrials = 300;  // Triples tried by LeastMedianCircle.
+constexpr double kMaxFineScalePx = 1.5;
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0;
@@ -200,6 +207,53 @@ double RimContrastThreshold(const cv::Mat& composite, int depth, double ceiling)
   return std::min(ceiling, std::max({6 * sigma, 1.5 * quantum, 1e-4}));
 }
 
+namespace {
+
+// The circle through three points; false when they are (nearly) collinear.
+bool CircleThrough(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                   Eigen::Vector3d* circle) {
+  const Eigen::Vector2d ab = b - a, ac = c - a;
+  const double d = 2 * (ab.x() * ac.y() - ab.y() * ac.x());
+  if (std::abs(d) < 1e-9 * ab.squaredNorm() * ac.norm()) return false;
+  const Eigen::Vector2d o(
+      (ac.y() * ab.squaredNorm() - ab.y() * ac.squaredNorm()) / d,
+      (ab.x() * ac.squaredNorm() - ac.x() * ab.squaredNorm()) / d);
+  *circle = Eigen::Vector3d(a.x() + o.x(), a.y() + o.y(), o.norm());
+  return true;
+}
+
+}  // namespace
+
+Eigen::Vector3d LeastMedianCircle(const std::vector<Eigen::Vector2d>& pts,
+                                  const Eigen::Vector3d& near, double* median_residual) {
+  Eigen::Vector3d best = near;
+  std::vector<double> r(pts.size());
+  auto median_of = [&](const Eigen::Vector3d& g) {
+    for (size_t i = 0; i < pts.size(); ++i)
+      r[i] = std::abs((pts[i] - g.head<2>()).norm() - g.z());
+    return Median(r);
+  };
+  double best_median = median_of(near);
+  if (pts.size() < 3) return *median_residual = best_median, best;
+  // Triples spread around the circle (a third of it apart, jittered by a fixed sequence), so
+  // each is well conditioned; deterministic, so the same images give the same circle.
+  const size_t n = pts.size();
+  uint64_t state = 0x9e3779b97f4a7c15ull;
+  for (int trial = 0; trial < kLeastMedianTrials; ++trial) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    const size_t i = static_cast<size_t>(state >> 33) % n;
+    const size_t j = (i + n / 3 + static_cast<size_t>(state >> 13) % (n / 6 + 1)) % n;
+    const size_t k = (i + 2 * n / 3 + static_cast<size_t>(state >> 43) % (n / 6 + 1)) % n;
+    Eigen::Vector3d g;
+    if (!CircleThrough(pts[i], pts[j], pts[k], &g)) continue;
+    if ((g - near).norm() > 0.25 * near.z()) continue;  // Far from every rim seen so far.
+    const double m = median_of(g);
+    if (m < best_median) best_median = m, best = g;
+  }
+  *median_residual = best_median;
+  return best;
+}
+
 Eigen::Vector3d FitCircleAnchored(const std::vector<Eigen::Vector2d>& pts,
                                   const Eigen::Vector3d& start, double scale,
                                   std::vector<Eigen::Vector2d>* kept) {
@@ -250,19 +304,29 @@ OutlineFit FitOutline(const std::vector<Composite>& composites, const Eigen::Vec
     }
     Eigen::Vector3d geom;
     std::vector<Eigen::Vector2d> kept;
-    if (options.anchor_scale_px > 0) {
-      // The rough pass weighs the whole trusted band; later ones, the last rim's neighbourhood.
-      const double scale = pass == 0 ? options.anchor_scale_px : std::min(options.anchor_scale_px, 1.5);
+    if (pass > 0 || options.anchor_scale_px > 0) {
+      // Tukey weights from the last circle. A hint's rough pass weighs its whole trusted band.
+      // The fine passes weigh the points within four robust deviations of the last circle
+      // (0.5 to 1.5 px): a rim that a minority of rays see displaced (a chrome ball reflects a
+      // bright floor to within a pixel of its rim, a stand, a table edge) does not pull it.
+      double scale = options.anchor_scale_px;
+      Eigen::Vector3d start = fit.geom;
+      if (pass > 0) {
+        // The circle most rim points agree on (least median of residuals), then Tukey weights
+        // within about four of their deviations of it (1.4826 median / 0.6745 for |r|).
+        double median = 0;
+        start = LeastMedianCircle(pts, fit.geom, &median);
+        scale = std::clamp(4 * 1.4826 * median, kMinFineScalePx, kMaxFineScalePx);
+      }
       try {
-        geom = FitCircleAnchored(pts, fit.geom, scale, &kept);
+        geom = FitCircleAnchored(pts, start, scale, &kept);
       } catch (const NumericalError&) {
         kept.clear();
       }
       if (kept.size() < 12)
         throw InputError("sphere near (" + std::to_string(std::lround(guess.x())) + ", " +
                          std::to_string(std::lround(guess.y())) + "): only " +
-                         std::to_string(kept.size()) +
-                         " outline points lie on a circle near the hint");
+                         std::to_string(kept.size()) + " outline points lie on a circle");
       pts = kept;
     } else {
       geom = FitCircleAlgebraic(pts);

@@ -22,11 +22,12 @@ struct OutlineOptions {
   double min_contrast = 0.02;  // Least step across the rim (full scale 1).
   double relative_contrast = 0.2;  // Rays whose step is below this share of the median are dropped.
   double fine_search_px = 3;       // Later passes: +- this about the last fit.
-  int passes = 3;                  // Rays recast around each new fit (the first rough, then fine).
-  // > 0: a trusted guess (a hint). Each pass fits the circle by Tukey-weighted least squares
-  // started at the last circle, so edge points farther than this from it (a stand, a reflected
-  // edge inside a chrome ball, a table edge behind) carry no weight; 0: Kasa's fit with points
-  // beyond three robust deviations dropped.
+  int passes = 5;                  // Rays recast around each new fit (the first rough, then fine).
+  // > 0: a trusted guess (a hint): the first pass fits the circle by Tukey-weighted least
+  // squares started at the guess, so edge points farther than this from it (a stand, a
+  // reflected edge inside a chrome ball, a table edge behind) carry no weight; 0: Kasa's fit
+  // with points beyond three robust deviations dropped. The later passes are always Tukey fits
+  // from the last circle.
   double anchor_scale_px = 0;
 };
 
@@ -64,6 +65,13 @@ Eigen::Vector3d FitCircleAlgebraic(const std::vector<Eigen::Vector2d>& points,
 Eigen::Vector3d FitCircleAnchored(const std::vector<Eigen::Vector2d>& points,
                                   const Eigen::Vector3d& start, double scale,
                                   std::vector<Eigen::Vector2d>* kept);
+
+// The circle through three of `points` that the most of them agree with: the least median of
+// |distance from the circle|, over a fixed set of well-spread triples, starting from `near`
+// (circles more than a quarter of its radius from it are not considered). `median_residual`
+// gets that median. A displaced minority of the rim (up to nearly half) cannot pull it.
+Eigen::Vector3d LeastMedianCircle(const std::vector<Eigen::Vector2d>& points,
+                                  const Eigen::Vector3d& near, double* median_residual);
 
 // The least step across a rim that counts, for `composite` (full scale 1) of an image of
 // `depth`: six robust deviations of its noise (from neighbouring pixels' differences), at

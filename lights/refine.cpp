@@ -176,7 +176,8 @@ void Covariances(State& s, ceres::Problem& problem, const RefineOptions& o, Refi
   co.num_threads = o.threads;
   ceres::Covariance covariance(co);
   std::vector<std::pair<const double*, const double*>> blocks;
-  const bool geom_free = !problem.IsParameterBlockConstant(s.geom.data());
+  const bool geom_free =
+      problem.HasParameterBlock(s.geom.data()) && !problem.IsParameterBlockConstant(s.geom.data());
   if (geom_free) blocks.emplace_back(s.geom.data(), s.geom.data());
   for (size_t k = 0; k < s.lights.size(); ++k)
     if (s.used[k]) blocks.emplace_back(s.lights[k].data(), s.lights[k].data());
@@ -200,6 +201,41 @@ void Covariances(State& s, ceres::Problem& problem, const RefineOptions& o, Refi
   }
 }
 
+// Fits the geometry to the outline points alone (robust loss, reweighted once), inside the
+// trust region; its covariance goes to out->geom_covariance.
+void RimGeometry(const RefineProblem& p, State& s, const RefineOptions& o, RefineResult* out) {
+  ceres::Problem rim;
+  AddEdges(p, s, rim, o);
+  rim.SetParameterLowerBound(s.geom.data(), 2, 2.0);
+  if (std::isfinite(p.trust_px)) {
+    // The trust region: a start outside it (cannot happen from FindLights) is moved in.
+    for (int k = 0; k < 3; ++k) {
+      const double lo = std::max(k == 2 ? 2.0 : -HUGE_VAL, p.trust_center[k] - p.trust_px);
+      const double hi = p.trust_center[k] + p.trust_px;
+      s.geom[k] = std::clamp(s.geom[k], lo, hi);
+      rim.SetParameterLowerBound(s.geom.data(), k, lo);
+      rim.SetParameterUpperBound(s.geom.data(), k, hi);
+    }
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(SolverOptions(o), &rim, &summary);
+  std::vector<double> e;
+  for (const Eigen::Vector2d& q : p.edges)
+    e.push_back(OutlineResidual<double>(p.camera, s.geom.data(), q.x(), q.y()));
+  s.inv_edge_sigma = 1 / std::max(0.01, RobustSigma(e));
+  ceres::Solve(SolverOptions(o), &rim, &summary);
+  if (!summary.IsSolutionUsable())
+    throw NumericalError("lights: the sphere's outline fit failed: " + summary.message);
+  out->iterations += static_cast<int>(summary.iterations.size());
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::SPARSE_QR;
+  co.num_threads = o.threads;
+  ceres::Covariance covariance(co);
+  const std::vector<std::pair<const double*, const double*>> blocks{{s.geom.data(), s.geom.data()}};
+  if (covariance.Compute(blocks, &rim))
+    covariance.GetCovarianceBlock(s.geom.data(), s.geom.data(), out->geom_covariance.data());
+}
+
 }  // namespace
 
 RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
@@ -212,37 +248,30 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   s.inv_edge_sigma = 1 / std::max(0.01, p.edge_sigma_px);
   s.inv_pixel_sigma = 1 / std::max(p.pixel_sigma_floor, p.pixel_sigma);
   s.used.assign(p.images.size(), false);
-  ceres::Problem problem;
-  AddEdges(p, s, problem, o);
-  for (size_t k = 0; k < p.images.size(); ++k) AddHighlight(p, k, s, problem, o);
   const bool geom_free = !p.edges.empty();
-  if (!geom_free) {
-    problem.SetParameterBlockConstant(s.geom.data());
-  } else {
-    problem.SetParameterLowerBound(s.geom.data(), 2, 2.0);
-    if (std::isfinite(p.trust_px)) {
-      // The trust region: a start outside it (cannot happen from FindLights) is moved in.
-      for (int k = 0; k < 3; ++k) {
-        const double lo = std::max(k == 2 ? 2.0 : -HUGE_VAL, p.trust_center[k] - p.trust_px);
-        const double hi = p.trust_center[k] + p.trust_px;
-        s.geom[k] = std::clamp(s.geom[k], lo, hi);
-        problem.SetParameterLowerBound(s.geom.data(), k, lo);
-        problem.SetParameterUpperBound(s.geom.data(), k, hi);
-      }
-    }
-  }
   RefineResult out;
   const auto t0 = std::chrono::steady_clock::now();
+  // The geometry from the rim alone first (the outline model, perspective included), inside
+  // the trust region; the lights are then fitted to the highlights with it held. A highlight
+  // model that does not match (a chrome ball's lamp disc, flare) cannot pull the sphere.
+  if (geom_free) RimGeometry(p, s, o, &out);
+  ceres::Problem problem;
+  for (size_t k = 0; k < p.images.size(); ++k) AddHighlight(p, k, s, problem, o);
+  if (problem.HasParameterBlock(s.geom.data())) problem.SetParameterBlockConstant(s.geom.data());
   ceres::Solver::Summary first, second;
-  ceres::Solve(SolverOptions(o), &problem, &first);
-  Reweight(p, s);
-  ceres::Solve(SolverOptions(o), &problem, &second);
+  if (problem.NumResidualBlocks() > 0) {
+    ceres::Solve(SolverOptions(o), &problem, &first);
+    Reweight(p, s);
+    ceres::Solve(SolverOptions(o), &problem, &second);
+  } else {
+    first.termination_type = second.termination_type = ceres::CONVERGENCE;
+  }
   out.seconds_solve = Seconds(t0);
   if (!first.IsSolutionUsable() || !second.IsSolutionUsable())
     throw NumericalError("lights: the sphere refinement failed: " +
                          (second.IsSolutionUsable() ? first.message : second.message));
   out.usable = true;
-  out.iterations = static_cast<int>(first.iterations.size() + second.iterations.size());
+  out.iterations += static_cast<int>(first.iterations.size() + second.iterations.size());
   out.initial_cost = first.initial_cost;
   out.final_cost = second.final_cost;
   out.residuals = second.num_residuals;

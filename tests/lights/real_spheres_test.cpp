@@ -83,8 +83,8 @@ int CheckCircles(const LightsResult& r, const Truth& t, const std::string& what)
 }
 
 // The chrome ball, its rim 1-6 levels above the backdrop: found from each start, and its lights
-// within 1 degree on average (a 0.7 px error of its centre, the stand and the table edge on its
-// rim, is 0.8 degrees; the target, 0.5, is not reached yet: docs/lights.md).
+// within 1 degree on average (bench/lights_real.sh measures 0.13-0.16 from the true circle or
+// none, 0.63 from the rough hint, whose outline settles 0.6 px off: docs/lights.md).
 TEST(LightsRealSpheres, ChromeBallWithFaintRimStandAndFlare) {
   test::LightsTempDir dir;
   const Truth t = Simulate(dir.path(), "chrome_ball");
