@@ -63,7 +63,7 @@ void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* resul
     for (const ImageLight& im : r.images) {
       const auto it = truth.find(im.path.filename().string());
       if (it == truth.end()) throw InputError(scene.dir.string(), "no true light for " + im.path.string());
-      if (!im.has_direction) {
+      if (!im.has_direction || im.status != LightStatus::kOk) {  // Flagged: not a light to use.
         ++missing;
         continue;
       }
@@ -80,7 +80,7 @@ void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* resul
     row.repeats = o.Repeats();
     row.eligible = missing == 0 && n > 0;
     row.detail = "worst " + Fixed(worst, 3) + " deg" +
-                 (missing ? ", " + std::to_string(missing) + " image(s) without a light" : "");
+                 (missing ? ", " + std::to_string(missing) + " image(s) without an ok light" : "");
     AddRow(o, result, std::move(row));
   }
 }
@@ -97,13 +97,18 @@ StageResult SweepLights(const BenchOptions& o) {
         {"noise", {{"sigma", 0.01}}}};
     SweepScene(o, PrepareScene(o, "sphere", "sphere_broad_noise", noisy), &result);
   }
+  // A chrome ball as photographed (faint rim, floor and window reflected, stand, flare).
+  if (!o.tiny) SweepScene(o, PrepareScene(o, "chrome_ball", "chrome_ball", nlohmann::json::object()), &result);
   result.description =
       "Scenes: samples/sphere.json (the relief with a glossy black sphere of radius 30 px, 40 lights "
       "15-75 degrees, 400x300)" +
       std::string(o.quick || o.tiny ? "" : "; sphere_broad_noise, the same with a broader, dimmer highlight "
                                           "(exponent 100, strength 0.6) and read noise sigma 0.01") +
-      ". Error: mean angle between each image's light (camera frame) and truth/lights_camera.lp, "
-      "degrees; the worst beside it. Seconds: FindLights in memory (decoding, sphere outline, "
+      std::string(o.tiny ? "" : "; samples/chrome_ball.json (a chrome ball of radius 100 px as photographed: "
+                                "faint rim on a black backdrop, window and floor reflected, table edge, "
+                                "stand, flare, highlight shoulder, 24 lights)") +
+      ". Error: mean angle between each image's ok light (camera frame) and truth/lights_camera.lp, "
+      "degrees; the worst beside it, and the images without an ok light. Seconds: FindLights in memory (decoding, sphere outline, "
       "highlights, refinement and covariance; no files written).";
   return result;
 }
