@@ -18,6 +18,9 @@ constexpr double kMinConcentration = 0.7;       // See HighlightFraction.
 // A sphere's rim is a circle to a fraction of a (detection) pixel; textured objects that fool the
 // Hough transform are not. Edge points farther than this RMS from their fitted circle fail.
 constexpr double kMaxRimRms = 0.35;
+// At least this share of a candidate's outline must lie inside the image to judge its rim (a
+// sphere centred in a corner shows a quarter of it, less the profiles cut by the border).
+constexpr double kMinVisibleOutline = 0.2;
 
 // The composite as 8 bits for the Hough transform, linearly between its extremes or through a
 // log stretch that lifts what is a few levels above black (a chrome ball's faint rim against a
@@ -108,12 +111,16 @@ double EdgeSupport(const cv::Mat& median, int depth, Eigen::Vector3d* geom) {
   if (RobustSigma(residuals) > kMaxRimRms || std::abs(fit.z() - geom->z()) > 0.2 * geom->z())
     return 0;
   *geom = fit;
+  int inside = 0;
   const auto again = FindEdgePoints(comp, *geom, std::max(1.5, 0.1 * geom->z()),
-                                    EdgeMethod::kCrossing, oo, nullptr);
+                                    EdgeMethod::kCrossing, oo, nullptr, &inside);
+  // A sphere cut by the border is judged on the part of its outline inside the image, when
+  // that is enough of it to be a circle rather than an arc of anything.
+  if (inside < kMinVisibleOutline * rays) return 0;
   int on_rim = 0;
   for (const Eigen::Vector2d& p : again)
     on_rim += std::abs((p - geom->head<2>()).norm() - geom->z()) < std::max(1.0, 2 * kMaxRimRms);
-  return static_cast<double>(on_rim) / rays;
+  return static_cast<double>(on_rim) / inside;
 }
 
 bool InRegions(const Eigen::Vector3d& geom, const std::vector<cv::Rect>& regions) {

@@ -19,6 +19,8 @@ constexpr double kStepPx = 0.25;  // Profile sampling step along a ray.
 // a systematically displaced arc, such as a chrome ball's floor reflection, by 0.7-1 px).
 constexpr double kMinFineScalePx = 0.3;
 constexpr int kLeastMedianTrials = 300;  // Triples tried by LeastMedianCircle.
+// How much more rim another composite must show than the first (the median) to be used.
+constexpr double kFirstCompositePreference = 1.5;
 constexpr double kMaxFineScalePx = 1.5;
 
 double Median(std::vector<double> v) {
@@ -135,14 +137,17 @@ double RobustSigma(std::vector<double> values) {
 
 std::vector<Eigen::Vector2d> FindEdgePoints(const Composite& composite, const Eigen::Vector3d& geom,
                                             double search_px, EdgeMethod method,
-                                            const OutlineOptions& options, double* contrast) {
+                                            const OutlineOptions& options, double* contrast,
+                                            int* rays_inside) {
   const int rays =
       std::clamp(static_cast<int>(std::lround(2 * std::numbers::pi * geom.z())), 64, 2880);
   std::vector<RayEdge> edges;
   std::vector<double> angles, steps, f;
+  if (rays_inside) *rays_inside = 0;
   for (int k = 0; k < rays; ++k) {
     const double angle = 2 * std::numbers::pi * k / rays;
     if (!Profile(composite, geom, angle, search_px, &f)) continue;
+    if (rays_inside) ++*rays_inside;
     const RayEdge e =
         method == EdgeMethod::kCrossing ? CrossingEdge(f, search_px) : AreaEdge(f, search_px);
     if (!e.found || std::abs(e.contrast) < options.min_contrast) continue;
@@ -277,14 +282,17 @@ Eigen::Vector3d FitCircleAnchored(const std::vector<Eigen::Vector2d>& pts,
 
 OutlineFit FitOutline(const std::vector<Composite>& composites, const Eigen::Vector3d& guess,
                       const OutlineOptions& options) {
-  // The composite whose rim shows best: most edge points times their median step.
+  // The composite whose rim shows best: most edge points times their median step. The first
+  // (the median, free of the highlights and flare that cross the rim in some images) unless
+  // another shows clearly more rim (a dark sphere whose background is lit in only some images).
   const Composite* chosen = &composites.front();
   double best = -1;
   for (const Composite& c : composites) {
     double contrast = 0;
     const auto pts =
         FindEdgePoints(c, guess, options.search_px, EdgeMethod::kCrossing, options, &contrast);
-    const double score = static_cast<double>(pts.size()) * contrast;
+    const double score = static_cast<double>(pts.size()) * contrast *
+                         (&c == &composites.front() ? kFirstCompositePreference : 1.0);
     if (score > best) best = score, chosen = &c;
   }
   OutlineFit fit;

@@ -47,10 +47,12 @@ struct OutlineFit {
 // Edge points of `composite` near the circle `geom`: one per ray, about one ray per pixel of
 // circumference, from the profile within `search_px` of the circle by `method`. Rays leaving the
 // composite and rays with too little contrast are skipped. `contrast` (may be null) gets the
-// median step.
+// median step; `rays_inside` (may be null) the number of rays whose profile lies in the
+// composite.
 std::vector<Eigen::Vector2d> FindEdgePoints(const Composite& composite, const Eigen::Vector3d& geom,
                                             double search_px, EdgeMethod method,
-                                            const OutlineOptions& options, double* contrast);
+                                            const OutlineOptions& options, double* contrast,
+                                            int* rays_inside = nullptr);
 
 // The circle through `points` in closed form (Kasa's algebraic fit in centred coordinates),
 // each point weighted by `weights` when given (same length). Throws NumericalError for fewer
