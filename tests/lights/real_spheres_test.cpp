@@ -83,8 +83,8 @@ int CheckCircles(const LightsResult& r, const Truth& t, const std::string& what)
 }
 
 // The chrome ball, its rim 1-6 levels above the backdrop: found from each start, and its lights
-// within 1 degree on average (bench/lights_real.sh measures 0.13-0.16 from the true circle or
-// none, 0.63 from the rough hint, whose outline settles 0.6 px off: docs/lights.md).
+// within the 0.5 degrees on average (bench/lights_real.sh measures 0.13-0.16 from each
+// start: docs/lights.md).
 TEST(LightsRealSpheres, ChromeBallWithFaintRimStandAndFlare) {
   test::LightsTempDir dir;
   const Truth t = Simulate(dir.path(), "chrome_ball");
@@ -93,12 +93,13 @@ TEST(LightsRealSpheres, ChromeBallWithFaintRimStandAndFlare) {
     const LightsResult r = FindWith(dir.path(), t, h);
     EXPECT_EQ(CheckCircles(r, t, what), 1) << what;
     EXPECT_GE(r.summary.ok, 20) << what;
-    EXPECT_LT(CheckOkLights(r, t, what), 1.0) << what;
+    EXPECT_LT(CheckOkLights(r, t, what), 0.5) << what;
   }
 }
 
 // Two balls of radius 20 px by the top corners, one without a hint in the manifest: found by
-// detection too, and their lights as accurate as a hint gives (lights_test.cpp: 0.1 deg).
+// detection too, and their lights within 0.1 degrees on average (measured 0.005 from the true
+// circles and from none, 0.06 from the rough hints).
 TEST(LightsRealSpheres, SmallSpheresByTheCorners) {
   test::LightsTempDir dir;
   const Truth t = Simulate(dir.path(), "small_spheres");
@@ -112,14 +113,17 @@ TEST(LightsRealSpheres, SmallSpheresByTheCorners) {
 }
 
 // Balls cut by the border (a radius-150 glossy ball in a corner, a radius-15 chrome ball with its
-// centre on the right edge): whatever is found or flagged, no ok light is wrong.
+// centre on the right edge): both found from their circles and by detection (judged on the part
+// of the outline inside the image); from rough hints the small ball's centre lies outside the
+// image and its rim is not found, so it is flagged. Whatever happens, no ok light is wrong.
 TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
   test::LightsTempDir dir;
   const Truth t = Simulate(dir.path(), "border_spheres");
   for (Hint h : {Hint::kExact, Hint::kRough, Hint::kNone}) {
     const std::string what = "hint " + std::to_string(static_cast<int>(h));
     const LightsResult r = FindWith(dir.path(), t, h);
-    CheckCircles(r, t, what);
+    const int found = CheckCircles(r, t, what);
+    if (h != Hint::kRough) EXPECT_EQ(found, 2) << what;
     CheckOkLights(r, t, what);
   }
 }
