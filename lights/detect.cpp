@@ -49,8 +49,9 @@ std::vector<cv::Vec3f> HoughCandidates(const cv::Mat& u8, double min_r, double m
   for (double lo = min_r; lo < max_r; lo *= 2) {
     const double hi = std::min(max_r, 2 * lo + 1);
     std::vector<cv::Vec3f> circles;
-    // Low thresholds: many candidates, the highlight test below does the choosing.
-    const double votes = std::max(8.0, 0.5 * lo);
+    // Low thresholds (the smallest sphere's, in every band): many candidates, the rim and
+    // highlight tests below do the choosing.
+    const double votes = std::max(8.0, 0.5 * min_r);
     cv::HoughCircles(u8, circles, cv::HOUGH_GRADIENT, 1, std::max(3.0, lo), 80, votes,
                      static_cast<int>(std::floor(lo)), static_cast<int>(std::ceil(hi)));
     if (circles.size() > kMaxCandidatesPerComposite) circles.resize(kMaxCandidatesPerComposite);
@@ -101,6 +102,8 @@ double EdgeSupport(const cv::Mat& median, int depth, Eigen::Vector3d* geom) {
   Eigen::Vector3d fit;
   try {
     fit = FitCircleAnchored(pts, *geom, search, &band);
+    double median = 0;  // Then from the circle most of them agree on, as the outline does.
+    fit = LeastMedianCircle(band, fit, &median);
     fit = FitCircleAnchored(band, fit, std::max(1.0, 2 * kMaxRimRms), &kept);
   } catch (const NumericalError&) {
     return 0;

@@ -123,7 +123,9 @@ TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
     const std::string what = "hint " + std::to_string(static_cast<int>(h));
     const LightsResult r = FindWith(dir.path(), t, h);
     const int found = CheckCircles(r, t, what);
-    if (h != Hint::kRough) EXPECT_EQ(found, 2) << what;
+    if (h != Hint::kRough) {
+      EXPECT_EQ(found, 2) << what;
+    }
     CheckOkLights(r, t, what);
   }
 }
