@@ -256,7 +256,7 @@ void ApplyHandHighlights(const Capture& capture, std::vector<SphereWork>* sphere
       h.ambiguous = false;
       h.best = Blob{};
       h.best.centroid_px = *p;
-      h.best.peak = std::max(h.best.peak, s.typical_peak);
+      h.best.peak = s.typical_peak;  // Not shadowed: a person saw it.
       h.best.radius_px = 1;
       s.by_hand[i] = true;
       placed = true;

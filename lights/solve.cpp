@@ -15,6 +15,11 @@ namespace ptm::lights {
 namespace {
 
 constexpr double kDeg = 180 / std::numbers::pi;
+// Spheres whose lights differ by more than this must be explained by a near lamp (their refined
+// lights are good to a few tenths of a degree).
+constexpr double kMaxSphereDisagreementDeg = 2.0;
+// Their rays then pass within this share of the lamp's distance of one point (1.1 degrees).
+constexpr double kMaxRayMissFraction = 0.02;
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.normalized().cross(b.normalized()).norm(),
@@ -203,6 +208,23 @@ void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsRes
     const Triangulation t = TriangulateLight(rays, o.min_parallax_deg);
     im.parallax_deg = t.parallax_deg;
     if (t.ok) im.position = t.position, im.position_rms = t.rms;
+    // Two clear spheres are two estimates of one lamp: they agree (a distant lamp), or their
+    // rays meet at its position (a near one). Otherwise one of them is wrong.
+    if (rays.size() >= 2 && t.parallax_deg > kMaxSphereDisagreementDeg) {
+      double distance = 0;
+      for (const Ray& r : rays) distance += (t.position - r.origin).norm() / rays.size();
+      const bool meet = t.ok && t.rms <= kMaxRayMissFraction * distance;
+      if (!meet && im.status == LightStatus::kOk) {
+        char reason[200];
+        std::snprintf(reason, sizeof(reason),
+                      "its spheres disagree by %.1f deg and their rays do not meet at a lamp "
+                      "(%s): one of the spheres is wrong",
+                      t.parallax_deg, t.ok ? "they miss it by too much" : "no point ahead of both");
+        im.status = LightStatus::kSuspect;
+        im.reason = reason;
+        im.position.reset();
+      }
+    }
   }
 }
 

@@ -7,5 +7,5 @@ add_dependencies(lights_cli_test ptm)
 ptm_add_test(lights_checks_test SOURCES checks_test.cpp LIBS ptm_lights ptm_test_support)
 add_dependencies(lights_checks_test ptm)
 # Spheres as real photographs show them (samples/chrome_ball, small_spheres, border_spheres).
-ptm_add_test(lights_real_spheres_test SOURCES real_spheres_test.cpp LIBS ptm_lights ptm_test_support
+ptm_add_test(lights_real_spheres_test SOURCES real_spheres_test.cpp LIBS ptm_lights ptm_render ptm_test_support
              nlohmann_json::nlohmann_json)

@@ -155,5 +155,38 @@ TEST(LightsChecks, HighlightsAndLightsByHand) {
   EXPECT_THROW(FindLights(ReadCapture(dir / "off.json"), o), InputError);
 }
 
+// Two spheres are two estimates of each lamp. Here detection takes the dark disc behind a
+// chrome ball (radius 30) for the ball (radius 20): its lights are off by 10-20 degrees, the
+// glossy ball's are right, and no lamp position explains the difference, so the images are
+// suspect rather than ok with a wrong or averaged light.
+TEST(LightsChecks, SpheresThatDisagreeMakeTheirImagesSuspect) {
+  test::LightsTempDir dir;
+  const fs::path cap = test::SimulateScene(dir.path(), R"({"format": "ptmkit-scene",
+    "format_version": 1, "image": {"width": 200, "height": 120}, "seed": 4,
+    "albedo": {"color": [0.5, 0.5, 0.5]}, "lights": )" + std::string(kSpiral) + R"(,
+    "spheres": [{"center_px": [50, 60], "radius_px": 25},
+                {"center_px": [150, 60], "radius_px": 20, "material": "chrome",
+                 "backdrop": {"radius_px": 30, "color": [0.004, 0.004, 0.004]}}],
+    "environment": {"windows": [{"direction": [-0.4, 0.5, 0.7681146]}]}})");
+  const auto truth = test::TruthLights(dir / "sim");
+  LightsOptions o;
+  o.detect = true;
+  const LightsResult r = Find(cap, o);
+  int disagree = 0;
+  for (const ImageLight& im : r.images) {
+    disagree += im.reason.find("spheres disagree") != std::string::npos;
+    if (im.status == LightStatus::kOk) {
+      EXPECT_LT(test::AngleDeg(im.light_in_camera, truth.at(im.path.filename().string())), 5)
+          << im.path.filename();
+    }
+  }
+  // Detection takes the backdrop (the limit docs/lights.md names; should it learn better, this
+  // scene no longer tests the check); then the disagreement flags 15 of the 16 images.
+  bool backdrop_taken = false;
+  for (const SphereFit& f : r.spheres) backdrop_taken |= std::abs(f.geom.z() - 30) < 2;
+  ASSERT_TRUE(backdrop_taken);
+  EXPECT_GE(disagree, 12);
+}
+
 }  // namespace
 }  // namespace ptm

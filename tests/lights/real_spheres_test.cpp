@@ -8,9 +8,14 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "capture/codecs/image_io.h"
 #include "capture/manifest.h"
+#include "fit/model_io.h"
 #include "lights/lights.h"
+#include "render/cpu_render.h"
 #include "tests/lights/lights_test_util.h"
 
 namespace ptm {
@@ -128,6 +133,69 @@ TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
     }
     CheckOkLights(r, t, what);
   }
+}
+
+// Real texture around the spheres: the cuneiform tablet of ../shared/data/real/tablet1.ptm,
+// relit at each light, with a glossy and a chrome ball simulated into it. The simulator renders
+// the scene twice, over a black and over a grey plane (float EXR, no noise); their difference
+// is the plane's share of each pixel, so the balls' anti-aliased rims go over the tablet as a
+// camera would see them. No hints: detection must find both balls among real relief and
+// writing, and nothing else.
+TEST(LightsRealSpheres, DetectedAmongTheRealTextureOfATablet) {
+  const fs::path tablet = fs::path(PTM_SHARED_DIR) / "data" / "real" / "tablet1.ptm";
+  if (!fs::exists(tablet)) GTEST_SKIP() << tablet << " is absent";
+  test::LightsTempDir dir;
+  constexpr double kGrey = 0.5;  // The second plane's albedo.
+  for (const double albedo : {0.0, kGrey}) {
+    std::ofstream(dir / "scene.json") << R"({"format": "ptmkit-scene", "format_version": 1,
+      "image": {"width": 512, "height": 512}, "seed": 3, "albedo": {"color": [)"
+        << albedo << ", " << albedo << ", " << albedo << R"(]},
+      "lights": {"type": "spiral", "count": 24, "min_elevation_deg": 15, "max_elevation_deg": 75},
+      "spheres": [{"center_px": [452, 60], "radius_px": 36},
+                  {"center_px": [70, 440], "radius_px": 50, "material": "chrome"}],
+      "environment": {"windows": [{"direction": [-0.4, 0.5, 0.7681146]}]},
+      "output": {"format": "exr"}})";
+    SimulateOptions so;
+    so.quiet = true;
+    Simulate(dir / "scene.json", dir / (albedo == 0 ? "black" : "grey"), so);
+  }
+  const Model model = ReadModel(tablet);
+  const Capture black = ReadCapture(dir / "black" / "capture.json");
+  const Capture grey = ReadCapture(dir / "grey" / "capture.json");
+  Capture photos;
+  fs::create_directories(dir / "photos");
+  for (size_t i = 0; i < black.images.size(); ++i) {
+    const Eigen::Vector3d light = *black.images[i].light_in_camera;
+    RenderOptions ro;
+    ro.light_in_object = light;
+    cv::Mat relit;
+    RenderToImage(RenderModel(model, ro), model).convertTo(relit, CV_32FC3, 1 / 255.0);
+    const cv::Mat b = ReadImage(black.images[i].path), g = ReadImage(grey.images[i].path);
+    ASSERT_EQ(relit.size(), b.size());
+    // The plane's share: its grey render is kGrey * l_z (a flat Lambertian plane facing us).
+    cv::Mat share = (g - b) / (kGrey * light.z());
+    cv::cvtColor(relit, relit, cv::COLOR_BGR2RGB);  // ReadImage gives RGB.
+    const cv::Mat photo = b + share.mul(relit);
+    cv::Mat bgr;
+    cv::cvtColor(photo, bgr, cv::COLOR_RGB2BGR);
+    bgr.convertTo(bgr, CV_8UC3, 255);
+    CaptureImage p;
+    p.path = dir / "photos" / black.images[i].path.filename().replace_extension(".png");
+    cv::imwrite(p.path.string(), bgr);
+    photos.images.push_back(p);
+  }
+  WriteCapture(dir / "photos" / "capture.json", photos);
+  LightsOptions o;
+  o.quiet = true;
+  const LightsResult r = FindLights(ReadCapture(dir / "photos" / "capture.json"), o);
+  Truth t;
+  t.spheres = {{452, 60, 36}, {70, 440, 50}};
+  for (const auto& [name, d] : test::TruthLights(dir / "black"))
+    t.lights[fs::path(name).replace_extension(".png").string()] = d;
+  EXPECT_EQ(r.spheres.size(), 2u);
+  EXPECT_EQ(CheckCircles(r, t, "tablet"), 2);
+  EXPECT_GE(r.summary.ok, 20);
+  EXPECT_LT(CheckOkLights(r, t, "tablet"), 0.5);
 }
 
 }  // namespace
