@@ -74,7 +74,7 @@ void CheckSphere(const SphereWork& work, const LightsOptions& options, bool refi
   for (size_t i = 0; i < lights->size(); ++i) {
     SphereLight& l = (*lights)[i];
     if (!l.has_direction || l.by_hand) continue;
-    if (fit->suspect) MarkSuspect(&l, "sphere " + fit->reason);
+    if (fit->suspect) MarkSuspect(&l, "its sphere failed a check: " + fit->reason);
     if (!options.allow_behind && !(l.direction.z() > 0))
       MarkSuspect(&l, Format("the light points away from the camera (z = %.2f): the sphere or "
                              "its highlight is wrong (--allow-behind for back lighting)",
