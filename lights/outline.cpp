@@ -14,6 +14,7 @@ namespace ptm::lights {
 namespace {
 
 constexpr double kStepPx = 0.25;  // Profile sampling step along a ray.
+constexpr double kMinWindowPx = 3;  // Narrowest profile window (half-width) a ray is read over.
 // The fine passes' Tukey scale: four robust deviations of the rim points, within these bounds
 // (a sharp rim's points scatter by a few hundredths of a pixel; a noisy one by a few tenths;
 // a systematically displaced arc, such as a chrome ball's floor reflection, by 0.7-1 px).
@@ -146,10 +147,15 @@ std::vector<Eigen::Vector2d> FindEdgePoints(const Composite& composite, const Ei
   if (rays_inside) *rays_inside = 0;
   for (int k = 0; k < rays; ++k) {
     const double angle = 2 * std::numbers::pi * k / rays;
-    if (!Profile(composite, geom, angle, search_px, &f)) continue;
+    // A ray whose profile leaves the image (a sphere cut by the border, a hinted centre just
+    // outside it) is read over the widest window about the circle that stays inside, down to
+    // kMinWindowPx.
+    double w = search_px;
+    while (!Profile(composite, geom, angle, w, &f) && w > kMinWindowPx)
+      w = std::max(kMinWindowPx, w - 0.5);
+    if (!Profile(composite, geom, angle, w, &f)) continue;
     if (rays_inside) ++*rays_inside;
-    const RayEdge e =
-        method == EdgeMethod::kCrossing ? CrossingEdge(f, search_px) : AreaEdge(f, search_px);
+    const RayEdge e = method == EdgeMethod::kCrossing ? CrossingEdge(f, w) : AreaEdge(f, w);
     if (!e.found || std::abs(e.contrast) < options.min_contrast) continue;
     edges.push_back(e);
     angles.push_back(angle);

@@ -118,19 +118,16 @@ TEST(LightsRealSpheres, SmallSpheresByTheCorners) {
 }
 
 // Balls cut by the border (a radius-150 glossy ball in a corner, a radius-15 chrome ball with its
-// centre on the right edge): both found from their circles and by detection (judged on the part
-// of the outline inside the image); from rough hints the small ball's centre lies outside the
-// image and its rim is not found, so it is flagged. Whatever happens, no ok light is wrong.
+// centre on the right edge): found from every start (detection judges the part of the outline
+// inside the image; a rough hint's centre 3.5 px outside it is read over rays narrowed to stay
+// inside), and no ok light is wrong.
 TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
   test::LightsTempDir dir;
   const Truth t = Simulate(dir.path(), "border_spheres");
   for (Hint h : {Hint::kExact, Hint::kRough, Hint::kNone}) {
     const std::string what = "hint " + std::to_string(static_cast<int>(h));
     const LightsResult r = FindWith(dir.path(), t, h);
-    const int found = CheckCircles(r, t, what);
-    if (h != Hint::kRough) {
-      EXPECT_EQ(found, 2) << what;
-    }
+    EXPECT_EQ(CheckCircles(r, t, what), 2) << what;
     CheckOkLights(r, t, what);
   }
 }
