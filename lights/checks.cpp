@@ -29,6 +29,12 @@ void MarkSuspect(SphereLight* l, const std::string& reason) {
 
 }  // namespace
 
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.normalized().cross(b.normalized()).norm(),
+                    a.normalized().dot(b.normalized())) *
+         kDeg;
+}
+
 double TrustRadius(double radius_px, const LightsOptions& o) {
   return std::max(o.hint_tolerance_px, o.hint_tolerance_fraction * radius_px);
 }
@@ -88,9 +94,7 @@ void CheckSphere(const SphereWork& work, const LightsOptions& options, bool refi
       const double moved = (l.highlight_px - l.centroid_px).norm();
       const double bound = blob_radius + kBlobSlackPx;
       if (moved > bound) {
-        const double angle = std::atan2(l.direction.cross(l.direction_closed).norm(),
-                                        l.direction.dot(l.direction_closed)) *
-                             kDeg;
+        const double angle = AngleDeg(l.direction, l.direction_closed);
         MarkSuspect(&l, Format("the refinement moved the highlight %.1f px from the blob it was "
                                "fitted to (at most %.1f px), %.1f deg from the closed form",
                                moved, bound, angle));

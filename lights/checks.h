@@ -23,6 +23,9 @@
 
 namespace ptm::lights {
 
+// The angle between two directions (need not be unit), degrees.
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+
 // The trust region of a sphere started at radius r: max(tolerance_px, fraction * r) pixels on
 // each of cx, cy and r.
 double TrustRadius(double radius_px, const LightsOptions& options);

@@ -165,29 +165,27 @@ std::vector<DetectedSphere> DetectSpheres(const std::vector<cv::Mat>& stack, dou
       }
     }
   }
-  {
-    for (const cv::Vec3f& c : proposals) {
-      DetectedSphere s;
-      s.geom = Eigen::Vector3d(c[0], c[1], c[2]);
-      const Eigen::Vector3d full((s.geom.x() + 0.5) / scale - 0.5, (s.geom.y() + 0.5) / scale - 0.5,
-                                 s.geom.z() / scale);
-      if (!InRegions(full, options.regions)) continue;
-      ++report->candidates;
-      Eigen::Vector3d on_max = s.geom;
-      s.edge_support = EdgeSupport(median, options.depth, &s.geom);
-      const double max_support = EdgeSupport(maximum, options.depth, &on_max);
-      if (max_support > s.edge_support) s.edge_support = max_support, s.geom = on_max;
-      // The centre must be in the image (a sphere mostly outside it is of little use).
-      if (s.geom.x() < 0 || s.geom.y() < 0 || s.geom.x() > median.cols - 1 ||
-          s.geom.y() > median.rows - 1)
-        s.edge_support = 0;
-      s.highlight_fraction =
-          s.edge_support > 0 ? HighlightFraction(stack, median, s.geom, options) : 0;
-      s.score = s.highlight_fraction * s.edge_support;
-      s.geom = Eigen::Vector3d((s.geom.x() + 0.5) / scale - 0.5, (s.geom.y() + 0.5) / scale - 0.5,
+  for (const cv::Vec3f& c : proposals) {
+    DetectedSphere s;
+    s.geom = Eigen::Vector3d(c[0], c[1], c[2]);
+    const Eigen::Vector3d full((s.geom.x() + 0.5) / scale - 0.5, (s.geom.y() + 0.5) / scale - 0.5,
                                s.geom.z() / scale);
-      scored.push_back(s);
-    }
+    if (!InRegions(full, options.regions)) continue;
+    ++report->candidates;
+    Eigen::Vector3d on_max = s.geom;
+    s.edge_support = EdgeSupport(median, options.depth, &s.geom);
+    const double max_support = EdgeSupport(maximum, options.depth, &on_max);
+    if (max_support > s.edge_support) s.edge_support = max_support, s.geom = on_max;
+    // The centre must be in the image (a sphere mostly outside it is of little use).
+    if (s.geom.x() < 0 || s.geom.y() < 0 || s.geom.x() > median.cols - 1 ||
+        s.geom.y() > median.rows - 1)
+      s.edge_support = 0;
+    s.highlight_fraction =
+        s.edge_support > 0 ? HighlightFraction(stack, median, s.geom, options) : 0;
+    s.score = s.highlight_fraction * s.edge_support;
+    s.geom = Eigen::Vector3d((s.geom.x() + 0.5) / scale - 0.5, (s.geom.y() + 0.5) / scale - 0.5,
+                             s.geom.z() / scale);
+    scored.push_back(s);
   }
   std::sort(scored.begin(), scored.end(),
             [](const DetectedSphere& a, const DetectedSphere& b) { return a.score > b.score; });

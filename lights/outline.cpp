@@ -19,10 +19,10 @@ constexpr double kMinWindowPx = 3;  // Narrowest profile window (half-width) a r
 // (a sharp rim's points scatter by a few hundredths of a pixel; a noisy one by a few tenths;
 // a systematically displaced arc, such as a chrome ball's floor reflection, by 0.7-1 px).
 constexpr double kMinFineScalePx = 0.3;
+constexpr double kMaxFineScalePx = 1.5;
 constexpr int kLeastMedianTrials = 300;  // Triples tried by LeastMedianCircle.
 // How much more rim another composite must show than the first (the median) to be used.
 constexpr double kFirstCompositePreference = 1.5;
-constexpr double kMaxFineScalePx = 1.5;
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0;
@@ -151,9 +151,12 @@ std::vector<Eigen::Vector2d> FindEdgePoints(const Composite& composite, const Ei
     // outside it) is read over the widest window about the circle that stays inside, down to
     // kMinWindowPx.
     double w = search_px;
-    while (!Profile(composite, geom, angle, w, &f) && w > kMinWindowPx)
+    bool whole = Profile(composite, geom, angle, w, &f);
+    while (!whole && w > kMinWindowPx) {
       w = std::max(kMinWindowPx, w - 0.5);
-    if (!Profile(composite, geom, angle, w, &f)) continue;
+      whole = Profile(composite, geom, angle, w, &f);
+    }
+    if (!whole) continue;
     if (rays_inside) ++*rays_inside;
     const RayEdge e = method == EdgeMethod::kCrossing ? CrossingEdge(f, w) : AreaEdge(f, w);
     if (!e.found || std::abs(e.contrast) < options.min_contrast) continue;
@@ -321,7 +324,7 @@ OutlineFit FitOutline(const std::vector<Composite>& composites, const Eigen::Vec
     if (pass > 0 || options.anchor_scale_px > 0) {
       // Tukey weights from the last circle. A hint's rough pass weighs its whole trusted band.
       // The fine passes weigh the points within four robust deviations of the last circle
-      // (0.5 to 1.5 px): a rim that a minority of rays see displaced (a chrome ball reflects a
+      // (kMinFineScalePx to kMaxFineScalePx): a rim that a minority of rays see displaced (a chrome ball reflects a
       // bright floor to within a pixel of its rim, a stand, a table edge) does not pull it.
       double scale = options.anchor_scale_px;
       Eigen::Vector3d start = fit.geom;

@@ -136,14 +136,16 @@ Eigen::Vector3d StartLobe(const RefineProblem& p, const RefineImage& im) {
   return {std::max(1e-3, im.peak * (im.saturated ? 1.5 : 1.0)), im.background, std::log(k)};
 }
 
-// Re-estimates the two groups' deviations robustly from the current (unweighted) residuals.
-void Reweight(const RefineProblem& p, State& s) {
-  if (!p.edges.empty()) {
-    std::vector<double> e;
-    for (const Eigen::Vector2d& q : p.edges)
-      e.push_back(OutlineResidual<double>(p.camera, s.geom.data(), q.x(), q.y()));
-    s.inv_edge_sigma = 1 / std::max(0.01, RobustSigma(e));
-  }
+// Re-estimates the outline points' deviation robustly from their current residuals.
+void ReweightEdges(const RefineProblem& p, State& s) {
+  std::vector<double> e;
+  for (const Eigen::Vector2d& q : p.edges)
+    e.push_back(OutlineResidual<double>(p.camera, s.geom.data(), q.x(), q.y()));
+  s.inv_edge_sigma = 1 / std::max(0.01, RobustSigma(e));
+}
+
+// Re-estimates the highlight pixels' deviation robustly from their current residuals.
+void ReweightPixels(const RefineProblem& p, State& s) {
   std::vector<double> px;
   const double one = 1;
   for (const auto& [k, cost] : s.pixels) {
@@ -219,13 +221,11 @@ void RimGeometry(const RefineProblem& p, State& s, const RefineOptions& o, Refin
   }
   ceres::Solver::Summary summary;
   ceres::Solve(SolverOptions(o), &rim, &summary);
-  std::vector<double> e;
-  for (const Eigen::Vector2d& q : p.edges)
-    e.push_back(OutlineResidual<double>(p.camera, s.geom.data(), q.x(), q.y()));
-  s.inv_edge_sigma = 1 / std::max(0.01, RobustSigma(e));
+  ReweightEdges(p, s);
   ceres::Solve(SolverOptions(o), &rim, &summary);
   if (!summary.IsSolutionUsable())
     throw NumericalError("lights: the sphere's outline fit failed: " + summary.message);
+  ReweightEdges(p, s);  // The deviation the result reports, at the final geometry.
   out->iterations += static_cast<int>(summary.iterations.size());
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::SPARSE_QR;
@@ -261,7 +261,7 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   ceres::Solver::Summary first, second;
   if (problem.NumResidualBlocks() > 0) {
     ceres::Solve(SolverOptions(o), &problem, &first);
-    Reweight(p, s);
+    ReweightPixels(p, s);
     ceres::Solve(SolverOptions(o), &problem, &second);
   } else {
     first.termination_type = second.termination_type = ceres::CONVERGENCE;

@@ -14,18 +14,11 @@
 namespace ptm::lights {
 namespace {
 
-constexpr double kDeg = 180 / std::numbers::pi;
 // Spheres whose lights differ by more than this must be explained by a near lamp (their refined
 // lights are good to a few tenths of a degree).
 constexpr double kMaxSphereDisagreementDeg = 2.0;
 // Their rays then pass within this share of the lamp's distance of one point (1.1 degrees).
 constexpr double kMaxRayMissFraction = 0.02;
-
-double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.normalized().cross(b.normalized()).norm(),
-                    a.normalized().dot(b.normalized())) *
-         kDeg;
-}
 
 int Rank(LightStatus s) {
   switch (s) {
