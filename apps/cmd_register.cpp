@@ -1,6 +1,7 @@
 // ptm register capture.json -o DIR: undo the turntable rotation (or camera motion), bring every
 // image onto the reference, turn the lights into the object's frame.
 #include <cstdio>
+#include <filesystem>
 #include <locale>
 #include <sstream>
 
@@ -12,6 +13,7 @@
 
 namespace ptm {
 namespace {
+namespace fs = std::filesystem;
 
 struct RegisterCommandOptions {
   std::string input;           // capture.json
@@ -45,18 +47,20 @@ int ResolveReference(const std::string& text, const Capture& capture) {
 void PrintSummary(const RegisterCommandOptions& o, const RegisterSummary& s) {
   for (const std::string& w : s.warnings) std::fprintf(stderr, "register: warning: %s\n", w.c_str());
   if (cli::QuietRequested()) return;
-  std::fprintf(stderr, "register: %s: %d images (%s): %d ok, %d fallback, %d failed\n",
-               o.output.c_str(), s.images, s.methods.c_str(), s.ok, s.fallback, s.failed);
+  std::fprintf(stderr, "register: %s: %d images (%s): %d ok, %d fallback, %d suspect, %d failed\n",
+               o.output.c_str(), s.images, s.methods.c_str(), s.ok, s.fallback, s.suspect, s.failed);
   if (s.center_px)
     std::fprintf(stderr, "register: turntable centre (%.3f, %.3f) px\n", s.center_px->x(),
                  s.center_px->y());
+  if (!s.search_report.empty()) std::fprintf(stderr, "register: %s\n", s.search_report.c_str());
   if (s.relit_iterations > 0)
     std::fprintf(stderr, "register: relit refinement: %d iterations, last update %.4f px\n",
                  s.relit_iterations, s.relit_last_update_px);
   std::fprintf(stderr,
-               "register: read %s, features %s, ecc %s, turntable %s, relit %s, write %s, "
+               "register: read %s, search %s, features %s, ecc %s, turntable %s, relit %s, write %s, "
                "overlays %s; total %s (%.3f s per image)\n",
-               cli::FormatSeconds(s.seconds_read).c_str(), cli::FormatSeconds(s.seconds_features).c_str(),
+               cli::FormatSeconds(s.seconds_read).c_str(), cli::FormatSeconds(s.seconds_search).c_str(),
+               cli::FormatSeconds(s.seconds_features).c_str(),
                cli::FormatSeconds(s.seconds_ecc).c_str(), cli::FormatSeconds(s.seconds_turntable).c_str(),
                cli::FormatSeconds(s.seconds_relit).c_str(), cli::FormatSeconds(s.seconds_write).c_str(),
                cli::FormatSeconds(s.seconds_overlays).c_str(), cli::FormatSeconds(s.seconds_total).c_str(),
@@ -75,7 +79,24 @@ void Run(RegisterCommandOptions& o) {
   r.quiet = cli::QuietRequested();
   r.reference = ResolveReference(o.reference, ReadCapture(o.input));
   r.Check();
-  PrintSummary(o, RunRegister(o.input, o.output, r));
+  RegisterResult result;
+  const RegisterSummary s = RunRegister(o.input, o.output, r, &result);
+  PrintSummary(o, s);
+  // The files are there to look at; the exit code says whether they are to be trusted.
+  const ImageRegistration& reference = result.images[static_cast<size_t>(s.reference)];
+  if (reference.status != RegisterStatus::kOk)
+    throw NumericalError(o.input + ": the reference " + reference.path.filename().string() + " is " +
+                         ToString(reference.status) + ": " + reference.reason + "; see " +
+                         (fs::path(o.output) / "overlays").string() + " (or choose another with --reference)");
+  if (s.ok < r.min_ok_fraction * s.images) {
+    char line[160];
+    std::snprintf(line, sizeof(line),
+                  ": only %d of %d images registered ok (%d fallback, %d suspect, %d failed; "
+                  "--min-ok-fraction %.2f); see ",
+                  s.ok, s.images, s.fallback, s.suspect, s.failed, r.min_ok_fraction);
+    throw NumericalError(o.input + line + (fs::path(o.output) / "overlays").string() +
+                         " and the warnings above");
+  }
 }
 
 void AddEccOptions(CLI::App* cmd, RegisterCommandOptions* o) {
@@ -109,6 +130,18 @@ void AddFeatureOptions(CLI::App* cmd, RegisterCommandOptions* o) {
   cmd->add_option("--ransac-px", f.ransac_px, "RANSAC inlier threshold, working pixels")
       ->capture_default_str();
   cmd->add_option("--min-inliers", f.min_inliers, "Fewer inliers: the feature match failed")
+      ->capture_default_str();
+  cmd->add_option("--outlier-residuals", o->reg.outlier_residuals,
+                  "Self-check: a final relit residual this many robust sigmas above the "
+                  "capture's median makes the image suspect")
+      ->capture_default_str();
+  cmd->add_option("--max-model-residual", o->reg.max_model_residual_px,
+                  "Self-check: an image whose own alignment is this far (px) from the turntable "
+                  "model's is suspect")
+      ->capture_default_str();
+  cmd->add_flag("--keep-flagged", o->reg.keep_flagged, "Also write suspect images to capture.json");
+  cmd->add_option("--min-ok-fraction", o->reg.min_ok_fraction,
+                  "Fewer images ok than this share: exit 3 (the files are still written)")
       ->capture_default_str();
   cmd->add_option("--max-nominal-gap", o->reg.max_nominal_gap_deg,
                   "A feature match this many degrees from the manifest's turntable_deg is wrong")

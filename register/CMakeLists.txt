@@ -6,6 +6,9 @@ add_library(ptm_register
   ecc.cpp
   features.cpp
   turntable_model.cpp
+  angle_search.cpp
+  search_step.cpp
+  self_check.cpp
   relit_model.cpp
   align.cpp
   relit.cpp

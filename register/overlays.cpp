@@ -21,6 +21,7 @@ const cv::Scalar kGreen(60, 200, 60), kOrange(30, 140, 250), kRed(40, 40, 230),
     kBackground(30, 30, 30);
 
 cv::Scalar StatusColour(RegisterStatus s) {
+  // Suspect and failed are both red: neither is in capture.json (suspect unless --keep-flagged).
   return s == RegisterStatus::kOk ? kGreen : s == RegisterStatus::kFallback ? kOrange : kRed;
 }
 

@@ -120,9 +120,10 @@ void Finish(reg::Work& w, RegisterResult* result) {
     if (static_cast<int>(i) == w.reference) im.method = "reference";
     for (cv::Point2f& p : im.inliers_image_px) p = (p + cv::Point2f(0.5f, 0.5f)) / s - cv::Point2f(0.5f, 0.5f);
     for (cv::Point2f& p : im.inliers_reference_px) p = (p + cv::Point2f(0.5f, 0.5f)) / s - cv::Point2f(0.5f, 0.5f);
-    ++(im.status == RegisterStatus::kOk ? sum.ok
-                                        : im.status == RegisterStatus::kFallback ? sum.fallback
-                                                                                 : sum.failed);
+    ++(im.status == RegisterStatus::kOk         ? sum.ok
+       : im.status == RegisterStatus::kFallback ? sum.fallback
+       : im.status == RegisterStatus::kSuspect  ? sum.suspect
+                                                : sum.failed);
   }
   sum.images = static_cast<int>(w.images.size());
   sum.reference = w.reference;
@@ -134,6 +135,7 @@ void Finish(reg::Work& w, RegisterResult* result) {
   sum.relit_last_update_px = w.relit_last_update_px;
   sum.static_fraction = w.static_fraction;
   sum.turntable_report = w.turntable_report;
+  sum.search_report = w.search_report;
   result->size = w.size;
   result->images = std::move(w.images);
   result->working = std::move(w.grey);
@@ -147,13 +149,15 @@ std::string ToString(RegisterStatus status) {
   switch (status) {
     case RegisterStatus::kOk: return "ok";
     case RegisterStatus::kFallback: return "fallback";
+    case RegisterStatus::kSuspect: return "suspect";
     case RegisterStatus::kFailed: return "failed";
   }
   return "failed";
 }
 
 bool ParseRegisterStatus(const std::string& text, RegisterStatus* status) {
-  for (RegisterStatus s : {RegisterStatus::kOk, RegisterStatus::kFallback, RegisterStatus::kFailed})
+  for (RegisterStatus s : {RegisterStatus::kOk, RegisterStatus::kFallback, RegisterStatus::kSuspect,
+                           RegisterStatus::kFailed})
     if (text == ToString(s)) return *status = s, true;
   return false;
 }
@@ -187,6 +191,10 @@ void RegisterOptions::Check() const {
     throw UsageError("--interpolation '" + interpolation + "': linear, cubic or lanczos");
   if (threads < 0) throw UsageError("--threads must not be negative");
   if (keep_decoded_mb < 0) throw UsageError("--keep-decoded must not be negative");
+  if (!(outlier_residuals > 0)) throw UsageError("--outlier-residuals must be positive");
+  if (!(max_model_residual_px > 0)) throw UsageError("--max-model-residual must be positive");
+  if (!(min_ok_fraction >= 0 && min_ok_fraction <= 1))
+    throw UsageError("--min-ok-fraction must be in [0, 1]");
 }
 
 RegisterResult RegisterImages(const Capture& capture, const RegisterOptions& o) {
@@ -225,6 +233,8 @@ RegisterResult RegisterImages(const Capture& capture, const RegisterOptions& o) 
   w.has_estimate[static_cast<size_t>(w.reference)] = true;
   if (capture.kind == CaptureKind::kTurntable) StartNominal(w);
   auto t = Clock::now();
+  if (w.methods.search) RunAngleSearch(w);
+  sum.seconds_search = Since(t), t = Clock::now();
   if (w.methods.features) RunFeatures(w);
   sum.seconds_features = Since(t), t = Clock::now();
   if (w.methods.ecc) RunPairwiseEcc(w);

@@ -35,6 +35,8 @@ namespace ptm {
 enum class RegisterStatus {
   kOk,        // Registered by the methods asked for.
   kFallback,  // A method did not converge; an earlier estimate was kept (the reason says which).
+  kSuspect,   // Registered, but it failed a self-check (the reason says which); left out of
+              // capture.json unless keep_flagged.
   kFailed,    // Not registered (the reason says why); left out of the outputs.
 };
 std::string ToString(RegisterStatus status);
@@ -42,8 +44,9 @@ bool ParseRegisterStatus(const std::string& text, RegisterStatus* status);
 
 struct RegisterOptions {
   int reference = 0;                 // Index of the reference image in the manifest.
-  std::string methods = "auto";      // Comma list of features, ecc, turntable, relit, nominal;
-                                     // auto: turntable captures features,turntable,relit,
+  std::string methods = "auto";      // Comma list of nominal, search, features, ecc, turntable,
+                                     // relit; auto: turntable captures
+                                     // search,features,turntable,relit,
                                      // manual ones features,ecc.
   reg::Motion motion = reg::Motion::kEuclidean;  // Free transform of ecc/relit without turntable.
   reg::Representation representation = reg::Representation::kGradient;  // What `ecc` compares.
@@ -52,11 +55,12 @@ struct RegisterOptions {
   reg::TurntableSolveOptions turntable;  // Robust loss, Ceres iterations, centre.
   std::optional<Eigen::Vector2d> center_px;  // Turntable centre (full pixels): the start, or
                                              // the answer with fix_center; default image centre.
-  int relit_iterations = 6;          // Most outer iterations of the relit refinement (per level).
+  int relit_iterations = 16;         // Most outer iterations of the relit refinement per coarse
+                                     // level (it stops when nothing moves).
   int relit_fine_iterations = 3;     // ... on the finest level, when there are coarser ones.
   double relit_tolerance_px = 0.01;  // Stop when no image moves more (corners, full pixels).
   std::string relit_basis = "robust";  // robust | linear | quadratic (relit_model.h).
-  int relit_levels = 2;              // Pyramid levels of the relit refinement (coarse to fine).
+  int relit_levels = 3;              // Pyramid levels of the relit refinement (coarse to fine).
   std::string relit_align = "gn";    // Relit alignment: gn (Gauss-Newton, align.h) | ecc.
   int relit_steps = 2;               // Gauss-Newton steps per image per relit iteration (more
                                      // measured no better: each iteration re-predicts).
@@ -70,6 +74,12 @@ struct RegisterOptions {
   std::string interpolation = "cubic";  // Output resampling: linear | cubic | lanczos.
   int keep_decoded_mb = 1024;        // Keep decoded photographs for writing when they fit (else
                                      // decode them twice).
+  double outlier_residuals = 4;      // Self-check: a final relit residual this many robust
+                                     // sigmas above the capture's median is suspect.
+  double max_model_residual_px = 0.5;  // Self-check: an image's own alignment this far (full px)
+                                       // from the turntable model's is suspect.
+  bool keep_flagged = false;         // Also write suspect images to capture.json.
+  double min_ok_fraction = 0.5;      // Fewer ok images than this share: exit 3 (files written).
   bool overlays = true;              // Write DIR/overlays/.
   int threads = 0;                   // 0: all cores.
   bool quiet = false;                // No progress on stderr.
@@ -89,12 +99,14 @@ struct ImageRegistration {
   double score = 0;      // Correlation coefficient with its last ECC template (0: none ran).
   int iterations = 0;    // Relit outer iterations it took part in (ECC runs otherwise).
   int feature_matches = 0, feature_inliers = 0;
+  double mismatch = 0;       // Self-check: 1 - correlation with its final relit prediction.
+  double search_margin = 0;  // Angle search: best score minus the runner-up's (0: no search).
   double residual_px = 0;  // RMS disagreement of its evidence with the turntable model.
   std::vector<cv::Point2f> inliers_image_px, inliers_reference_px;  // For overlays (working px).
 };
 
 struct RegisterSummary {
-  int images = 0, ok = 0, fallback = 0, failed = 0;
+  int images = 0, ok = 0, fallback = 0, suspect = 0, failed = 0;
   int reference = 0;
   std::string methods;                      // As resolved.
   std::optional<Eigen::Vector2d> center_px;  // Turntable centre, full pixels.
@@ -103,7 +115,8 @@ struct RegisterSummary {
   double relit_last_update_px = 0;          // Largest corner move of the last relit iteration.
   double static_fraction = 0;               // Share of the frame found not to turn.
   std::string turntable_report;
-  double seconds_read = 0, seconds_features = 0, seconds_ecc = 0, seconds_turntable = 0,
+  std::string search_report;                // The angle search's line (empty: none ran).
+  double seconds_read = 0, seconds_search = 0, seconds_features = 0, seconds_ecc = 0, seconds_turntable = 0,
          seconds_relit = 0, seconds_write = 0, seconds_overlays = 0, seconds_total = 0;
   std::vector<std::string> warnings;
 };

@@ -47,6 +47,11 @@ json OptionsJson(const RegisterOptions& o) {
   j["feature_size"] = o.feature_size;
   j["relit_fine_iterations"] = o.relit_fine_iterations;
   j["interpolation"] = o.interpolation;
+  j["max_nominal_gap_deg"] = o.max_nominal_gap_deg;
+  j["outlier_residuals"] = o.outlier_residuals;
+  j["max_model_residual_px"] = o.max_model_residual_px;
+  j["keep_flagged"] = o.keep_flagged;
+  j["min_ok_fraction"] = o.min_ok_fraction;
   if (!o.mask.empty()) j["mask"] = o.mask.generic_string();
   return j;
 }
@@ -90,13 +95,16 @@ json RegistrationJson(const RegisterResult& result, const Capture& capture,
   j["summary"] = {{"images", s.images},
                   {"ok", s.ok},
                   {"fallback", s.fallback},
+                  {"suspect", s.suspect},
                   {"failed", s.failed},
                   {"relit_iterations", s.relit_iterations},
                   {"relit_last_update_px", s.relit_last_update_px},
                   {"static_fraction", s.static_fraction},
                   {"turntable_report", s.turntable_report},
+                  {"search_report", s.search_report},
                   {"seconds",
                    {{"read", s.seconds_read},
+                    {"search", s.seconds_search},
                     {"features", s.seconds_features},
                     {"ecc", s.seconds_ecc},
                     {"turntable", s.seconds_turntable},
@@ -121,6 +129,8 @@ json RegistrationJson(const RegisterResult& result, const Capture& capture,
     ji["feature_matches"] = im.feature_matches;
     ji["feature_inliers"] = im.feature_inliers;
     ji["residual_px"] = im.residual_px;
+    if (im.mismatch != 0) ji["mismatch"] = im.mismatch;
+    if (im.search_margin != 0) ji["search_margin"] = im.search_margin;
     images.push_back(ji);
   }
   j["images"] = images;
@@ -159,12 +169,13 @@ RegistrationFile ReadRegistration(const fs::path& path) {
 }
 
 Capture RegisteredCapture(const Capture& capture, const RegisterResult& result,
-                          const fs::path& out_dir) {
+                          const fs::path& out_dir, bool keep_flagged) {
   Capture out = capture;
   out.images.clear();
   for (size_t i = 0; i < capture.images.size(); ++i) {
     const ImageRegistration& r = result.images[i];
-    if (r.status == RegisterStatus::kFailed) continue;
+    if (r.status == RegisterStatus::kFailed || (r.status == RegisterStatus::kSuspect && !keep_flagged))
+      continue;
     CaptureImage image = capture.images[i];
     image.path = fs::absolute(out_dir / "images" / capture.images[i].path.filename());
     if (capture.kind == CaptureKind::kTurntable) {

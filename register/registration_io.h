@@ -43,10 +43,10 @@ struct RegistrationFile {
 // "format_version", or a malformed entry.
 RegistrationFile ReadRegistration(const std::filesystem::path& path);
 
-// The registered capture: every image that did not fail, its path out_dir/images/<name>, its
+// The registered capture: every image that did not fail (nor is suspect, unless `keep_flagged`), its path out_dir/images/<name>, its
 // light turned into the object frame (turntable: light_in_object = R(-angle) light_in_camera,
 // turntable_deg the estimated angle); manual captures keep their lights.
 Capture RegisteredCapture(const Capture& capture, const RegisterResult& result,
-                          const std::filesystem::path& out_dir);
+                          const std::filesystem::path& out_dir, bool keep_flagged = false);
 
 }  // namespace ptm

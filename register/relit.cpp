@@ -171,7 +171,7 @@ void RefitTurntable(std::vector<RelitImage>& images, const std::vector<size_t>& 
   for (size_t i : active) {
     images[i].angle_deg = fit.angles_deg[i];
     images[i].residual_px = fit.rms_px[i];
-    images[i].reference_from_image = TurntableReferenceFromImage(fit.angles_deg[i], *center);
+    images[i].reference_from_image = TurntableReferenceFromImage(images[i].angle_deg, *center);
   }
 }
 
@@ -293,10 +293,10 @@ RelitSummary RefineRelit(std::vector<RelitImage>& images, int reference, const c
     else
       RefitFree(images, active, ecc, reference);
     summary.last_update_px = 0;
-    for (size_t i : active)
-      summary.last_update_px =
-          std::max(summary.last_update_px,
-                   CornerDisplacement(before[i], images[i].reference_from_image, size).max_px);
+    for (size_t i : active) {
+      images[i].last_move_px = CornerDisplacement(before[i], images[i].reference_from_image, size).max_px;
+      summary.last_update_px = std::max(summary.last_update_px, images[i].last_move_px);
+    }
     summary.iterations = iteration + 1;
     progress.Advance();
     if (summary.last_update_px < o.tolerance_px) break;
@@ -308,6 +308,101 @@ RelitSummary RefineRelit(std::vector<RelitImage>& images, int reference, const c
       (*predictions)[active[k]] = pred_images[k];
   }
   return summary;
+}
+
+double LitCorrelation(const cv::Mat& grey, const cv::Matx33d& reference_from_image,
+                      const cv::Mat& prediction, const cv::Mat& mask) {
+  cv::Mat warped, footprint;
+  cv::warpAffine(grey, warped, ToMat(reference_from_image, 2), prediction.size(), kInterpolation,
+                 cv::BORDER_CONSTANT, 0);
+  cv::warpAffine(cv::Mat(grey.size(), CV_8U, cv::Scalar(255)), footprint,
+                 ToMat(reference_from_image, 2), prediction.size(), cv::INTER_NEAREST,
+                 cv::BORDER_CONSTANT, 0);
+  cv::erode(footprint, footprint, cv::Mat(), cv::Point(-1, -1), 2);
+  cv::Mat use = footprint & (prediction > 0);
+  if (!mask.empty()) use &= mask;
+  const int count = cv::countNonZero(use);
+  if (count < kMinCommonPixels) return -1;
+  // Shadowed, in the prediction or in the image (a cast shadow the model does not predict):
+  // below the dark share of the median over the region.
+  const auto median = [&use](const cv::Mat& m) {
+    std::vector<float> values;
+    for (int r = 0; r < use.rows; ++r)
+      for (int c = 0; c < use.cols; ++c)
+        if (use.at<uint8_t>(r, c)) values.push_back(m.at<float>(r, c));
+    std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2), values.end());
+    return values[values.size() / 2];
+  };
+  const double dark = PredictOptions().dark_fraction;
+  const float lit_prediction = static_cast<float>(dark * median(prediction)),
+              lit_image = static_cast<float>(dark * median(warped));
+  use &= (prediction > lit_prediction) & (warped > lit_image);
+  if (cv::countNonZero(use) < kMinCommonPixels) return -1;
+  cv::Scalar mw, sw, mp, sp;
+  cv::meanStdDev(warped, mw, sw, use);
+  cv::meanStdDev(prediction, mp, sp, use);
+  if (sw[0] <= 0 || sp[0] <= 0) return -1;
+  cv::Mat a = warped - mw[0], b = prediction - mp[0];
+  const double cov = cv::mean(a.mul(b), use)[0];
+  return cov / (sw[0] * sp[0]);
+}
+
+std::vector<AngleTrial> TryAngles(const std::vector<RelitImage>& images, size_t which,
+                                  const std::vector<double>& angles_deg, const cv::Mat& mask,
+                                  const Eigen::Vector2d& center_px, const RelitOptions& o) {
+  std::vector<size_t> active;
+  size_t column = 0;
+  for (size_t i = 0; i < images.size(); ++i)
+    if (images[i].active) {
+      if (i == which) column = active.size();
+      active.push_back(i);
+    }
+  // The region the others have in common: the image tried covers it or leaves zeros there
+  // (dark samples: not fitted, not trusted).
+  std::vector<RelitImage> others = images;
+  others[which].active = false;
+  const cv::Mat valid = CommonFootprint(others, mask);
+  std::vector<cv::Point> pixels;
+  cv::findNonZero(valid, pixels);
+  std::vector<AngleTrial> trials;
+  if (static_cast<int>(pixels.size()) < kMinCommonPixels) return trials;
+  SampleMatrix y, one, pred;
+  UseMatrix use;
+  Sample(images, active, pixels, &y);
+  std::vector<Eigen::Vector3d> lights;
+  for (size_t i : active) {
+    const double angle = o.turntable ? images[i].angle_deg : RotationDeg(images[i].reference_from_image);
+    lights.push_back(o.turn_lights ? RotateAboutZ(images[i].light, -angle) : images[i].light);
+  }
+  PredictOptions po;
+  po.basis = o.basis;
+  po.outlier_sigmas = o.outlier_sigmas;
+  AlignOptions ao;
+  ao.rotation = true;
+  ao.steps = std::max(5, o.align_steps);
+  const cv::Size size = images.front().grey.size();
+  for (double angle : angles_deg) {
+    std::vector<RelitImage> tried{images[which]};
+    tried[0].reference_from_image = TurntableReferenceFromImage(angle, center_px);
+    Sample(tried, {0}, pixels, &one);
+    y.col(static_cast<long>(column)) = one.col(0);
+    lights[column] = o.turn_lights ? RotateAboutZ(images[which].light, -angle) : images[which].light;
+    PredictSamples(y, lights, po, &pred, &use);
+    cv::Mat prediction(size, CV_32F, cv::Scalar(0)), trust(size, CV_8U, cv::Scalar(0));
+    for (size_t q = 0; q < pixels.size(); ++q) {
+      prediction.at<float>(pixels[q]) = pred(static_cast<long>(q), static_cast<long>(column));
+      trust.at<uint8_t>(pixels[q]) = use(static_cast<long>(q), static_cast<long>(column)) ? 255 : 0;
+    }
+    cv::erode(trust, trust, cv::Mat());
+    const AlignResult a = AlignToPrediction(images[which].grey, prediction, trust,
+                                            tried[0].reference_from_image, ao);
+    AngleTrial t;
+    t.reference_from_image = a.converged ? a.reference_from_image : tried[0].reference_from_image;
+    t.angle_deg = RotationDeg(t.reference_from_image);
+    t.correlation = LitCorrelation(images[which].grey, t.reference_from_image, prediction, valid);
+    trials.push_back(t);
+  }
+  return trials;
 }
 
 }  // namespace ptm::reg

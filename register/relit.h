@@ -48,6 +48,7 @@ struct RelitImage {
   std::string reason;            // Why not.
   double score = 0;              // Correlation with its last prediction.
   double residual_px = 0;        // Disagreement with the turntable model.
+  double last_move_px = 0;       // Largest corner move of its last iteration.
   int iterations = 0;
 };
 
@@ -70,5 +71,24 @@ cv::Mat StaticRegion(const std::vector<RelitImage>& images, const cv::Mat& mask,
 RelitSummary RefineRelit(std::vector<RelitImage>& images, int reference, const cv::Mat& mask,
                          Eigen::Vector2d center_px, const RelitOptions& options,
                          std::vector<cv::Mat>* predictions = nullptr);
+
+// Another start for one image (turntable mode): the image turned by `angle_deg` about
+// `center_px`, aligned by a few Gauss-Newton steps to its leave-one-out prediction from the
+// other images at their current transforms, and how well it then matches (LitCorrelation).
+struct AngleTrial {
+  double angle_deg = 0;          // Where it ended.
+  double correlation = -1;       // LitCorrelation at the end (-1: nothing to compare).
+  cv::Matx33d reference_from_image = cv::Matx33d::eye();
+};
+std::vector<AngleTrial> TryAngles(const std::vector<RelitImage>& images, size_t which,
+                                  const std::vector<double>& angles_deg, const cv::Mat& mask,
+                                  const Eigen::Vector2d& center_px, const RelitOptions& options);
+
+// How well an image matches its prediction, honestly: the correlation of the image resampled
+// into the reference frame with the prediction over every pixel the prediction lights (not
+// shadowed) inside `mask` and the image's footprint, outliers included (the relit alignment's
+// own score leaves its outliers out, so a wrong alignment can score well on what is left).
+double LitCorrelation(const cv::Mat& grey, const cv::Matx33d& reference_from_image,
+                      const cv::Mat& prediction, const cv::Mat& mask);
 
 }  // namespace ptm::reg

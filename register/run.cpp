@@ -94,7 +94,8 @@ RegisterSummary RunRegister(const fs::path& capture_path, const fs::path& out_di
   auto t = Clock::now();
   WriteImages(result, out_dir / "images", options);
   result.originals.clear();
-  WriteCapture(out_dir / "capture.json", RegisteredCapture(capture, result, out_dir));
+  WriteCapture(out_dir / "capture.json",
+               RegisteredCapture(capture, result, out_dir, options.keep_flagged));
   s.seconds_write = std::chrono::duration<double>(Clock::now() - t).count();
   t = Clock::now();
   if (options.overlays) reg::WriteOverlays(out_dir / "overlays", result, options.quiet);
@@ -103,6 +104,10 @@ RegisterSummary RunRegister(const fs::path& capture_path, const fs::path& out_di
   for (const ImageRegistration& im : result.images)
     if (im.status == RegisterStatus::kFailed)
       s.warnings.push_back(im.path.filename().string() + " failed: " + im.reason);
+    else if (im.status == RegisterStatus::kSuspect)
+      s.warnings.push_back(im.path.filename().string() + " is suspect" +
+                           (options.keep_flagged ? " (kept: --keep-flagged): " : " (left out of capture.json): ") +
+                           im.reason);
     else if (im.status == RegisterStatus::kFallback)
       s.warnings.push_back(im.path.filename().string() + " fell back: " + im.reason);
   // Last, so a registration.json on disk means the other files are complete.

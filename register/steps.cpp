@@ -59,7 +59,7 @@ std::string Methods::Describe() const {
     if (!s.empty()) s += ',';
     s += name;
   };
-  add(nominal, "nominal"), add(features, "features"), add(ecc, "ecc"), add(turntable, "turntable"),
+  add(nominal, "nominal"), add(search, "search"), add(features, "features"), add(ecc, "ecc"), add(turntable, "turntable"),
       add(relit, "relit");
   return s;
 }
@@ -68,7 +68,7 @@ Methods ResolveMethods(const std::string& text, CaptureKind kind) {
   Methods m;
   if (text == "auto") {
     m.features = true;
-    if (kind == CaptureKind::kTurntable) m.turntable = m.relit = true;
+    if (kind == CaptureKind::kTurntable) m.search = m.turntable = m.relit = true;
     else m.ecc = true;
     return m;
   }
@@ -76,17 +76,19 @@ Methods ResolveMethods(const std::string& text, CaptureKind kind) {
   std::string name;
   while (std::getline(in, name, ',')) {
     if (name == "nominal") m.nominal = true;
+    else if (name == "search") m.search = true;
     else if (name == "features") m.features = true;
     else if (name == "ecc") m.ecc = true;
     else if (name == "turntable") m.turntable = true;
     else if (name == "relit") m.relit = true;
     else
       throw UsageError("--method '" + name +
-                       "': give auto or a comma list of nominal, features, ecc, turntable, relit");
+                       "': give auto or a comma list of nominal, search, features, ecc, turntable, relit");
   }
   if (m.Describe().empty()) throw UsageError("--method: nothing to run");
-  if (m.turntable && kind != CaptureKind::kTurntable)
-    throw UsageError("--method turntable needs a turntable capture (kind \"turntable\")");
+  if ((m.turntable || m.search) && kind != CaptureKind::kTurntable)
+    throw UsageError(std::string("--method ") + (m.turntable ? "turntable" : "search") +
+                     " needs a turntable capture (kind \"turntable\")");
   return m;
 }
 
@@ -103,6 +105,12 @@ void Work::Fail(size_t i, const std::string& reason) {
 void Work::Fallback(size_t i, const std::string& reason) {
   if (images[i].status == RegisterStatus::kFailed) return;
   images[i].status = RegisterStatus::kFallback;
+  Append(&images[i].reason, reason);
+}
+
+void Work::Suspect(size_t i, const std::string& reason) {
+  if (images[i].status == RegisterStatus::kFailed) return;
+  images[i].status = RegisterStatus::kSuspect;
   Append(&images[i].reason, reason);
 }
 
@@ -371,8 +379,13 @@ void RunRelit(Work& w) {
       images[i].reference_from_image = PyramidTransform(images[i].reference_from_image, f);
     }
     ro.tolerance_px = o.relit_tolerance_px * w.scale * f;
-    s = RefineRelit(images, w.reference, masks[static_cast<size_t>(l)], center * f, ro,
-                    l == 0 ? &w.predictions : nullptr);
+    const cv::Mat& level_mask = masks[static_cast<size_t>(l)];
+    s = RefineRelit(images, w.reference, level_mask, center * f, ro, &w.predictions);
+    // On the coarsest level, the relit model chooses between the angle search's candidates
+    // where an image matches clearly worse than the others; then the level again.
+    if (l == o.relit_levels - 1 && w.methods.search &&
+        ChooseCandidates(w, images, level_mask, s.center_px, ro, w.predictions) > 0)
+      s = RefineRelit(images, w.reference, level_mask, s.center_px, ro, &w.predictions);
     center = s.center_px / f;
     for (RelitImage& im : images) im.reference_from_image = PyramidTransform(im.reference_from_image, 1 / f);
   }
@@ -393,6 +406,9 @@ void RunRelit(Work& w) {
   w.relit_iterations = s.iterations;
   w.relit_last_update_px = s.last_update_px / w.scale;
   w.turntable_report = s.report;
+  std::vector<double> last_move(n, 0);
+  for (size_t i = 0; i < n; ++i) last_move[i] = images[i].last_move_px;
+  SelfCheck(w, last_move);
 }
 
 }  // namespace ptm::reg

@@ -14,7 +14,7 @@ namespace ptm::reg {
 
 // Which methods run, resolved from RegisterOptions::methods and the capture's kind.
 struct Methods {
-  bool nominal = false, features = false, ecc = false, turntable = false, relit = false;
+  bool nominal = false, search = false, features = false, ecc = false, turntable = false, relit = false;
   std::string Describe() const;  // "features,turntable,relit".
 };
 // Throws UsageError for an unknown or impossible combination.
@@ -46,18 +46,36 @@ struct Work {
   double static_fraction = 0;                   // Share of the frame found static.
   double relit_last_update_px = 0;              // Full pixels.
   std::string turntable_report;
+  std::string search_report;                    // The angle search's line.
+  std::vector<std::vector<double>> candidates_deg;  // Angle search peaks per image, best first.
   int reference = 0;
   int Threads() const;
   bool Active(size_t i) const { return images[i].status != RegisterStatus::kFailed; }
   void Fail(size_t i, const std::string& reason);
   void Fallback(size_t i, const std::string& reason);
+  void Suspect(size_t i, const std::string& reason);  // Overrides ok and fallback.
   void Note(size_t i, const std::string& note);  // Something that did not work, but others did.
 };
 
 void StartNominal(Work& w);      // Nominal turntable angles about the start centre.
+void RunAngleSearch(Work& w);   // Global angles (search_step.cpp).
 void RunFeatures(Work& w);
 void RunPairwiseEcc(Work& w);
 void RunTurntable(Work& w);      // From the feature and ECC evidence.
 void RunRelit(Work& w);
+
+struct RelitImage;
+struct RelitOptions;
+// The relit model's choice between the angle search's candidates, for images that match their
+// prediction clearly worse than the others or that the search could hardly tell: each other
+// candidate is tried (TryAngles) and taken when it matches clearly better. Returns how many
+// images changed (self_check.cpp).
+int ChooseCandidates(Work& w, std::vector<RelitImage>& images, const cv::Mat& mask,
+                     const Eigen::Vector2d& center_px, const RelitOptions& options,
+                     const std::vector<cv::Mat>& predictions);
+// After the relit refinement: marks suspect (with the reason) every image that matches its
+// prediction far worse than the capture's median, disagrees with the turntable model, was still
+// moving, or ended beyond --max-nominal-gap from its nominal angle (self_check.cpp).
+void SelfCheck(Work& w, const std::vector<double>& last_move_px);
 
 }  // namespace ptm::reg

@@ -61,7 +61,10 @@ TEST(Cli, WritesRegisteredImagesManifestOverlaysThatFitTakes) {
 
 TEST(Cli, BadInputExitsWithCode2AndUnknownMethodWith1) {
   test::RegisterTempDir dir;
-  const fs::path cap = test::SimulateScene(dir.path(), test::TurntableScene(160, 120, 8, "\"max_deg\": 10", 58));
+  // 12 images: with one black, 11 remain for the relit model. With 7 (8 images) its
+  // leave-one-out predictions swing from iteration to iteration, the images keep moving by up
+  // to 1 px and the self-check rightly calls them suspect (exit 3).
+  const fs::path cap = test::SimulateScene(dir.path(), test::TurntableScene(160, 120, 12, "\"max_deg\": 10", 58));
   const cv::Mat like = cv::imread((dir / "sim/images/img_000.png").string());
   cv::imwrite((dir / "sim/images/img_000.png").string(), cv::Mat::zeros(like.size(), like.type()));
   const test::CommandResult black = Ptm("register " + cap.string() + " -o " + (dir / "r").string() + " -q");

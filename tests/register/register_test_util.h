@@ -99,10 +99,19 @@ inline CornerStats CornerErrors(const RegisterResult& r, const Truth& t) {
 
 // The nominal angles a turntable would report: the truth off by up to `error_deg` (fixed
 // pattern), so registration has to find the rest.
+// "name: status (reason)" for every image that is not ok, for failure messages.
+inline std::string NotOk(const RegisterResult& r) {
+  std::string text;
+  for (const ImageRegistration& im : r.images)
+    if (im.status != RegisterStatus::kOk)
+      text += "\n  " + im.path.filename().string() + ": " + ToString(im.status) + " (" + im.reason + ")";
+  return text;
+}
+
 inline void PerturbNominal(Capture* capture, double error_deg) {
   for (size_t i = 1; i < capture->images.size(); ++i)
     if (capture->images[i].turntable_deg)
-      *capture->images[i].turntable_deg += error_deg * ((i * 7919) % 11 - 5) / 5.0;
+      *capture->images[i].turntable_deg += error_deg * (static_cast<int>((i * 7919) % 11) - 5) / 5.0;
 }
 
 }  // namespace ptm::test

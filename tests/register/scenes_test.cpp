@@ -46,7 +46,7 @@ TEST(Scenes, TurntableToATenthOfAPixelWithLightsInTheObjectFrame) {
   RegisterOptions o = Quiet();
   o.center_px = Eigen::Vector2d(100.2, 74.9);  // 0.7 px from the truth (99.5, 74.5).
   const RegisterResult r = RegisterImages(capture, o);
-  EXPECT_EQ(r.summary.ok, 16) << r.summary.methods;
+  EXPECT_EQ(r.summary.ok, 16) << r.summary.methods << test::NotOk(r);
   const test::CornerStats e = test::CornerErrors(r, test::ReadTruth(dir / "sim"));
   EXPECT_LT(e.mean_px, kSmallSceneMeanPx);
   EXPECT_LT(e.max_px, kSmallSceneWorstPx);
@@ -77,7 +77,7 @@ TEST(Scenes, BlackAndTexturelessImagesFailAndTheOthersRegister) {
   EXPECT_NE(r.images[5].reason.find("black"), std::string::npos) << r.images[5].reason;
   EXPECT_EQ(r.images[9].status, RegisterStatus::kFailed);
   EXPECT_NE(r.images[9].reason.find("textureless"), std::string::npos) << r.images[9].reason;
-  EXPECT_EQ(r.summary.ok, 14);
+  EXPECT_EQ(r.summary.ok, 14) << test::NotOk(r);
   EXPECT_LT(test::CornerErrors(r, test::ReadTruth(dir / "sim")).max_px, kSmallSceneWorstPx);
   // Left out of the registered capture, which still has the 14 others.
   EXPECT_EQ(RegisteredCapture(ReadCapture(cap_path), r, dir / "out").images.size(), 14u);

@@ -1,0 +1,145 @@
+// Choosing between the angle search's candidates and checking every answer (steps.h).
+//
+// Each image's final match with its relit prediction (LitCorrelation: every lit pixel, outliers
+// included) is compared with the rest of the capture: an image is wrong when it matches clearly
+// worse than the others do, whatever the reason (a period of the texture away, a quarter turn on
+// a symmetric object, a static background holding it). The images differ in how well they can
+// match (grazing light, more shadow), so the test is robust and relative: the mismatch
+// 1 - correlation on a log scale, its median and MAD over the capture.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "register/relit.h"
+#include "register/steps.h"
+#include "register/transform.h"
+
+namespace ptm::reg {
+namespace {
+constexpr double kMadToSigma = 1.4826;
+constexpr double kMinMismatchRatio = 2;    // Never suspect below twice the median mismatch.
+constexpr double kRetryRatio = 1.5;        // Candidates are retried above this ratio ...
+constexpr double kUncertainMargin = 0.05;  // ... or when the search could hardly tell.
+constexpr double kSwitchRatio = 0.8;       // A candidate must match this much better to win.
+constexpr double kSameAngleDeg = 2;        // Candidates closer to the current angle: the same.
+constexpr double kMaxLastMovePx = 0.25;    // Still moving this much (full px) at the end.
+constexpr double kMismatchFloor = 1e-4;    // Log of a perfect match stays finite.
+
+struct Spread {
+  double median = 0, sigma = 0;  // Of log mismatch.
+};
+
+Spread RobustSpread(std::vector<double> logs) {
+  Spread s;
+  if (logs.empty()) return s;
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  s.median = median(logs);
+  for (double& v : logs) v = std::abs(v - s.median);
+  s.sigma = kMadToSigma * median(logs);
+  return s;
+}
+
+double Mismatch(double correlation) { return std::max(kMismatchFloor, 1 - correlation); }
+}  // namespace
+
+int ChooseCandidates(Work& w, std::vector<RelitImage>& images, const cv::Mat& mask,
+                     const Eigen::Vector2d& center_px, const RelitOptions& o,
+                     const std::vector<cv::Mat>& predictions) {
+  const size_t n = images.size();
+  std::vector<double> mismatch(n, 0), logs;
+  for (size_t i = 0; i < n; ++i) {
+    if (!images[i].active || predictions[i].empty()) continue;
+    mismatch[i] = Mismatch(LitCorrelation(images[i].grey, images[i].reference_from_image, predictions[i], mask));
+    logs.push_back(std::log(mismatch[i]));
+  }
+  const double median = std::exp(RobustSpread(logs).median);
+  int switched = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!images[i].active || static_cast<int>(i) == w.reference || i >= w.candidates_deg.size()) continue;
+    const bool doubtful = mismatch[i] > kRetryRatio * median || w.images[i].search_margin < kUncertainMargin;
+    if (!doubtful) continue;
+    std::vector<double> others;
+    for (double a : w.candidates_deg[i])
+      if (std::abs(std::remainder(a - images[i].angle_deg, 360.0)) > kSameAngleDeg) others.push_back(a);
+    if (others.empty()) continue;
+    const std::vector<AngleTrial> trials = TryAngles(images, i, others, mask, center_px, o);
+    const AngleTrial* best = nullptr;
+    for (const AngleTrial& t : trials)
+      if (t.correlation > -1 && (!best || t.correlation > best->correlation)) best = &t;
+    if (getenv("PTM_DEBUG_SEARCH"))
+      for (const AngleTrial& t : trials)
+        fprintf(stderr, "image %zu at %.2f (mismatch %.4f, median %.4f): trial -> %.2f mismatch %.4f\n", i,
+                images[i].angle_deg, mismatch[i], median, t.angle_deg, Mismatch(t.correlation));
+    if (!best || Mismatch(best->correlation) > kSwitchRatio * mismatch[i]) continue;
+    char note[160];
+    std::snprintf(note, sizeof(note),
+                  "relit model chose the angle search's %.1f deg over %.1f deg (mismatch %.3f "
+                  "against %.3f)",
+                  best->angle_deg, images[i].angle_deg, Mismatch(best->correlation), mismatch[i]);
+    w.Note(i, note);
+    images[i].angle_deg = best->angle_deg;
+    images[i].reference_from_image = TurntableReferenceFromImage(best->angle_deg, center_px);
+    ++switched;
+  }
+  return switched;
+}
+
+void SelfCheck(Work& w, const std::vector<double>& last_move_px) {
+  const RegisterOptions& o = *w.options;
+  const size_t n = w.images.size();
+  const std::vector<CaptureImage>& in = w.capture->images;
+  const size_t ref = static_cast<size_t>(w.reference);
+  std::vector<double> mismatch(n, 0), logs;
+  for (size_t i = 0; i < n; ++i) {
+    if (!w.Active(i) || i >= w.predictions.size() || w.predictions[i].empty()) continue;
+    mismatch[i] = Mismatch(LitCorrelation(w.grey[i], w.transform[i], w.predictions[i], w.mask));
+    w.images[i].mismatch = mismatch[i];
+    logs.push_back(std::log(mismatch[i]));
+  }
+  const Spread spread = RobustSpread(logs);
+  const double median = std::exp(spread.median);
+  const std::optional<double> nominal_ref = in[ref].turntable_deg;
+  char text[240];
+  for (size_t i = 0; i < n; ++i) {
+    if (!w.Active(i)) continue;
+    if (mismatch[i] > 0 && mismatch[i] > kMinMismatchRatio * median && spread.sigma > 0) {
+      const double z = (std::log(mismatch[i]) - spread.median) / spread.sigma;
+      if (z > o.outlier_residuals) {
+        std::snprintf(text, sizeof(text),
+                      "matches its relit prediction worse than the capture does (mismatch %.3f, "
+                      "%.1f times the median %.3f, %.1f robust sigmas; --outlier-residuals %.1f)",
+                      mismatch[i], mismatch[i] / median, median, z, o.outlier_residuals);
+        w.Suspect(i, text);
+      }
+    }
+    if (i == ref) continue;
+    if (w.methods.turntable && w.images[i].residual_px > o.max_model_residual_px) {
+      std::snprintf(text, sizeof(text),
+                    "its own alignment is %.2f px from the turntable model's (--max-model-residual %.2f)",
+                    w.images[i].residual_px, o.max_model_residual_px);
+      w.Suspect(i, text);
+    }
+    if (i < last_move_px.size() && last_move_px[i] / w.scale > kMaxLastMovePx) {
+      std::snprintf(text, sizeof(text),
+                    "still moving %.2f px at the last relit iteration (not converged)",
+                    last_move_px[i] / w.scale);
+      w.Suspect(i, text);
+    }
+    if (in[i].turntable_deg && nominal_ref) {
+      const double nominal = *in[i].turntable_deg - *nominal_ref;
+      const double gap = std::abs(std::remainder(w.angle_deg[i] - nominal, 360.0));
+      if (gap > o.max_nominal_gap_deg) {
+        std::snprintf(text, sizeof(text),
+                      "ended at %.2f deg, %.2f deg from its nominal %.2f deg (--max-nominal-gap %.1f)",
+                      w.angle_deg[i], gap, nominal, o.max_nominal_gap_deg);
+        w.Suspect(i, text);
+      }
+    }
+  }
+}
+
+}  // namespace ptm::reg
