@@ -24,13 +24,16 @@ struct NoiseSpec {
 };
 
 struct Feature {
-  enum class Type { kBump, kRidge, kPlane };
+  enum class Type { kBump, kRidge, kPlane, kGrating };
   Type type = Type::kBump;
   Eigen::Vector2d center_px{0, 0};         // Bump centre.
   std::vector<Eigen::Vector2d> points_px;  // Ridge / groove polyline (two or more points).
   double sigma_px = 1;                     // Gaussian width (bump radius, ridge cross-section).
   double height_px = 0;                    // Peak height; negative for grooves.
   Eigen::Vector2d slope{0, 0};             // Plane: dh/dx, dh/dy with y UP (pixels per pixel).
+  double period_px = 0;                    // Grating: wavelength along its direction.
+  double angle_deg = 0;                    // Grating: direction of the wave, CCW from +x (y up).
+  double phase_deg = 0;                    // Grating: phase at the image centre.
 };
 
 struct SurfaceSpec {
@@ -40,12 +43,16 @@ struct SurfaceSpec {
 };
 
 struct Region {
-  enum class Shape { kDisc, kRect };
+  enum class Shape { kDisc, kRect, kChecker };
   Shape shape = Shape::kDisc;
   Eigen::Vector2d center_px{0, 0};             // Disc.
   double radius_px = 0;                        // Disc.
-  Eigen::Vector2d min_px{0, 0}, max_px{0, 0};  // Rectangle corners.
-  Eigen::Vector3d color{0, 0, 0};
+  Eigen::Vector2d min_px{0, 0}, max_px{0, 0};  // Rectangle corners; checker bounds when bounded.
+  Eigen::Vector3d color{0, 0, 0};              // Checker: the cell at the grid's origin.
+  bool bounded = false;                        // Checker: inside min_px..max_px only (else all).
+  double cell_px = 0;                          // Checker: side of a square cell.
+  double angle_deg = 0;                        // Checker: grid rotation, CCW (y up).
+  Eigen::Vector3d color2{0, 0, 0};             // Checker: the other cells.
 };
 
 struct AlbedoSpec {

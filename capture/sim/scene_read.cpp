@@ -41,10 +41,16 @@ std::vector<Eigen::Vector2d> ReadPolyline(JsonObject& o, const char* key) {
 Feature ReadFeature(const json& j, const std::string& place, const std::string& file) {
   JsonObject o(j, place, file);
   Feature f;
-  std::string type = o.RequiredString("type", {"bump", "ridge", "groove", "plane"});
+  std::string type = o.RequiredString("type", {"bump", "ridge", "groove", "plane", "grating"});
   if (type == "plane") {
     f.type = Feature::Type::kPlane;
     f.slope = o.Point("slope", -100, 100);
+  } else if (type == "grating") {
+    f.type = Feature::Type::kGrating;
+    f.period_px = o.RequiredNumber("period_px", 2, 1e6);  // 2 px: the finest the grid can hold.
+    f.height_px = o.RequiredNumber("height_px", -1e5, 1e5);
+    f.angle_deg = o.Number("angle_deg", 0, -360, 360);
+    f.phase_deg = o.Number("phase_deg", 0, -360, 360);
   } else if (type == "bump") {
     f.type = Feature::Type::kBump;
     f.center_px = o.Point("center_px", -1e6, 1e6);
@@ -78,20 +84,40 @@ SurfaceSpec ReadSurface(const json& j, const std::string& file) {
   return s;
 }
 
+void ReadCorners(JsonObject& o, Region& r) {
+  r.min_px = o.Point("min_px", -1e6, 1e6);
+  r.max_px = o.Point("max_px", -1e6, 1e6);
+  if ((r.max_px.array() < r.min_px.array()).any())
+    o.Fail("max_px", "must not be left of or above min_px");
+}
+
+// A checker covers the whole image unless given both corners of a rectangle to stay inside.
+void ReadChecker(JsonObject& o, Region& r) {
+  r.shape = Region::Shape::kChecker;
+  r.cell_px = o.RequiredNumber("cell_px", 1, 1e6);  // 1 px: the soft edges do not overlap.
+  r.angle_deg = o.Number("angle_deg", 0, -360, 360);
+  if (o.Has("min_px") != o.Has("max_px"))
+    o.Fail(o.Has("min_px") ? "max_px" : "min_px",
+           "missing: a checker's bounds need both min_px and max_px (neither: the whole image)");
+  r.bounded = o.Has("min_px");
+  if (r.bounded) ReadCorners(o, r);
+  if (!o.Has("color2")) o.Fail("color2", "missing (the colour of every other cell)");
+  r.color2 = o.Color("color2", {}, 1);
+}
+
 Region ReadRegion(const json& j, const std::string& place, const std::string& file) {
   JsonObject o(j, place, file);
   Region r;
-  std::string shape = o.RequiredString("shape", {"disc", "rect"});
+  std::string shape = o.RequiredString("shape", {"disc", "rect", "checker"});
   if (shape == "disc") {
     r.shape = Region::Shape::kDisc;
     r.center_px = o.Point("center_px", -1e6, 1e6);
     r.radius_px = o.RequiredNumber("radius_px", 0, 1e6);
-  } else {
+  } else if (shape == "rect") {
     r.shape = Region::Shape::kRect;
-    r.min_px = o.Point("min_px", -1e6, 1e6);
-    r.max_px = o.Point("max_px", -1e6, 1e6);
-    if ((r.max_px.array() < r.min_px.array()).any())
-      o.Fail("max_px", "must not be left of or above min_px");
+    ReadCorners(o, r);
+  } else {
+    ReadChecker(o, r);
   }
   if (!o.Has("color")) o.Fail("color", "missing");
   r.color = o.Color("color", {}, 1);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "capture/sim/random.h"
 
@@ -11,6 +12,7 @@ namespace {
 constexpr double kCutoffSigmas = 6;
 constexpr uint64_t kTextureStream = 0x74657874ull;  // "text"
 constexpr uint64_t kAlbedoStream = 0x616C6264ull;   // "albd"
+constexpr double kDegToRad = std::numbers::pi / 180;
 
 // Height and its gradient with respect to column and row (rows grow downward).
 struct HeightSample {
@@ -22,6 +24,17 @@ struct HeightSample {
     h += g;
     d_col -= g * dc / s2;
     d_row -= g * dr / s2;
+  }
+  // h = height sin(k (p . d) + phase), k = 2 pi / period, d at angle_deg (y up); (x, y_up) is
+  // the offset from the image centre.
+  void AddGrating(const Feature& f, double x, double y_up) {
+    const double k = 2 * std::numbers::pi / f.period_px, a = f.angle_deg * kDegToRad;
+    const double dx = std::cos(a), dy = std::sin(a);
+    const double arg = k * (x * dx + y_up * dy) + f.phase_deg * kDegToRad;
+    const double slope = f.height_px * k * std::cos(arg);  // Along d.
+    h += f.height_px * std::sin(arg);
+    d_col += slope * dx;
+    d_row -= slope * dy;  // Rows grow downward, against y_up.
   }
 };
 
@@ -55,7 +68,8 @@ class SurfaceEvaluator {
                  scene.surface.texture ? scene.surface.texture->octaves : 1,
                  Hash(scene.seed, kTextureStream)) {
     for (const Feature& f : scene.surface.features) {
-      const double reach = f.type == Feature::Type::kPlane ? 1e300 : kCutoffSigmas * f.sigma_px;
+      const bool everywhere = f.type == Feature::Type::kPlane || f.type == Feature::Type::kGrating;
+      const double reach = everywhere ? 1e300 : kCutoffSigmas * f.sigma_px;
       Eigen::Vector2d lo = f.center_px, hi = f.center_px;
       if (!f.points_px.empty()) lo = hi = f.points_px[0];
       for (const Eigen::Vector2d& q : f.points_px) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
@@ -100,6 +114,9 @@ HeightSample SurfaceEvaluator::Height(double col, double row) const {
         s.AddGaussian(f.height_px, f.sigma_px, off.x(), off.y());
         break;
       }
+      case Feature::Type::kGrating:
+        s.AddGrating(f, col - cx, cy - row);
+        break;
     }
   }
   if (const auto& t = scene_.surface.texture) {
@@ -113,14 +130,41 @@ HeightSample SurfaceEvaluator::Height(double col, double row) const {
   return s;
 }
 
-// Signed distance to a region's edge (negative inside); rectangles cover pixel centres from
-// min_px to max_px inclusive, so their edges sit half a pixel outside those centres.
+// Signed distance to a region's edge (negative inside); rectangles (and a checker's bounds)
+// cover pixel centres from min_px to max_px inclusive, so their edges sit half a pixel outside
+// those centres. An unbounded checker is inside everywhere.
 double SignedDistance(const Region& r, const Eigen::Vector2d& p) {
   if (r.shape == Region::Shape::kDisc) return (p - r.center_px).norm() - r.radius_px;
+  if (r.shape == Region::Shape::kChecker && !r.bounded) return -1e30;
   Eigen::Vector2d centre = (r.min_px + r.max_px) / 2;
   Eigen::Vector2d half = (r.max_px - r.min_px) / 2 + Eigen::Vector2d(0.5, 0.5);
   Eigen::Vector2d q = (p - centre).cwiseAbs() - half;
   return q.cwiseMax(0.0).norm() + std::min(std::max(q.x(), q.y()), 0.0);
+}
+
+// A square wave of period 2 cell along u: +1 on [0, cell), -1 on [cell, 2 cell), ramping
+// linearly through 0 over the pixel about each edge (the regions' 1-px soft edge).
+double CheckerWave(double u, double cell) {
+  const double m = u - 2 * cell * std::floor(u / (2 * cell));  // In [0, 2 cell).
+  const double d = m < cell ? std::min(m, cell - m) : std::min(m - cell, 2 * cell - m);
+  return (m < cell ? 1 : -1) * std::min(1.0, 2 * d);
+}
+
+// A region's colour at p: its colour, or for a checker the cell's. The checker's grid starts at
+// the top-left edge of its bounds (of the image when unbounded), turned about it by angle_deg
+// counter-clockwise; (u, v) run along its rows and columns (v down the image at angle 0). The
+// product of the two waves blends the colours bilinearly where edges cross.
+Eigen::Vector3d RegionColor(const Region& r, const Eigen::Vector2d& p) {
+  if (r.shape != Region::Shape::kChecker) return r.color;
+  const Eigen::Vector2d origin =
+      (r.bounded ? r.min_px : Eigen::Vector2d::Zero()) - Eigen::Vector2d(0.5, 0.5);
+  const double a = r.angle_deg * kDegToRad, ca = std::cos(a), sa = std::sin(a);
+  const double x = p.x() - origin.x(), y_up = origin.y() - p.y();
+  const double u = ca * x + sa * y_up, v = -(-sa * x + ca * y_up);  // R(-angle), v back down.
+  const double w = CheckerWave(u, r.cell_px) * CheckerWave(v, r.cell_px);
+  if (w >= 1) return r.color;
+  if (w <= -1) return r.color2;
+  return r.color + (r.color2 - r.color) * ((1 - w) / 2);
 }
 
 Eigen::Vector3d SurfaceEvaluator::Albedo(double col, double row) const {
@@ -128,7 +172,7 @@ Eigen::Vector3d SurfaceEvaluator::Albedo(double col, double row) const {
   Eigen::Vector3d c = a.color;
   for (const Region& r : a.regions) {
     double cover = std::clamp(0.5 - SignedDistance(r, {col, row}), 0.0, 1.0);  // 1-px soft edge.
-    if (cover > 0) c += cover * (r.color - c);
+    if (cover > 0) c += cover * (RegionColor(r, {col, row}) - c);
   }
   if (a.noise) {
     for (int k = 0; k < 3; ++k) c[k] += a.noise->amplitude * albedo_noise_[k](col, row).value;
