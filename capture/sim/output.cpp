@@ -41,6 +41,7 @@ TruthMaps MakeTruthMaps(const Scene& scene, const ObjectMaps& maps) {
                   paint ? posed.albedo.clone() : posed.albedo,
                   cv::Mat(scene.height, scene.width, CV_8U, cv::Scalar(255))};
   if (!posed.object.empty()) truth.mask.setTo(0, posed.object == 0);
+  if (!posed.frame.empty()) truth.mask.setTo(0, posed.frame < 1);  // Partly black.
   if (paint) AddSpheres(scene, &truth.normal, &truth.albedo, &truth.mask);
   return truth;
 }
@@ -81,7 +82,10 @@ void WriteTurntableTruth(const Scene& scene, const std::vector<std::string>& ima
       "centre in pixels (x = column, y = row, top-left pixel centre at 0,0). "
       "light_in_object = R(-angle) light_in_camera.";
   j["center_px"] = {t.center_px.x(), t.center_px.y()};
-  j["surround_radius_px"] = t.surround_radius_px;
+  if (t.frame == TurntableSpec::Frame::kWhole)
+    j["frame"] = "whole";
+  else
+    j["surround_radius_px"] = t.surround_radius_px;
   j["angles_deg"] = t.angles_deg;
   nlohmann::json images = nlohmann::json::array();
   for (size_t i = 0; i < image_names.size(); ++i)

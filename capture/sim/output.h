@@ -28,7 +28,8 @@ TruthMaps MakeTruthMaps(const Scene& scene, const ObjectMaps& maps);
 std::vector<std::function<void()>> TruthMapWriters(const TruthMaps& truth,
                                                    const std::filesystem::path& truth_dir);
 
-// truth/turntable.json: centre, surround radius and one angle per image (turntable scenes).
+// truth/turntable.json: centre, surround radius (or "frame": "whole") and one angle per image
+// (turntable scenes).
 void WriteTurntableTruth(const Scene& scene, const std::vector<std::string>& image_names,
                          const std::filesystem::path& path);
 

@@ -62,6 +62,7 @@ void ShadeObject(const Scene& scene, const PosedMaps& posed, const RenderRequest
     const cv::Vec3f* a = posed.albedo.ptr<cv::Vec3f>(r);
     const float* lit = posed.lit.empty() ? nullptr : posed.lit.ptr<float>(r);
     const uint8_t* object = posed.object.empty() ? nullptr : posed.object.ptr<uint8_t>(r);
+    const float* frame = posed.frame.empty() ? nullptr : posed.frame.ptr<float>(r);
     cv::Vec3f* out = image->ptr<cv::Vec3f>(r);
     for (int c = 0; c < image->cols; ++c) {
       if (object && !object[c]) {
@@ -75,6 +76,7 @@ void ShadeObject(const Scene& scene, const PosedMaps& posed, const RenderRequest
         v += cv::Vec3f(s, s, s);
       }
       if (lit) v *= static_cast<float>(1 - shadow_strength * (1 - lit[c]));
+      if (frame) v *= frame[c];  // The rest of the pixel is black, beyond the turned image.
       out[c] = v;
     }
   }
@@ -210,6 +212,41 @@ bool SphereTouches(const SphereSpec& sphere, int col, int row) {
          sphere.radius_px + 0.75;
 }
 
+namespace {
+// "frame": "whole": every camera pixel turns. The part of a pixel inside the image is ramped over
+// one pixel across the image's edge (as the albedo regions' edges are): 0.5 + the object point's
+// distance inside the edge, so at the reference pose every pixel is whole (its centre is half a
+// pixel in) and one seeing a point beyond the edge is black.
+void PoseWholeFrame(const TurntableSpec& t, const ObjectMaps& maps, double turntable_deg,
+                    const cv::Mat& lit_in_object, PosedMaps* posed) {
+  PosedMaps& p = *posed;
+  const int rows = maps.normal.rows, cols = maps.normal.cols;
+  p.frame.create(rows, cols, CV_32F);
+  const double a = -turntable_deg * std::numbers::pi / 180, ca = std::cos(a), sa = std::sin(a);
+  const double cx = t.center_px.x(), cy = t.center_px.y();
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const double dx = c - cx, dy = cy - r;  // y up.
+      const double x = cx + ca * dx - sa * dy, y = cy - (sa * dx + ca * dy);
+      const double inside = std::min({x + 0.5, cols - 0.5 - x, y + 0.5, rows - 0.5 - y});
+      const float cover = static_cast<float>(std::clamp(0.5 + inside, 0.0, 1.0));
+      p.frame.at<float>(r, c) = cover;
+      p.object.at<uint8_t>(r, c) = cover > 0;
+      if (cover <= 0) {
+        p.normal.at<cv::Vec3f>(r, c) = cv::Vec3f(0, 0, 1);
+        p.albedo.at<cv::Vec3f>(r, c) = cv::Vec3f(0, 0, 0);
+        if (!p.lit.empty()) p.lit.at<float>(r, c) = 1;
+        continue;
+      }
+      const Bilinear b(x, y, cols, rows);
+      p.normal.at<cv::Vec3f>(r, c) = cv::normalize(b.Sample<cv::Vec3f>(maps.normal));
+      p.albedo.at<cv::Vec3f>(r, c) = b.Sample<cv::Vec3f>(maps.albedo);
+      if (!p.lit.empty()) p.lit.at<float>(r, c) = b.Sample<float>(lit_in_object);
+    }
+  }
+}
+}  // namespace
+
 void PoseObject(const Scene& scene, const ObjectMaps& maps, double turntable_deg,
                 const cv::Mat& lit_in_object, PosedMaps* posed) {
   PosedMaps& p = *posed;
@@ -226,6 +263,10 @@ void PoseObject(const Scene& scene, const ObjectMaps& maps, double turntable_deg
     p.lit.release();
   else
     p.lit.create(rows, cols, CV_32F);
+  if (t.frame == TurntableSpec::Frame::kWhole) {
+    PoseWholeFrame(t, maps, turntable_deg, lit_in_object, posed);
+    return;
+  }
   const double a = -turntable_deg * std::numbers::pi / 180, ca = std::cos(a), sa = std::sin(a);
   const double cx = t.center_px.x(), cy = t.center_px.y(),
                r2 = t.surround_radius_px * t.surround_radius_px;

@@ -26,6 +26,8 @@ struct PosedMaps {
   cv::Mat albedo;  // CV_32FC3.
   cv::Mat lit;     // CV_32F lit fraction; empty when the scene has no shadows.
   cv::Mat object;  // CV_8U, 1 on the turning object, 0 on the static surround; empty: all object.
+  cv::Mat frame;   // CV_32F, the fraction of the pixel inside the turned image ("frame": "whole"
+                   // only; empty otherwise): the rest is black.
 };
 
 // Scratch images kept from one render to the next by one thread: fresh multi-megabyte buffers
@@ -45,7 +47,8 @@ const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const Ren
 // Poses the object maps (and the lit map computed in the object frame, may be empty) at
 // `turntable_deg`: the camera pixel p sees object point R(-angle) (p - centre) + centre, sampled
 // bilinearly, into `posed` (its buffers are reused). Without a turntable the maps are shared,
-// not copied.
+// not copied. With "frame": "whole" every pixel turns and those whose object point lies beyond
+// the image's edges (by more than the 1-px soft edge) are off the object: albedo 0.
 void PoseObject(const Scene& scene, const ObjectMaps& maps, double turntable_deg,
                 const cv::Mat& lit_in_object, PosedMaps* posed);
 

@@ -156,10 +156,12 @@ struct FlareSpec {
 };
 
 struct TurntableSpec {
+  enum class Frame { kDisc, kWhole };
   Eigen::Vector2d center_px{0, 0};
   std::vector<double> angles_deg;  // One per image, CCW (y up); the first is 0.
-  double surround_radius_px = 0;   // The turning disc; outside it the static surround.
-  Eigen::Vector3d surround_albedo{0.03, 0.03, 0.03};
+  Frame frame = Frame::kDisc;      // kWhole: the whole image turns; black beyond its edges.
+  double surround_radius_px = 0;   // The turning disc; outside it the static surround (kDisc).
+  Eigen::Vector3d surround_albedo{0.03, 0.03, 0.03};  // kWhole: 0 (black beyond the frame).
 };
 
 struct SensorNoiseSpec {

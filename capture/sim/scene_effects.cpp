@@ -5,6 +5,7 @@
 #include <string>
 
 #include "capture/base/error.h"
+#include "capture/sim/random.h"
 #include "capture/sim/scene_parse.h"
 
 namespace ptm::sim {
@@ -23,10 +24,20 @@ const json* EffectObject(JsonObject& top, const char* key) {
   return v;
 }
 
-std::vector<double> TurntableAngles(JsonObject& o, int count) {
-  for (const char* key : {"angles_deg", "max_deg", "step_deg"}) o.Child(key);  // Known keys.
-  int given = o.Has("angles_deg") + o.Has("max_deg") + o.Has("step_deg");
-  if (given != 1) o.Fail("angles_deg", "give exactly one of angles_deg, max_deg and step_deg");
+constexpr uint64_t kTurntableStream = 0x7475726Eull;  // "turn"
+
+// Exactly one of the four forms. random_deg draws image i's angle from the seed and i alone, so
+// the angles do not follow the light order (a spiral's elevation) and adding images keeps the
+// earlier ones.
+std::vector<double> TurntableAngles(JsonObject& o, int count, uint64_t seed) {
+  const auto forms = {"angles_deg", "max_deg", "step_deg", "random_deg"};
+  int given = 0;
+  for (const char* key : forms) {
+    o.Child(key);  // Marks it known.
+    given += o.Has(key);
+  }
+  if (given != 1)
+    o.Fail("angles_deg", "give exactly one of angles_deg, max_deg, step_deg and random_deg");
   std::vector<double> angles(count, 0.0);
   if (o.Has("angles_deg")) {
     angles = o.Numbers("angles_deg", -3600, 3600);
@@ -38,19 +49,36 @@ std::vector<double> TurntableAngles(JsonObject& o, int count) {
   } else if (o.Has("max_deg")) {
     double max_deg = o.RequiredNumber("max_deg", -3600, 3600);
     for (int i = 1; i < count; ++i) angles[i] = max_deg * i / (count - 1);
-  } else {
+  } else if (o.Has("step_deg")) {
     double step = o.RequiredNumber("step_deg", -360, 360);
     for (int i = 0; i < count; ++i) angles[i] = step * i;
+  } else {
+    const double spread = o.RequiredNumber("random_deg", 0, 180);
+    const uint64_t stream = Hash(seed, kTurntableStream);
+    for (int i = 1; i < count; ++i)  // Image 0 stays the reference pose.
+      angles[i] = spread * HashToSigned(Hash(stream, static_cast<uint64_t>(i)));
   }
   return angles;
 }
 
+// "frame": "disc" turns a disc inside a static surround; "whole" turns the whole image, and
+// what comes in from beyond its edges is black, so the surround's keys are errors there.
 TurntableSpec ReadTurntable(const json& j, const Scene& scene) {
   JsonObject o(j, "turntable", scene.source);
   TurntableSpec t;
   const Eigen::Vector2d middle((scene.width - 1) / 2.0, (scene.height - 1) / 2.0);
   t.center_px = o.Point("center_px", middle, -1e6, 1e6);
-  t.angles_deg = TurntableAngles(o, scene.lights.Count());
+  t.angles_deg = TurntableAngles(o, scene.lights.Count(), scene.seed);
+  if (o.String("frame", "disc", {"disc", "whole"}) == "whole") {
+    for (const char* key : {"surround_radius_px", "surround_albedo"})
+      if (o.Has(key))
+        o.Fail(key, "is not used with \"frame\": \"whole\" (the whole image turns; beyond it "
+                    "is black)");
+    t.frame = TurntableSpec::Frame::kWhole;
+    t.surround_albedo = Eigen::Vector3d::Zero();
+    o.Finish();
+    return t;
+  }
   const Eigen::Vector2d c = t.center_px;
   double fits =
       std::min({c.x() + 0.5, c.y() + 0.5, scene.width - 0.5 - c.x(), scene.height - 0.5 - c.y()});
