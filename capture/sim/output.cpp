@@ -1,5 +1,6 @@
 #include "capture/sim/output.h"
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -87,9 +88,23 @@ void WriteTurntableTruth(const Scene& scene, const std::vector<std::string>& ima
   else
     j["surround_radius_px"] = t.surround_radius_px;
   j["angles_deg"] = t.angles_deg;
+  const bool riding = std::any_of(scene.spheres.begin(), scene.spheres.end(),
+                                  [](const SphereSpec& s) { return s.on_table; });
   nlohmann::json images = nlohmann::json::array();
-  for (size_t i = 0; i < image_names.size(); ++i)
-    images.push_back({{"name", image_names[i]}, {"turntable_deg", t.angles_deg[i]}});
+  for (size_t i = 0; i < image_names.size(); ++i) {
+    nlohmann::json image = {{"name", image_names[i]}, {"turntable_deg", t.angles_deg[i]}};
+    if (riding) {  // Where each sphere on the table is in this image.
+      nlohmann::json spheres = nlohmann::json::array();
+      const std::vector<SphereSpec> posed = SpheresAt(scene, t.angles_deg[i]);
+      for (size_t k = 0; k < posed.size(); ++k)
+        if (posed[k].on_table)
+          spheres.push_back({{"index", k},
+                             {"center_px", {posed[k].center_px.x(), posed[k].center_px.y()}},
+                             {"radius_px", posed[k].radius_px}});
+      image["spheres"] = spheres;
+    }
+    images.push_back(image);
+  }
   j["images"] = images;
   WriteFileAtomic(path, j.dump(2) + "\n");
 }

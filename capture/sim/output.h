@@ -29,7 +29,7 @@ std::vector<std::function<void()>> TruthMapWriters(const TruthMaps& truth,
                                                    const std::filesystem::path& truth_dir);
 
 // truth/turntable.json: centre, surround radius (or "frame": "whole") and one angle per image
-// (turntable scenes).
+// (turntable scenes); with spheres "on_table", each image also lists where they are in it.
 void WriteTurntableTruth(const Scene& scene, const std::vector<std::string>& image_names,
                          const std::filesystem::path& path);
 

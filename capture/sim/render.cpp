@@ -105,13 +105,15 @@ float SpherePixel(const SphereSpec& s, int col, int row, const Vec3& l, const Ve
   return static_cast<float>(inside) / (kSphereSamples * kSphereSamples);
 }
 
-// Spheres stand in front of the object, fixed in the camera frame, lit by light_in_camera: all
-// the backdrops first, then each ball (glossy or chrome) and its stand, in order.
-void DrawSpheres(const Scene& scene, const RenderRequest& request, cv::Mat* image) {
+// Spheres stand in front of the object, fixed in the camera frame (or carried by the turntable,
+// `spheres` holding where they are in this image), lit by light_in_camera: all the backdrops
+// first, then each ball (glossy or chrome) and its stand, in order.
+void DrawSpheres(const Scene& scene, const std::vector<SphereSpec>& spheres,
+                 const RenderRequest& request, cv::Mat* image) {
   const Vec3 l = request.light_in_camera.cast<float>(), half = HalfVector(request.light_in_camera);
-  DrawBackdrops(scene, image);
+  DrawBackdrops(spheres, image);
   const EnvironmentSpec* env = scene.environment ? &*scene.environment : nullptr;
-  for (const SphereSpec& s : scene.spheres) {
+  for (const SphereSpec& s : spheres) {
     const bool chrome = s.material == SphereMaterial::kChrome;
     const int r0 = std::max(0, static_cast<int>(std::floor(s.center_px.y() - s.radius_px - 1)));
     const int r1 =
@@ -291,6 +293,22 @@ void PoseObject(const Scene& scene, const ObjectMaps& maps, double turntable_deg
   }
 }
 
+Eigen::Vector2d TurnedPoint(const TurntableSpec& turntable, const Eigen::Vector2d& q,
+                            double turntable_deg) {
+  if (turntable_deg == 0) return q;
+  const double a = turntable_deg * std::numbers::pi / 180, ca = std::cos(a), sa = std::sin(a);
+  const Eigen::Vector2d& c = turntable.center_px;
+  const double dx = q.x() - c.x(), dy = c.y() - q.y();  // y up.
+  return {c.x() + ca * dx - sa * dy, c.y() - (sa * dx + ca * dy)};
+}
+
+std::vector<SphereSpec> SpheresAt(const Scene& scene, double turntable_deg) {
+  std::vector<SphereSpec> spheres = scene.spheres;
+  for (SphereSpec& s : spheres)
+    if (s.on_table) s.center_px = TurnedPoint(*scene.turntable, s.center_px, turntable_deg);
+  return spheres;
+}
+
 const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const RenderRequest& request,
                            RenderBuffers* buffers) {
   cv::Mat lit;
@@ -303,7 +321,8 @@ const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const Ren
   cv::Mat& image = buffers->image;
   image.create(maps.normal.size(), CV_32FC3);
   ShadeObject(scene, buffers->posed, request, &image);
-  if (!scene.spheres.empty()) DrawSpheres(scene, request, &image);
+  if (!scene.spheres.empty())
+    DrawSpheres(scene, SpheresAt(scene, request.turntable_deg), request, &image);
   if (scene.vignetting) ApplyVignetting(*scene.vignetting, &image);
   if (scene.exposure) image *= scene.exposure->gain;
   // Lens flare spreads what will clip, so it follows the gain; the sensor's noise comes after.

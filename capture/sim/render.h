@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <optional>
+#include <vector>
 
 #include "capture/sim/scene.h"
 #include "capture/sim/surface.h"
@@ -51,6 +52,15 @@ const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const Ren
 // the image's edges (by more than the 1-px soft edge) are off the object: albedo 0.
 void PoseObject(const Scene& scene, const ObjectMaps& maps, double turntable_deg,
                 const cv::Mat& lit_in_object, PosedMaps* posed);
+
+// Where the object point q (pixels, reference pose) appears at `turntable_deg`:
+// R(angle) (q - centre) + centre, as (column, row). Exactly q at angle 0.
+Eigen::Vector2d TurnedPoint(const TurntableSpec& turntable, const Eigen::Vector2d& q,
+                            double turntable_deg);
+
+// The scene's spheres as drawn at `turntable_deg`: those "on_table" with their centres turned
+// (TurnedPoint), the others as they are.
+std::vector<SphereSpec> SpheresAt(const Scene& scene, double turntable_deg);
 
 // The sphere's camera-frame normal at image point (x, y) (pixels, may be fractional); false
 // where the point is off the sphere.

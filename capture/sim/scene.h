@@ -120,6 +120,7 @@ struct SphereSpec {
   std::optional<BackdropSpec> backdrop;
   std::optional<StandSpec> stand;
   bool hint = true;  // Written into capture.json as a sphere hint (always in the truth).
+  bool on_table = false;  // Rides on the turntable: its centre turns with the object.
 };
 
 // A bright rectangle of the room (a window or softbox) that chrome balls reflect: everything

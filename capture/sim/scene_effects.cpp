@@ -159,7 +159,17 @@ SphereSpec ReadSphere(const json& j, const std::string& place, const Scene& scen
   s.radius_px = o.RequiredNumber("radius_px", 2, 1e6);
   ReadMaterial(o, s);
   ReadBackdropAndStand(o, s);
-  s.hint = o.Bool("hint", true);
+  // A ball on the table moves from image to image: no fixed hint, no backdrop or stand (both
+  // are drawn upright in the camera frame). Whether there is a table is checked with it.
+  s.on_table = o.Bool("on_table", false);
+  if (s.on_table) {
+    if (s.backdrop) o.Fail("backdrop", "is not used by a sphere with \"on_table\": true");
+    if (s.stand) o.Fail("stand", "is not used by a sphere with \"on_table\": true");
+    if (o.Bool("hint", false))
+      o.Fail("hint", "must not be true with \"on_table\": true (the ball moves; its centre per "
+                     "image is in truth/turntable.json)");
+  }
+  s.hint = o.Bool("hint", !s.on_table);
   o.Finish();
   if (s.center_px.x() < 0 || s.center_px.y() < 0 || s.center_px.x() > scene.width - 1 ||
       s.center_px.y() > scene.height - 1)
@@ -253,6 +263,10 @@ void ReadShadingEffects(JsonObject& top, Scene& scene) {
   if (const json* j = EffectObject(top, "environment"))
     scene.environment = ReadEnvironment(*j, scene);
   if (const json* j = EffectObject(top, "turntable")) scene.turntable = ReadTurntable(*j, scene);
+  for (size_t i = 0; i < scene.spheres.size(); ++i)
+    if (scene.spheres[i].on_table && !scene.turntable)
+      throw InputError(scene.source, "spheres[" + std::to_string(i) +
+                                         "].on_table: needs a turntable (there is none to ride)");
 }
 
 void ReadSensorEffects(JsonObject& top, Scene& scene) {

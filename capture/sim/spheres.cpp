@@ -75,8 +75,8 @@ float ChromePixel(const SphereSpec& s, const EnvironmentSpec* env, int col, int 
   return static_cast<float>(inside) / (kSphereSamples * kSphereSamples);
 }
 
-void DrawBackdrops(const Scene& scene, cv::Mat* image) {
-  for (const SphereSpec& s : scene.spheres) {
+void DrawBackdrops(const std::vector<SphereSpec>& spheres, cv::Mat* image) {
+  for (const SphereSpec& s : spheres) {
     if (!s.backdrop) continue;
     const BackdropSpec& b = *s.backdrop;
     const int r0 = std::max(0, static_cast<int>(std::floor(s.center_px.y() - b.radius_px - 1)));

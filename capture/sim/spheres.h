@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "capture/sim/scene.h"
 
@@ -37,7 +38,7 @@ float ChromePixel(const SphereSpec& s, const EnvironmentSpec* env, int col, int 
 
 // Every sphere's backdrop, painted over the object before any ball is drawn (so a backdrop never
 // hides a neighbouring ball). The same in every image.
-void DrawBackdrops(const Scene& scene, cv::Mat* image);
+void DrawBackdrops(const std::vector<SphereSpec>& spheres, cv::Mat* image);
 
 // The sphere's stand, painted over its ball (and everything else) with anti-aliased edges.
 void DrawStand(const SphereSpec& s, cv::Mat* image);
