@@ -6,7 +6,8 @@
 //                                                      also in object frame when not turned)
 //   truth/lights_camera.lp, truth/lights_object.lp      per-image light directions
 //   truth/normals.exr, truth/normals.png, truth/albedo.png, truth/mask.png
-//   truth/turntable.json                                angles and centre (turntable scenes)
+//   truth/turntable.json                                angles and centre (turntable scenes),
+//                                                      per-image centres of spheres on the table
 //   truth/heldout.lp, truth/heldout/held_NNN.png        renders at held-out lights (object
 //                                                      frame, unturned, noise-free)
 #pragma once
