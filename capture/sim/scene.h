@@ -119,7 +119,7 @@ struct SphereSpec {
   double lamp_radiance = 10;   // Chrome: as seen in the ball; far above full scale, so it clips.
   std::optional<BackdropSpec> backdrop;
   std::optional<StandSpec> stand;
-  bool hint = true;  // Written into capture.json as a sphere hint (always in the truth).
+  bool hint = true;       // Written into capture.json as a sphere hint (always in the truth).
   bool on_table = false;  // Rides on the turntable: its centre turns with the object.
 };
 

@@ -72,8 +72,9 @@ TurntableSpec ReadTurntable(const json& j, const Scene& scene) {
   if (o.String("frame", "disc", {"disc", "whole"}) == "whole") {
     for (const char* key : {"surround_radius_px", "surround_albedo"})
       if (o.Has(key))
-        o.Fail(key, "is not used with \"frame\": \"whole\" (the whole image turns; beyond it "
-                    "is black)");
+        o.Fail(key,
+               "is not used with \"frame\": \"whole\" (the whole image turns; beyond it "
+               "is black)");
     t.frame = TurntableSpec::Frame::kWhole;
     t.surround_albedo = Eigen::Vector3d::Zero();
     o.Finish();
@@ -166,8 +167,9 @@ SphereSpec ReadSphere(const json& j, const std::string& place, const Scene& scen
     if (s.backdrop) o.Fail("backdrop", "is not used by a sphere with \"on_table\": true");
     if (s.stand) o.Fail("stand", "is not used by a sphere with \"on_table\": true");
     if (o.Bool("hint", false))
-      o.Fail("hint", "must not be true with \"on_table\": true (the ball moves; its centre per "
-                     "image is in truth/turntable.json)");
+      o.Fail("hint",
+             "must not be true with \"on_table\": true (the ball moves; its centre per "
+             "image is in truth/turntable.json)");
   }
   s.hint = o.Bool("hint", !s.on_table);
   o.Finish();

@@ -78,12 +78,13 @@ TEST(TextureEffects, RotatedCheckerKeepsItsPeriodAlongItsOwnAxes) {
 
 TEST(TextureEffects, BoundedCheckerStartsAtItsMinCornerAndStaysInside) {
   TempDir dir;
-  const cv::Mat albedo = CheckerAlbedo(dir, R"("cell_px": 4, "min_px": [10, 6], "max_px": [29, 21])");
+  const cv::Mat albedo =
+      CheckerAlbedo(dir, R"("cell_px": 4, "min_px": [10, 6], "max_px": [29, 21])");
   const Eigen::Vector3d base(0.5, 0.5, 0.5);
   EXPECT_LT(MaxDiff(At(albedo, 6, 10), kColor), kTwoRoundings);  // The grid starts here...
   EXPECT_LT(MaxDiff(At(albedo, 6, 14), kColor2), kTwoRoundings);
   EXPECT_LT(MaxDiff(At(albedo, 21, 29), kColor2), kTwoRoundings);  // ...(cell 3 + 4: odd)
-  EXPECT_LT(MaxDiff(At(albedo, 5, 10), base), kTwoRoundings);     // ...and ends at the bounds.
+  EXPECT_LT(MaxDiff(At(albedo, 5, 10), base), kTwoRoundings);      // ...and ends at the bounds.
   EXPECT_LT(MaxDiff(At(albedo, 6, 9), base), kTwoRoundings);
   EXPECT_LT(MaxDiff(At(albedo, 22, 29), base), kTwoRoundings);
   EXPECT_LT(MaxDiff(At(albedo, 21, 30), base), kTwoRoundings);

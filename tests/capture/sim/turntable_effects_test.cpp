@@ -37,7 +37,8 @@ TEST(TurntableEffects, WholeFrameTurnsEverythingAndShowsBlackBeyondTheImage) {
   TempDir dir;
   // A flat grey object lit from overhead: every pixel that sees it is 0.5 exactly, so what is
   // left is the part of the pixel inside the turned image.
-  RunScene(dir, Scene(kOverhead, R"("albedo": {"color": [0.5, 0.5, 0.5]}, "output": {"format": "exr"},
+  RunScene(dir,
+           Scene(kOverhead, R"("albedo": {"color": [0.5, 0.5, 0.5]}, "output": {"format": "exr"},
                                    "turntable": {"frame": "whole", "angles_deg": [0, 45]})"));
   const cv::Mat first = ReadRgb(dir / "out/images/img_000.exr");
   const cv::Mat turned = ReadRgb(dir / "out/images/img_001.exr");
@@ -45,7 +46,8 @@ TEST(TurntableEffects, WholeFrameTurnsEverythingAndShowsBlackBeyondTheImage) {
   cv::minMaxLoc(first.reshape(1), &lo, &hi);
   EXPECT_EQ(lo, 0.5);  // The reference pose is whole: no black anywhere.
   EXPECT_EQ(hi, 0.5);
-  for (const auto& [r, c] : {std::pair{0, 0}, std::pair{0, 63}, std::pair{47, 0}, std::pair{47, 63}})
+  for (const auto& [r, c] :
+       {std::pair{0, 0}, std::pair{0, 63}, std::pair{47, 0}, std::pair{47, 63}})
     EXPECT_EQ(At(turned, r, c), Eigen::Vector3d::Zero()) << r << " " << c;  // Exactly black.
   EXPECT_EQ(At(turned, 24, 32).x(), 0.5);
   // Every pixel against the closed form: 0.5 times 0.5 + how far its object point is inside the
@@ -74,7 +76,8 @@ TEST(TurntableEffects, DiscFrameStillRepeatsTheBorderWhereWholeShowsBlack) {
   TempDir dir;
   // Today's behaviour, kept as the default: a surround disc larger than the image turns all of
   // it, and what comes in from beyond the edge is the border, not black.
-  RunScene(dir, Scene(kOverhead, R"("albedo": {"color": [0.5, 0.5, 0.5]}, "output": {"format": "exr"},
+  RunScene(dir,
+           Scene(kOverhead, R"("albedo": {"color": [0.5, 0.5, 0.5]}, "output": {"format": "exr"},
                                    "turntable": {"surround_radius_px": 100, "angles_deg": [0, 45]})"));
   EXPECT_EQ(At(ReadRgb(dir / "out/images/img_001.exr"), 0, 0).x(), 0.5);
   EXPECT_TRUE(ReadJson(dir / "out/truth/turntable.json").contains("surround_radius_px"));
@@ -193,9 +196,9 @@ TEST(TurntableEffects, RandomAnglesLieWithinTheSpreadStartAtZeroAndAreReproducib
   EXPECT_NE(RandomAngles(spiral, "6", 30), angles);
   // Independent of the light order: another light set of the same count, the same angles; and
   // more images keep the earlier ones.
-  EXPECT_EQ(RandomAngles(R"({"type": "rings", "rings": [{"elevation_deg": 30, "count": 50}]})",
-                         "5", 30),
-            angles);
+  EXPECT_EQ(
+      RandomAngles(R"({"type": "rings", "rings": [{"elevation_deg": 30, "count": 50}]})", "5", 30),
+      angles);
   const std::vector<double> more = RandomAngles(R"({"type": "spiral", "count": 60})", "5", 30);
   EXPECT_EQ(std::vector<double>(more.begin(), more.begin() + 50), angles);
   // Not in the order of the images: the angles do not grow with the index (nor the elevation).
@@ -222,7 +225,8 @@ TEST(TurntableEffects, TheHardSampleScenesSimulate) {
   options.quiet = true;
   const fs::path samples = fs::path(PTM_SOURCE_DIR) / "samples";
   for (const char* name : {"turntable_hard", "turntable_spin"}) {
-    const SimulateSummary s = Simulate(samples / (std::string(name) + ".json"), dir / name, options);
+    const SimulateSummary s =
+        Simulate(samples / (std::string(name) + ".json"), dir / name, options);
     EXPECT_EQ(s.images, 40) << name;
     EXPECT_EQ(s.heldout, 16) << name;
     EXPECT_EQ(s.width, 400);
@@ -268,9 +272,8 @@ TEST(TurntableEffects, BadKeysThrowNamingTheKey) {
                    "spheres[0].hint");
   ExpectSceneError(R"("spheres": [)" + ball + R"(, "stand": true}], )" + table(R"("max_deg": 5)"),
                    "spheres[0].stand");
-  ExpectSceneError(
-      R"("spheres": [)" + ball + R"(, "backdrop": {}}], )" + table(R"("max_deg": 5)"),
-      "spheres[0].backdrop");
+  ExpectSceneError(R"("spheres": [)" + ball + R"(, "backdrop": {}}], )" + table(R"("max_deg": 5)"),
+                   "spheres[0].backdrop");
   ExpectSceneError(R"("spheres": [{"center_px": [20, 20], "radius_px": 8, "on_table": 1}], )" +
                        table(R"("max_deg": 5)"),
                    "spheres[0].on_table");
