@@ -159,7 +159,7 @@ void AddModelOptions(CLI::App* cmd, RegisterCommandOptions* o) {
       ->capture_default_str();
   cmd->add_option("--turntable-iterations", r.turntable.max_iterations, "Ceres iterations")
       ->capture_default_str();
-  cmd->add_option("--relit-iterations", r.relit_iterations, "Most relit refinement iterations")
+  cmd->add_option("--relit-iterations", r.relit_iterations, "Most relit iterations on the coarsest level (half that on each finer one)")
       ->capture_default_str();
   cmd->add_option("--relit-fine-iterations", r.relit_fine_iterations,
                   "... on the finest level when there are coarser ones")->capture_default_str();
@@ -168,7 +168,7 @@ void AddModelOptions(CLI::App* cmd, RegisterCommandOptions* o) {
   cmd->add_option("--relit-basis", r.relit_basis,
                   "Provisional model: robust (per pixel, shadows dropped) | linear | quadratic (PTM)")->capture_default_str();
   cmd->add_option("--relit-levels", r.relit_levels,
-                  "Pyramid levels of the relit refinement (coarse to fine)")->capture_default_str();
+                  "Most pyramid levels of the relit refinement (coarse to fine; none under 48 px)")->capture_default_str();
   cmd->add_option("--relit-align", r.relit_align,
                   "Relit alignment: gn (Gauss-Newton) | ecc (cv::findTransformECC)")
       ->capture_default_str();

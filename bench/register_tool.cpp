@@ -1,7 +1,9 @@
 // Helpers for bench/register_bench.sh:
 //   register_tool score REGISTRATION.json TRUTH/turntable.json
 //       corner error of every registered image against the simulator's truth: prints
-//       "mean_px M worst_px W angle_rms_deg A center_err_px C images N failed F"
+//       "mean_px M worst_px W angle_rms_deg A center_err_px C images N failed F ok K suspect S
+//       ok_over_1px B" (mean and worst over every image not failed, suspect ones included; B:
+//       images with status ok more than 1 px off, which the self-check must not let through)
 //   register_tool perturb CAPTURE.json OUT.json SIGMA_DEG SEED
 //       a copy of the manifest whose turntable_deg are off by up to SIGMA_DEG (uniform), as a
 //       turntable's nominal angles would be
@@ -37,7 +39,7 @@ int Score(const std::string& registration, const std::string& truth_path) {
   const std::vector<double> angles = truth["angles_deg"].get<std::vector<double>>();
   const double ref = angles.at(static_cast<size_t>(reg.reference));
   double sum = 0, worst = 0, angle2 = 0;
-  int n = 0, failed = 0;
+  int n = 0, failed = 0, ok = 0, suspect = 0, ok_over = 0;
   for (size_t i = 0; i < reg.images.size(); ++i) {
     const ptm::RegistrationFileImage& im = reg.images[i];
     if (im.status == ptm::RegisterStatus::kFailed) {
@@ -47,14 +49,19 @@ int Score(const std::string& registration, const std::string& truth_path) {
     const cv::Matx33d t = ptm::reg::TurntableReferenceFromImage(angles[i] - ref, c);
     const ptm::reg::CornerError e = ptm::reg::CornerDisplacement(im.reference_from_image, t, reg.size);
     sum += e.mean_px;
+    ok += im.status == ptm::RegisterStatus::kOk;
+    suspect += im.status == ptm::RegisterStatus::kSuspect;
+    ok_over += im.status == ptm::RegisterStatus::kOk && e.mean_px > 1;
     worst = std::max(worst, e.max_px);
     const double da = ptm::reg::RotationDeg(im.reference_from_image) - (angles[i] - ref);
     angle2 += da * da;
     ++n;
   }
   const double center_err = reg.center_px ? (*reg.center_px - c).norm() : NAN;
-  std::printf("mean_px %.4f worst_px %.4f angle_rms_deg %.5f center_err_px %.4f images %d failed %d\n",
-              n ? sum / n : NAN, worst, n ? std::sqrt(angle2 / n) : NAN, center_err, n, failed);
+  std::printf("mean_px %.4f worst_px %.4f angle_rms_deg %.5f center_err_px %.4f images %d failed %d "
+              "ok %d suspect %d ok_over_1px %d\n",
+              n ? sum / n : NAN, worst, n ? std::sqrt(angle2 / n) : NAN, center_err, n, failed, ok,
+              suspect, ok_over);
   return 0;
 }
 

@@ -2,9 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <cstdio>
-#include <cstdlib>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
 
 namespace ptm::reg {
@@ -100,7 +99,6 @@ std::vector<double> PairScore(const Polar& a, const Polar& b) {
   const double full_weight = std::min(a.total_weight, b.total_weight);
   const std::vector<double> n = Correlate(a.weight_spectrum, b.weight_spectrum);
   const size_t bins = n.size();
-  if (getenv("PTM_DEBUG_SEARCH")) fprintf(stderr, "n0 %g full %g\n", n[0], full_weight);
   std::vector<double> score(bins, 0);
   const size_t channels = a.value_spectrum.size();
   for (size_t c = 0; c < channels; ++c) {
@@ -233,9 +231,6 @@ AngleSearchResult SearchAngles(const std::vector<cv::Mat>& grey,
     for (size_t j : neighbours[i])
       if (j > i) pairs.push_back({i, j});
   }
-  if (getenv("PTM_DEBUG_SEARCH"))
-    for (size_t i = 0; i < n; ++i)
-      if (active[i]) fprintf(stderr, "polar %zu weight %g spectra %zu size %dx%d\n", i, polar[i].total_weight, polar[i].value_spectrum.size(), polar[i].weight_spectrum.cols, polar[i].weight_spectrum.rows);
   std::vector<std::vector<double>> pair_score(pairs.size());
   cv::parallel_for_(cv::Range(0, static_cast<int>(pairs.size())), [&](const cv::Range& range) {
     for (int k = range.start; k < range.end; ++k) {
@@ -243,12 +238,6 @@ AngleSearchResult SearchAngles(const std::vector<cv::Mat>& grey,
       pair_score[static_cast<size_t>(k)] = PairScore(polar[p.i], polar[p.j]);
     }
   });
-  if (getenv("PTM_DEBUG_SEARCH"))
-    for (size_t k = 0; k < pairs.size(); k += 7) {
-      const auto& v = pair_score[k];
-      const auto mx = std::max_element(v.begin(), v.end());
-      fprintf(stderr, "pair %zu-%zu max %g at %ld, s0 %g\n", pairs[k].i, pairs[k].j, *mx, mx - v.begin(), v[0]);
-    }
   // Score of i turned by s onto j, for either order of the pair.
   std::vector<std::vector<int>> pair_index(n, std::vector<int>(n, -1));
   for (size_t k = 0; k < pairs.size(); ++k) pair_index[pairs[k].i][pairs[k].j] = static_cast<int>(k);
@@ -315,10 +304,7 @@ AngleSearchResult SearchAngles(const std::vector<cv::Mat>& grey,
       result.candidates[i] = {{0, 1}};
       continue;
     }
-    const bool was = placed[i];
-    placed[i] = false;
     result.candidates[i] = Peaks(combined(i), separation, static_cast<size_t>(o.candidates), allowed[i]);
-    placed[i] = was;
     result.margin[i] = margin_of(result.candidates[i]);
     if (!result.candidates[i].empty()) scores.push_back(result.candidates[i].front().score);
     certain += result.margin[i] > 0.1;

@@ -55,12 +55,13 @@ struct RegisterOptions {
   reg::TurntableSolveOptions turntable;  // Robust loss, Ceres iterations, centre.
   std::optional<Eigen::Vector2d> center_px;  // Turntable centre (full pixels): the start, or
                                              // the answer with fix_center; default image centre.
-  int relit_iterations = 16;         // Most outer iterations of the relit refinement per coarse
-                                     // level (it stops when nothing moves).
+  int relit_iterations = 16;         // Most outer relit iterations on the coarsest level, half
+                                     // that on each finer one (each stops when nothing moves).
   int relit_fine_iterations = 3;     // ... on the finest level, when there are coarser ones.
   double relit_tolerance_px = 0.01;  // Stop when no image moves more (corners, full pixels).
   std::string relit_basis = "robust";  // robust | linear | quadratic (relit_model.h).
-  int relit_levels = 3;              // Pyramid levels of the relit refinement (coarse to fine).
+  int relit_levels = 4;              // Most pyramid levels of the relit refinement (coarse to
+                                     // fine; none smaller than 48 px).
   std::string relit_align = "gn";    // Relit alignment: gn (Gauss-Newton, align.h) | ecc.
   int relit_steps = 2;               // Gauss-Newton steps per image per relit iteration (more
                                      // measured no better: each iteration re-predicts).
@@ -100,6 +101,7 @@ struct ImageRegistration {
   int iterations = 0;    // Relit outer iterations it took part in (ECC runs otherwise).
   int feature_matches = 0, feature_inliers = 0;
   double mismatch = 0;       // Self-check: 1 - correlation with its final relit prediction.
+  double mismatch_ratio = 0;  // ... over the median of the images lit most like it.
   double search_margin = 0;  // Angle search: best score minus the runner-up's (0: no search).
   double residual_px = 0;  // RMS disagreement of its evidence with the turntable model.
   std::vector<cv::Point2f> inliers_image_px, inliers_reference_px;  // For overlays (working px).

@@ -130,6 +130,7 @@ json RegistrationJson(const RegisterResult& result, const Capture& capture,
     ji["feature_inliers"] = im.feature_inliers;
     ji["residual_px"] = im.residual_px;
     if (im.mismatch != 0) ji["mismatch"] = im.mismatch;
+    if (im.mismatch_ratio != 0) ji["mismatch_ratio"] = im.mismatch_ratio;
     if (im.search_margin != 0) ji["search_margin"] = im.search_margin;
     images.push_back(ji);
   }

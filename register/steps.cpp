@@ -19,6 +19,7 @@ namespace {
 constexpr double kFeatureSigmaPx = 1;    // Expected error of a keypoint match (working pixels).
 constexpr double kEccSigmaPx = 0.2;      // Of a pairwise ECC transform (moving shading biases it).
 constexpr int kEccGridSide = 3;          // Evidence points per side for an ECC transform.
+constexpr int kMinLevelPx = 48;          // Smallest relit pyramid level (longer side).
 constexpr double kMinCentreSine = 0.02;  // Angles below ~1 degree say little about the centre.
 
 // "a; b": GCC 12 misreads `(cond ? "" : "; ") + s` as an overlapping memcpy (-Wrestrict).
@@ -339,14 +340,18 @@ void RunRelit(Work& w) {
   ro.solve.threads = w.Threads();
   ro.quiet = o.quiet;
   // Coarse to fine: the whole refinement on each pyramid level, the answer starting the next.
+  // No level smaller than kMinLevelPx on its longer side (too little left to align).
+  int levels = 1;
+  const int longer = std::max(w.grey.front().cols, w.grey.front().rows);
+  while (levels < o.relit_levels && (longer >> levels) >= kMinLevelPx) ++levels;
   RelitSummary s;
   Eigen::Vector2d center = w.center;
   std::vector<cv::Mat> greys = w.grey;
-  std::vector<std::vector<cv::Mat>> pyramid(static_cast<size_t>(o.relit_levels));
+  std::vector<std::vector<cv::Mat>> pyramid(static_cast<size_t>(levels));
   cv::Mat mask = w.mask;
   std::vector<cv::Mat> masks{mask};
   pyramid[0] = greys;
-  for (int l = 1; l < o.relit_levels; ++l) {
+  for (int l = 1; l < levels; ++l) {
     for (cv::Mat& g : greys) cv::pyrDown(g, g);
     pyramid[static_cast<size_t>(l)] = greys;
     cv::Mat m;
@@ -356,7 +361,7 @@ void RunRelit(Work& w) {
   // A background that does not turn would hold every image still: find it once, on the
   // coarsest level, and leave it out at every level (unless the user gave a mask).
   if (ro.turn_lights && o.mask.empty()) {
-    const int top = o.relit_levels - 1;
+    const int top = levels - 1;
     const double f = 1.0 / (1 << top);
     std::vector<RelitImage> coarse = images;
     for (size_t i = 0; i < n; ++i) {
@@ -371,9 +376,13 @@ void RunRelit(Work& w) {
       masks[static_cast<size_t>(l)] &= ~at_level;
     }
   }
-  for (int l = o.relit_levels - 1; l >= 0; --l) {
+  for (int l = levels - 1; l >= 0; --l) {
     const double f = 1.0 / (1 << l);
-    ro.iterations = l == 0 && o.relit_levels > 1 ? o.relit_fine_iterations : o.relit_iterations;
+    // The coarsest level converges the slow, collective part of the motion cheaply; each finer
+    // level, four times dearer, gets half the iterations of the one above; the finest its own.
+    ro.iterations = l == 0 && levels > 1
+                        ? o.relit_fine_iterations
+                        : std::max(1, o.relit_iterations >> (levels - 1 - l));
     for (size_t i = 0; i < n; ++i) {
       images[i].grey = pyramid[static_cast<size_t>(l)][i];
       images[i].reference_from_image = PyramidTransform(images[i].reference_from_image, f);
@@ -383,7 +392,7 @@ void RunRelit(Work& w) {
     s = RefineRelit(images, w.reference, level_mask, center * f, ro, &w.predictions);
     // On the coarsest level, the relit model chooses between the angle search's candidates
     // where an image matches clearly worse than the others; then the level again.
-    if (l == o.relit_levels - 1 && w.methods.search &&
+    if (l == levels - 1 && w.methods.search &&
         ChooseCandidates(w, images, level_mask, s.center_px, ro, w.predictions) > 0)
       s = RefineRelit(images, w.reference, level_mask, s.center_px, ro, &w.predictions);
     center = s.center_px / f;

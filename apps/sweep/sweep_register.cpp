@@ -13,6 +13,7 @@
 
 namespace ptm::bench {
 namespace {
+constexpr double kOkLimitPx = 1;  // An ok image further off is a confident wrong answer (issue 12).
 namespace fs = std::filesystem;
 
 struct RegisterSetting {
@@ -46,15 +47,16 @@ std::vector<RegisterSetting> RegisterSettings(const BenchOptions& o) {
   for (int it : o.quick ? std::vector<int>{10} : std::vector<int>{10, 30})
     add("features,ecc, " + std::to_string(it) + " ECC iterations", "features,ecc",
         [it](RegisterOptions& r) { r.ecc.iterations = it; });
-  add("features,turntable,relit (auto)", "features,turntable,relit", none);
-  for (int it : o.quick ? std::vector<int>{1} : std::vector<int>{1, 2, 3})
-    add("features,turntable,relit, " + std::to_string(it) + " relit iteration" + (it > 1 ? "s" : ""),
-        "features,turntable,relit", [it](RegisterOptions& r) { r.relit_iterations = it; });
+  add("search,features,turntable,relit (auto)", "auto", none);
+  add("search,turntable,relit", "search,turntable,relit", none);
+  add("features,turntable,relit (no search)", "features,turntable,relit", none);
+  for (int it : o.quick ? std::vector<int>{4} : std::vector<int>{4, 8})
+    add("auto, " + std::to_string(it) + " coarse relit iterations", "auto",
+        [it](RegisterOptions& r) { r.relit_iterations = it; });
   if (!o.quick) {
-    add("features,turntable,relit, 1 relit level", "features,turntable,relit",
-        [](RegisterOptions& r) { r.relit_levels = 1; });
-    add("features,turntable,relit, 3 relit levels", "features,turntable,relit",
-        [](RegisterOptions& r) { r.relit_levels = 3; });
+    add("auto, 1 relit level", "auto", [](RegisterOptions& r) { r.relit_levels = 1; });
+    add("auto, 2 relit levels, 6 iterations (the default before)", "auto",
+        [](RegisterOptions& r) { r.relit_levels = 2, r.relit_iterations = 6; });
     add("features,turntable,relit, ECC alignment", "features,turntable,relit",
         [](RegisterOptions& r) { r.relit_align = "ecc"; });
     add("features,ecc,turntable", "features,ecc,turntable", none);
@@ -131,7 +133,7 @@ void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* resul
     }
     const int ref = r.summary.reference;
     double sum = 0, worst = 0;
-    int n = 0, failed = 0, fallback = 0;
+    int n = 0, failed = 0, fallback = 0, suspect = 0, ok_off = 0;
     for (size_t i = 0; i < r.images.size(); ++i) {
       if (static_cast<int>(i) == ref) continue;
       const ImageRegistration& im = r.images[i];
@@ -144,6 +146,8 @@ void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* resul
                                    TrueTransform(truth.angles_deg[i] - truth.angles_deg[static_cast<size_t>(ref)], truth.center),
                                    r.size);
       sum += e, worst = std::max(worst, e), ++n;
+      suspect += im.status == RegisterStatus::kSuspect;
+      ok_off += im.status == RegisterStatus::kOk && e > kOkLimitPx;
     }
     row.stage = "register";
     row.scene = scene.name;
@@ -153,8 +157,11 @@ void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* resul
     row.time_unit = "register " + std::to_string(scene.images) + " images " + std::to_string(scene.width) + "x" +
                     std::to_string(scene.height) + " in memory";
     row.repeats = o.Repeats();
-    row.eligible = failed == 0 && n > 0;
+    // An image more than a pixel off called ok is a confident wrong answer: not eligible.
+    row.eligible = failed == 0 && ok_off == 0 && n > 0;
     row.detail = "worst " + Fixed(worst, 3) + " px" + (fallback ? ", " + std::to_string(fallback) + " fallback" : "") +
+                 (suspect ? ", " + std::to_string(suspect) + " suspect" : "") +
+                 (ok_off ? ", " + std::to_string(ok_off) + " ok but over 1 px off" : "") +
                  (failed ? ", " + std::to_string(failed) + " failed" : "");
     AddRow(o, result, std::move(row));
   }
@@ -166,13 +173,18 @@ StageResult SweepRegister(const BenchOptions& o) {
   StageResult result;
   SweepScene(o, PrepareScene(o, "turntable", o.tiny ? "turntable_tiny" : "turntable", o.tiny ? TinyPatch(12, 0) : nlohmann::json::object()),
              &result);
+  if (!o.tiny && !o.quick)
+    SweepScene(o, PrepareScene(o, "turntable_hard", "turntable_hard", nlohmann::json::object()), &result);
   result.description =
       "Scene: samples/turntable.json (the object turns 0-25 degrees over 40 images inside a static "
       "dark surround, cast shadows, sensor noise, 400x300). The manifest's nominal angles are the "
       "truth plus deterministic offsets of up to +-1.5 degrees (1.5 sin(2.4 i)), as a real "
       "turntable's are. Error: mean over the non-reference images of the mean displacement of the "
       "four image corners between the registration and the true transform (truth/turntable.json), "
-      "pixels; the worst beside it. A row with a failed image is not eligible for the Pareto front. "
+      "pixels; the worst beside it. A row with a failed image, or an ok one more than 1 px off, is "
+      "not eligible for the Pareto front. Without --quick also samples/turntable_hard.json "
+      "(periodic texture, the whole frame turning at random within +-25 degrees, a ball on the "
+      "table). "
       "Seconds: RegisterImages in memory (reading, estimation; no images or overlays written).";
   return result;
 }

@@ -79,5 +79,31 @@ TEST(Cli, BadInputExitsWithCode2AndUnknownMethodWith1) {
   EXPECT_EQ(Ptm("register " + cap.string() + " -o " + (dir / "r3").string() + " --method magic").code, 1);
 }
 
+// One image whose nominal angle is 8 degrees off (beyond --max-nominal-gap, 3) cannot be
+// placed right: it is suspect, named on stderr, left out of capture.json unless --keep-flagged;
+// asking for every image ok (--min-ok-fraction 1) then exits 3 with the files written.
+TEST(Cli, ASuspectImageIsLeftOutAndCanExit3) {
+  test::RegisterTempDir dir;
+  const fs::path cap = test::SimulateScene(dir.path(), test::TurntableScene(200, 150, 16, "\"max_deg\": 15", 72));
+  Capture capture = ReadCapture(cap);
+  *capture.images[9].turntable_deg += 8;
+  const fs::path off = dir / "sim" / "capture_off.json";
+  WriteCapture(off, capture);
+  const test::CommandResult strict =
+      Ptm("register " + off.string() + " -o " + (dir / "a").string() + " --no-overlays --min-ok-fraction 1");
+  EXPECT_EQ(strict.code, 3) << strict.output;
+  EXPECT_NE(strict.output.find("img_009.png is suspect"), std::string::npos) << strict.output;
+  EXPECT_NE(strict.output.find("15 of 16 images registered ok"), std::string::npos) << strict.output;
+  ASSERT_TRUE(fs::exists(dir / "a" / "registration.json"));
+  const Capture left_out = ReadCapture(dir / "a" / "capture.json");
+  EXPECT_EQ(left_out.images.size(), 15u);
+  for (const CaptureImage& im : left_out.images) EXPECT_NE(im.path.filename(), "img_009.png");
+  EXPECT_EQ(ReadRegistration(dir / "a" / "registration.json").images[9].status, RegisterStatus::kSuspect);
+  const test::CommandResult kept =
+      Ptm("register " + off.string() + " -o " + (dir / "b").string() + " --no-overlays -q --keep-flagged");
+  EXPECT_EQ(kept.code, 0) << kept.output;
+  EXPECT_EQ(ReadCapture(dir / "b" / "capture.json").images.size(), 16u);
+}
+
 }  // namespace
 }  // namespace ptm
