@@ -53,6 +53,7 @@ void PrintSummary(const RegisterCommandOptions& o, const RegisterSummary& s) {
     std::fprintf(stderr, "register: turntable centre (%.3f, %.3f) px\n", s.center_px->x(),
                  s.center_px->y());
   if (!s.search_report.empty()) std::fprintf(stderr, "register: %s\n", s.search_report.c_str());
+  if (!s.encoding_report.empty()) std::fprintf(stderr, "register: %s\n", s.encoding_report.c_str());
   if (s.relit_iterations > 0)
     std::fprintf(stderr, "register: relit refinement: %d iterations, last update %.4f px\n",
                  s.relit_iterations, s.relit_last_update_px);
@@ -199,6 +200,9 @@ void AddRegisterCommand(CLI::App& app) {
   AddEccOptions(cmd, o.get());
   AddFeatureOptions(cmd, o.get());
   AddModelOptions(cmd, o.get());
+  cmd->add_option("--input", r.input,
+                  "What the photographs' 8/16-bit values are: auto | linear | srgb (decoded first)")
+      ->capture_default_str();
   cmd->add_option("--work-size", r.work_size,
                   "Estimate at most this long a side, pixels (0: full size)")->capture_default_str();
   cmd->add_option("--feature-size", r.feature_size,

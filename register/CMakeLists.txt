@@ -9,6 +9,7 @@ add_library(ptm_register
   angle_search.cpp
   search_step.cpp
   self_check.cpp
+  encoding_step.cpp
   relit_model.cpp
   align.cpp
   relit.cpp

@@ -17,6 +17,7 @@ constexpr int kTile = 24;          // Checkerboard tile side, working pixels.
 constexpr int kThumb = 240;        // Contact sheet thumbnail width.
 constexpr size_t kSheetMax = 400;  // Most images on the contact sheet.
 constexpr int kCaption = 22;       // Caption strip height.
+constexpr size_t kReasonChars = 44;  // Of a reason on the contact sheet (0.36 scale fits 240 px).
 const cv::Scalar kGreen(60, 200, 60), kOrange(30, 140, 250), kRed(40, 40, 230),
     kBackground(30, 30, 30);
 
@@ -143,8 +144,16 @@ cv::Mat DrawContactSheet(const RegisterResult& r) {
     const cv::Scalar colour = StatusColour(im.status);
     cv::putText(cell, line1, cv::Point(4, 15), cv::FONT_HERSHEY_SIMPLEX, 0.42, colour, 1, cv::LINE_AA);
     cv::putText(cell, line2, cv::Point(4, 37), cv::FONT_HERSHEY_SIMPLEX, 0.42, colour, 1, cv::LINE_AA);
-    if (im.status != RegisterStatus::kOk)
+    if (im.status != RegisterStatus::kOk) {
+      // The reason's start on a dark band at the bottom (the whole of it is on stderr and in
+      // registration.json).
+      std::string why = im.reason.substr(0, im.reason.find(" ("));
+      if (why.size() > kReasonChars) why = why.substr(0, kReasonChars - 3) + "...";
+      cv::rectangle(cell, cv::Rect(0, cell.rows - 20, cell.cols, 20), kBackground, cv::FILLED);
+      cv::putText(cell, why, cv::Point(4, cell.rows - 6), cv::FONT_HERSHEY_SIMPLEX, 0.36, colour, 1,
+                  cv::LINE_AA);
       cv::rectangle(cell, cv::Rect(0, 0, cell.cols, cell.rows), colour, 3);
+    }
     cell_h = std::max(cell_h, cell.rows);
     thumbs.push_back(cell);
   }

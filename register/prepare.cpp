@@ -63,10 +63,58 @@ bool ParseRepresentation(const std::string& text, Representation* r) {
   return true;
 }
 
-cv::Mat ToWorkingGrey(const cv::Mat& image, double scale) {
+// The sRGB decoding of every code value of `depth` (8 or 16 bits), full scale 1.
+const std::vector<float>& SrgbTable(int depth) {
+  static const auto make = [](int levels) {
+    std::vector<float> t(static_cast<size_t>(levels));
+    for (int v = 0; v < levels; ++v) {
+      const double e = v / (levels - 1.0);
+      t[static_cast<size_t>(v)] =
+          static_cast<float>(e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4));
+    }
+    return t;
+  };
+  static const std::vector<float> eight = make(256), sixteen = make(65536);
+  return depth == CV_8U ? eight : sixteen;
+}
+
+template <class T>
+void DecodeSrgb(const cv::Mat& in, cv::Mat* out) {
+  const std::vector<float>& table = SrgbTable(in.depth());
+  out->create(in.size(), CV_MAKETYPE(CV_32F, in.channels()));
+  for (int r = 0; r < in.rows; ++r) {
+    const T* s = in.ptr<T>(r);
+    float* d = out->ptr<float>(r);
+    for (int k = 0; k < in.cols * in.channels(); ++k) d[k] = table[s[k]];
+  }
+}
+
+cv::Mat DecodeSrgbGrey(const cv::Mat& grey) {
+  cv::Mat out(grey.size(), CV_32F);
+  for (int r = 0; r < grey.rows; ++r) {
+    const float* s = grey.ptr<float>(r);
+    float* d = out.ptr<float>(r);
+    for (int c = 0; c < grey.cols; ++c) {
+      const float e = std::clamp(s[c], 0.0f, 1.0f);
+      d[c] = e <= 0.04045f ? e / 12.92f : std::pow((e + 0.055f) / 1.055f, 2.4f);
+    }
+  }
+  return out;
+}
+
+cv::Mat ToWorkingGrey(const cv::Mat& image, double scale, bool decode_srgb) {
+  const bool decode = decode_srgb && (image.depth() == CV_8U || image.depth() == CV_16U);
   const double full = 1.0 / FullScale(image.depth());
-  return ConvertAndShrink(image, scale, [full](const cv::Mat& in, cv::Mat* out) {
-    cv::Mat grey;
+  return ConvertAndShrink(image, scale, [full, decode](const cv::Mat& in, cv::Mat* out) {
+    cv::Mat grey, linear;
+    if (decode) {
+      // Per channel, then grey: grey is a weighted sum of linear light.
+      if (in.depth() == CV_8U) DecodeSrgb<uint8_t>(in, &linear);
+      else DecodeSrgb<uint16_t>(in, &linear);
+      if (linear.channels() == 3) cv::cvtColor(linear, *out, cv::COLOR_BGR2GRAY);
+      else *out = linear;
+      return;
+    }
     if (in.channels() == 3) cv::cvtColor(in, grey, cv::COLOR_BGR2GRAY);
     else grey = in;
     grey.convertTo(*out, CV_32F, full);

@@ -17,14 +17,21 @@ std::string ToString(Representation r);
 bool ParseRepresentation(const std::string& text, Representation* r);
 
 // BGR (or grey) photograph of any depth -> CV_32F grey, full scale 1, resized by `scale`
-// (INTER_AREA; 1 leaves the size).
-cv::Mat ToWorkingGrey(const cv::Mat& image, double scale);
+// (INTER_AREA; 1 leaves the size). `decode_srgb`: 8- and 16-bit values are sRGB-encoded and
+// decoded to linear light first (per channel, before grey and shrinking); float ones are
+// linear already.
+cv::Mat ToWorkingGrey(const cv::Mat& image, double scale, bool decode_srgb = false);
 
 // What keypoints are detected on: for colour photographs two chromaticity channels,
 // (r - b) / (r + g + b) and (2g - r - b) / (r + g + b), which shading and cast shadows leave
 // alone (they scale r, g and b together); for grey ones the grey image. 8-bit, stretched to
 // their range; pixels too dark for a stable chromaticity are neutral. At the working scale.
 std::vector<cv::Mat> FeatureImages(const cv::Mat& image, double scale);
+
+// A working grey image (CV_32F, sRGB-encoded values) decoded to linear light. Decoding the grey
+// of a shrunk image is not exactly the shrunk grey of the decoded channels, but close: what
+// --input auto uses once it has decided.
+cv::Mat DecodeSrgbGrey(const cv::Mat& grey);
 
 // The representation of a working grey image (CV_32F).
 cv::Mat Represent(const cv::Mat& grey, Representation r);

@@ -29,6 +29,7 @@ void ReadWorking(reg::Work& w) {
   const size_t n = in.size(), ref = static_cast<size_t>(w.reference);
   const cv::Mat first = ReadImage(in[ref].path);
   w.size = first.size();
+  w.encoded = first.depth() == CV_8U || first.depth() == CV_16U;
   w.scale = reg::WorkingScale(w.size, w.options->work_size);
   w.feature_scale = w.options->feature_size > 0
                         ? std::min(1.0, w.options->feature_size / (w.scale * std::max(w.size.width, w.size.height)))
@@ -54,7 +55,7 @@ void ReadWorking(reg::Work& w) {
           problem = in[i].path.string() + ": depth or channel count differs from the reference " +
                     in[ref].path.filename().string();
         else {
-          w.grey[i] = reg::ToWorkingGrey(image, w.scale);
+          w.grey[i] = reg::ToWorkingGrey(image, w.scale, w.options->input == "srgb");
           if (keep) w.originals[i] = image;
           if (w.methods.features) w.feature_images[i] = reg::FeatureImages(image, w.scale * w.feature_scale);
         }
@@ -136,6 +137,8 @@ void Finish(reg::Work& w, RegisterResult* result) {
   sum.static_fraction = w.static_fraction;
   sum.turntable_report = w.turntable_report;
   sum.search_report = w.search_report;
+  sum.input = w.input_used;
+  sum.encoding_report = w.encoding_report;
   result->size = w.size;
   result->images = std::move(w.images);
   result->working = std::move(w.grey);
@@ -190,6 +193,8 @@ void RegisterOptions::Check() const {
   if (interpolation != "linear" && interpolation != "cubic" && interpolation != "lanczos")
     throw UsageError("--interpolation '" + interpolation + "': linear, cubic or lanczos");
   if (threads < 0) throw UsageError("--threads must not be negative");
+  if (input != "linear" && input != "srgb" && input != "auto")
+    throw UsageError("--input '" + input + "': auto, linear or srgb");
   if (keep_decoded_mb < 0) throw UsageError("--keep-decoded must not be negative");
   if (!(outlier_residuals > 0)) throw UsageError("--outlier-residuals must be positive");
   if (!(max_model_residual_px > 0)) throw UsageError("--max-model-residual must be positive");
@@ -245,6 +250,7 @@ RegisterResult RegisterImages(const Capture& capture, const RegisterOptions& o) 
     if (w.Active(i) && !w.has_estimate[i])
       w.Fail(i, w.images[i].notes.empty() ? "no method placed this image" : w.images[i].notes);
   if (w.methods.relit) RunRelit(w);
+  else SelfCheck(w, {});  // What can be checked without the relit model's predictions.
   sum.seconds_relit = Since(t);
   Finish(w, &result);
   sum.seconds_total = Since(start);

@@ -66,6 +66,9 @@ struct RegisterOptions {
   int relit_steps = 2;               // Gauss-Newton steps per image per relit iteration (more
                                      // measured no better: each iteration re-predicts).
   double outlier_sigmas = 3;         // Relit residuals beyond this many robust sigmas are masked.
+  std::string input = "auto";        // What 8/16-bit values are: linear | srgb (decoded to
+                                     // linear light first: the relit model is in linear light)
+                                     // | auto (whichever the relit model explains better).
   int work_size = 1024;              // Estimation at most this long a side (0: full size).
   int feature_size = 512;            // Keypoints on images at most this long a side (0: working).
   double min_contrast = 0.01;        // Texture below this: the image fails (prepare.h).
@@ -118,6 +121,8 @@ struct RegisterSummary {
   double static_fraction = 0;               // Share of the frame found not to turn.
   std::string turntable_report;
   std::string search_report;                // The angle search's line (empty: none ran).
+  std::string input = "linear";             // What the relit model saw: linear | srgb.
+  std::string encoding_report;              // How --input auto decided (empty: not asked).
   double seconds_read = 0, seconds_search = 0, seconds_features = 0, seconds_ecc = 0, seconds_turntable = 0,
          seconds_relit = 0, seconds_write = 0, seconds_overlays = 0, seconds_total = 0;
   std::vector<std::string> warnings;

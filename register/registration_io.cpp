@@ -47,6 +47,7 @@ json OptionsJson(const RegisterOptions& o) {
   j["feature_size"] = o.feature_size;
   j["relit_fine_iterations"] = o.relit_fine_iterations;
   j["interpolation"] = o.interpolation;
+  j["input"] = o.input;
   j["max_nominal_gap_deg"] = o.max_nominal_gap_deg;
   j["outlier_residuals"] = o.outlier_residuals;
   j["max_model_residual_px"] = o.max_model_residual_px;
@@ -102,6 +103,8 @@ json RegistrationJson(const RegisterResult& result, const Capture& capture,
                   {"static_fraction", s.static_fraction},
                   {"turntable_report", s.turntable_report},
                   {"search_report", s.search_report},
+                  {"input", s.input},
+                  {"encoding_report", s.encoding_report},
                   {"seconds",
                    {{"read", s.seconds_read},
                     {"search", s.seconds_search},

@@ -310,6 +310,20 @@ RelitSummary RefineRelit(std::vector<RelitImage>& images, int reference, const c
   return summary;
 }
 
+void SampleCommon(const std::vector<RelitImage>& images, const cv::Mat& mask, SampleMatrix* samples,
+                  std::vector<Eigen::Vector3d>* lights) {
+  std::vector<size_t> active;
+  for (size_t i = 0; i < images.size(); ++i)
+    if (images[i].active) active.push_back(i);
+  std::vector<cv::Point> pixels;
+  cv::findNonZero(CommonFootprint(images, mask), pixels);
+  Sample(images, active, pixels, samples);
+  if (!lights) return;
+  lights->clear();
+  for (size_t i : active)
+    lights->push_back(RotateAboutZ(images[i].light, -RotationDeg(images[i].reference_from_image)));
+}
+
 double LitCorrelation(const cv::Mat& grey, const cv::Matx33d& reference_from_image,
                       const cv::Mat& prediction, const cv::Mat& mask) {
   cv::Mat warped, footprint;

@@ -84,6 +84,12 @@ std::vector<AngleTrial> TryAngles(const std::vector<RelitImage>& images, size_t 
                                   const std::vector<double>& angles_deg, const cv::Mat& mask,
                                   const Eigen::Vector2d& center_px, const RelitOptions& options);
 
+// The active images sampled at the reference-frame pixels they all cover (and `mask` allows),
+// one row per pixel; `lights`, when given, their lights in the object frame (turned by each
+// transform's rotation).
+void SampleCommon(const std::vector<RelitImage>& images, const cv::Mat& mask, SampleMatrix* samples,
+                  std::vector<Eigen::Vector3d>* lights);
+
 // How well an image matches its prediction, honestly: the correlation of the image resampled
 // into the reference frame with the prediction over every pixel the prediction lights (not
 // shadowed) inside `mask` and the image's footprint, outliers included (the relit alignment's

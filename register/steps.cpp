@@ -328,6 +328,7 @@ void RunRelit(Work& w) {
   }
   RelitOptions ro;
   if (!ParseRelitBasis(o.relit_basis, &ro.basis)) throw UsageError("bad --relit-basis");
+  const RelitBasis asked_basis = ro.basis;
   ro.iterations = o.relit_iterations;
   ro.outlier_sigmas = o.outlier_sigmas;
   ro.gauss_newton = o.relit_align == "gn";
@@ -339,6 +340,7 @@ void RunRelit(Work& w) {
   ro.solve = o.turntable;
   ro.solve.threads = w.Threads();
   ro.quiet = o.quiet;
+  ChooseEncoding(w, images, ro);
   // Coarse to fine: the whole refinement on each pyramid level, the answer starting the next.
   // No level smaller than kMinLevelPx on its longer side (too little left to align).
   int levels = 1;
@@ -388,6 +390,10 @@ void RunRelit(Work& w) {
       images[i].reference_from_image = PyramidTransform(images[i].reference_from_image, f);
     }
     ro.tolerance_px = o.relit_tolerance_px * w.scale * f;
+    // The PTM biquadratic drifts on the blurred coarse levels when iterated (measured on
+    // samples/turntable.json: 1.6 px after the coarse iterations, 0.08 px on the finest level
+    // alone): the coarse levels use the linear basis, the finest the one asked for.
+    ro.basis = asked_basis == RelitBasis::kQuadratic && l > 0 ? RelitBasis::kLinear : asked_basis;
     const cv::Mat& level_mask = masks[static_cast<size_t>(l)];
     s = RefineRelit(images, w.reference, level_mask, center * f, ro, &w.predictions);
     // On the coarsest level, the relit model chooses between the angle search's candidates

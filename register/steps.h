@@ -47,6 +47,9 @@ struct Work {
   double relit_last_update_px = 0;              // Full pixels.
   std::string turntable_report;
   std::string search_report;                    // The angle search's line.
+  bool encoded = false;                         // 8/16-bit photographs (may be sRGB).
+  std::string input_used = "linear";            // linear | srgb: what the relit model saw.
+  std::string encoding_report;                  // ChooseEncoding's line.
   std::vector<std::vector<double>> candidates_deg;  // Angle search peaks per image, best first.
   int reference = 0;
   int Threads() const;
@@ -66,6 +69,9 @@ void RunRelit(Work& w);
 
 struct RelitImage;
 struct RelitOptions;
+// --input auto: keeps the working greys as they are or decodes them from sRGB, whichever the
+// relit model explains better on a coarse copy (encoding_step.cpp).
+void ChooseEncoding(Work& w, std::vector<RelitImage>& images, const RelitOptions& options);
 // The relit model's choice between the angle search's candidates, for images that match their
 // prediction clearly worse than the others or that the search could hardly tell: each other
 // candidate is tried (TryAngles) and taken when it matches clearly better. Returns how many

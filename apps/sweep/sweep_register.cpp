@@ -33,6 +33,9 @@ std::vector<RegisterSetting> RegisterSettings(const BenchOptions& o) {
   auto none = [](RegisterOptions&) {};
   add("nominal angles only", "nominal", none);
   add("features,turntable", "features,turntable", none);
+  // Without the relit step nothing checks the images (the self-check needs its predictions):
+  // rows with ok images over a pixel off are not eligible, so even the tiny run has auto.
+  add("search,features,turntable,relit (auto)", "auto", none);
   if (o.tiny) return s;
   add("features (sift)", "features", none);
   if (!o.quick) {
@@ -47,7 +50,6 @@ std::vector<RegisterSetting> RegisterSettings(const BenchOptions& o) {
   for (int it : o.quick ? std::vector<int>{10} : std::vector<int>{10, 30})
     add("features,ecc, " + std::to_string(it) + " ECC iterations", "features,ecc",
         [it](RegisterOptions& r) { r.ecc.iterations = it; });
-  add("search,features,turntable,relit (auto)", "auto", none);
   add("search,turntable,relit", "search,turntable,relit", none);
   add("features,turntable,relit (no search)", "features,turntable,relit", none);
   for (int it : o.quick ? std::vector<int>{4} : std::vector<int>{4, 8})
