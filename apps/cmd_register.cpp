@@ -52,6 +52,7 @@ void PrintSummary(const RegisterCommandOptions& o, const RegisterSummary& s) {
   if (s.center_px)
     std::fprintf(stderr, "register: turntable centre (%.3f, %.3f) px\n", s.center_px->x(),
                  s.center_px->y());
+  if (!s.unchecked_note.empty()) std::fprintf(stderr, "register: note: %s\n", s.unchecked_note.c_str());
   if (!s.search_report.empty()) std::fprintf(stderr, "register: %s\n", s.search_report.c_str());
   if (!s.encoding_report.empty()) std::fprintf(stderr, "register: %s\n", s.encoding_report.c_str());
   if (s.relit_iterations > 0)

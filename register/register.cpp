@@ -253,6 +253,11 @@ RegisterResult RegisterImages(const Capture& capture, const RegisterOptions& o) 
   else SelfCheck(w, {});  // What can be checked without the relit model's predictions.
   sum.seconds_relit = Since(t);
   Finish(w, &result);
+  if (!w.methods.relit)
+    sum.unchecked_note =
+        "without the relit method no image was checked against its prediction: ok only says that "
+        "the methods asked for converged" +
+        std::string(w.methods.turntable ? " and agreed with the turntable model" : "");
   sum.seconds_total = Since(start);
   return result;
 }

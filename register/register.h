@@ -126,6 +126,7 @@ struct RegisterSummary {
   double seconds_read = 0, seconds_search = 0, seconds_features = 0, seconds_ecc = 0, seconds_turntable = 0,
          seconds_relit = 0, seconds_write = 0, seconds_overlays = 0, seconds_total = 0;
   std::vector<std::string> warnings;
+  std::string unchecked_note;               // Said when the self-check could not look at images.
 };
 
 struct RegisterResult {
