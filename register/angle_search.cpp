@@ -6,6 +6,8 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
+#include "register/prepare.h"
+
 namespace ptm::reg {
 namespace {
 constexpr double kMinOverlap = 0.5;     // Shifts where less of the smaller image overlaps: no score.
@@ -57,14 +59,7 @@ void Channels(const cv::Mat& grey, const std::vector<cv::Mat>& chroma, double sc
   }
   *valid = small > std::max(kLogFloor, static_cast<float>(dark_fraction) * median);
   cv::erode(*valid, *valid, cv::Mat(), cv::Point(-1, -1), kMaskErodePx);
-  cv::Mat logged, gx, gy, magnitude;
-  cv::max(small, kLogFloor, logged);
-  cv::log(logged, logged);
-  cv::GaussianBlur(logged, logged, cv::Size(3, 3), 0.7);
-  cv::Sobel(logged, gx, CV_32F, 1, 0, 3, 0.125);
-  cv::Sobel(logged, gy, CV_32F, 0, 1, 3, 0.125);
-  cv::magnitude(gx, gy, magnitude);
-  channels->assign(1, magnitude);
+  channels->assign(1, LogGradientMagnitude(small, 3, 0.7));
   for (const cv::Mat& c : chroma) {
     cv::Mat f, s;
     c.convertTo(f, CV_32F);

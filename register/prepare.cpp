@@ -158,16 +158,20 @@ double WorkingScale(cv::Size size, int work_size) {
   return static_cast<double>(work_size) / longer;
 }
 
-cv::Mat Represent(const cv::Mat& grey, Representation r) {
-  if (r == Representation::kIntensity) return grey;
+cv::Mat LogGradientMagnitude(const cv::Mat& grey, int blur_size, double blur_sigma) {
   cv::Mat logged, gx, gy, magnitude;
   cv::max(grey, kLogFloor, logged);
   cv::log(logged, logged);
-  cv::GaussianBlur(logged, logged, cv::Size(5, 5), 1.0);
+  cv::GaussianBlur(logged, logged, cv::Size(blur_size, blur_size), blur_sigma);
   cv::Sobel(logged, gx, CV_32F, 1, 0, 3, 0.125);
   cv::Sobel(logged, gy, CV_32F, 0, 1, 3, 0.125);
   cv::magnitude(gx, gy, magnitude);
   return magnitude;
+}
+
+cv::Mat Represent(const cv::Mat& grey, Representation r) {
+  if (r == Representation::kIntensity) return grey;
+  return LogGradientMagnitude(grey, 5, 1.0);
 }
 
 TextureCheck CheckTexture(const cv::Mat& grey, const cv::Mat& mask, double min_contrast) {

@@ -33,6 +33,10 @@ std::vector<cv::Mat> FeatureImages(const cv::Mat& image, double scale);
 // --input auto uses once it has decided.
 cv::Mat DecodeSrgbGrey(const cv::Mat& grey);
 
+// The gradient magnitude of log(max(grey, 0.01)) after a Gaussian blur (size, sigma): moving
+// shading scales intensities, which the log turns into an offset the gradient removes.
+cv::Mat LogGradientMagnitude(const cv::Mat& grey, int blur_size, double blur_sigma);
+
 // The representation of a working grey image (CV_32F).
 cv::Mat Represent(const cv::Mat& grey, Representation r);
 

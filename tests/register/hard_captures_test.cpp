@@ -57,9 +57,11 @@ test::CornerStats Check(const RegisterResult& r, const test::Truth& t) {
   return test::CornerErrors(r, t);
 }
 
-TEST(HardCaptures, PeriodicTextureAndTheWholeFrameTurningWithoutAngles) {
+// A sample of 40 images registered without its angles from a centre 0.7 px off: every image
+// ok and within the targets.
+void RegistersWithoutAngles(const std::string& sample) {
   test::RegisterTempDir dir;
-  Capture capture = SimulateSample(dir, "turntable_hard");
+  Capture capture = SimulateSample(dir, sample);
   StripAngles(&capture);
   RegisterOptions o = Quiet();
   o.center_px = Eigen::Vector2d(200, 150);  // 0.7 px from the truth (199.5, 149.5).
@@ -70,18 +72,11 @@ TEST(HardCaptures, PeriodicTextureAndTheWholeFrameTurningWithoutAngles) {
   EXPECT_LT(e.max_px, kWorstPx);
 }
 
-TEST(HardCaptures, AnyAngleOfAFullTurnWithoutAngles) {
-  test::RegisterTempDir dir;
-  Capture capture = SimulateSample(dir, "turntable_spin");
-  StripAngles(&capture);
-  RegisterOptions o = Quiet();
-  o.center_px = Eigen::Vector2d(200, 150);
-  const RegisterResult r = RegisterImages(capture, o);
-  EXPECT_EQ(r.summary.ok, 40) << test::NotOk(r);
-  const test::CornerStats e = Check(r, test::ReadTruth(dir / "sim"));
-  EXPECT_LT(e.mean_px, kMeanPx);
-  EXPECT_LT(e.max_px, kWorstPx);
+TEST(HardCaptures, PeriodicTextureAndTheWholeFrameTurningWithoutAngles) {
+  RegistersWithoutAngles("turntable_hard");
 }
+
+TEST(HardCaptures, AnyAngleOfAFullTurnWithoutAngles) { RegistersWithoutAngles("turntable_spin"); }
 
 // The nominal angle of one image 8 degrees from the truth: the search looks only within
 // --max-nominal-gap (3 degrees) of it, so that image cannot be placed right; it must not be ok,

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 
+#include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
 #include "capture/sim/simulate.h"
 
@@ -70,6 +71,17 @@ inline SimulateSummary RunScene(const TempDir& dir, const std::string& text,
   SimulateOptions options;
   options.quiet = true;
   return Simulate(WriteScene(dir, text, out + ".json"), dir / out, options);
+}
+
+// Simulating the scene `text` must throw InputError whose message contains `needle` (the key).
+inline void ExpectSceneTextError(const std::string& text, const std::string& needle) {
+  TempDir dir;
+  try {
+    RunScene(dir, text);
+    ADD_FAILURE() << "no error for " << needle;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
 }
 
 // Reads an image as float RGB in full-scale units (so 8-bit, 16-bit and EXR compare alike).

@@ -303,13 +303,7 @@ TEST(SphereEffects, TheNewSampleScenesSimulate) {
 }
 
 void ExpectSceneError(const std::string& extra, const std::string& needle) {
-  TempDir dir;
-  try {
-    RunScene(dir, BigScene(kTwoLights, extra));
-    ADD_FAILURE() << "no error for " << needle;
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
+  ExpectSceneTextError(BigScene(kTwoLights, extra), needle);
 }
 
 TEST(SphereEffects, BadValuesThrowNamingTheKey) {

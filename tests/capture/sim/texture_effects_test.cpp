@@ -143,13 +143,7 @@ TEST(TextureEffects, AxisGratingRepeatsAlongItsDirectionAndIsConstantAcrossIt) {
 }
 
 void ExpectSceneError(const std::string& extra, const std::string& needle) {
-  TempDir dir;
-  try {
-    RunScene(dir, Scene(kOverhead, extra));
-    ADD_FAILURE() << "no error for " << needle;
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
+  ExpectSceneTextError(Scene(kOverhead, extra), needle);
 }
 
 TEST(TextureEffects, BadCheckerAndGratingKeysThrowNamingTheKey) {
