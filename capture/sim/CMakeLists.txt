@@ -10,6 +10,7 @@ add_library(ptm_sim
   shadow.cpp
   render.cpp
   spheres.cpp
+  lamp.cpp
   flare.cpp
   output.cpp
 )

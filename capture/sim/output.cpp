@@ -109,4 +109,30 @@ void WriteTurntableTruth(const Scene& scene, const std::vector<std::string>& ima
   WriteFileAtomic(path, j.dump(2) + "\n");
 }
 
+void WriteLampTruth(const Scene& scene, const std::vector<LampTruth>& lamps, const fs::path& path) {
+  nlohmann::json j;
+  j["format"] = "ptmkit-lamps-truth";
+  j["format_version"] = 1;
+  j["comment"] =
+      "Per capture image: light_in_camera (the light set's direction, as in capture.json), "
+      "position_px (near_lamp only: the lamp's position relative to the object-plane centre "
+      "point center_px at height 0; x right, y UP, z toward the camera, pixels; = distance_px * "
+      "light_in_camera) and power (the flash power multiplying the whole signal). Held-out "
+      "images: distant lights, power 1.";
+  j["center_px"] = {(scene.width - 1) / 2.0, (scene.height - 1) / 2.0};
+  if (scene.near_lamp) j["distance_px"] = scene.near_lamp->distance_px;
+  j["power_sigma"] = scene.flash ? scene.flash->power_sigma : 0.0;
+  nlohmann::json images = nlohmann::json::array();
+  for (const LampTruth& lamp : lamps) {
+    const Eigen::Vector3d& l = lamp.light_in_camera;
+    nlohmann::json image = {{"name", lamp.name}, {"light_in_camera", {l.x(), l.y(), l.z()}}};
+    if (lamp.lamp_px)
+      image["position_px"] = {lamp.lamp_px->x(), lamp.lamp_px->y(), lamp.lamp_px->z()};
+    image["power"] = lamp.power;
+    images.push_back(image);
+  }
+  j["images"] = images;
+  WriteFileAtomic(path, j.dump(2) + "\n");
+}
+
 }  // namespace ptm::sim

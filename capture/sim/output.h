@@ -1,9 +1,11 @@
 // Writing the simulator's ground truth (truth/ of the output folder).
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <functional>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,5 +34,19 @@ std::vector<std::function<void()>> TruthMapWriters(const TruthMaps& truth,
 // (turntable scenes); with spheres "on_table", each image also lists where they are in it.
 void WriteTurntableTruth(const Scene& scene, const std::vector<std::string>& image_names,
                          const std::filesystem::path& path);
+
+// One capture image's lamp, as rendered.
+struct LampTruth {
+  std::string name;                        // The image's file name.
+  Eigen::Vector3d light_in_camera;         // The light set's direction (as in the manifest).
+  std::optional<Eigen::Vector3d> lamp_px;  // Near lamp: its position (lamp.h); none: distant.
+  double power = 1;                        // Flash power.
+};
+
+// truth/lamps.json (scenes with "near_lamp" or "flash"): per capture image its light direction,
+// the lamp's position (near lamp: relative to the object-plane centre, camera frame, y UP, pixels)
+// and its flash power. The held-out images are not listed: distant lights at power 1.
+void WriteLampTruth(const Scene& scene, const std::vector<LampTruth>& lamps,
+                    const std::filesystem::path& path);
 
 }  // namespace ptm::sim

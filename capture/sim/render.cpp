@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "capture/sim/flare.h"
+#include "capture/sim/lamp.h"
 #include "capture/sim/random.h"
 #include "capture/sim/shadow.h"
 #include "capture/sim/spheres.h"
@@ -82,6 +83,48 @@ void ShadeObject(const Scene& scene, const PosedMaps& posed, const RenderRequest
   }
 }
 
+// ShadeObject under a near lamp: each pixel lit from the direction toward the lamp from its
+// point of the object plane (height 0), turned into the object frame, times the falloff. Cast
+// shadows (the lit map) were computed for the direction from the centre point.
+void ShadeObjectNearLamp(const Scene& scene, const PosedMaps& posed, const RenderRequest& request,
+                         cv::Mat* image) {
+  const Eigen::Vector3d& lamp = *request.lamp_px;
+  const double shadow_strength = scene.shadows ? scene.shadows->strength : 0;
+  const double a = -request.turntable_deg * std::numbers::pi / 180, ca = std::cos(a),
+               sa = std::sin(a);
+  const cv::Vec3f surround_albedo =
+      scene.turntable ? ToCv(scene.turntable->surround_albedo.cast<float>()) : cv::Vec3f(0, 0, 0);
+  for (int r = 0; r < image->rows; ++r) {
+    const cv::Vec3f* n = posed.normal.ptr<cv::Vec3f>(r);
+    const cv::Vec3f* alb = posed.albedo.ptr<cv::Vec3f>(r);
+    const float* lit = posed.lit.empty() ? nullptr : posed.lit.ptr<float>(r);
+    const uint8_t* object = posed.object.empty() ? nullptr : posed.object.ptr<uint8_t>(r);
+    const float* frame = posed.frame.empty() ? nullptr : posed.frame.ptr<float>(r);
+    cv::Vec3f* out = image->ptr<cv::Vec3f>(r);
+    for (int c = 0; c < image->cols; ++c) {
+      const LampView view = SeeLamp(lamp, PlanePoint(scene, c, r));
+      const float falloff = static_cast<float>(view.falloff);
+      const Eigen::Vector3d& d = view.direction;  // Camera frame.
+      if (object && !object[c]) {                 // The static surround: flat, matte, no shadows.
+        out[c] = surround_albedo * static_cast<float>(std::max(0.0, d.z()) * view.falloff);
+        continue;
+      }
+      const Eigen::Vector3d d_object(ca * d.x() - sa * d.y(), sa * d.x() + ca * d.y(), d.z());
+      const Vec3 l = d_object.cast<float>(), normal = ToEigen(n[c]);
+      cv::Vec3f v = alb[c] * std::max(0.0f, normal.dot(l));
+      if (scene.specular) {
+        float s = Highlight(normal, l, HalfVector(d_object), scene.specular->strength,
+                            scene.specular->exponent);
+        v += cv::Vec3f(s, s, s);
+      }
+      v *= falloff;
+      if (lit) v *= static_cast<float>(1 - shadow_strength * (1 - lit[c]));
+      if (frame) v *= frame[c];
+      out[c] = v;
+    }
+  }
+}
+
 // The sphere's mean colour over pixel (col, row) and the fraction of it the sphere covers.
 float SpherePixel(const SphereSpec& s, int col, int row, const Vec3& l, const Vec3& half,
                   Vec3* colour) {
@@ -108,12 +151,22 @@ float SpherePixel(const SphereSpec& s, int col, int row, const Vec3& l, const Ve
 // Spheres stand in front of the object, fixed in the camera frame (or carried by the turntable,
 // `spheres` holding where they are in this image), lit by light_in_camera: all the backdrops
 // first, then each ball (glossy or chrome) and its stand, in order.
+// Under a near lamp each ball is lit from the direction from its centre (taken on the object
+// plane) toward the lamp, its glossy colour times its falloff; a chrome ball shows the lamp's
+// disc along that direction (radiance does not fall off with distance).
 void DrawSpheres(const Scene& scene, const std::vector<SphereSpec>& spheres,
                  const RenderRequest& request, cv::Mat* image) {
-  const Vec3 l = request.light_in_camera.cast<float>(), half = HalfVector(request.light_in_camera);
   DrawBackdrops(spheres, image);
   const EnvironmentSpec* env = scene.environment ? &*scene.environment : nullptr;
   for (const SphereSpec& s : spheres) {
+    Eigen::Vector3d light = request.light_in_camera;
+    float falloff = 1;
+    if (request.lamp_px) {
+      const LampView view =
+          SeeLamp(*request.lamp_px, PlanePoint(scene, s.center_px.x(), s.center_px.y()));
+      light = view.direction, falloff = static_cast<float>(view.falloff);
+    }
+    const Vec3 l = light.cast<float>(), half = HalfVector(light);
     const bool chrome = s.material == SphereMaterial::kChrome;
     const int r0 = std::max(0, static_cast<int>(std::floor(s.center_px.y() - s.radius_px - 1)));
     const int r1 =
@@ -127,13 +180,15 @@ void DrawSpheres(const Scene& scene, const std::vector<SphereSpec>& spheres,
         if (!SphereTouches(s, c, r)) continue;
         Vec3 colour;
         if (chrome) {
-          const float cover = ChromePixel(s, env, c, r, request.light_in_camera, &colour);
+          const float cover = ChromePixel(s, env, c, r, light, &colour);
           Cover(ToCv(colour), cover, &out[c]);
           continue;
         }
         // Glossy balls keep the blend they always had (their output is bit-identical to before).
         const float cover = SpherePixel(s, c, r, l, half, &colour);
-        if (cover > 0) out[c] += (ToCv(colour) - out[c]) * cover;
+        if (cover <= 0) continue;
+        if (request.lamp_px) colour *= falloff;
+        out[c] += (ToCv(colour) - out[c]) * cover;
       }
     }
     if (s.stand) DrawStand(s, image);
@@ -320,9 +375,13 @@ const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const Ren
   PoseObject(scene, maps, request.turntable_deg, lit, &buffers->posed);
   cv::Mat& image = buffers->image;
   image.create(maps.normal.size(), CV_32FC3);
-  ShadeObject(scene, buffers->posed, request, &image);
+  if (request.lamp_px)
+    ShadeObjectNearLamp(scene, buffers->posed, request, &image);
+  else
+    ShadeObject(scene, buffers->posed, request, &image);
   if (!scene.spheres.empty())
     DrawSpheres(scene, SpheresAt(scene, request.turntable_deg), request, &image);
+  if (request.power != 1) image *= request.power;  // The flash: object, spheres and room alike.
   if (scene.vignetting) ApplyVignetting(*scene.vignetting, &image);
   if (scene.exposure) image *= scene.exposure->gain;
   // Lens flare spreads what will clip, so it follows the gain; the sensor's noise comes after.

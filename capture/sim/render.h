@@ -1,5 +1,6 @@
 // Rendering one simulated photograph: each pass runs only when the scene names its effect.
-// Order: pose (turntable) -> Lambert (+ specular) x shadows -> spheres -> vignetting -> exposure
+// Order: pose (turntable) -> Lambert (+ specular) x shadows (x near-lamp falloff) -> spheres ->
+// flash power -> vignetting -> exposure
 // gain -> flare -> sensor noise -> camera response -> clipping -> quantisation (ToFilePixels).
 #pragma once
 
@@ -19,6 +20,10 @@ struct RenderRequest {
   Eigen::Vector3d light_in_object{0, 0, 1};  // Lights the object (turntable undone).
   double turntable_deg = 0;                  // Object rotation, CCW with y up; 0 = reference pose.
   std::optional<uint64_t> noise_stream;      // Sensor noise stream; none for noise-free truth.
+  // A near lamp's position (lamp.h: relative to the object-plane centre, camera frame, pixels);
+  // none: the distant light_in_camera / light_in_object.
+  std::optional<Eigen::Vector3d> lamp_px;
+  double power = 1;  // Flash power: multiplies the whole signal before vignetting and noise.
 };
 
 // What the camera sees of the object at a turntable angle, per camera pixel.

@@ -165,6 +165,19 @@ struct TurntableSpec {
   Eigen::Vector3d surround_albedo{0.03, 0.03, 0.03};  // kWhole: 0 (black beyond the frame).
 };
 
+// A lamp at a finite distance: image i's lamp sits at C + distance_px * l_i (C the object-plane
+// centre point: the image centre at height 0; l_i that image's light direction, camera frame).
+// Each point sees its own direction toward the lamp and the falloff (distance_px / |P - X|)^2.
+struct NearLampSpec {
+  double distance_px = 800;  // From C to the lamp, in pixels.
+};
+
+// A flash whose power varies from image to image: image i's whole signal is multiplied by
+// p_i, lognormal with mean 1, drawn from the scene seed and i alone.
+struct FlashSpec {
+  double power_sigma = 0.1;  // Relative standard deviation of p_i (std(p) / mean(p)).
+};
+
 struct SensorNoiseSpec {
   double sigma = 0.01;  // Gaussian read noise, in full-scale units.
   double shot = 0;      // Shot noise: variance shot * value (value in full-scale units).
@@ -205,6 +218,8 @@ struct Scene {
   std::vector<SphereSpec> spheres;
   std::optional<EnvironmentSpec> environment;  // Reflected by chrome spheres.
   std::optional<TurntableSpec> turntable;
+  std::optional<NearLampSpec> near_lamp;  // Capture images only; held-out lights stay distant.
+  std::optional<FlashSpec> flash;         // Capture images only; held-out power stays 1.
   std::optional<SensorNoiseSpec> noise;
   std::optional<ExposureSpec> exposure;
   std::optional<ResponseSpec> response;

@@ -271,6 +271,22 @@ void ReadShadingEffects(JsonObject& top, Scene& scene) {
                                          "].on_table: needs a turntable (there is none to ride)");
 }
 
+// The lamp: 1 px at least (the direction toward it is defined everywhere but at the lamp).
+// The flash: sigma 0 gives power 1 in every image.
+void ReadLampEffects(JsonObject& top, Scene& scene) {
+  const std::string& file = scene.source;
+  if (const json* j = EffectObject(top, "near_lamp")) {
+    JsonObject o(*j, "near_lamp", file);
+    scene.near_lamp = NearLampSpec{o.RequiredNumber("distance_px", 1, 1e9)};
+    o.Finish();
+  }
+  if (const json* j = EffectObject(top, "flash")) {
+    JsonObject o(*j, "flash", file);
+    scene.flash = FlashSpec{o.Number("power_sigma", FlashSpec{}.power_sigma, 0, 10)};
+    o.Finish();
+  }
+}
+
 void ReadSensorEffects(JsonObject& top, Scene& scene) {
   const std::string& file = scene.source;
   if (const json* j = EffectObject(top, "vignetting")) {
@@ -326,6 +342,7 @@ OutputSpec ReadOutput(JsonObject& top, const std::string& file) {
 
 void ReadEffects(JsonObject& top, Scene& scene) {
   ReadShadingEffects(top, scene);
+  ReadLampEffects(top, scene);
   ReadSensorEffects(top, scene);
   scene.output = ReadOutput(top, scene.source);
 }
@@ -367,6 +384,8 @@ std::string Scene::Effects() const {
   if (environment) e += ",environment";
   if (any([](const SphereSpec& s) { return s.backdrop.has_value(); })) e += ",backdrop";
   if (any([](const SphereSpec& s) { return s.stand.has_value(); })) e += ",stand";
+  if (near_lamp) e += ",near_lamp";
+  if (flash) e += ",flash";
   if (vignetting) e += ",vignetting";
   if (exposure) e += ",exposure";
   if (flare) e += ",flare";

@@ -18,6 +18,7 @@
 #include "capture/codecs/image_io.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
+#include "capture/sim/lamp.h"
 #include "capture/sim/lights.h"
 #include "capture/sim/output.h"
 #include "capture/sim/random.h"
@@ -69,8 +70,9 @@ void CheckHeldoutDistinct(const Scene& scene, const std::vector<Eigen::Vector3d>
                              " (object frame); held-out lights must differ from them");
 }
 
-// The photographs (with noise) and then the held-out truth renders (noise-free, reference pose,
-// 8-bit PNG for JPEG scenes since truth must not carry compression artefacts).
+// The photographs (with noise, the near lamp and the flash power) and then the held-out truth
+// renders (noise-free, reference pose, distant lights at power 1, 8-bit PNG for JPEG scenes since
+// truth must not carry compression artefacts).
 std::vector<ImageJob> MakeJobs(const Scene& scene, const sim::LightSet& lights,
                                const std::vector<Eigen::Vector3d>& lights_in_object,
                                const sim::LightSet* heldout, const fs::path& out_dir) {
@@ -83,6 +85,9 @@ std::vector<ImageJob> MakeJobs(const Scene& scene, const sim::LightSet& lights,
     job.request.light_in_object = lights_in_object[i];
     job.request.turntable_deg = scene.turntable ? scene.turntable->angles_deg[i] : 0;
     job.request.noise_stream = sim::Hash(scene.seed, kNoiseStream, i);
+    if (scene.near_lamp)
+      job.request.lamp_px = sim::LampPosition(*scene.near_lamp, lights.directions[i]);
+    job.request.power = sim::FlashPower(scene, i);
     job.format = scene.output.format;
     jobs.push_back(job);
   }
@@ -228,6 +233,13 @@ SimulateSummary Simulate(const fs::path& scene_path, const fs::path& out_dir,
   for (size_t i = 0; i < lights.directions.size(); ++i)
     names.push_back(jobs[i].path.filename().string());
   if (scene.turntable) sim::WriteTurntableTruth(scene, names, truth / "turntable.json");
+  if (scene.near_lamp || scene.flash) {
+    std::vector<sim::LampTruth> lamps;
+    for (size_t i = 0; i < names.size(); ++i)
+      lamps.push_back(
+          {names[i], lights.directions[i], jobs[i].request.lamp_px, jobs[i].request.power});
+    sim::WriteLampTruth(scene, lamps, truth / "lamps.json");
+  }
   WriteFileAtomic(truth / "scene.json", scene_text);
   SimulateSummary summary;
   summary.capture_path = out_dir / "capture.json";
