@@ -28,9 +28,7 @@ nlohmann::json ReadJson(const fs::path& path) {
   return nlohmann::json::parse(in);
 }
 
-double MaxDifference(const cv::Mat& a, const cv::Mat& b) {
-  return cv::norm(a, b, cv::NORM_INF);
-}
+double MaxDifference(const cv::Mat& a, const cv::Mat& b) { return cv::norm(a, b, cv::NORM_INF); }
 
 // A flat matte plane of albedo 0.5 (65 x 49: the centre point is pixel (32, 24)) lit from
 // overhead: the centre sees the lamp straight above at distance D, so it matches the distant
@@ -211,6 +209,25 @@ TEST(NearLamp, HeldoutImagesStayDistantAtPowerOne) {
                           ReadRgb(dir / "lamp/images/img_000.exr")),
             0.01);
   EXPECT_EQ(ReadJson(dir / "lamp/truth/lamps.json")["images"].size(), 4u);
+}
+
+// samples/near_lamp.json: 40 images with a lamp 800 px from the centre, 16 held-out.
+TEST(NearLamp, TheSampleSceneSimulates) {
+  TempDir dir;
+  SimulateOptions options;
+  options.quiet = true;
+  const SimulateSummary summary =
+      Simulate(fs::path(PTM_SOURCE_DIR) / "samples/near_lamp.json", dir / "out", options);
+  EXPECT_EQ(summary.images, 40);
+  EXPECT_EQ(summary.heldout, 16);
+  EXPECT_EQ(summary.effects, "lambert,sphere,near_lamp,flash,noise,png8");
+  const nlohmann::json truth = ReadJson(dir / "out/truth/lamps.json");
+  ASSERT_EQ(truth["images"].size(), 40u);
+  for (const nlohmann::json& image : truth["images"]) {
+    const std::vector<double> p = image["position_px"];
+    EXPECT_NEAR(std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]), 800, 1e-9);
+    EXPECT_GT(p[2], 0);
+  }
 }
 
 TEST(NearLamp, BadKeysAreNamed) {
