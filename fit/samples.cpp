@@ -5,14 +5,6 @@
 
 namespace ptm {
 
-float SrgbToLinear(float v) {
-  return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
-}
-
-float LinearToSrgb(float v) {
-  return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
-}
-
 SampleDecoder::SampleDecoder(int depth, bool linear) : depth_(depth), linear_(linear) {
   if (depth == CV_8U || depth == CV_16U) {
     const int levels = depth == CV_8U ? 256 : 65536;

@@ -5,6 +5,8 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "capture/codecs/srgb.h"  // SrgbToLinear, LinearToSrgb (used with the decoder).
+
 namespace ptm {
 
 class SampleDecoder {
@@ -29,9 +31,5 @@ class SampleDecoder {
   bool linear_;
   std::vector<float> lut_;  // 8- and 16-bit: value -> normalised (and linearised) sample.
 };
-
-// sRGB transfer functions on normalised values.
-float SrgbToLinear(float v);
-float LinearToSrgb(float v);
 
 }  // namespace ptm

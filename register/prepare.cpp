@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "capture/codecs/image_io.h"
+#include "capture/codecs/srgb.h"
 
 namespace ptm::reg {
 namespace {
@@ -67,11 +68,8 @@ bool ParseRepresentation(const std::string& text, Representation* r) {
 const std::vector<float>& SrgbTable(int depth) {
   static const auto make = [](int levels) {
     std::vector<float> t(static_cast<size_t>(levels));
-    for (int v = 0; v < levels; ++v) {
-      const double e = v / (levels - 1.0);
-      t[static_cast<size_t>(v)] =
-          static_cast<float>(e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4));
-    }
+    for (int v = 0; v < levels; ++v)
+      t[static_cast<size_t>(v)] = SrgbToLinear(static_cast<float>(v / (levels - 1.0)));
     return t;
   };
   static const std::vector<float> eight = make(256), sixteen = make(65536);
@@ -94,10 +92,7 @@ cv::Mat DecodeSrgbGrey(const cv::Mat& grey) {
   for (int r = 0; r < grey.rows; ++r) {
     const float* s = grey.ptr<float>(r);
     float* d = out.ptr<float>(r);
-    for (int c = 0; c < grey.cols; ++c) {
-      const float e = std::clamp(s[c], 0.0f, 1.0f);
-      d[c] = e <= 0.04045f ? e / 12.92f : std::pow((e + 0.055f) / 1.055f, 2.4f);
-    }
+    for (int c = 0; c < grey.cols; ++c) d[c] = SrgbToLinear(std::clamp(s[c], 0.0f, 1.0f));
   }
   return out;
 }

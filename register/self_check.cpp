@@ -38,25 +38,22 @@ struct Spread {
   double median = 0, sigma = 0;  // Of log mismatch.
 };
 
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 Spread RobustSpread(std::vector<double> logs) {
   Spread s;
   if (logs.empty()) return s;
-  const auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-    return v[v.size() / 2];
-  };
-  s.median = median(logs);
+  s.median = Median(logs);
   for (double& v : logs) v = std::abs(v - s.median);
-  s.sigma = kMadToSigma * median(logs);
+  s.sigma = kMadToSigma * Median(logs);
   return s;
 }
 
 double Mismatch(double correlation) { return std::max(kMismatchFloor, 1 - correlation); }
 
-double Median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
 
 // Per image (mismatch > 0), its mismatch over the median mismatch of the kNeighbours images lit
 // at the closest elevations; 0 where there is none.
