@@ -53,6 +53,17 @@ void AddQuietFlag(CLI::App* command) {
 
 bool QuietRequested() { return g_quiet; }
 
+cv::Rect ParseRegion(const std::string& text, const std::string& option) {
+  std::stringstream in(text);
+  in.imbue(std::locale::classic());
+  int v[4];
+  char comma;
+  if (!(in >> v[0] >> comma >> v[1] >> comma >> v[2] >> comma >> v[3]) || !(in >> std::ws).eof() ||
+      v[2] <= 0 || v[3] <= 0)
+    throw UsageError(option + " '" + text + "': give x,y,width,height in pixels (e.g. 300,0,100,80)");
+  return {v[0], v[1], v[2], v[3]};
+}
+
 Eigen::Vector3d ParseLight(const std::string& text) {
   const std::string usage = "light '" + text +
                             "' not understood: give x,y,z (e.g. -0.3,0.5,0.8), lu,lv (e.g. 0.5,0.3) "

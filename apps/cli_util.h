@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
+#include <opencv2/core/types.hpp>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,9 @@ bool QuietRequested();
 // lu,lv convention), or "az=A,el=E" in degrees (azimuth from +x toward +y, elevation above
 // the surface). Throws UsageError with the accepted forms.
 Eigen::Vector3d ParseLight(const std::string& text);
+
+// A rectangle as people type it: "x,y,width,height" in pixels. Throws UsageError naming `option`.
+cv::Rect ParseRegion(const std::string& text, const std::string& option);
 
 // "1.23 s", classic locale.
 std::string FormatSeconds(double seconds);

@@ -1,5 +1,7 @@
 // ptm fit capture.json|LIGHTS.lp -o OUT.{exr,ptm,rti}: the per-pixel fit.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -12,6 +14,7 @@
 #include "fit/evaluate.h"
 #include "fit/fitter.h"
 #include "fit/model_io.h"
+#include "capture/codecs/row_reader.h"
 #include "fit/ptm_sink.h"
 
 namespace ptm {
@@ -28,8 +31,51 @@ struct FitCommandOptions {
   std::string report;                // fit.json path.
   int holdout = 0;                   // Leave-k-out check for the report.
   bool fail_ill_conditioned = false; // Exit 3 instead of regularising.
+  std::string power = "auto";        // auto | object | reference | spheres | none.
+  bool no_power_normalise = false;   // The same as --power none.
+  std::string reference;             // "x,y,w,h": a flat grey or white card for the powers.
+  double dome_diameter = 0;          // Lamps at this diameter (image widths) for lights without a position.
+  double surface_height = 0;         // The surface's height (px) above the positions' plane.
   FitOptions fit;
 };
+
+// What the fit is given: the manifest's lights and positions, a dome's positions for the rest,
+// and the power options resolved ("auto": from the reference region when one is marked, else
+// from the object when some lamp is near, else none).
+FitLights ResolveLights(const FitInput& input, FitCommandOptions& o, int image_width) {
+  FitLights lights;
+  lights.directions = input.lights_in_object;
+  lights.positions = input.positions_in_object;
+  lights.surface_height_px = o.surface_height;
+  if (o.dome_diameter > 0) {
+    // relight's convention: a dome of this diameter, as a ratio of the image width, centred on
+    // the object; a light's position is its direction times the dome's radius.
+    lights.positions.resize(lights.size());
+    for (size_t i = 0; i < lights.size(); ++i)
+      if (!lights.positions[i]) lights.positions[i] = lights.directions[i] * (o.dome_diameter * image_width / 2);
+  }
+  int without = 0;
+  for (const auto& p : lights.positions) without += !p;
+  if (lights.Near() && without > 0)
+    std::fprintf(stderr, "fit: warning: %d of %zu images have no lamp position (one sphere or none saw them): "
+                 "they are fitted as distant lights\n", without, lights.size());
+  if (o.no_power_normalise) o.power = "none";
+  PowerOptions& p = o.fit.power;
+  if (!o.reference.empty()) p.reference = cli::ParseRegion(o.reference, "--reference");
+  p.spheres = input.spheres;
+  if (o.power == "auto")
+    p.source = !p.reference.empty() ? PowerSource::kReference : lights.Near() ? PowerSource::kObject : PowerSource::kNone;
+  else if (o.power == "object") p.source = PowerSource::kObject;
+  else if (o.power == "reference") p.source = PowerSource::kReference;
+  else if (o.power == "spheres") p.source = PowerSource::kSpheres;
+  else if (o.power == "none") p.source = PowerSource::kNone;
+  else throw UsageError("--power must be auto, object, reference, spheres or none, not '" + o.power + "'");
+  if (p.source == PowerSource::kReference && p.reference.empty())
+    throw UsageError("--power reference needs --reference x,y,width,height");
+  if (p.source == PowerSource::kSpheres && p.spheres.empty())
+    throw UsageError("--power spheres needs spheres in the manifest (a manual capture; run `ptm lights`)");
+  return lights;
+}
 
 // Resolves the format's constraints: .ptm is the PTM basis, LRGB needs a luminance
 // factoring; .rti is HSH per channel.
@@ -100,6 +146,39 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   j["seconds"] = {{"total", s.seconds_total}, {"basis_selection", s.seconds_select}, {"fit", s.seconds_fit},
                   {"write", write_seconds}};
   if (holdout) j["holdout"] = {{"lights", holdout->held_out}, {"psnr_db", holdout->psnr_db}};
+  if (s.tile_px > 0)
+    j["near_lamps"] = {{"tile_px", s.tile_px}, {"tiles", s.tiles}, {"tile_tolerance_deg", o.fit.tile_tolerance_deg},
+                       {"direction_error_bound_deg", s.tile_error_deg},
+                       {"max_tile_condition_number", s.max_tile_condition},
+                       {"assumes", "every pixel at the object plane (height 0 in the positions' frame) unless "
+                                   "--surface-height says otherwise; falloff 1/r^2 normalised at the plane's "
+                                   "point under the image centre"}};
+  json power = {{"source", PowerSourceName(s.power_source)},
+                {"normalised", s.power_source != PowerSource::kNone}};
+  if (!s.power.empty()) {
+    power["per_image"] = s.power;
+    double lo = s.power[0], hi = s.power[0], sum2 = 0;
+    for (double p : s.power) lo = std::min(lo, p), hi = std::max(hi, p), sum2 += std::log(p) * std::log(p);
+    power["min"] = lo;
+    power["max"] = hi;
+    power["rms_log"] = std::sqrt(sum2 / s.power.size());
+  }
+  json estimates = json::array();
+  for (const PowerEstimate& e : s.power_estimates) {
+    json je = {{"source", PowerSourceName(e.source)}, {"rms_log_difference", e.rms_log_difference}};
+    json values = json::array();
+    for (double p : e.power) values.push_back(std::isfinite(p) ? json(p) : json(nullptr));
+    je["per_image"] = values;
+    if (e.source == PowerSource::kObject) je["iterations"] = e.iterations;
+    json notes = json::object();
+    for (size_t i = 0; i < e.notes.size(); ++i)
+      if (!e.notes[i].empty()) notes[std::to_string(i)] = e.notes[i];
+    if (!notes.empty()) je["notes"] = notes;
+    estimates.push_back(je);
+  }
+  power["estimates"] = estimates;
+  power["unit"] = "relative to a geometric mean of 1 over the images";
+  j["power"] = power;
   return j;
 }
 
@@ -107,6 +186,8 @@ void Run(FitCommandOptions& o) {
   PtmFormat ptm_format;
   ApplyFormat(o, &ptm_format);
   const FitInput input = LoadFitInput(o.input, o.images_dir);
+  const int image_width = input.images.empty() ? 0 : OpenRowReader(input.images[0])->width();
+  const FitLights lights = ResolveLights(input, o, image_width);
   const std::string ext = LowerExtension(o.output);
   // A .ptm of a per-channel or luminance fit streams to the file through a PtmSink, which holds
   // half the memory of the float model; everything else is fitted into a Model and written.
@@ -122,8 +203,8 @@ void Run(FitCommandOptions& o) {
   PtmSink ptm_sink(ptm_format, scratch_dir);
   FitSummary summary;
   try {
-    summary = stream_ptm ? FitToSink(input.images, input.lights_in_object, o.fit, &ptm_sink)
-                         : FitModel(input.images, input.lights_in_object, o.fit, &model);
+    summary = stream_ptm ? FitToSink(input.images, lights, o.fit, &ptm_sink)
+                         : FitModel(input.images, lights, o.fit, &model);
   } catch (const NumericalError& e) {
     throw NumericalError(o.input + ": " + e.what());  // Name the capture whose lights fail.
   }
@@ -148,8 +229,9 @@ void Run(FitCommandOptions& o) {
     // A check, not the product: when the lights left cannot carry the basis, the model stands
     // and the report says why there is no held-out PSNR.
     try {
-      holdout = std::make_unique<HoldoutResult>(
-          LeaveOutCheck(input.images, input.lights_in_object, o.fit, summary.basis, o.holdout));
+      FitLights fitted = lights;  // At the powers the whole capture gave.
+      fitted.power = summary.power;
+      holdout = std::make_unique<HoldoutResult>(LeaveOutCheck(input.images, fitted, o.fit, summary.basis, o.holdout));
     } catch (const Error& e) {
       summary.warnings.push_back("leave-" + std::to_string(o.holdout) + "-out check skipped: " + e.what());
       std::fprintf(stderr, "fit: warning: %s\n", summary.warnings.back().c_str());
@@ -161,6 +243,15 @@ void Run(FitCommandOptions& o) {
                  o.output.c_str(), summary.images, summary.width, summary.height, BasisName(summary.basis).c_str(),
                  FactoringName(summary.factoring).c_str(), summary.solve.condition, summary.residual_rms * 255,
                  cli::FormatSeconds(summary.seconds_total).c_str());
+    if (summary.tile_px > 0)
+      std::fprintf(stderr, "fit: near lamps: per-pixel directions and falloff, %d tiles of %d px (direction error <= %.2f deg)\n",
+                   summary.tiles, summary.tile_px, summary.tile_error_deg);
+    if (summary.power_source != PowerSource::kNone) {
+      double lo = summary.power[0], hi = summary.power[0];
+      for (double p : summary.power) lo = std::min(lo, p), hi = std::max(hi, p);
+      std::fprintf(stderr, "fit: flash power from the %s: %.3f to %.3f of the mean (--no-power-normalise: all 1)\n",
+                   PowerSourceName(summary.power_source).c_str(), lo, hi);
+    }
     if (holdout) std::fprintf(stderr, "fit: leave-%d-out PSNR %.2f dB\n", o.holdout, holdout->psnr_db);
   }
 }
@@ -187,6 +278,23 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_flag("--fail-ill-conditioned", o->fail_ill_conditioned, "Exit 3 instead of regularising an ill-conditioned light matrix");
   cmd->add_option("--report", o->report, "Write a JSON report (conditioning, residuals, timings, selection)");
   cmd->add_option("--holdout", o->holdout, "Leave-k-out check: PSNR at k lights left out of a second fit (in the report)");
+  cmd->add_option("--power", o->power,
+                  "Flash power per image from: auto (the --reference region if given, else the object when a "
+                  "lamp is near, else none) | object | reference | spheres | none")
+      ->capture_default_str();
+  cmd->add_flag("--no-power-normalise", o->no_power_normalise, "Fit every image at power 1 (the same as --power none)");
+  cmd->add_option("--reference", o->reference,
+                  "x,y,width,height: a flat grey or white card in the images (pixels) for the flash powers");
+  cmd->add_option("--tile-tolerance", o->fit.tile_tolerance_deg,
+                  "Near lamps: largest direction error (degrees) of the light matrix a tile of pixels shares")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 45.0));
+  cmd->add_option("--surface-height", o->surface_height,
+                  "Near lamps: the surface's height (pixels) above the plane the lamp positions are measured from")
+      ->capture_default_str();
+  cmd->add_option("--dome-diameter", o->dome_diameter,
+                  "Lamps without a position sit on a dome of this diameter, in image widths (relight's -3)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--threads", o->fit.threads, "Threads (0: all cores)")->capture_default_str();
   cli::AddQuietFlag(cmd);
   cmd->callback([o] { Run(*o); });

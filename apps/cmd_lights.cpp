@@ -20,17 +20,6 @@ struct LightsCommandOptions {
   LightsOptions lights;
 };
 
-cv::Rect ParseRegion(const std::string& text) {
-  std::stringstream in(text);
-  in.imbue(std::locale::classic());
-  int v[4];
-  char comma;
-  if (!(in >> v[0] >> comma >> v[1] >> comma >> v[2] >> comma >> v[3]) || !(in >> std::ws).eof())
-    throw UsageError("--region '" + text +
-                     "': give x,y,width,height in pixels (e.g. 300,0,100,80)");
-  return {v[0], v[1], v[2], v[3]};
-}
-
 Eigen::Vector3d ParseSphere(const std::string& text) {
   std::stringstream in(text);
   in.imbue(std::locale::classic());
@@ -106,7 +95,7 @@ void PrintSummary(const LightsCommandOptions& o, const LightsResult& r) {
 }
 
 void Run(LightsCommandOptions& o) {
-  for (const std::string& r : o.regions) o.lights.regions.push_back(ParseRegion(r));
+  for (const std::string& r : o.regions) o.lights.regions.push_back(cli::ParseRegion(r, "--region"));
   for (const std::string& r : o.spheres) o.lights.spheres.push_back(ParseSphere(r));
   ParseHintTolerance(o.hint_tolerance, &o.lights);
   o.lights.refine = !o.no_refine;

@@ -23,7 +23,11 @@ FitInput LoadFitInput(const std::filesystem::path& input, const std::filesystem:
   }
   Capture capture = ReadCapture(input);
   in.lights_in_object = capture.LightsInObject(input.string());
+  if (capture.HasLightPositions()) in.positions_in_object = capture.LightPositionsInObject(input.string());
   for (const CaptureImage& image : capture.images) in.images.push_back(image.path);
+  // Spheres are where the camera saw them: in a registered turntable capture they have moved.
+  if (capture.kind == CaptureKind::kManual)
+    for (const SphereHint& s : capture.spheres) in.spheres.emplace_back(s.center_px.x(), s.center_px.y(), s.radius_px);
   return in;
 }
 

@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,10 +12,15 @@ namespace ptm {
 struct FitInput {
   std::vector<std::filesystem::path> images;
   std::vector<Eigen::Vector3d> lights_in_object;
+  // Lamp positions (object frame, object-plane pixels; docs/formats.md), per image when the
+  // manifest has any; empty for an .lp.
+  std::vector<std::optional<Eigen::Vector3d>> positions_in_object;
+  std::vector<Eigen::Vector3d> spheres;  // (cx, cy, r) pixels of a manual capture's spheres.
 };
 
 // capture.json: lights in the object frame (see Capture::LightsInObject). .lp: names resolve
-// against the .lp's folder, then by basename in `images_dir`. Throws InputError.
+// against the .lp's folder, then by basename in `images_dir`; .lp files carry directions only.
+// Throws InputError.
 FitInput LoadFitInput(const std::filesystem::path& input, const std::filesystem::path& images_dir);
 
 }  // namespace ptm

@@ -24,6 +24,16 @@ Eigen::Vector3d ReadDirection(const json& j, const std::string& where) {
   return std::abs(n - 1.0) > 1e-14 ? Eigen::Vector3d(d / n) : d;  // Unit vectors kept bit for bit.
 }
 
+// A lamp position, read in pixels (millimetres divided by the pixel size).
+Eigen::Vector3d ReadPosition(const json& j, double px_per_unit, const std::string& where) {
+  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
+    throw InputError(where + ": a light position must be an array of three numbers");
+  const Eigen::Vector3d p = Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>()) * px_per_unit;
+  if (!p.allFinite()) throw InputError(where + ": light position is not finite");
+  if (!(p.z() > 0)) throw InputError(where + ": a lamp must be in front of the object plane (z > 0)");
+  return p;
+}
+
 json WriteDirection(const Eigen::Vector3d& d) { return json::array({d.x(), d.y(), d.z()}); }
 
 // An optional string member; InputError when present but not a string.
@@ -52,8 +62,12 @@ std::vector<Eigen::Vector3d> Capture::LightsInObject(const std::string& source) 
   for (const CaptureImage& image : images) {
     if (image.light_in_object) {
       lights.push_back(*image.light_in_object);
+    } else if (image.light_position_in_object) {
+      lights.push_back(image.light_position_in_object->normalized());
     } else if (kind == CaptureKind::kManual && image.light_in_camera) {
       lights.push_back(*image.light_in_camera);
+    } else if (kind == CaptureKind::kManual && image.light_position_in_camera) {
+      lights.push_back(image.light_position_in_camera->normalized());
     } else if (kind == CaptureKind::kTurntable && image.light_in_camera) {
       throw InputError(source, "turntable capture has no light_in_object for " +
                                    image.path.filename().string() +
@@ -64,6 +78,25 @@ std::vector<Eigen::Vector3d> Capture::LightsInObject(const std::string& source) 
     }
   }
   return lights;
+}
+
+std::vector<std::optional<Eigen::Vector3d>> Capture::LightPositionsInObject(const std::string& source) const {
+  std::vector<std::optional<Eigen::Vector3d>> positions;
+  for (const CaptureImage& image : images) {
+    if (image.light_position_in_object) positions.push_back(image.light_position_in_object);
+    else if (kind == CaptureKind::kManual) positions.push_back(image.light_position_in_camera);
+    else if (image.light_position_in_camera)
+      throw InputError(source, "turntable capture has no light_position_in_object for " +
+                                   image.path.filename().string() + ": run `ptm register` first");
+    else positions.push_back(std::nullopt);
+  }
+  return positions;
+}
+
+bool Capture::HasLightPositions() const {
+  for (const CaptureImage& image : images)
+    if (image.light_position_in_camera || image.light_position_in_object) return true;
+  return false;
 }
 
 Capture ReadCapture(const fs::path& path) {
@@ -77,6 +110,14 @@ Capture ReadCapture(const fs::path& path) {
   if (!j.contains("images") || !j["images"].is_array() || j["images"].empty())
     throw InputError(src, "\"images\" must be a non-empty array");
   fs::path base = path.parent_path();
+  capture.pixel_size_mm = ReadOptionalNumber(j, "pixel_size_mm", src);
+  if (capture.pixel_size_mm && !(*capture.pixel_size_mm > 0))
+    throw InputError(src, "\"pixel_size_mm\" must be positive");
+  const std::string units = ReadOptionalString(j, "position_units", "px", src);
+  if (units != "px" && units != "mm") throw InputError(src, "\"position_units\" must be \"px\" or \"mm\"");
+  if (units == "mm" && !capture.pixel_size_mm)
+    throw InputError(src, "positions in millimetres need \"pixel_size_mm\" (the size of a pixel on the object)");
+  const double px_per_unit = units == "mm" ? 1 / *capture.pixel_size_mm : 1.0;
   int index = 0;
   for (const json& ji : j["images"]) {
     std::string where = src + ": images[" + std::to_string(index++) + "]";
@@ -90,6 +131,12 @@ Capture ReadCapture(const fs::path& path) {
       image.light_in_camera = ReadDirection(ji["light_in_camera"], where + ".light_in_camera");
     if (ji.contains("light_in_object") && !ji["light_in_object"].is_null())
       image.light_in_object = ReadDirection(ji["light_in_object"], where + ".light_in_object");
+    if (ji.contains("light_position_in_camera") && !ji["light_position_in_camera"].is_null())
+      image.light_position_in_camera =
+          ReadPosition(ji["light_position_in_camera"], px_per_unit, where + ".light_position_in_camera");
+    if (ji.contains("light_position_in_object") && !ji["light_position_in_object"].is_null())
+      image.light_position_in_object =
+          ReadPosition(ji["light_position_in_object"], px_per_unit, where + ".light_position_in_object");
     image.turntable_deg = ReadOptionalNumber(ji, "turntable_deg", where);
     image.arc_elevation_deg = ReadOptionalNumber(ji, "arc_elevation_deg", where);
     if (ji.contains("highlight_px") && !ji["highlight_px"].is_null()) {
@@ -142,6 +189,8 @@ void WriteCapture(const fs::path& path, const Capture& capture) {
     ji["path"] = (!rel.empty() && *rel.begin() != "..") ? rel.generic_string() : p.generic_string();
     if (image.light_in_camera) ji["light_in_camera"] = WriteDirection(*image.light_in_camera);
     if (image.light_in_object) ji["light_in_object"] = WriteDirection(*image.light_in_object);
+    if (image.light_position_in_camera) ji["light_position_in_camera"] = WriteDirection(*image.light_position_in_camera);
+    if (image.light_position_in_object) ji["light_position_in_object"] = WriteDirection(*image.light_position_in_object);
     if (image.turntable_deg) ji["turntable_deg"] = *image.turntable_deg;
     if (image.arc_elevation_deg) ji["arc_elevation_deg"] = *image.arc_elevation_deg;
     if (image.highlight_px) ji["highlight_px"] = {image.highlight_px->x(), image.highlight_px->y()};
@@ -156,6 +205,8 @@ void WriteCapture(const fs::path& path, const Capture& capture) {
     j["spheres"] = spheres;
   }
   if (capture.focal_length_px) j["focal_length_px"] = *capture.focal_length_px;
+  if (capture.HasLightPositions()) j["position_units"] = "px";
+  if (capture.pixel_size_mm) j["pixel_size_mm"] = *capture.pixel_size_mm;
   if (!capture.notes.empty()) j["notes"] = capture.notes;
   WriteFileAtomic(path, j.dump(2) + "\n");
 }

@@ -18,6 +18,11 @@ struct CaptureImage {
   std::filesystem::path path;                      // Absolute once read; relative in the file.
   std::optional<Eigen::Vector3d> light_in_camera;  // Where the lamp was, camera frame.
   std::optional<Eigen::Vector3d> light_in_object;  // What the fit needs (turntable undone).
+  // A lamp at a finite distance (docs/formats.md): where it was, in pixels of the object plane,
+  // relative to the plane's point under the image centre ((w - 1) / 2, (h - 1) / 2), x right,
+  // y up, z toward the camera. Its direction at that point is the light above, when absent.
+  std::optional<Eigen::Vector3d> light_position_in_camera;
+  std::optional<Eigen::Vector3d> light_position_in_object;  // The same, turntable undone.
   std::optional<double> turntable_deg;             // Object rotation about the view axis, CCW.
   std::optional<double> arc_elevation_deg;         // Elevation of the lamp on its arc.
   // Overrides for `ptm lights`, given by a person when one light comes out wrong:
@@ -36,12 +41,20 @@ struct Capture {
   std::vector<CaptureImage> images;
   std::vector<SphereHint> spheres;       // Optional hints for `ptm lights`.
   std::optional<double> focal_length_px; // Perspective sphere model when known.
+  // Positions may be written in millimetres ("position_units": "mm") with the size of a pixel
+  // on the object plane ("pixel_size_mm"); they are read into pixels, and written in pixels.
+  std::optional<double> pixel_size_mm;
   std::string notes;                     // Free text carried along (which stage wrote it).
 
   // The light each image is fitted with: light_in_object when known; for a manual capture
   // (camera and object frames coincide) light_in_camera. Throws InputError naming the image
   // when neither applies. `source` names the manifest in messages.
   std::vector<Eigen::Vector3d> LightsInObject(const std::string& source) const;
+  // The lamp position each image is fitted with (pixels, object frame; see CaptureImage), or
+  // none for a distant light. Throws InputError for a turntable capture whose camera-frame
+  // positions were not turned into the object frame (run `ptm register`).
+  std::vector<std::optional<Eigen::Vector3d>> LightPositionsInObject(const std::string& source) const;
+  bool HasLightPositions() const;
 };
 
 // Reads and validates capture.json; image paths come back absolute (resolved against the

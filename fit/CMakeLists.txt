@@ -7,11 +7,13 @@ add_library(ptm_fit
   ptm_sink.cpp
   ptm_jpeg.cpp
   rti_format.cpp
+  lamps.cpp
   light_solve.cpp
   factoring.cpp
   samples.cpp
   band_stream.cpp
   accumulate.cpp
+  power.cpp
   sample_set.cpp
   fitter.cpp
   model_io.cpp

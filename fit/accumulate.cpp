@@ -230,7 +230,8 @@ void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, 
 }
 
 void CensorClippedRow(const SampleRows& rows, const float* brightest_row, const float* design, const float* pinv,
-                      float clip_level, int iterations, int row, bool interleaved, Accumulators* acc) {
+                      float clip_level, int iterations, int row, bool interleaved, Accumulators* acc,
+                      const std::vector<const float*>* level_scale) {
   const int terms = acc->terms, n = static_cast<int>(rows.size());
   float* a_row = acc->rgb.data() + static_cast<size_t>(row) * acc->channels * terms * acc->width;
   // Interleaved rows are one plane of width x channels independent values.
@@ -238,6 +239,8 @@ void CensorClippedRow(const SampleRows& rows, const float* brightest_row, const 
   std::vector<int> clipped;
   std::vector<float> target;
   constexpr int kBlock = 32;  // Most pixels have no clipped sample: skip blocks without one.
+  const int per_pixel = interleaved ? acc->channels : 1;  // Positions per pixel of a plane.
+  std::vector<float> level;
   for (int c = 0; c < cn; ++c) {
     float* a_plane = a_row + static_cast<size_t>(c) * terms * w;
     const float* brightest = brightest_row + static_cast<size_t>(c) * w;
@@ -252,8 +255,12 @@ void CensorClippedRow(const SampleRows& rows, const float* brightest_row, const 
       }
       if (brightest[x] < clip_level) continue;
       clipped.clear();
-      for (int i = 0; i < n; ++i)
-        if (rows(i, static_cast<size_t>(c) * w + x) >= clip_level) clipped.push_back(i);
+      level.clear();
+      for (int i = 0; i < n; ++i) {
+        // Scaled samples clip at the scaled level: the same product, so the test is exact.
+        const float at = level_scale ? clip_level * (*level_scale)[i][x / per_pixel] : clip_level;
+        if (rows(i, static_cast<size_t>(c) * w + x) >= at) clipped.push_back(i), level.push_back(at);
+      }
       if (clipped.empty() || static_cast<int>(clipped.size()) == n) continue;
       float a[kMaxTerms];
       for (int k = 0; k < terms; ++k) a[k] = a_plane[static_cast<size_t>(k) * w + x];
@@ -264,7 +271,7 @@ void CensorClippedRow(const SampleRows& rows, const float* brightest_row, const 
           const int i = clipped[j];
           float predicted = 0;
           for (int k = 0; k < terms; ++k) predicted += design[i * terms + k] * a[k];
-          const float next = std::max(clip_level, predicted);
+          const float next = std::max(level[j], predicted);
           const float change = next - target[j];
           target[j] = next;
           for (int k = 0; k < terms; ++k) a[k] += pinv[i * terms + k] * change;
@@ -272,6 +279,26 @@ void CensorClippedRow(const SampleRows& rows, const float* brightest_row, const 
       }
       for (int k = 0; k < terms; ++k) a_plane[static_cast<size_t>(k) * w + x] = a[k];
     }
+  }
+}
+
+void ScatterSegment(const Accumulators& seg, int x0, int row, Accumulators* band) {
+  const int sw = seg.width, w = band->width, terms = band->terms, cn = band->channels;
+  // Copies `planes` planes of `per` values per pixel from seg's row 0 to band's row `row`.
+  auto scatter = [&](const std::vector<float>& from, std::vector<float>* to, int planes, int per) {
+    const float* src = from.data();
+    float* dst = to->data() + static_cast<size_t>(row) * planes * w * per;
+    for (int p = 0; p < planes; ++p)
+      std::copy_n(src + static_cast<size_t>(p) * sw * per, sw * per, dst + (static_cast<size_t>(p) * w + x0) * per);
+  };
+  if (seg.use_rgb) {
+    if (!seg.zero_rgb) scatter(seg.rgb, &band->rgb, terms, cn);  // Interleaved: [term][x * cn + j].
+    else scatter(seg.rgb, &band->rgb, cn * terms, 1);            // Planar: [c * terms + term][x].
+  }
+  if (seg.use_lum) scatter(seg.lum, &band->lum, terms, 1);
+  if (seg.use_chroma) {
+    scatter(seg.chroma_sum, &band->chroma_sum, 3, 1);
+    scatter(seg.chroma_count, &band->chroma_count, 1, 1);
   }
 }
 

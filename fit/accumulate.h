@@ -67,8 +67,15 @@ void AccumulateRow(const PassSpec& spec, const std::vector<const float*>& rows, 
 // `design[i * terms + k]` is the light matrix. Per-channel (rgb) accumulators only, planar or
 // `interleaved`. `brightest`: the largest of the rows' samples at each position of a row (as
 // BrightestOf keeps it), so that the pixels with no clipped sample are skipped at once.
+// `level_scale`, when given: the rows were multiplied by per-pixel scales (level_scale[i][x]
+// for image i and pixel x of the row), so image i clips at clip_level * level_scale[i][x].
 void CensorClippedRow(const SampleRows& rows, const float* brightest, const float* design, const float* pinv,
-                      float clip_level, int iterations, int row, bool interleaved, Accumulators* acc);
+                      float clip_level, int iterations, int row, bool interleaved, Accumulators* acc,
+                      const std::vector<const float*>* level_scale = nullptr);
+
+// Copies row 0 of `seg`, the accumulators of pixels [x0, x0 + seg.width) of a row (same
+// terms, channels and vectors in use), into row `row` of `band`.
+void ScatterSegment(const Accumulators& seg, int x0, int row, Accumulators* band);
 
 // The interleaved per-channel pass straight from 8-bit rows (rows[i]: image i's row, count
 // values as stored): the products of the samples (v / 255, as SampleDecoder has them) are

@@ -13,26 +13,42 @@ namespace ptm {
 
 double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images,
                  const std::vector<Eigen::Vector3d>& lights) {
+  FitLights distant;
+  distant.directions = lights;
+  return ModelPsnr(model, images, distant);
+}
+
+double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights) {
   double sum = 0;
   long count = 0;
   std::vector<float> row;
+  const cv::Size size(model.width, model.height);
   for (size_t i = 0; i < images.size(); ++i) {
     cv::Mat image = ReadImage(images[i]);
     if (image.cols != model.width || image.rows != model.height)
       throw InputError(images[i].string(), "size differs from the model");
     SampleDecoder decoder(image.depth(), false);
     float w[kMaxTerms];
-    EvalBasis(model.basis, lights[i], w);
+    EvalBasis(model.basis, lights.directions[i], w);
+    const bool uniform = lights.positions.empty() || !lights.positions[i];
+    const float power = static_cast<float>(lights.Power(i));
     const int cn = image.channels();
     row.resize(static_cast<size_t>(image.cols) * cn);
     for (int r = 0; r < image.rows; ++r) {
       decoder.Row(image, r, row.data());
       for (int c = 0; c < image.cols; ++c) {
         float rgb[3];
+        float irradiance = power;
+        if (!uniform) {
+          const LampSample lamp = SeeLamp(lights, i, c, r, size);
+          EvalBasis(model.basis, lamp.direction, w);
+          irradiance = static_cast<float>(lamp.irradiance);
+        }
         EvalPixel(model, static_cast<size_t>(r) * model.width + c, w, rgb);
         for (int k = 0; k < std::min(cn, 3); ++k) {
-          float v = std::clamp(rgb[k], 0.0f, 1.0f);
-          if (model.linear_light) v = LinearToSrgb(v);
+          float v = rgb[k];
+          if (model.linear_light) v = LinearToSrgb(std::clamp(v * irradiance, 0.0f, 1.0f));
+          else v = std::clamp(v * irradiance, 0.0f, 1.0f);
           const double e = v - std::clamp(row[static_cast<size_t>(c) * cn + k], 0.0f, 1.0f);
           sum += e * e;
           ++count;
@@ -46,6 +62,14 @@ double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& i
 
 HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images,
                             const std::vector<Eigen::Vector3d>& lights, FitOptions options, Basis basis, int k) {
+  FitLights distant;
+  distant.directions = lights;
+  options.power.source = PowerSource::kNone;
+  return LeaveOutCheck(images, distant, options, basis, k);
+}
+
+HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images, const FitLights& lights,
+                            FitOptions options, Basis basis, int k) {
   const int n = static_cast<int>(images.size());
   if (k <= 0 || k >= n) throw UsageError("--holdout must be between 1 and the number of images - 1");
   HoldoutResult result;
@@ -55,13 +79,19 @@ HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images,
     out[std::min(i, n - 1)] = true;
   }
   std::vector<std::filesystem::path> fit_images, test_images;
-  std::vector<Eigen::Vector3d> fit_lights, test_lights;
+  FitLights fit_lights, test_lights;
+  fit_lights.surface_height_px = test_lights.surface_height_px = lights.surface_height_px;
   for (int i = 0; i < n; ++i) {
-    if (out[i]) result.held_out.push_back(i), test_images.push_back(images[i]), test_lights.push_back(lights[i]);
-    else fit_images.push_back(images[i]), fit_lights.push_back(lights[i]);
+    FitLights& to = out[i] ? test_lights : fit_lights;
+    (out[i] ? test_images : fit_images).push_back(images[i]);
+    if (out[i]) result.held_out.push_back(i);
+    to.directions.push_back(lights.directions[i]);
+    if (!lights.positions.empty()) to.positions.push_back(lights.positions[i]);
+    if (!lights.power.empty()) to.power.push_back(lights.power[i]);
   }
   options.basis = BasisName(basis);
   options.quiet = true;
+  options.power.source = PowerSource::kNone;  // The powers `lights` carries.
   Model model;
   FitModel(fit_images, fit_lights, options, &model);
   result.psnr_db = ModelPsnr(model, test_images, test_lights);

@@ -15,6 +15,9 @@ namespace ptm {
 // over all pixels and channels, model values (re-encoded to sRGB for linear-light models) clamped to 0..1 as they would be displayed.
 double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images,
                  const std::vector<Eigen::Vector3d>& lights);
+// The same at lamps that may be near and powers that may differ: each pixel rendered at its own
+// direction and scaled by its irradiance (fit/lamps.h), as the photographs saw it.
+double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights);
 
 struct HoldoutResult {
   std::vector<int> held_out;  // Indices of the lights left out.
@@ -22,8 +25,12 @@ struct HoldoutResult {
 };
 
 // Fits without k evenly spread lights (same options, same basis) and measures PSNR there.
+// With FitLights: the held-out images measured as ModelPsnr(FitLights) does, every image at
+// the powers `lights` carries (no power estimate of its own).
 HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images,
                             const std::vector<Eigen::Vector3d>& lights, FitOptions options, Basis basis, int k);
+HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images, const FitLights& lights,
+                            FitOptions options, Basis basis, int k);
 
 // A per-channel (rgb factoring) model of `basis` fitted by least squares to `model`'s own
 // reconstruction at `lights`: how a plane-factored model is exported to an RGB .ptm.

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <new>
 #include <opencv2/core.hpp>
 
@@ -16,6 +17,7 @@
 #include "fit/band_stream.h"
 #include "fit/factoring.h"
 #include "fit/fit_sink.h"
+#include "fit/power.h"
 #include "fit/sample_set.h"
 #include "fit/samples.h"
 
@@ -70,29 +72,121 @@ struct BandHooks {
   std::function<void(int, int)> end;
 };
 
+// The light matrices of the tiles of near lamps (fit/lamps.h), solved a row of tiles at a time
+// as the bands reach them and dropped once passed: a few rows of tiles are held, never all.
+class TileCache {
+ public:
+  TileCache(const FitLights& lights, const LightTiles& tiles, Basis basis, const LightSolveOptions& options)
+      : lights_(&lights), tiles_(&tiles), basis_(basis), options_(options) {}
+  // Makes the tiles of image rows [row0, row0 + rows) ready.
+  void Prepare(int row0, int rows) {
+    const int t = tiles_->tile_px(), first = row0 / t, last = (row0 + rows - 1) / t;
+    while (!rows_.empty() && rows_.begin()->first < first) rows_.erase(rows_.begin());
+    for (int ty = first; ty <= last; ++ty) {
+      if (rows_.count(ty)) continue;
+      std::vector<TileSolve>& row = rows_[ty];
+      row.resize(tiles_->cols());
+      cv::parallel_for_(cv::Range(0, tiles_->cols()), [&](const cv::Range& r) {
+        for (int tx = r.start; tx < r.end; ++tx) row[tx] = SolveTile(basis_, tiles_->DirectionsAt(tx, ty), options_);
+      });
+      for (const TileSolve& tile : row) {
+        max_condition_ = std::max(max_condition_, tile.solve.condition);
+        regularised_ += !tile.solve.warning.empty();
+      }
+      ++solved_rows_;
+    }
+  }
+  const TileSolve& At(int tx, int y) const { return rows_.at(y / tiles_->tile_px())[tx]; }
+  const LightTiles& tiles() const { return *tiles_; }
+  const FitLights& lights() const { return *lights_; }
+  double max_condition() const { return max_condition_; }
+  long regularised() const { return regularised_; }
+
+ private:
+  const FitLights* lights_;
+  const LightTiles* tiles_;
+  Basis basis_;
+  LightSolveOptions options_;
+  std::map<int, std::vector<TileSolve>> rows_;
+  double max_condition_ = 0;
+  long regularised_ = 0;
+  int solved_rows_ = 0;
+};
+
+// Band row r (image row y) with near lamps: each image's decoded row (rows[i], interleaved or
+// planar as `spec` says) divided by its irradiance, then each tile's segment accumulated with
+// the tile's light matrix (and censored) and scattered into the band's row r.
+void AccumulateTiledRow(const PassSpec& spec, const TileCache& cache, const Censor& censor,
+                        const std::vector<float*>& rows, const float* brightest, int r, int y, Accumulators* acc) {
+  const int n = static_cast<int>(rows.size()), w = acc->width, cn = acc->channels, t = cache.tiles().tile_px();
+  const cv::Size size = cache.tiles().size();
+  thread_local std::vector<float> inverse, compact;
+  thread_local Accumulators seg;
+  inverse.resize(static_cast<size_t>(n) * w);
+  for (int i = 0; i < n; ++i) {
+    float* inv = inverse.data() + static_cast<size_t>(i) * w;
+    InverseIrradianceRow(cache.lights(), i, y, 0, w, size, inv);
+    float* v = rows[i];
+    if (spec.interleaved) {
+      for (int x = 0; x < w; ++x)
+        for (int j = 0; j < cn; ++j) v[x * cn + j] *= inv[x];
+    } else {
+      for (int c = 0; c < cn; ++c)
+        for (int x = 0; x < w; ++x) v[c * w + x] *= inv[x];
+    }
+  }
+  seg.terms = acc->terms, seg.channels = cn;
+  seg.use_rgb = acc->use_rgb, seg.use_lum = acc->use_lum, seg.use_chroma = acc->use_chroma;
+  seg.zero_rgb = acc->zero_rgb;
+  std::vector<const float*> seg_rows(n), scales(n);
+  for (int tx = 0; tx * t < w; ++tx) {
+    const int x0 = tx * t, sw = std::min(w, x0 + t) - x0;
+    const TileSolve& tile = cache.At(tx, y);
+    seg.width = sw;
+    seg.Zero(1);
+    if (spec.interleaved) {
+      for (int i = 0; i < n; ++i) seg_rows[i] = rows[i] + static_cast<size_t>(x0) * cn;
+    } else {  // Planar rows have planes w apart; the segment's must be sw apart.
+      compact.resize(static_cast<size_t>(n) * cn * sw);
+      for (int i = 0; i < n; ++i) {
+        float* out = compact.data() + static_cast<size_t>(i) * cn * sw;
+        for (int c = 0; c < cn; ++c) std::copy_n(rows[i] + static_cast<size_t>(c) * w + x0, sw, out + c * sw);
+        seg_rows[i] = out;
+      }
+    }
+    AccumulateRow(spec, seg_rows, tile.pinv_cols.data(), 0, static_cast<size_t>(y) * w + x0, &seg);
+    if (censor.on) {  // Per-channel passes only, which are interleaved.
+      for (int i = 0; i < n; ++i) scales[i] = inverse.data() + static_cast<size_t>(i) * w + x0;
+      SampleRows samples;
+      samples.floats = &seg_rows;
+      CensorClippedRow(samples, brightest + static_cast<size_t>(x0) * cn, tile.design_cols.data(),
+                       tile.pinv_cols.data(), censor.level, censor.iterations, 0, true, &seg, &scales);
+    }
+    ScatterSegment(seg, x0, r, acc);
+  }
+}
+
 // One pass over the images: band b's rows are accumulated while band b + 1 decodes, all in
 // one parallel loop per band (the decoders of the next band and the rows of this one are
 // independent tasks), so there is one synchronisation per band and no core waits for the
 // other's decoding between phases. Samples for `gather` are taken as each band decodes.
-long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, const SampleDecoder& decoder,
-             const Censor& censor, SampleSet* gather, const std::string& label, bool quiet, Accumulators* acc,
-             const BandHooks& hooks) {
-  const int n = static_cast<int>(stream.size()), terms = acc->terms, cn = acc->channels;
+// `uniform`: the light matrix of every pixel (its columns scaled by the powers); with `tiles`,
+// near lamps instead: each tile's, and every sample divided by its irradiance.
+long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform, TileCache* tiles,
+             const SampleDecoder& decoder, const Censor& censor, SampleSet* gather, const std::string& label,
+             bool quiet, Accumulators* acc, const BandHooks& hooks) {
+  const int n = static_cast<int>(stream.size()), cn = acc->channels;
   const int width = stream.width(), height = stream.height(), band_rows = stream.band_rows();
   const int bands = (height + band_rows - 1) / band_rows;
-  std::vector<float> pinv_cols(static_cast<size_t>(n) * terms), design(static_cast<size_t>(n) * terms);
-  for (int i = 0; i < n; ++i)
-    for (int k = 0; k < terms; ++k) {
-      pinv_cols[i * terms + k] = static_cast<float>(solve.pinv(k, i));
-      design[i * terms + k] = static_cast<float>(solve.design(i, k));
-    }
+  const std::vector<float>& pinv_cols = uniform.pinv_cols;
+  const std::vector<float>& design = uniform.design_cols;
   std::atomic<long> nonfinite{0};
   // Every image's samples of one pixel row: one buffer per thread, reused for every row (a
   // buffer per band row would be 12 MB of fresh pages for a 30-image 2048-wide capture).
   const size_t row_floats = static_cast<size_t>(n) * width * cn;
   // 8-bit photographs in their own values, per channel: converted chunk by chunk inside the
   // products (AccumulateRowU8), never as whole rows of floats.
-  const bool direct_u8 = spec.interleaved && spec.rgb && !spec.lum && !spec.chroma && decoder.IsPlain8Bit();
+  const bool direct_u8 = spec.interleaved && spec.rgb && !spec.lum && !spec.chroma && decoder.IsPlain8Bit() && !tiles;
   auto rows_of = [&](int b) { return std::min(band_rows, height - b * band_rows); };
   std::vector<std::string> errors(n);
   auto decode = [&](int i, int b) {  // Image i's band b into slot b % 2, and its samples.
@@ -117,9 +211,11 @@ long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, 
     const int row0 = b * band_rows, rows = rows_of(b), slot = b % 2;
     const int decodes = b + 1 < bands ? n : 0;
     acc->Zero(rows);
+    if (tiles) tiles->Prepare(row0, rows);
     hooks.begin(row0, rows);
     cv::parallel_for_(cv::Range(0, decodes + rows), [&](const cv::Range& range) {
       std::vector<const float*> row_ptrs(n);
+      std::vector<float*> tiled_rows(n);
       std::vector<const uint8_t*> byte_ptrs(n);
       thread_local std::vector<float> buffer, brightest;
       if (!direct_u8 && buffer.size() < row_floats) buffer.resize(row_floats);
@@ -143,7 +239,12 @@ long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, 
             bad += spec.interleaved ? decoder.RowInterleaved(stream.band(i, slot), r, row)
                                     : decoder.RowPlanar(stream.band(i, slot), r, row);
             if (censor.on) BrightestOf(row, row_values, brightest.data());
-            row_ptrs[i] = row;
+            row_ptrs[i] = tiled_rows[i] = row;
+          }
+          if (tiles) {
+            AccumulateTiledRow(spec, *tiles, censor, tiled_rows, brightest.data(), r, row0 + r, acc);
+            hooks.row(r);
+            continue;
           }
           AccumulateRow(spec, row_ptrs, pinv_cols.data(), r, static_cast<size_t>(row0 + r) * width, acc);
           samples.floats = &row_ptrs;
@@ -163,17 +264,16 @@ long RunPass(BandStream& stream, const PassSpec& spec, const LightSolve& solve, 
   return nonfinite;
 }
 
-Basis ChooseBasis(const FitOptions& options, BandStream& stream, const std::vector<Eigen::Vector3d>& lights,
-                  const SampleDecoder& decoder, SampleSet* samples, FitSummary* summary) {
+// The basis the options name, or with "auto" the cross-validated best on the samples.
+Basis ChooseBasis(const FitOptions& options, const FitLights& lights, const SampleSet& samples,
+                  FitSummary* summary) {
   Basis basis;
   if (options.basis != "auto") {
     if (!ParseBasis(options.basis, &basis))
       throw UsageError("unknown basis '" + options.basis + "' (auto, ptm, hsh4, hsh9, hsh16)");
     return basis;
   }
-  ForEachBand(stream, "fit: sampling for basis choice", options.quiet,
-              [&](int row0, int rows) { GatherBand(stream, row0, rows, decoder, samples); });
-  summary->scores = ScoreBases(*samples, lights, options);
+  summary->scores = ScoreBases(samples, lights, options);
   const BasisScore* best = nullptr;
   for (const BasisScore& s : summary->scores)
     if (s.eligible && (!best || s.loo_rmse < best->loo_rmse)) best = &s;
@@ -185,6 +285,83 @@ Basis ChooseBasis(const FitOptions& options, BandStream& stream, const std::vect
       return b;
     }
   throw InputError(std::to_string(lights.size()) + " lights are too few for any basis (at least 4)");
+}
+
+// The pixels sampled before the fit: the grid for basis selection and the power estimates,
+// and the reference region and sphere discs the power estimates read.
+struct FirstSamples {
+  SampleSet* grid = nullptr;
+  SampleSet region;
+  std::vector<SampleSet> discs;
+};
+
+// Every image's power from options.power.source, with every other source that can tell as a
+// check (PowerEstimate::rms_log_difference), into summary; returns the powers to fit with.
+std::vector<double> EstimatePowers(const std::vector<fs::path>& paths, const FitOptions& options,
+                                   const FitLights& lights, Basis basis, const FirstSamples& first,
+                                   FitSummary* summary) {
+  const auto start = Clock::now();
+  std::vector<PowerEstimate> estimates;
+  estimates.push_back(PowersFromObject(*first.grid, lights, basis, options));
+  if (!first.region.pixels.empty()) estimates.push_back(PowersFromReference(first.region, lights));
+  if (!first.discs.empty()) estimates.push_back(PowersFromSpheres(first.discs, options.power.spheres, lights));
+  PowerEstimate* chosen = nullptr;
+  for (PowerEstimate& e : estimates)
+    if (e.source == options.power.source) chosen = &e;
+  if (!chosen) {
+    if (options.power.source == PowerSource::kReference)
+      throw InputError("the reference region " + std::to_string(options.power.reference.width) + "x" +
+                       std::to_string(options.power.reference.height) + " at (" +
+                       std::to_string(options.power.reference.x) + ", " + std::to_string(options.power.reference.y) +
+                       ") holds no pixel of the image");
+    throw InputError("no spheres to estimate the flash power from (give them in the manifest)");
+  }
+  for (size_t i = 0; i < chosen->power.size(); ++i)
+    if (!std::isfinite(chosen->power[i]))
+      summary->warnings.push_back(
+          "no " + PowerSourceName(chosen->source) + " power for " + paths[i].filename().string() + " (" +
+          chosen->notes[i] + ")" +
+          (chosen->source == PowerSource::kObject ? ": fitted at power 1"
+                                                  : ": its smooth part from the other images, its jitter from the object"));
+  // Checks: two estimates of one thing agree within their uncertainty, or one of them is
+  // wrong and a person should look. Against the object, only the jitter can be compared.
+  for (PowerEstimate& e : estimates) {
+    if (&e == chosen) continue;
+    PowerEstimate a = e, b = *chosen;
+    if (e.source == PowerSource::kObject || chosen->source == PowerSource::kObject) {
+      for (double& p : a.power) p = std::isfinite(p) ? p : 1;
+      for (double& p : b.power) p = std::isfinite(p) ? p : 1;
+      RemoveSmoothPart(basis, lights.directions, &a.power);
+      RemoveSmoothPart(basis, lights.directions, &b.power);
+    }
+    e.rms_log_difference = RmsLogDifference(a, b);
+    double expected = 0;
+    int both = 0;
+    for (size_t i = 0; i < e.power.size(); ++i)
+      if (std::isfinite(e.uncertainty[i]) && std::isfinite(chosen->uncertainty[i]))
+        expected += e.uncertainty[i] * e.uncertainty[i] + chosen->uncertainty[i] * chosen->uncertainty[i], ++both;
+    expected = both ? std::sqrt(expected / both) : 0;
+    constexpr double kAgreementFloor = 0.01;  // Model error no estimate states: 1%.
+    if (std::isfinite(e.rms_log_difference) && e.rms_log_difference > kAgreementFloor + 3 * expected) {
+      char text[240];
+      std::snprintf(text, sizeof(text),
+                    "the %s and %s power estimates disagree: %.1f%% rms from shot to shot, where their "
+                    "uncertainty allows %.1f%%; look at the report's power estimates",
+                    PowerSourceName(e.source).c_str(), PowerSourceName(chosen->source).c_str(),
+                    e.rms_log_difference * 100, (kAgreementFloor + 3 * expected) * 100);
+      summary->warnings.push_back(text);
+    }
+  }
+  PowerEstimate used = *chosen;
+  if (chosen->source != PowerSource::kObject) used = CombineSmoothRough(basis, *chosen, estimates[0], lights.directions);
+  for (double& p : used.power)
+    if (!std::isfinite(p)) p = 1;
+  chosen = &used;
+  summary->power = chosen->power;
+  summary->power_source = chosen->source;
+  summary->power_estimates = estimates;
+  summary->seconds_power = Since(start);
+  return chosen->power;
 }
 
 // Band row `row` of factored accumulators into a row of the model (`coeffs`: width x terms,
@@ -272,12 +449,13 @@ class SampleModel {
 };
 }  // namespace
 
-FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen::Vector3d>& lights,
-                     const FitOptions& options, FitSink* sink) {
+FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given, const FitOptions& options,
+                     FitSink* sink) {
   const auto start = Clock::now();
   if (paths.empty()) throw InputError("no images to fit");
-  if (paths.size() != lights.size())
-    throw InputError(std::to_string(paths.size()) + " images but " + std::to_string(lights.size()) + " lights");
+  if (paths.size() != given.size())
+    throw InputError(std::to_string(paths.size()) + " images but " + std::to_string(given.size()) + " lights");
+  given.Check();
   if (options.threads > 0) cv::setNumThreads(options.threads);
   FitSummary summary;
   // The first image's header fixes the size and type every image must have.
@@ -296,13 +474,73 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen
                                             " factoring needs colour images (use --factoring rgb)");
   BandStream stream(paths, size, type, kBandRows);
   const SampleDecoder decoder(depth, options.linear_light && depth != CV_32F);
+  const int n = static_cast<int>(paths.size());
   SampleSet samples;
-  samples.Choose(size.width, size.height, options.sample_pixels, cn, static_cast<int>(paths.size()));
+  samples.Choose(size.width, size.height, options.sample_pixels, cn, n);
+  FitLights lights = given;
 
-  const Basis basis = ChooseBasis(options, stream, lights, decoder, &samples, &summary);
+  // Pixels sampled on a first pass: for basis selection and for the power estimates.
+  const bool estimate_power = options.power.source != PowerSource::kNone;
+  FirstSamples first;
+  first.grid = &samples;
+  if (estimate_power && !options.power.reference.empty())
+    first.region.ChooseRegion(size.width, size.height, options.power.reference, options.power.max_samples, cn, n);
+  if (estimate_power)
+    for (const Eigen::Vector3d& sphere : options.power.spheres) {
+      first.discs.emplace_back();
+      first.discs.back().ChooseDisc(size.width, size.height, sphere, options.power.max_samples, cn, n);
+    }
+  const bool sample_first = options.basis == "auto" || estimate_power;
+  if (sample_first)
+    ForEachBand(stream, estimate_power ? "fit: sampling for basis and power" : "fit: sampling for basis choice",
+                options.quiet, [&](int row0, int rows) {
+                  GatherBand(stream, row0, rows, decoder, &samples);
+                  GatherBand(stream, row0, rows, decoder, &first.region);
+                  for (SampleSet& disc : first.discs) GatherBand(stream, row0, rows, decoder, &disc);
+                });
+  Basis basis;
+  if (estimate_power) {
+    // The powers are estimated against a model, and the model chosen with the powers: the
+    // basis named (or chosen at the powers given) first, and again with the basis chosen at
+    // the estimated powers when that differs.
+    const Basis estimated_with = ChooseBasis(options, lights, samples, &summary);
+    FitSummary scratch;
+    lights.power = EstimatePowers(paths, options, lights, estimated_with, first, &scratch);
+    basis = ChooseBasis(options, lights, samples, &summary);
+    if (basis != estimated_with) {
+      scratch = FitSummary();
+      lights.power = EstimatePowers(paths, options, lights, basis, first, &scratch);
+    }
+    for (std::string& w : scratch.warnings) summary.warnings.push_back(std::move(w));
+    summary.power = scratch.power;
+    summary.power_source = scratch.power_source;
+    summary.power_estimates = scratch.power_estimates;
+    summary.seconds_power = scratch.seconds_power;
+  } else {
+    basis = ChooseBasis(options, lights, samples, &summary);
+    summary.power = lights.power;
+  }
   summary.seconds_select = Since(start);
-  summary.solve = SolveLights(basis, lights, options.solve);
-  if (!summary.solve.warning.empty()) summary.warnings.push_back(summary.solve.warning);
+  summary.solve = SolveLights(basis, lights.directions, options.solve);
+  if (!summary.solve.warning.empty() && lights.Uniform()) summary.warnings.push_back(summary.solve.warning);
+  // One light matrix for every pixel (its columns divided by the powers, its rows multiplied,
+  // so samples enter as they are), or near lamps: one per tile.
+  TileSolve uniform = SolveTile(basis, lights.directions, options.solve);
+  const int terms_of_basis = BasisTerms(basis);
+  for (int i = 0; i < n && lights.Uniform(); ++i)
+    for (int k = 0; k < terms_of_basis; ++k) {
+      uniform.pinv_cols[i * terms_of_basis + k] /= static_cast<float>(lights.Power(i));
+      uniform.design_cols[i * terms_of_basis + k] *= static_cast<float>(lights.Power(i));
+    }
+  std::unique_ptr<LightTiles> light_tiles;
+  std::unique_ptr<TileCache> tile_cache;
+  if (lights.Near()) {
+    light_tiles = std::make_unique<LightTiles>(lights, size, options.tile_tolerance_deg);
+    tile_cache = std::make_unique<TileCache>(lights, *light_tiles, basis, options.solve);
+    summary.tile_px = light_tiles->tile_px();
+    summary.tiles = light_tiles->cols() * light_tiles->rows();
+    summary.tile_error_deg = light_tiles->max_error_deg();
+  }
   const Model shape = ModelShape(size, type, basis, options);
   try {
     sink->Begin(shape);
@@ -329,7 +567,7 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen
   acc.use_rgb = spec.rgb, acc.use_lum = spec.lum, acc.use_chroma = spec.chroma;
   acc.zero_rgb = !spec.interleaved;
   const auto fit_start = Clock::now();
-  SampleSet* gather = options.basis == "auto" ? nullptr : &samples;
+  SampleSet* gather = sample_first ? nullptr : &samples;
   const int terms = shape.Terms();
   const size_t per_pixel = shape.FloatsPerPixel(), w = static_cast<size_t>(size.width);
   Censor censor;
@@ -342,25 +580,25 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen
   float* coeffs = nullptr;
   float* chroma = nullptr;
   int band_row0 = 0;
-  BandHooks first;
-  first.begin = [&](int row0, int rows) {
+  BandHooks hooks;
+  hooks.begin = [&](int row0, int rows) {
     band_row0 = row0;
     coeffs = plane_refit ? nullptr : sink->Coeffs(row0, rows);
     chroma = plane_refit ? plane_chroma.data() + row0 * w * 3 : factored ? sink->Chroma(row0, rows) : nullptr;
   };
-  first.row = [&](int r) {
+  hooks.row = [&](int r) {
     float* row_coeffs = coeffs ? coeffs + r * w * per_pixel : nullptr;
     if (factored) FinishFactoredRow(options, acc, r, terms, row_coeffs, chroma + r * w * 3);
     else InterleavedToPixelLayout(acc.rgb.data() + r * per_pixel * w, cn, terms, size.width, row_coeffs);
     if (!plane_refit) sink->CommitRow(band_row0, r);
   };
-  first.end = [&](int row0, int rows) {
+  hooks.end = [&](int row0, int rows) {
     if (plane_refit) return;
     sampled.Capture(coeffs, chroma, row0, rows, size.width);
     sink->Commit(row0, rows);
   };
   summary.nonfinite_samples =
-      RunPass(stream, spec, summary.solve, decoder, censor, gather, "fit", options.quiet, &acc, first);
+      RunPass(stream, spec, uniform, tile_cache.get(), decoder, censor, gather, "fit", options.quiet, &acc, hooks);
   if (plane_refit) {
     // The plane refit is piecewise, not linear in the colour: a second pass with the chroma.
     PassSpec refit;
@@ -385,13 +623,20 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen
       sampled.Capture(coeffs, chroma, row0, rows, size.width);
       sink->Commit(row0, rows);
     };
-    RunPass(stream, refit, summary.solve, decoder, Censor{}, nullptr, "fit: plane refit", options.quiet, &acc,
-            second);
+    RunPass(stream, refit, uniform, tile_cache.get(), decoder, Censor{}, nullptr, "fit: plane refit", options.quiet,
+            &acc, second);
   }
   summary.seconds_fit = Since(fit_start);
   if (summary.nonfinite_samples > 0)
     summary.warnings.push_back(std::to_string(summary.nonfinite_samples) + " NaN/Inf input values were replaced by 0");
-  ResidualStatistics(sampled.model(), samples, lights, &summary, &sampled.pixels());
+  if (tile_cache) {
+    summary.max_tile_condition = tile_cache->max_condition();
+    if (tile_cache->regularised() > 0)
+      summary.warnings.push_back(std::to_string(tile_cache->regularised()) + " of " + std::to_string(summary.tiles) +
+                                 " tiles' light matrices are ill-conditioned (condition number up to " +
+                                 std::to_string(summary.max_tile_condition) + "): regularised");
+  }
+  ResidualStatistics(sampled.model(), samples, lights, options.tile_tolerance_deg, &summary, &sampled.pixels());
   summary.basis = basis;
   summary.factoring = options.factoring;
   summary.images = static_cast<int>(paths.size());
@@ -400,10 +645,32 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen
   return summary;
 }
 
+FitSummary FitToSink(const std::vector<fs::path>& paths, const std::vector<Eigen::Vector3d>& lights,
+                     const FitOptions& options, FitSink* sink) {
+  FitLights fit_lights;
+  fit_lights.directions = lights;
+  return FitToSink(paths, fit_lights, options, sink);
+}
+
+FitSummary FitModel(const std::vector<fs::path>& paths, const FitLights& lights, const FitOptions& options,
+                    Model* model) {
+  ModelSink sink(model);
+  return FitToSink(paths, lights, options, &sink);
+}
+
 FitSummary FitModel(const std::vector<fs::path>& paths, const std::vector<Eigen::Vector3d>& lights,
                     const FitOptions& options, Model* model) {
   ModelSink sink(model);
   return FitToSink(paths, lights, options, &sink);
+}
+
+std::string PowerSourceName(PowerSource source) {
+  switch (source) {
+    case PowerSource::kObject: return "object";
+    case PowerSource::kReference: return "reference";
+    case PowerSource::kSpheres: return "spheres";
+    default: return "none";
+  }
 }
 
 }  // namespace ptm

@@ -9,10 +9,27 @@
 #include <string>
 #include <vector>
 
+#include "fit/lamps.h"
 #include "fit/light_solve.h"
 #include "fit/model.h"
 
 namespace ptm {
+
+// Where each image's flash power is estimated from (fit/power.h).
+enum class PowerSource {
+  kNone,       // Every image at power 1 (or the powers FitLights carries).
+  kObject,     // The object itself against the model, iterated, robust.
+  kReference,  // A grey or white flat region the user marks (FitOptions::power.reference).
+  kSpheres,    // The diffuse part of the capture's spheres (manual captures).
+};
+
+struct PowerOptions {
+  PowerSource source = PowerSource::kNone;
+  cv::Rect reference;                 // Reference region (pixels); empty: none.
+  std::vector<Eigen::Vector3d> spheres;  // Spheres as (cx, cy, r) pixels; estimated as a check too.
+  int iterations = 8;                 // Object estimate: refits against the model at most.
+  int max_samples = 4096;             // Pixels sampled in the reference region and on each sphere.
+};
 
 struct FitOptions {
   std::string basis = "auto";        // auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16.
@@ -26,6 +43,8 @@ struct FitOptions {
   int sample_pixels = 20000;         // Pixels sampled for cross-validation and residual statistics.
   int min_extra_lights = 3;          // Auto selection needs at least terms + this many lights.
   int threads = 0;                   // 0: all hardware threads.
+  double tile_tolerance_deg = 0.5;  // Near lamps: largest direction error of a tile's shared light matrix.
+  PowerOptions power;                // Flash power estimation.
   bool quiet = false;                // No progress on stderr.
 };
 
@@ -35,6 +54,16 @@ struct BasisScore {
   std::string reason;                // Why not eligible (too few lights, ill-conditioned).
   double loo_rmse = 0;               // Leave-one-out RMS error, normalised units.
   double condition = 0;
+};
+
+// One estimate of every image's power, normalised to a geometric mean of 1.
+struct PowerEstimate {
+  PowerSource source = PowerSource::kNone;
+  std::vector<double> power;         // Per image; NaN where this source cannot tell.
+  std::vector<double> uncertainty;   // Per image: relative standard error of the median (robust).
+  std::vector<std::string> notes;    // Per image: why it has none (a clipping reference); else empty.
+  double rms_log_difference = 0;     // Against the estimate used (after one global gain).
+  int iterations = 0;                // Object estimate: refits run.
 };
 
 struct FitSummary {
@@ -50,8 +79,16 @@ struct FitSummary {
   // Residuals of the final model at the capture lights over the sampled pixels (normalised).
   double residual_rms = 0, residual_p99 = 0, residual_max = 0;
   long residual_samples = 0;
-  double seconds_total = 0, seconds_select = 0, seconds_fit = 0;
+  double seconds_total = 0, seconds_select = 0, seconds_fit = 0, seconds_power = 0;
+  // Near lamps: the tiles that share a light matrix, and the bound on their direction error.
+  int tile_px = 0, tiles = 0;
+  double tile_error_deg = 0, max_tile_condition = 0;
+  std::vector<double> power;             // The powers fitted with (empty: all 1).
+  PowerSource power_source = PowerSource::kNone;
+  std::vector<PowerEstimate> power_estimates;  // Every source that could tell.
 };
+
+std::string PowerSourceName(PowerSource source);  // "none", "object", "reference", "spheres".
 
 class FitSink;  // fit/fit_sink.h
 
@@ -66,5 +103,13 @@ FitSummary FitModel(const std::vector<std::filesystem::path>& images,
 FitSummary FitToSink(const std::vector<std::filesystem::path>& images,
                      const std::vector<Eigen::Vector3d>& lights_in_object, const FitOptions& options,
                      FitSink* sink);
+
+// Fits with lamps that may be near and flash powers that may differ (fit/lamps.h): samples are
+// divided by their irradiance and fitted at their own direction, in tiles of one light matrix;
+// options.power picks how the powers are estimated first (replacing lights.power).
+FitSummary FitToSink(const std::vector<std::filesystem::path>& images, const FitLights& lights,
+                     const FitOptions& options, FitSink* sink);
+FitSummary FitModel(const std::vector<std::filesystem::path>& images, const FitLights& lights,
+                    const FitOptions& options, Model* model);
 
 }  // namespace ptm

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <opencv2/core.hpp>
@@ -10,11 +11,12 @@
 
 namespace ptm {
 
-void SampleSet::Choose(int width, int height, int count, int cn, int n_lights) {
+void SampleSet::Choose(int w, int h, int count, int cn, int n_lights) {
+  width = w, height = h;
   channels = cn;
   lights = n_lights;
   pixels.clear();
-  const double total = static_cast<double>(width) * height;
+  const double total = static_cast<double>(w) * h;
   const int stride = std::max(1, static_cast<int>(std::floor(std::sqrt(total / std::max(count, 1)))));
   for (int r = stride / 2; r < height; r += stride)
     for (int c = stride / 2; c < width; c += stride) pixels.push_back(static_cast<size_t>(r) * width + c);
@@ -33,10 +35,86 @@ void SampleSet::GatherBand(const cv::Mat& band, int row0, int rows, int width, i
   }
 }
 
-std::vector<BasisScore> ScoreBases(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
-                                   const FitOptions& options) {
+namespace {
+// Pixels of `rect` (already inside the image) on a grid of about `count` points.
+void RegionGrid(const cv::Rect& rect, int width, int count, const std::function<bool(int, int)>& keep,
+                std::vector<size_t>* pixels) {
+  const double area = static_cast<double>(rect.width) * rect.height;
+  const int stride = std::max(1, static_cast<int>(std::ceil(std::sqrt(area / std::max(count, 1)))));
+  for (int r = rect.y + stride / 2; r < rect.y + rect.height; r += stride)
+    for (int c = rect.x + stride / 2; c < rect.x + rect.width; c += stride)
+      if (keep(c, r)) pixels->push_back(static_cast<size_t>(r) * width + c);
+}
+}  // namespace
+
+void SampleSet::ChooseRegion(int w, int h, const cv::Rect& rect, int count, int cn, int n_lights) {
+  width = w, height = h, channels = cn, lights = n_lights;
+  pixels.clear();
+  RegionGrid(rect & cv::Rect(0, 0, w, h), w, count, [](int, int) { return true; }, &pixels);
+  values = FloatBuffer(pixels.size() * lights * channels);
+}
+
+void SampleSet::ChooseDisc(int w, int h, const Eigen::Vector3d& disc, int count, int cn, int n_lights) {
+  width = w, height = h, channels = cn, lights = n_lights;
+  pixels.clear();
+  const double r = disc.z() - 2;
+  if (r > 1) {
+    const cv::Rect box(static_cast<int>(std::floor(disc.x() - r)), static_cast<int>(std::floor(disc.y() - r)),
+                       static_cast<int>(std::ceil(2 * r)) + 1, static_cast<int>(std::ceil(2 * r)) + 1);
+    // The disc covers pi/4 of its box: ask the grid for that much more.
+    RegionGrid(box & cv::Rect(0, 0, w, h), w, static_cast<int>(count * 4 / 3.14159),
+               [&](int c, int rr) { return std::hypot(c - disc.x(), rr - disc.y()) <= r; }, &pixels);
+  }
+  values = FloatBuffer(pixels.size() * lights * channels);
+}
+
+std::vector<SampleGroup> GroupSamples(const SampleSet& samples, const FitLights& lights, double tolerance_deg,
+                                      int max_groups) {
+  const cv::Size size(samples.width, samples.height);
+  if (lights.Uniform()) {
+    SampleGroup all;
+    all.samples.resize(samples.pixels.size());
+    for (size_t s = 0; s < all.samples.size(); ++s) all.samples[s] = s;
+    all.directions = lights.directions;
+    return {all};
+  }
+  LightTiles tiles(lights, size, tolerance_deg);
+  const double merge = std::sqrt(static_cast<double>(tiles.cols()) * tiles.rows() / std::max(1, max_groups));
+  if (merge > 1) tiles = LightTiles(lights, size, tolerance_deg * std::ceil(merge));
+  std::vector<SampleGroup> groups(static_cast<size_t>(tiles.cols()) * tiles.rows());
+  for (size_t s = 0; s < samples.pixels.size(); ++s) {
+    const cv::Point p = samples.At(s);
+    groups[static_cast<size_t>(p.y / tiles.tile_px()) * tiles.cols() + p.x / tiles.tile_px()].samples.push_back(s);
+  }
+  std::vector<SampleGroup> used;
+  for (size_t g = 0; g < groups.size(); ++g) {
+    if (groups[g].samples.empty()) continue;
+    groups[g].directions = tiles.DirectionsAt(static_cast<int>(g % tiles.cols()), static_cast<int>(g / tiles.cols()));
+    used.push_back(std::move(groups[g]));
+  }
+  return used;
+}
+
+void CorrectedSample(const SampleSet& samples, const FitLights& lights, size_t s, bool with_power, float* out) {
+  const cv::Point p = samples.At(s);
+  const cv::Size size(samples.width, samples.height);
+  const float* v = samples.Values(s);
+  for (int i = 0; i < samples.lights; ++i) {
+    double irradiance = SeeLamp(lights, i, p.x, p.y, size).irradiance;
+    if (!with_power) irradiance /= lights.Power(i);
+    const float inv = static_cast<float>(1 / irradiance);
+    for (int c = 0; c < samples.channels; ++c) out[i * samples.channels + c] = v[i * samples.channels + c] * inv;
+  }
+}
+
+std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& lights, const FitOptions& options) {
   std::vector<BasisScore> scores;
-  const int n = static_cast<int>(lights.size());
+  const int n = static_cast<int>(lights.size()), cn = samples.channels;
+  const std::vector<SampleGroup> groups = GroupSamples(samples, lights, options.tile_tolerance_deg, 256);
+  const bool divide = !lights.Uniform() || !lights.power.empty();
+  std::vector<float> corrected(divide ? samples.pixels.size() * n * cn : 0);
+  for (size_t s = 0; divide && s < samples.pixels.size(); ++s)
+    CorrectedSample(samples, lights, s, true, corrected.data() + s * n * cn);
   for (Basis basis : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
     BasisScore score;
     score.basis = basis;
@@ -49,26 +127,30 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const std::vector<E
     }
     LightSolveOptions solve_options = options.solve;
     solve_options.fail_if_ill_conditioned = false;
-    LightSolve solve = SolveLights(basis, lights, solve_options);
-    score.condition = solve.condition;
-    if (!solve.warning.empty()) {
-      score.reason = "ill-conditioned (condition number " + std::to_string(solve.condition) + ")";
-      scores.push_back(score);
-      continue;
-    }
-    const Eigen::MatrixXd hat = solve.design * solve.pinv;  // N x N
-    Eigen::VectorXd inv_one_minus_h(n);
-    for (int i = 0; i < n; ++i) inv_one_minus_h(i) = 1.0 / std::max(1e-6, 1.0 - solve.leverage(i));
     double sum = 0;
     long count = 0;
-    Eigen::VectorXd y(n);
-    for (size_t s = 0; s < samples.pixels.size(); ++s) {
-      for (int c = 0; c < samples.channels; ++c) {
-        for (int i = 0; i < n; ++i) y(i) = samples.values[(s * n + i) * samples.channels + c];
-        const Eigen::VectorXd loo = (y - hat * y).cwiseProduct(inv_one_minus_h);
-        sum += loo.squaredNorm();
-        count += n;
+    for (const SampleGroup& group : groups) {
+      LightSolve solve = SolveLights(basis, group.directions, solve_options);
+      score.condition = std::max(score.condition, solve.condition);
+      if (!solve.warning.empty()) break;
+      Eigen::VectorXd inv_one_minus_h(n);
+      for (int i = 0; i < n; ++i) inv_one_minus_h(i) = 1.0 / std::max(1e-6, 1.0 - solve.leverage(i));
+      Eigen::VectorXd y(n), fitted(n);
+      for (size_t s : group.samples) {
+        const float* v = divide ? corrected.data() + s * n * cn : samples.Values(s);
+        for (int c = 0; c < cn; ++c) {
+          for (int i = 0; i < n; ++i) y(i) = v[i * cn + c];
+          fitted.noalias() = solve.design * (solve.pinv * y);
+          const Eigen::VectorXd loo = (y - fitted).cwiseProduct(inv_one_minus_h);
+          sum += loo.squaredNorm();
+          count += n;
+        }
       }
+    }
+    if (score.condition > options.solve.max_condition || !std::isfinite(score.condition)) {
+      score.reason = "ill-conditioned (condition number " + std::to_string(score.condition) + ")";
+      scores.push_back(score);
+      continue;
     }
     score.eligible = true;
     score.loo_rmse = count ? std::sqrt(sum / count) : 0;
@@ -77,26 +159,36 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const std::vector<E
   return scores;
 }
 
-void ResidualStatistics(const Model& model, const SampleSet& samples,
-                        const std::vector<Eigen::Vector3d>& lights, FitSummary* summary,
-                        const std::vector<size_t>* model_pixels) {
+void ResidualStatistics(const Model& model, const SampleSet& samples, const FitLights& lights, double tolerance_deg,
+                        FitSummary* summary, const std::vector<size_t>* model_pixels) {
   const int n = static_cast<int>(lights.size()), cn = samples.channels;
   const std::vector<size_t>& at = model_pixels ? *model_pixels : samples.pixels;
-  std::vector<float> weights(static_cast<size_t>(n) * kMaxTerms);
-  for (int i = 0; i < n; ++i) EvalBasis(model.basis, lights[i], weights.data() + i * kMaxTerms);
+  // The basis weights of each sample's light directions: one set for uniform lights, else the
+  // set of its tile (as the fit's; exact directions cost a trigonometric basis per sample).
+  const std::vector<SampleGroup> groups = GroupSamples(samples, lights, tolerance_deg, 1 << 30);
+  std::vector<float> weights_of(groups.size() * n * kMaxTerms);
+  std::vector<int> group_of(samples.pixels.size());
+  for (size_t g = 0; g < groups.size(); ++g) {
+    for (int i = 0; i < n; ++i)
+      EvalBasis(model.basis, groups[g].directions[i], weights_of.data() + (g * n + i) * kMaxTerms);
+    for (size_t s : groups[g].samples) group_of[s] = static_cast<int>(g);
+  }
   const size_t per_sample = static_cast<size_t>(n) * cn;
   FloatBuffer errors(samples.pixels.size() * per_sample);  // Laid out like samples.values.
   std::mutex mutex;
   double sum = 0;
   cv::parallel_for_(cv::Range(0, static_cast<int>(samples.pixels.size())), [&](const cv::Range& range) {
     double part = 0;
+    std::vector<float> corrected(per_sample);
     for (int s = range.start; s < range.end; ++s) {
+      CorrectedSample(samples, lights, s, true, corrected.data());
+      const float* weights = weights_of.data() + static_cast<size_t>(group_of[s]) * n * kMaxTerms;
       for (int i = 0; i < n; ++i) {
         float rgb[3];
-        EvalPixel(model, at[s], weights.data() + i * kMaxTerms, rgb);
+        EvalPixel(model, at[s], weights + i * kMaxTerms, rgb);
         for (int c = 0; c < cn; ++c) {
           const size_t j = s * per_sample + static_cast<size_t>(i) * cn + c;
-          const float e = std::abs(rgb[c] - samples.values[j]);
+          const float e = std::abs(rgb[c] - corrected[static_cast<size_t>(i) * cn + c]);
           errors[j] = e;
           part += static_cast<double>(e) * e;
         }

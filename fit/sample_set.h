@@ -12,27 +12,47 @@
 namespace ptm {
 
 struct SampleSet {
-  std::vector<size_t> pixels;  // Pixel indices (row * width + col), on a regular grid.
+  std::vector<size_t> pixels;  // Pixel indices (row * width + col), sorted.
+  int width = 0, height = 0;   // The image's.
   int channels = 3;
   int lights = 0;
   FloatBuffer values;          // [sample][light][channel], normalised.
 
   // About `count` pixels spread evenly over a width x height image.
   void Choose(int width, int height, int count, int channels, int lights);
+  // At most about `count` pixels spread evenly over `rect` (clipped to the image).
+  void ChooseRegion(int width, int height, const cv::Rect& rect, int count, int channels, int lights);
+  // At most about `count` pixels spread evenly over the disc (cx, cy, r), its outer 2 px left out.
+  void ChooseDisc(int width, int height, const Eigen::Vector3d& disc, int count, int channels, int lights);
+  cv::Point At(size_t s) const { return {static_cast<int>(pixels[s] % width), static_cast<int>(pixels[s] / width)}; }
+  const float* Values(size_t s) const { return &values[s * lights * channels]; }
   // Copies the samples of image `light` that lie in the rows [row0, row0 + band.rows) from
   // `band` (that image's rows, original depth) through `decoder`. Thread-safe across lights.
   void GatherBand(const cv::Mat& band, int row0, int rows, int width, int light, const SampleDecoder& decoder);
 };
 
-// Leave-one-out error of a per-channel fit with each basis, on the sample set (closed form:
-// residual / (1 - leverage)). A basis needs terms + min_extra_lights lights to be eligible.
-std::vector<BasisScore> ScoreBases(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
-                                   const FitOptions& options);
+// Samples that share one light matrix: the tile's (fit/lamps.h), or every sample when the
+// lights are uniform. Tiles are merged until there are at most `max_groups`.
+struct SampleGroup {
+  std::vector<size_t> samples;
+  std::vector<Eigen::Vector3d> directions;  // One per image, at the tile's centre.
+};
+std::vector<SampleGroup> GroupSamples(const SampleSet& samples, const FitLights& lights, double tolerance_deg,
+                                      int max_groups);
 
-// Residuals of `model` against the samples at the capture lights; sample s is at pixel
-// model_pixels[s] of the model, or at samples.pixels[s] when model_pixels is null.
-void ResidualStatistics(const Model& model, const SampleSet& samples,
-                        const std::vector<Eigen::Vector3d>& lights, FitSummary* summary,
-                        const std::vector<size_t>* model_pixels = nullptr);
+// Sample s of every image divided by its irradiance (fit/lamps.h), [light][channel]; with
+// `with_power` false, by its falloff only.
+void CorrectedSample(const SampleSet& samples, const FitLights& lights, size_t s, bool with_power, float* out);
+
+// Leave-one-out error of a per-channel fit with each basis, on the sample set (closed form:
+// residual / (1 - leverage)), samples divided by their irradiance. A basis needs terms +
+// min_extra_lights lights to be eligible.
+std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& lights, const FitOptions& options);
+
+// Residuals of `model` against the samples (divided by their irradiance) at the directions of
+// each sample's tile (of `tolerance_deg`, as the fit's); sample s is at pixel model_pixels[s]
+// of the model, or at samples.pixels[s] when model_pixels is null.
+void ResidualStatistics(const Model& model, const SampleSet& samples, const FitLights& lights, double tolerance_deg,
+                        FitSummary* summary, const std::vector<size_t>* model_pixels = nullptr);
 
 }  // namespace ptm

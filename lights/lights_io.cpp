@@ -1,11 +1,13 @@
 #include "lights/lights_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "capture/base/error.h"
 #include "capture/base/json_file.h"
+#include "lights/sphere_model.h"
 
 namespace ptm {
 namespace fs = std::filesystem;
@@ -210,6 +212,27 @@ LightsFile ReadLightsJson(const fs::path& path) {
   return file;
 }
 
+namespace {
+// A triangulated lamp in the manifest's frame (docs/formats.md): pixels of the object plane,
+// which is taken to be the plane of the spheres' centres.
+std::optional<Eigen::Vector3d> PositionInPlanePixels(const LightsResult& result, const ImageLight& im) {
+  if (!im.position) return std::nullopt;
+  if (result.focal_length_px <= 0) return im.position;  // Already pixels of the plane (lights.h).
+  // Perspective: sphere radii from the camera. The plane is the one through the spheres'
+  // centres, facing the camera at their mean depth Z, where one radius spans f / Z pixels;
+  // its point on the optical axis (the principal point: the image centre) is the origin.
+  lights::CameraModel camera;
+  camera.focal_px = result.focal_length_px;
+  camera.principal_px = Eigen::Vector2d((result.image_size.width - 1) / 2.0, (result.image_size.height - 1) / 2.0);
+  double depth = 0;
+  for (const SphereFit& s : result.spheres) depth += -lights::SphereCentre3d<double>(camera, s.geom.data()).z();
+  depth /= std::max<size_t>(1, result.spheres.size());
+  if (!(depth > 0)) return std::nullopt;
+  const Eigen::Vector3d p = (*im.position - Eigen::Vector3d(0, 0, -depth)) * (camera.focal_px / depth);
+  return p.z() > 0 ? std::optional<Eigen::Vector3d>(p) : std::nullopt;
+}
+}  // namespace
+
 Capture CaptureWithLights(const Capture& capture, const LightsResult& result, bool keep_flagged,
                           std::vector<std::string>* dropped) {
   Capture out = capture;
@@ -224,10 +247,15 @@ Capture CaptureWithLights(const Capture& capture, const LightsResult& result, bo
     }
     CaptureImage ci = capture.images[i];
     ci.light_in_camera = im.light_in_camera;
-    if (capture.kind == CaptureKind::kManual)
+    // A triangulated lamp replaces any position the input had; a light by hand keeps its own.
+    if (!im.by_hand || im.position) ci.light_position_in_camera = PositionInPlanePixels(result, im);
+    if (capture.kind == CaptureKind::kManual) {
       ci.light_in_object = im.light_in_camera;
-    else
+      ci.light_position_in_object = ci.light_position_in_camera;
+    } else {
       ci.light_in_object.reset();
+      ci.light_position_in_object.reset();
+    }
     out.images.push_back(ci);
   }
   out.spheres.clear();

@@ -172,6 +172,18 @@ RegistrationFile ReadRegistration(const fs::path& path) {
   return file;
 }
 
+namespace {
+// A lamp position (object-plane pixels about the image centre, y up; formats.md) carried by
+// the image's registration into the reference frame: its footprint on the plane moves as a
+// pixel does, its height stays (the turntable turns about the view axis).
+Eigen::Vector3d PositionInReference(const Eigen::Vector3d& position, const cv::Matx33d& reference_from_image,
+                                    cv::Size size) {
+  const double cx = (size.width - 1) / 2.0, cy = (size.height - 1) / 2.0;
+  const cv::Vec3d p = reference_from_image * cv::Vec3d(cx + position.x(), cy - position.y(), 1);
+  return {p[0] / p[2] - cx, cy - p[1] / p[2], position.z()};
+}
+}  // namespace
+
 Capture RegisteredCapture(const Capture& capture, const RegisterResult& result,
                           const fs::path& out_dir, bool keep_flagged) {
   Capture out = capture;
@@ -186,6 +198,9 @@ Capture RegisteredCapture(const Capture& capture, const RegisterResult& result,
       image.turntable_deg = r.turntable_deg.value_or(0);
       if (image.light_in_camera)
         image.light_in_object = reg::RotateAboutZ(*image.light_in_camera, -*image.turntable_deg);
+      if (image.light_position_in_camera)
+        image.light_position_in_object = PositionInReference(*image.light_position_in_camera, r.reference_from_image,
+                                                             result.size);
     }
     out.images.push_back(image);
   }

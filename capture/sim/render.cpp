@@ -151,22 +151,23 @@ float SpherePixel(const SphereSpec& s, int col, int row, const Vec3& l, const Ve
 // Spheres stand in front of the object, fixed in the camera frame (or carried by the turntable,
 // `spheres` holding where they are in this image), lit by light_in_camera: all the backdrops
 // first, then each ball (glossy or chrome) and its stand, in order.
-// Under a near lamp each ball is lit from the direction from its centre (taken on the object
-// plane) toward the lamp, its glossy colour times its falloff; a chrome ball shows the lamp's
-// disc along that direction (radiance does not fall off with distance).
+// Under a near lamp each pixel of a ball is lit from the direction from its point of the ball
+// toward the lamp (the ball's centre on the object plane, its surface r n from there), its
+// glossy colour times its falloff there: the rays a highlight reflects meet at the lamp, as
+// they do in a photograph. A chrome ball shows the lamp's disc along that direction (radiance
+// does not fall off with distance).
 void DrawSpheres(const Scene& scene, const std::vector<SphereSpec>& spheres,
                  const RenderRequest& request, cv::Mat* image) {
   DrawBackdrops(spheres, image);
   const EnvironmentSpec* env = scene.environment ? &*scene.environment : nullptr;
   for (const SphereSpec& s : spheres) {
-    Eigen::Vector3d light = request.light_in_camera;
-    float falloff = 1;
-    if (request.lamp_px) {
-      const LampView view =
-          SeeLamp(*request.lamp_px, PlanePoint(scene, s.center_px.x(), s.center_px.y()));
-      light = view.direction, falloff = static_cast<float>(view.falloff);
-    }
-    const Vec3 l = light.cast<float>(), half = HalfVector(light);
+    const Eigen::Vector3d centre = PlanePoint(scene, s.center_px.x(), s.center_px.y());
+    // What the ball's point under pixel (c, r) sees of the lamp (its centre's at the rim).
+    auto view_at = [&](int c, int r) {
+      Eigen::Vector3d n;
+      if (!SphereNormal(s, c, r, &n)) n = Eigen::Vector3d::Zero();
+      return SeeLamp(*request.lamp_px, centre + s.radius_px * n);
+    };
     const bool chrome = s.material == SphereMaterial::kChrome;
     const int r0 = std::max(0, static_cast<int>(std::floor(s.center_px.y() - s.radius_px - 1)));
     const int r1 =
@@ -178,6 +179,12 @@ void DrawSpheres(const Scene& scene, const std::vector<SphereSpec>& spheres,
       cv::Vec3f* out = image->ptr<cv::Vec3f>(r);
       for (int c = c0; c <= c1; ++c) {
         if (!SphereTouches(s, c, r)) continue;
+        Eigen::Vector3d light = request.light_in_camera;
+        float falloff = 1;
+        if (request.lamp_px) {
+          const LampView view = view_at(c, r);
+          light = view.direction, falloff = static_cast<float>(view.falloff);
+        }
         Vec3 colour;
         if (chrome) {
           const float cover = ChromePixel(s, env, c, r, light, &colour);
@@ -185,7 +192,7 @@ void DrawSpheres(const Scene& scene, const std::vector<SphereSpec>& spheres,
           continue;
         }
         // Glossy balls keep the blend they always had (their output is bit-identical to before).
-        const float cover = SpherePixel(s, c, r, l, half, &colour);
+        const float cover = SpherePixel(s, c, r, light.cast<float>(), HalfVector(light), &colour);
         if (cover <= 0) continue;
         if (request.lamp_px) colour *= falloff;
         out[c] += (ToCv(colour) - out[c]) * cover;

@@ -1,0 +1,80 @@
+// What each pixel sees of each image's lamp (docs/fit.md, "Near lamps and flash power").
+//
+// A distant light is one direction for every pixel. A lamp at a finite position gives each
+// pixel its own direction and an irradiance that falls off as 1 / r^2; a flash gives each image
+// its own power. The model stays directional: the fit divides each sample by its irradiance
+// (relative to the centre point, so a distant lamp of power 1 changes nothing) and fits it at
+// its own direction. Frames: object frame, pixels; a pixel (column x, row y) of a w x h image is
+// the point (x - (w - 1) / 2, (h - 1) / 2 - y, surface_height_px) (docs/formats.md).
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fit/light_solve.h"
+
+namespace ptm {
+
+struct FitLights {
+  std::vector<Eigen::Vector3d> directions;  // Per image, unit, object frame (at the centre point when near).
+  // Per image, the lamp's position when known (object frame, pixels about the centre point);
+  // empty when every light is distant.
+  std::vector<std::optional<Eigen::Vector3d>> positions;
+  std::vector<double> power;      // Per image relative power (empty: all 1).
+  double surface_height_px = 0;   // Height of the fitted surface above the positions' plane.
+
+  size_t size() const { return directions.size(); }
+  bool Near() const;              // Some image has a position.
+  bool Uniform() const;           // Every pixel sees every image alike (distant, any power).
+  double Power(size_t i) const { return power.empty() ? 1.0 : power[i]; }
+  // Throws InputError when the sizes disagree or a value is not physical (a lamp at or behind
+  // the surface, a power that is not positive and finite).
+  void Check() const;
+};
+
+// Image i's lamp from the pixel (x, y) of a `size` image: unit direction and irradiance
+// relative to the centre point at power 1.
+struct LampSample {
+  Eigen::Vector3d direction;
+  double irradiance = 1;
+};
+LampSample SeeLamp(const FitLights& lights, size_t i, double x, double y, cv::Size size);
+
+// Square tiles of `tile_px` pixels whose pixels share one light matrix: the directions at the
+// tile's centre. The tile is as large as keeps every pixel's direction, for every image, within
+// `tolerance_deg` of its tile's (a bound: the angle a step moves a direction is at most the
+// step over the lamp's distance); the whole image when the lights are uniform.
+class LightTiles {
+ public:
+  LightTiles(const FitLights& lights, cv::Size size, double tolerance_deg);
+  int tile_px() const { return tile_px_; }
+  cv::Size size() const { return size_; }
+  int cols() const { return cols_; }
+  int rows() const { return rows_; }
+  // The directions at the centre of tile (tx, ty), one per image.
+  std::vector<Eigen::Vector3d> DirectionsAt(int tx, int ty) const;
+  // The bound on any pixel's direction error, in degrees (0 when uniform).
+  double max_error_deg() const { return max_error_deg_; }
+
+ private:
+  const FitLights* lights_;
+  cv::Size size_;
+  int tile_px_ = 1, cols_ = 1, rows_ = 1;
+  double max_error_deg_ = 0;
+};
+
+// Writes 1 / irradiance of image i at pixels [x0, x1) of row y to out[0 .. x1 - x0).
+void InverseIrradianceRow(const FitLights& lights, size_t i, int y, int x0, int x1, cv::Size size, float* out);
+
+// A per-tile light matrix with its float columns as the accumulation loops take them
+// (pinv_cols[i * terms + k], design_cols[i * terms + k]).
+struct TileSolve {
+  LightSolve solve;
+  std::vector<float> pinv_cols, design_cols;
+};
+TileSolve SolveTile(Basis basis, const std::vector<Eigen::Vector3d>& directions, const LightSolveOptions& options);
+
+}  // namespace ptm

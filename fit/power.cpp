@@ -1,0 +1,322 @@
+#include "fit/power.h"
+
+#include <Eigen/Core>
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace ptm {
+namespace {
+constexpr float kClipped = 0.98f;     // A sample at or above this (of full scale) may be clipped.
+constexpr double kDark = 0.02;        // Predictions below this say too little about a ratio.
+constexpr double kMinElevationSin = 0.1;  // Light at under 6 degrees over a reference: left out.
+constexpr size_t kMinRatios = 20;     // Fewer usable samples than this: the image's power is unknown.
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double Median(std::vector<double>* v) {
+  const size_t mid = v->size() / 2;
+  std::nth_element(v->begin(), v->begin() + mid, v->end());
+  return (*v)[mid];
+}
+
+// Normalises the known powers to a geometric mean of 1.
+void Normalise(std::vector<double>* power) {
+  double sum = 0;
+  int known = 0;
+  for (double p : *power)
+    if (std::isfinite(p) && p > 0) sum += std::log(p), ++known;
+  if (known == 0) return;
+  const double gain = std::exp(-sum / known);
+  for (double& p : *power) p *= gain;
+}
+
+// Per image: the median of the ratios and its robust relative standard error (1.25 MAD-sigmas
+// over the square root of the count), or NaN with a note when there are too few ratios or
+// the median is too uncertain to be of use.
+PowerEstimate FromRatios(PowerSource source, std::vector<std::vector<double>>* ratios, size_t needed,
+                         size_t total, const std::string& what) {
+  constexpr double kMaxUncertainty = 0.05;
+  PowerEstimate e;
+  e.source = source;
+  e.power.assign(ratios->size(), kNaN);
+  e.uncertainty.assign(ratios->size(), kNaN);
+  e.notes.assign(ratios->size(), "");
+  for (size_t i = 0; i < ratios->size(); ++i) {
+    std::vector<double>& r = (*ratios)[i];
+    if (r.size() < std::max(needed, kMinRatios)) {
+      e.notes[i] = std::to_string(r.size()) + " usable " + what + " samples of " + std::to_string(total) +
+                   " (the rest clip, are unlit or too dark)";
+      continue;
+    }
+    const double median = Median(&r);
+    for (double& x : r) x = std::abs(x - median);
+    const double se = 1.2533 * 1.4826 * Median(&r) / std::sqrt(static_cast<double>(r.size())) / median;
+    if (!(median > 0) || !(se <= kMaxUncertainty)) {
+      char note[160];
+      std::snprintf(note, sizeof(note), "the %s samples are too noisy to tell (+-%.1f%%)", what.c_str(), se * 100);
+      e.notes[i] = note;
+      continue;
+    }
+    e.power[i] = median;
+    e.uncertainty[i] = se;
+  }
+  Normalise(&e.power);
+  return e;
+}
+}  // namespace
+
+void RemoveSmoothPart(Basis basis, const std::vector<Eigen::Vector3d>& directions, std::vector<double>* power) {
+  const int n = static_cast<int>(directions.size());
+  const int terms = BasisTerms(basis);
+  if (n <= terms) return;
+  Eigen::MatrixXd smooth(n, terms);
+  for (int i = 0; i < n; ++i) {
+    double w[kMaxTerms];
+    EvalBasis(basis, directions[i], w);
+    for (int k = 0; k < terms; ++k) smooth(i, k) = w[k];
+  }
+  Eigen::VectorXd logs(n);
+  for (int i = 0; i < n; ++i) logs(i) = std::log((*power)[i]);
+  const Eigen::VectorXd rough = logs - smooth * smooth.colPivHouseholderQr().solve(logs);
+  for (int i = 0; i < n; ++i) (*power)[i] = std::exp(rough(i));
+}
+
+PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights, Basis basis,
+                               const FitOptions& options) {
+  const int n = static_cast<int>(lights.size()), cn = samples.channels, terms = BasisTerms(basis);
+  PowerEstimate estimate;
+  (void)cn;
+  estimate.source = PowerSource::kObject;
+  estimate.power.assign(n, 1.0);
+  estimate.uncertainty.assign(n, kNaN);
+  estimate.notes.assign(n, "");
+  if (n <= terms + 1) {
+    for (std::string& note : estimate.notes) note = "too few images to tell powers from the object";
+    estimate.power.assign(n, kNaN);
+    return estimate;
+  }
+  const std::vector<SampleGroup> groups = GroupSamples(samples, lights, options.tile_tolerance_deg, 256);
+  LightSolveOptions solve_options = options.solve;
+  solve_options.fail_if_ill_conditioned = false;
+  std::vector<Eigen::MatrixXd> residual_makers;  // I - H of each group: symmetric, idempotent.
+  for (const SampleGroup& g : groups) {
+    const LightSolve solve = SolveLights(basis, g.directions, solve_options);
+    residual_makers.push_back(Eigen::MatrixXd::Identity(n, n) - solve.design * solve.pinv);
+  }
+  // q = 1 / power, so that q_i v_i(x) = B_i a(x): linear in q. The part of q the basis spans is
+  // held at 1 (RemoveSmoothPart); the rest, q = 1 + R c with R an orthonormal basis of the
+  // complement, minimises sum_x w_x |(I - H) diag(v_x) q|^2 = q^T S q, a quadratic in c, with
+  // S = sum over groups of (sum_x w_x v_x v_x^T) o (I - H) (o: element-wise; I - H is a
+  // projection, so (I - H)^T (I - H) = I - H).
+  Eigen::MatrixXd span(n, terms);
+  for (int i = 0; i < n; ++i) {
+    double w[kMaxTerms];
+    EvalBasis(basis, lights.directions[i], w);
+    for (int k = 0; k < terms; ++k) span(i, k) = w[k];
+  }
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(span);
+  const Eigen::MatrixXd full_q = qr.householderQ() * Eigen::MatrixXd::Identity(n, n);
+  const Eigen::MatrixXd complement = full_q.rightCols(n - terms);
+  // Each pixel's channels summed (a power scales them alike), divided by the falloff; NaN when
+  // some channel of some image is near full scale (it may clip: its value is not the signal).
+  std::vector<float> corrected(samples.pixels.size() * n), scratch(static_cast<size_t>(n) * cn);
+  for (size_t s = 0; s < samples.pixels.size(); ++s) {
+    CorrectedSample(samples, lights, s, false, scratch.data());
+    const float* raw = samples.Values(s);
+    bool clipped = false;
+    for (int j = 0; j < n * cn; ++j) clipped |= raw[j] >= kClipped;
+    for (int i = 0; i < n; ++i) {
+      float sum = 0;
+      for (int c = 0; c < cn; ++c) sum += scratch[i * cn + c];
+      corrected[s * n + i] = clipped ? std::numeric_limits<float>::quiet_NaN() : sum;
+    }
+  }
+  std::vector<float> weight(samples.pixels.size(), 1.0f), residual(samples.pixels.size(), 0.0f);
+  Eigen::VectorXd q = Eigen::VectorXd::Ones(n);
+  Eigen::MatrixXd normal;
+  double sigma2 = 0;
+  Eigen::VectorXd u(n);
+  for (int it = 0; it < std::max(1, options.power.iterations); ++it) {
+    Eigen::MatrixXd scatter = Eigen::MatrixXd::Zero(n, n), outer(n, n);
+    double weights = 0;
+    for (size_t g = 0; g < groups.size(); ++g) {
+      outer.setZero();
+      for (size_t s : groups[g].samples) {
+        if (std::isnan(corrected[s * n]) || weight[s] == 0) {
+          weight[s] = 0;
+          continue;
+        }
+        for (int i = 0; i < n; ++i) u(i) = corrected[s * n + i];
+        outer.selfadjointView<Eigen::Lower>().rankUpdate(u, weight[s]);
+        weights += weight[s];
+      }
+      scatter += outer.selfadjointView<Eigen::Lower>().toDenseMatrix().cwiseProduct(residual_makers[g]);
+    }
+    normal = complement.transpose() * scatter * complement;
+    const Eigen::VectorXd c = normal.ldlt().solve(-complement.transpose() * scatter * Eigen::VectorXd::Ones(n));
+    const Eigen::VectorXd next = Eigen::VectorXd::Ones(n) + complement * c;
+    const double change = (next - q).cwiseAbs().maxCoeff();
+    q = next;
+    estimate.iterations = it + 1;
+    // Reweighting: each sample's residual against the model at these powers, Huber weights at
+    // 2 robust deviations (shadows and highlights the basis does not follow weigh less).
+    std::vector<double> r;
+    double sum2 = 0;
+    for (size_t g = 0; g < groups.size(); ++g)
+      for (size_t s : groups[g].samples) {
+        if (weight[s] == 0) continue;
+        for (int i = 0; i < n; ++i) u(i) = corrected[s * n + i] * q(i);
+        residual[s] = static_cast<float>((residual_makers[g] * u).norm());
+        r.push_back(residual[s]);
+        sum2 += weight[s] * residual[s] * residual[s];
+      }
+    sigma2 = weights > 0 ? sum2 / weights / std::max(1, n - terms) : 0;
+    if (r.empty()) break;
+    const double scale = 2 * 1.4826 * Median(&r);
+    for (size_t j = 0; j < weight.size(); ++j)
+      if (weight[j] > 0) weight[j] = residual[j] <= scale ? 1.0f : static_cast<float>(scale / residual[j]);
+    if (change < 1e-5) break;
+  }
+  const Eigen::MatrixXd cov = complement * normal.ldlt().solve(Eigen::MatrixXd::Identity(n - terms, n - terms)) *
+                              complement.transpose() * sigma2;
+  for (int i = 0; i < n; ++i) {
+    if (!(q(i) > 0)) {
+      estimate.power[i] = kNaN;
+      estimate.notes[i] = "no positive power fits the object";
+      continue;
+    }
+    estimate.power[i] = 1 / q(i);
+    estimate.uncertainty[i] = std::sqrt(std::max(0.0, cov(i, i))) / q(i);
+  }
+  Normalise(&estimate.power);
+  return estimate;
+}
+
+PowerEstimate PowersFromReference(const SampleSet& region, const FitLights& lights) {
+  const int n = static_cast<int>(lights.size()), cn = region.channels;
+  const cv::Size size(region.width, region.height);
+  std::vector<std::vector<double>> ratios(n);
+  for (size_t s = 0; s < region.pixels.size(); ++s) {
+    const cv::Point p = region.At(s);
+    const float* v = region.Values(s);
+    for (int i = 0; i < n; ++i) {
+      const LampSample lamp = SeeLamp(lights, i, p.x, p.y, size);
+      const double falloff = lamp.irradiance / lights.Power(i);
+      if (lamp.direction.z() < kMinElevationSin) continue;
+      bool clipped = false;
+      double sum = 0;
+      for (int c = 0; c < cn; ++c) clipped |= v[i * cn + c] >= kClipped, sum += v[i * cn + c];
+      if (!clipped && sum > 0) ratios[i].push_back(sum / cn / (falloff * lamp.direction.z()));
+    }
+  }
+  return FromRatios(PowerSource::kReference, &ratios, (region.pixels.size() + 3) / 4, region.pixels.size(),
+                    "reference");
+}
+
+PowerEstimate PowersFromSpheres(const std::vector<SampleSet>& discs, const std::vector<Eigen::Vector3d>& spheres,
+                                const FitLights& lights) {
+  const int n = static_cast<int>(lights.size());
+  constexpr double kHighlightCos = 0.9659;  // Pixels whose normal is within 15 degrees of the half vector.
+  std::vector<std::vector<double>> ratios(n);
+  size_t total = 0;
+  for (size_t k = 0; k < discs.size(); ++k) {
+    const SampleSet& d = discs[k];
+    const Eigen::Vector3d& sphere = spheres[k];
+    const cv::Size size(d.width, d.height);
+    total += d.pixels.size();
+    for (size_t s = 0; s < d.pixels.size(); ++s) {
+      const cv::Point p = d.At(s);
+      const double nx = (p.x - sphere.x()) / sphere.z(), ny = -(p.y - sphere.y()) / sphere.z();
+      const double r2 = nx * nx + ny * ny;
+      if (r2 >= 1) continue;
+      const Eigen::Vector3d normal(nx, ny, std::sqrt(1 - r2));
+      const float* v = d.Values(s);
+      for (int i = 0; i < n; ++i) {
+        // The whole ball sees the lamp as its centre does (it stands off the object plane).
+        const LampSample lamp = SeeLamp(lights, i, sphere.x(), sphere.y(), size);
+        const double nl = normal.dot(lamp.direction);
+        if (nl < 0.2 || normal.dot((lamp.direction + Eigen::Vector3d::UnitZ()).normalized()) > kHighlightCos) continue;
+        bool clipped = false;
+        double sum = 0;
+        for (int c = 0; c < d.channels; ++c) clipped |= v[i * d.channels + c] >= kClipped, sum += v[i * d.channels + c];
+        if (clipped) continue;
+        ratios[i].push_back(sum / d.channels / (lamp.irradiance / lights.Power(i) * nl));
+      }
+    }
+  }
+  return FromRatios(PowerSource::kSpheres, &ratios, (total + 7) / 8, total, "sphere");
+}
+
+PowerEstimate CombineSmoothRough(Basis basis, const PowerEstimate& smooth, const PowerEstimate& object,
+                                 const std::vector<Eigen::Vector3d>& directions) {
+  const int n = static_cast<int>(directions.size()), terms = BasisTerms(basis);
+  PowerEstimate out = smooth;
+  std::vector<int> known;
+  for (int i = 0; i < n; ++i)
+    if (std::isfinite(smooth.power[i])) known.push_back(i);
+  if (static_cast<int>(known.size()) <= terms) return out;
+  // The smooth part of the log powers, fitted to the images `smooth` tells (unweighted: the
+  // per-image uncertainties are alike, and a few small ones would take the fit over).
+  Eigen::MatrixXd a(known.size(), terms);
+  Eigen::VectorXd b(known.size());
+  for (size_t j = 0; j < known.size(); ++j) {
+    double w[kMaxTerms];
+    EvalBasis(basis, directions[known[j]], w);
+    for (int k = 0; k < terms; ++k) a(j, k) = w[k];
+    b(j) = std::log(smooth.power[known[j]]);
+  }
+  const Eigen::VectorXd coeffs = a.colPivHouseholderQr().solve(b);
+  // The rough part: both estimates' where both tell, weighted by 1 / se^2 (independent errors).
+  std::vector<double> rough_object = object.power, rough_smooth = smooth.power;
+  for (double& p : rough_object) p = std::isfinite(p) ? p : 1;
+  for (int i = 0; i < n; ++i) {
+    double w[kMaxTerms];
+    EvalBasis(basis, directions[i], w);
+    double log_smooth = 0;
+    for (int k = 0; k < terms; ++k) log_smooth += w[k] * coeffs(k);
+    rough_smooth[i] = std::isfinite(smooth.power[i]) ? smooth.power[i] / std::exp(log_smooth) : kNaN;
+    out.power[i] = std::exp(log_smooth);
+  }
+  RemoveSmoothPart(basis, directions, &rough_object);
+  for (int i = 0; i < n; ++i) {
+    double rough = std::log(rough_object[i]);
+    const double se_o = object.uncertainty.empty() ? kNaN : object.uncertainty[i], se_s = smooth.uncertainty[i];
+    if (std::isfinite(rough_smooth[i]) && std::isfinite(se_o) && std::isfinite(se_s) && se_o > 0 && se_s > 0) {
+      const double wo = 1 / (se_o * se_o), ws = 1 / (se_s * se_s);
+      rough = (wo * rough + ws * std::log(rough_smooth[i])) / (wo + ws);
+    }
+    out.power[i] *= std::exp(rough);
+    out.notes[i].clear();
+  }
+  Normalise(&out.power);
+  return out;
+}
+
+int FillFrom(const PowerEstimate& fallback, PowerEstimate* estimate) {
+  std::vector<double> logs;
+  for (size_t i = 0; i < estimate->power.size(); ++i)
+    if (std::isfinite(estimate->power[i]) && std::isfinite(fallback.power[i]))
+      logs.push_back(std::log(estimate->power[i] / fallback.power[i]));
+  const double gain = logs.empty() ? 1.0 : std::exp(Median(&logs));
+  int filled = 0;
+  for (size_t i = 0; i < estimate->power.size(); ++i)
+    if (!std::isfinite(estimate->power[i]) && std::isfinite(fallback.power[i]))
+      estimate->power[i] = fallback.power[i] * gain, ++filled;
+  Normalise(&estimate->power);
+  return filled;
+}
+
+double RmsLogDifference(const PowerEstimate& a, const PowerEstimate& b) {
+  std::vector<double> d;
+  for (size_t i = 0; i < a.power.size() && i < b.power.size(); ++i)
+    if (std::isfinite(a.power[i]) && std::isfinite(b.power[i])) d.push_back(std::log(a.power[i] / b.power[i]));
+  if (d.empty()) return kNaN;
+  double mean = 0, sum = 0;
+  for (double x : d) mean += x / d.size();
+  for (double x : d) sum += (x - mean) * (x - mean);
+  return std::sqrt(sum / d.size());
+}
+
+}  // namespace ptm
