@@ -18,19 +18,23 @@ struct EvaluateOptions {
   std::string lights;      // .lp (or capture.json) naming images and their lights
   std::string images_dir;  // Where .lp names are found by basename.
   std::string json;        // Optional JSON result file.
+  bool fit_gain = false;   // PSNR after the one gain that fits best (the exposure is free).
 };
 
 void Run(const EvaluateOptions& o) {
   const Model model = ReadModel(o.model);
   const FitInput input = LoadFitInput(o.lights, o.images_dir);
-  const double psnr = ModelPsnr(model, input.images, input.lights_in_object);
+  double gain = 1;
+  const double psnr = o.fit_gain ? ModelPsnrAfterGain(model, input.images, input.lights_in_object, &gain)
+                                 : ModelPsnr(model, input.images, input.lights_in_object);
   const double bytes = static_cast<double>(std::filesystem::file_size(o.model)) / model.Pixels();
-  std::printf("%s: PSNR %.3f dB at %zu lights (%.2f bytes per pixel on disk)\n", o.model.c_str(), psnr,
-              input.images.size(), bytes);
+  std::printf("%s: PSNR %.3f dB at %zu lights%s (%.2f bytes per pixel on disk)\n", o.model.c_str(), psnr,
+              input.images.size(), o.fit_gain ? (" after a gain of " + std::to_string(gain)).c_str() : "", bytes);
   if (!o.json.empty()) {
     nlohmann::json j{{"model", o.model}, {"lights", o.lights}, {"psnr_db", psnr},
                      {"images", input.images.size()}, {"file_bytes_per_pixel", bytes},
-                     {"basis", BasisName(model.basis)}, {"factoring", FactoringName(model.factoring)}};
+                     {"basis", BasisName(model.basis)}, {"factoring", FactoringName(model.factoring)},
+                     {"gain", gain}, {"gain_fitted", o.fit_gain}};
     WriteFileAtomic(o.json, j.dump(2) + "\n");
   }
 }
@@ -45,6 +49,8 @@ void AddEvaluateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--images", o->images_dir, "Folder where .lp image names are found by basename");
   cmd->add_option("--json", o->json, "Also write the result as JSON");
+  cmd->add_flag("--fit-gain", o->fit_gain,
+                "PSNR after the one gain that fits the renders best (a power-normalised fit leaves the exposure free)");
   cli::AddQuietFlag(cmd);
   cmd->callback([o] { Run(*o); });
 }

@@ -42,17 +42,28 @@ struct FitCommandOptions {
 // What the fit is given: the manifest's lights and positions, a dome's positions for the rest,
 // and the power options resolved ("auto": from the reference region when one is marked, else
 // from the object when some lamp is near, else none).
-FitLights ResolveLights(const FitInput& input, FitCommandOptions& o, int image_width) {
+FitLights ResolveLights(const FitInput& input, FitCommandOptions& o, cv::Size size) {
   FitLights lights;
   lights.directions = input.lights_in_object;
   lights.positions = input.positions_in_object;
   lights.surface_height_px = o.surface_height;
   if (o.dome_diameter > 0) {
     // relight's convention: a dome of this diameter, as a ratio of the image width, centred on
-    // the object; a light's position is its direction times the dome's radius.
+    // the object plane's centre point. A lamp is where the light's ray meets the dome: the ray
+    // from the one sphere that measured it, or from the centre point.
+    const double radius = o.dome_diameter * size.width / 2;
+    Eigen::Vector3d from = Eigen::Vector3d::Zero();
+    if (input.spheres.size() == 1)
+      from = {input.spheres[0].x() - (size.width - 1) / 2.0, (size.height - 1) / 2.0 - input.spheres[0].y(), 0};
+    if (from.norm() >= radius) throw UsageError("--dome-diameter: the sphere lies outside a dome that small");
     lights.positions.resize(lights.size());
-    for (size_t i = 0; i < lights.size(); ++i)
-      if (!lights.positions[i]) lights.positions[i] = lights.directions[i] * (o.dome_diameter * image_width / 2);
+    for (size_t i = 0; i < lights.size(); ++i) {
+      if (lights.positions[i]) continue;
+      const Eigen::Vector3d& l = lights.directions[i];
+      const double b = from.dot(l), t = -b + std::sqrt(b * b - from.squaredNorm() + radius * radius);
+      lights.positions[i] = from + t * l;
+      lights.directions[i] = lights.positions[i]->normalized();
+    }
   }
   int without = 0;
   for (const auto& p : lights.positions) without += !p;
@@ -63,8 +74,11 @@ FitLights ResolveLights(const FitInput& input, FitCommandOptions& o, int image_w
   PowerOptions& p = o.fit.power;
   if (!o.reference.empty()) p.reference = cli::ParseRegion(o.reference, "--reference");
   p.spheres = input.spheres;
+  // A near lamp, or spheres in the frame, is a flash capture (by hand or in a dome).
   if (o.power == "auto")
-    p.source = !p.reference.empty() ? PowerSource::kReference : lights.Near() ? PowerSource::kObject : PowerSource::kNone;
+    p.source = !p.reference.empty()                     ? PowerSource::kReference
+               : lights.Near() || !p.spheres.empty()    ? PowerSource::kAuto
+                                                         : PowerSource::kNone;
   else if (o.power == "object") p.source = PowerSource::kObject;
   else if (o.power == "reference") p.source = PowerSource::kReference;
   else if (o.power == "spheres") p.source = PowerSource::kSpheres;
@@ -166,9 +180,11 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   json estimates = json::array();
   for (const PowerEstimate& e : s.power_estimates) {
     json je = {{"source", PowerSourceName(e.source)}, {"rms_log_difference", e.rms_log_difference}};
-    json values = json::array();
+    json values = json::array(), uncertainty = json::array();
     for (double p : e.power) values.push_back(std::isfinite(p) ? json(p) : json(nullptr));
+    for (double u : e.uncertainty) uncertainty.push_back(std::isfinite(u) ? json(u) : json(nullptr));
     je["per_image"] = values;
+    je["uncertainty"] = uncertainty;
     if (e.source == PowerSource::kObject) je["iterations"] = e.iterations;
     json notes = json::object();
     for (size_t i = 0; i < e.notes.size(); ++i)
@@ -186,8 +202,12 @@ void Run(FitCommandOptions& o) {
   PtmFormat ptm_format;
   ApplyFormat(o, &ptm_format);
   const FitInput input = LoadFitInput(o.input, o.images_dir);
-  const int image_width = input.images.empty() ? 0 : OpenRowReader(input.images[0])->width();
-  const FitLights lights = ResolveLights(input, o, image_width);
+  cv::Size size;
+  if (!input.images.empty()) {
+    const auto reader = OpenRowReader(input.images[0]);
+    size = cv::Size(reader->width(), reader->height());
+  }
+  const FitLights lights = ResolveLights(input, o, size);
   const std::string ext = LowerExtension(o.output);
   // A .ptm of a per-channel or luminance fit streams to the file through a PtmSink, which holds
   // half the memory of the float model; everything else is fitted into a Model and written.
@@ -279,8 +299,9 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_option("--report", o->report, "Write a JSON report (conditioning, residuals, timings, selection)");
   cmd->add_option("--holdout", o->holdout, "Leave-k-out check: PSNR at k lights left out of a second fit (in the report)");
   cmd->add_option("--power", o->power,
-                  "Flash power per image from: auto (the --reference region if given, else the object when a "
-                  "lamp is near, else none) | object | reference | spheres | none")
+                  "Flash power per image from: auto (the --reference region if given; else, for a near lamp or "
+                  "a capture with spheres, the spheres when they tell at least half the images, else the "
+                  "object; else none) | object | reference | spheres | none")
       ->capture_default_str();
   cmd->add_flag("--no-power-normalise", o->no_power_normalise, "Fit every image at power 1 (the same as --power none)");
   cmd->add_option("--reference", o->reference,

@@ -18,9 +18,12 @@ double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& i
   return ModelPsnr(model, images, distant);
 }
 
-double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights) {
-  double sum = 0;
-  long count = 0;
+namespace {
+// Sums over every pixel and channel of the images of (render, photograph) pairs, the render at
+// each pixel's own lamp, times `gain` and clamped as displayed when `displayed`.
+template <typename Visit>
+void ForEachRendered(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights,
+                     float gain, bool displayed, Visit visit) {
   std::vector<float> row;
   const cv::Size size(model.width, model.height);
   for (size_t i = 0; i < images.size(); ++i) {
@@ -46,18 +49,48 @@ double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& i
         }
         EvalPixel(model, static_cast<size_t>(r) * model.width + c, w, rgb);
         for (int k = 0; k < std::min(cn, 3); ++k) {
-          float v = rgb[k];
-          if (model.linear_light) v = LinearToSrgb(std::clamp(v * irradiance, 0.0f, 1.0f));
-          else v = std::clamp(v * irradiance, 0.0f, 1.0f);
-          const double e = v - std::clamp(row[static_cast<size_t>(c) * cn + k], 0.0f, 1.0f);
-          sum += e * e;
-          ++count;
+          float v = rgb[k] * irradiance * gain;
+          if (displayed) v = std::clamp(v, 0.0f, 1.0f);
+          if (displayed && model.linear_light) v = LinearToSrgb(v);
+          visit(v, std::clamp(row[static_cast<size_t>(c) * cn + k], 0.0f, 1.0f));
         }
       }
     }
   }
+}
+
+double Psnr(double sum, long count) {
   const double mse = count ? sum / count : 0;
   return mse > 0 ? 10 * std::log10(1.0 / mse) : 99.0;
+}
+}  // namespace
+
+double ModelPsnrAfterGain(const Model& model, const std::vector<std::filesystem::path>& images,
+                          const std::vector<Eigen::Vector3d>& lights, double* gain) {
+  FitLights distant;
+  distant.directions = lights;
+  // The gain that fits the renders in the model's own light (linear models: before sRGB).
+  double mm = 0, my = 0;
+  ForEachRendered(model, images, distant, 1.0f, false, [&](float m, float y) {
+    if (y >= 1.0f) return;  // A clipped photograph says only "at least".
+    mm += static_cast<double>(m) * m, my += static_cast<double>(m) * (model.linear_light ? SrgbToLinear(y) : y);
+  });
+  *gain = mm > 0 ? my / mm : 1.0;
+  double sum = 0;
+  long count = 0;
+  ForEachRendered(model, images, distant, static_cast<float>(*gain), true, [&](float m, float y) {
+    sum += (m - y) * static_cast<double>(m - y), ++count;
+  });
+  return Psnr(sum, count);
+}
+
+double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights) {
+  double sum = 0;
+  long count = 0;
+  ForEachRendered(model, images, lights, 1.0f, true, [&](float m, float y) {
+    sum += (m - y) * static_cast<double>(m - y), ++count;
+  });
+  return Psnr(sum, count);
 }
 
 HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images,

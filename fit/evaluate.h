@@ -19,6 +19,12 @@ double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& i
 // direction and scaled by its irradiance (fit/lamps.h), as the photographs saw it.
 double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights);
 
+// The PSNR after the one gain g (returned in *gain) that brings the model's renders closest to
+// the images in least squares: the absolute exposure is the user's choice, and a power
+// normalisation (fit/power.h) leaves it free.
+double ModelPsnrAfterGain(const Model& model, const std::vector<std::filesystem::path>& images,
+                          const std::vector<Eigen::Vector3d>& lights, double* gain);
+
 struct HoldoutResult {
   std::vector<int> held_out;  // Indices of the lights left out.
   double psnr_db = 0;         // At those lights, model fitted without them.

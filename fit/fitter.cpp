@@ -305,9 +305,17 @@ std::vector<double> EstimatePowers(const std::vector<fs::path>& paths, const Fit
   estimates.push_back(PowersFromObject(*first.grid, lights, basis, options));
   if (!first.region.pixels.empty()) estimates.push_back(PowersFromReference(first.region, lights));
   if (!first.discs.empty()) estimates.push_back(PowersFromSpheres(first.discs, options.power.spheres, lights));
+  PowerSource source = options.power.source;
+  if (source == PowerSource::kAuto) {
+    source = PowerSource::kObject;
+    for (const PowerEstimate& e : estimates) {
+      const long told = std::count_if(e.power.begin(), e.power.end(), [](double p) { return std::isfinite(p); });
+      if (e.source == PowerSource::kSpheres && 2 * told >= static_cast<long>(e.power.size())) source = e.source;
+    }
+  }
   PowerEstimate* chosen = nullptr;
   for (PowerEstimate& e : estimates)
-    if (e.source == options.power.source) chosen = &e;
+    if (e.source == source) chosen = &e;
   if (!chosen) {
     if (options.power.source == PowerSource::kReference)
       throw InputError("the reference region " + std::to_string(options.power.reference.width) + "x" +
@@ -669,6 +677,7 @@ std::string PowerSourceName(PowerSource source) {
     case PowerSource::kObject: return "object";
     case PowerSource::kReference: return "reference";
     case PowerSource::kSpheres: return "spheres";
+    case PowerSource::kAuto: return "auto";
     default: return "none";
   }
 }

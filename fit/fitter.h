@@ -21,6 +21,7 @@ enum class PowerSource {
   kObject,     // The object itself against the model, iterated, robust.
   kReference,  // A grey or white flat region the user marks (FitOptions::power.reference).
   kSpheres,    // The diffuse part of the capture's spheres (manual captures).
+  kAuto,       // The spheres when they tell at least half the images, else the object.
 };
 
 struct PowerOptions {

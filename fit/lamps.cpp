@@ -83,10 +83,10 @@ LightTiles::LightTiles(const FitLights& lights, cv::Size size, double tolerance_
       const double dx = std::max(0.0, std::abs(p->x()) - hw), dy = std::max(0.0, std::abs(p->y()) - hh);
       nearest = std::min(nearest, std::sqrt(dx * dx + dy * dy + std::pow(p->z() - lights.surface_height_px, 2)));
     }
-    // A pixel is at most half a diagonal, t / sqrt(2), from its tile's centre.
-    const double t = 2 * (tolerance_deg * kPi / 180) * nearest / std::sqrt(2.0);
+    // A pixel centre is at most (t - 1) / sqrt(2) from its tile's centre, t the tile's side.
+    const double t = 1 + std::sqrt(2.0) * (tolerance_deg * kPi / 180) * nearest;
     tile_px_ = std::clamp(static_cast<int>(std::floor(t)), 1, std::min(kMaxTilePx, tile_px_));
-    max_error_deg_ = tile_px_ / std::sqrt(2.0) / nearest * 180 / kPi;
+    max_error_deg_ = (tile_px_ - 1) / std::sqrt(2.0) / nearest * 180 / kPi;
   }
   cols_ = (size.width + tile_px_ - 1) / tile_px_;
   rows_ = (size.height + tile_px_ - 1) / tile_px_;

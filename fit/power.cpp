@@ -105,10 +105,11 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
     const LightSolve solve = SolveLights(basis, g.directions, solve_options);
     residual_makers.push_back(Eigen::MatrixXd::Identity(n, n) - solve.design * solve.pinv);
   }
-  // q = 1 / power, so that q_i v_i(x) = B_i a(x): linear in q. The part of q the basis spans is
-  // held at 1 (RemoveSmoothPart); the rest, q = 1 + R c with R an orthonormal basis of the
-  // complement, minimises sum_x w_x |(I - H) diag(v_x) q|^2 = q^T S q, a quadratic in c, with
-  // S = sum over groups of (sum_x w_x v_x v_x^T) o (I - H) (o: element-wise; I - H is a
+  // q = 1 / power, so that q_i v_i(x) = B_i a(x): linear in q. The part of log q the basis
+  // spans is held at 0 (RemoveSmoothPart); the rest, log q = R c with R an orthonormal basis of
+  // the complement, minimises sum_x w_x |(I - H) diag(v_x) q|^2. About the current q_k, with
+  // u_x = v_x o q_k and q = q_k o (1 + R c), that is (1 + R c)^T S (1 + R c), a quadratic in c,
+  // with S = sum over groups of (sum_x w_x u_x u_x^T) o (I - H) (o: element-wise; I - H is a
   // projection, so (I - H)^T (I - H) = I - H).
   Eigen::MatrixXd span(n, terms);
   for (int i = 0; i < n; ++i) {
@@ -148,7 +149,7 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
           weight[s] = 0;
           continue;
         }
-        for (int i = 0; i < n; ++i) u(i) = corrected[s * n + i];
+        for (int i = 0; i < n; ++i) u(i) = corrected[s * n + i] * q(i);
         outer.selfadjointView<Eigen::Lower>().rankUpdate(u, weight[s]);
         weights += weight[s];
       }
@@ -156,9 +157,11 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
     }
     normal = complement.transpose() * scatter * complement;
     const Eigen::VectorXd c = normal.ldlt().solve(-complement.transpose() * scatter * Eigen::VectorXd::Ones(n));
-    const Eigen::VectorXd next = Eigen::VectorXd::Ones(n) + complement * c;
-    const double change = (next - q).cwiseAbs().maxCoeff();
-    q = next;
+    // Gauss-Newton in the logs: q = q_k (1 + R c) is the linearisation of q_k exp(R c), which
+    // keeps log q out of the basis' span, as the ambiguity is multiplicative.
+    const Eigen::VectorXd step = complement * c;
+    const double change = step.cwiseAbs().maxCoeff();
+    q = q.cwiseProduct(step.array().exp().matrix());
     estimate.iterations = it + 1;
     // Reweighting: each sample's residual against the model at these powers, Huber weights at
     // 2 robust deviations (shadows and highlights the basis does not follow weigh less).
@@ -177,7 +180,7 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
     const double scale = 2 * 1.4826 * Median(&r);
     for (size_t j = 0; j < weight.size(); ++j)
       if (weight[j] > 0) weight[j] = residual[j] <= scale ? 1.0f : static_cast<float>(scale / residual[j]);
-    if (change < 1e-5) break;
+    if (change < 1e-6) break;
   }
   const Eigen::MatrixXd cov = complement * normal.ldlt().solve(Eigen::MatrixXd::Identity(n - terms, n - terms)) *
                               complement.transpose() * sigma2;
@@ -188,7 +191,7 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
       continue;
     }
     estimate.power[i] = 1 / q(i);
-    estimate.uncertainty[i] = std::sqrt(std::max(0.0, cov(i, i))) / q(i);
+    estimate.uncertainty[i] = std::sqrt(std::max(0.0, cov(i, i)));  // Relative: q = q_k (1 + R c).
   }
   Normalise(&estimate.power);
   return estimate;

@@ -6,3 +6,6 @@ add_dependencies(pipeline_test ptm)
 # `ptm bench --tiny`: the accuracy-versus-time reports (about 15 s).
 ptm_add_test(bench_test SOURCES bench_test.cpp LIBS ptm_test_support)
 add_dependencies(bench_test ptm)
+# Issue 13 end to end: the near_lamp sample through lights and fit (about 20 s).
+ptm_add_test(near_lamp_cli_test SOURCES near_lamp_cli_test.cpp LIBS ptm_test_support nlohmann_json::nlohmann_json)
+add_dependencies(near_lamp_cli_test ptm)

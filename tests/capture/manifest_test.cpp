@@ -65,6 +65,32 @@ TEST(Manifest, TurntableLightsNeedRegistrationManualOnesDoNot) {
   EXPECT_THROW(c.LightsInObject("m"), InputError);
 }
 
+// Lamp positions: millimetres become pixels of the object plane, are written back in pixels, and
+// give the light's direction at the centre point when it has none; turntable captures need
+// theirs turned into the object frame by `ptm register`.
+TEST(Manifest, LightPositionsReadInPixelsAndGiveTheDirection) {
+  test::TempDir dir;
+  Write(dir / "c.json", R"({"format": "ptmkit-capture", "format_version": 1, "position_units": "mm",
+    "pixel_size_mm": 0.5, "images": [{"path": "a.png", "light_position_in_camera": [100, 0, 100]},
+    {"path": "b.png", "light_in_camera": [0, 0, 1]}]})");
+  const Capture c = ReadCapture(dir / "c.json");
+  ASSERT_TRUE(c.images[0].light_position_in_camera);
+  EXPECT_EQ(*c.images[0].light_position_in_camera, Eigen::Vector3d(200, 0, 200));
+  EXPECT_TRUE(c.HasLightPositions());
+  const auto lights = c.LightsInObject("c");
+  EXPECT_NEAR((lights[0] - Eigen::Vector3d(1, 0, 1).normalized()).norm(), 0, 1e-15);
+  const auto positions = c.LightPositionsInObject("c");
+  EXPECT_TRUE(positions[0] && !positions[1]);
+  WriteCapture(dir / "out.json", c);
+  const Capture again = ReadCapture(dir / "out.json");
+  EXPECT_EQ(*again.images[0].light_position_in_camera, Eigen::Vector3d(200, 0, 200));
+  EXPECT_EQ(again.pixel_size_mm, 0.5);
+  Capture turntable = c;
+  turntable.kind = CaptureKind::kTurntable;
+  turntable.images[0].light_in_object = Eigen::Vector3d(0, 0, 1);
+  EXPECT_THROW(turntable.LightPositionsInObject("c"), InputError);
+}
+
 TEST(Manifest, RejectsUnknownVersionsAndMalformedFilesNamingThem) {
   test::TempDir dir;
   const std::string good_image = R"({"path": "a.png", "light_in_camera": [0, 0, 1]})";
@@ -80,7 +106,12 @@ TEST(Manifest, RejectsUnknownVersionsAndMalformedFilesNamingThem) {
         std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "highlight_px": [1]}]})"),
         std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "highlight_px": "here"}]})"),
         std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_by_hand": 1, "light_in_camera": [0, 0, 1]}]})"),
-        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_by_hand": true}]})")}) {
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_by_hand": true}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_position_in_camera": [0, 0]}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a", "light_position_in_camera": [10, 0, -5]}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "position_units": "mm", "images": [{"path": "a", "light_position_in_camera": [1, 0, 5]}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "position_units": "inch", "pixel_size_mm": 0.1, "images": [{"path": "a"}]})"),
+        std::string(R"({"format": "ptmkit-capture", "format_version": 1, "pixel_size_mm": -1, "images": [{"path": "a"}]})")}) {
     Write(dir / "bad.json", text);
     try {
       ReadCapture(dir / "bad.json");

@@ -2,6 +2,8 @@
 // --no-overlays, and exit code 2 with a clear message when there is no sphere.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cstdio>
 #include <string>
 
@@ -44,7 +46,9 @@ TEST(LightsCli, WritesLightsThatFitTakes) {
   const Result quiet =
       Ptm("lights " + cap.string() + " -o " + (dir / "again").string() + " --no-overlays -q");
   ASSERT_EQ(quiet.code, 0) << quiet.output;
-  EXPECT_EQ(quiet.output, "");
+  // Quiet: nothing but the warning one sphere always gives (no lamp position).
+  EXPECT_EQ(quiet.output.find("lights: warning: one sphere gives each image a direction"), 0u) << quiet.output;
+  EXPECT_EQ(std::count(quiet.output.begin(), quiet.output.end(), '\n'), 1) << quiet.output;
   EXPECT_FALSE(fs::exists(dir / "again" / "overlays"));
 }
 

@@ -106,7 +106,7 @@ cv::Point2d Highlight(const cv::Mat& rgb, double cx, double cy, double radius) {
 
 // A ball far left of the centre under an overhead lamp 100 px up: the lamp lies up and to its
 // right, so the highlight leaves the ball's centre (where the distant overhead light puts it)
-// for the mirror point of the direction from the ball's centre toward the lamp.
+// for the point of the ball that mirrors the lamp.
 TEST(NearLamp, OffCentreBallsHighlightMovesTowardTheLamp) {
   TempDir dir;
   const char* lights = R"({"type": "list", "directions": [[0, 0, 1]]})";
@@ -119,10 +119,13 @@ TEST(NearLamp, OffCentreBallsHighlightMovesTowardTheLamp) {
   const cv::Point2d near = Highlight(ReadRgb(dir / "near/images/img_000.exr"), 25, 40, 20);
   EXPECT_NEAR(distant.x, 25, 0.3);
   EXPECT_NEAR(distant.y, 40, 0.3);
-  // The ball's centre is 55 px left of the centre point (80, 40): toward the lamp is
-  // (55, 0, 100) / |.|; the highlight's normal is its half vector with the view.
-  const Eigen::Vector3d toward = Eigen::Vector3d(55, 0, 100).normalized();
-  const Eigen::Vector3d n = (toward + Eigen::Vector3d::UnitZ()).normalized();
+  // The ball's centre is 55 px left of the centre point (80, 40), the lamp at (0, 0, 100) from
+  // it. The highlight is where the ball's point r n reflects the lamp: n is the half vector of
+  // the view and the direction from that point toward the lamp (a fixed point, a few steps).
+  const Eigen::Vector3d centre(-55, 0, 0), lamp(0, 0, 100);
+  Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+  for (int i = 0; i < 50; ++i)
+    n = ((lamp - centre - 20 * n).normalized() + Eigen::Vector3d::UnitZ()).normalized();
   EXPECT_GT(near.x, distant.x + 3);  // Moved right, toward the lamp.
   EXPECT_NEAR(near.x, 25 + 20 * n.x(), 0.5);
   EXPECT_NEAR(near.y, 40, 0.3);
