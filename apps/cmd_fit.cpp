@@ -47,6 +47,7 @@ FitLights ResolveLights(const FitInput& input, FitCommandOptions& o, cv::Size si
   lights.directions = input.lights_in_object;
   lights.positions = input.positions_in_object;
   lights.surface_height_px = o.surface_height;
+  lights.power = input.powers;  // Known powers (a calibrated dome): used unless --power estimates them.
   if (o.dome_diameter > 0) {
     // relight's convention: a dome of this diameter, as a ratio of the image width, centred on
     // the object plane's centre point. A lamp is where the light's ray meets the dome: the ray
@@ -70,12 +71,14 @@ FitLights ResolveLights(const FitInput& input, FitCommandOptions& o, cv::Size si
   if (lights.Near() && without > 0)
     std::fprintf(stderr, "fit: warning: %d of %zu images have no lamp position (one sphere or none saw them): "
                  "they are fitted as distant lights\n", without, lights.size());
-  if (o.no_power_normalise) o.power = "none";
+  if (o.no_power_normalise) o.power = "none", lights.power.clear();
   PowerOptions& p = o.fit.power;
   if (!o.reference.empty()) p.reference = cli::ParseRegion(o.reference, "--reference");
   p.spheres = input.spheres;
   // A near lamp, or spheres in the frame, is a flash capture (by hand or in a dome).
-  if (o.power == "auto")
+  if (o.power == "auto" && !lights.power.empty())
+    p.source = PowerSource::kNone;  // The manifest's.
+  else if (o.power == "auto")
     p.source = !p.reference.empty()                     ? PowerSource::kReference
                : lights.Near() || !p.spheres.empty()    ? PowerSource::kAuto
                                                          : PowerSource::kNone;
@@ -167,8 +170,9 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
                        {"assumes", "every pixel at the object plane (height 0 in the positions' frame) unless "
                                    "--surface-height says otherwise; falloff 1/r^2 normalised at the plane's "
                                    "point under the image centre"}};
-  json power = {{"source", PowerSourceName(s.power_source)},
-                {"normalised", s.power_source != PowerSource::kNone}};
+  const bool given = s.power_source == PowerSource::kNone && !s.power.empty();
+  json power = {{"source", given ? "manifest" : PowerSourceName(s.power_source)},
+                {"normalised", s.power_source != PowerSource::kNone || given}};
   if (!s.power.empty()) {
     power["per_image"] = s.power;
     double lo = s.power[0], hi = s.power[0], sum2 = 0;

@@ -25,6 +25,11 @@ FitInput LoadFitInput(const std::filesystem::path& input, const std::filesystem:
   in.lights_in_object = capture.LightsInObject(input.string());
   if (capture.HasLightPositions()) in.positions_in_object = capture.LightPositionsInObject(input.string());
   for (const CaptureImage& image : capture.images) in.images.push_back(image.path);
+  for (const CaptureImage& image : capture.images)
+    if (image.light_power) in.powers.push_back(*image.light_power);
+  if (!in.powers.empty() && in.powers.size() != capture.images.size())
+    throw InputError(input.string(), "\"light_power\" is given for " + std::to_string(in.powers.size()) + " of " +
+                                         std::to_string(capture.images.size()) + " images: give it for all or none");
   // Spheres are where the camera saw them: in a registered turntable capture they have moved.
   if (capture.kind == CaptureKind::kManual)
     for (const SphereHint& s : capture.spheres) in.spheres.emplace_back(s.center_px.x(), s.center_px.y(), s.radius_px);

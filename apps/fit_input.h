@@ -16,6 +16,7 @@ struct FitInput {
   // manifest has any; empty for an .lp.
   std::vector<std::optional<Eigen::Vector3d>> positions_in_object;
   std::vector<Eigen::Vector3d> spheres;  // (cx, cy, r) pixels of a manual capture's spheres.
+  std::vector<double> powers;            // Per image when the manifest gives every light_power.
 };
 
 // capture.json: lights in the object frame (see Capture::LightsInObject). .lp: names resolve

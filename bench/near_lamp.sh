@@ -77,7 +77,11 @@ json.dump(c, open(sys.argv[2], 'w'))" "$manifest" "$d/lights/distant.json"
   errors=$(python3 - "$d" <<'EOF'
 import json, math, sys
 d = sys.argv[1]
-truth = json.load(open(d + '/sim/truth/lamps.json'))
+try:
+    truth = json.load(open(d + '/sim/truth/lamps.json'))
+except FileNotFoundError:  # Distant lights of constant power: nothing to compare.
+    print('- -')
+    sys.exit(0)
 fit = json.load(open(d + '/fit.json'))
 lights = json.load(open(d + '/lights/capture.json'))
 # Power: rms of the log ratio to the truth after one gain; lamp: mean distance of the positions.

@@ -137,6 +137,8 @@ Capture ReadCapture(const fs::path& path) {
     if (ji.contains("light_position_in_object") && !ji["light_position_in_object"].is_null())
       image.light_position_in_object =
           ReadPosition(ji["light_position_in_object"], px_per_unit, where + ".light_position_in_object");
+    image.light_power = ReadOptionalNumber(ji, "light_power", where);
+    if (image.light_power && !(*image.light_power > 0)) throw InputError(where + ": \"light_power\" must be positive");
     image.turntable_deg = ReadOptionalNumber(ji, "turntable_deg", where);
     image.arc_elevation_deg = ReadOptionalNumber(ji, "arc_elevation_deg", where);
     if (ji.contains("highlight_px") && !ji["highlight_px"].is_null()) {
@@ -191,6 +193,7 @@ void WriteCapture(const fs::path& path, const Capture& capture) {
     if (image.light_in_object) ji["light_in_object"] = WriteDirection(*image.light_in_object);
     if (image.light_position_in_camera) ji["light_position_in_camera"] = WriteDirection(*image.light_position_in_camera);
     if (image.light_position_in_object) ji["light_position_in_object"] = WriteDirection(*image.light_position_in_object);
+    if (image.light_power) ji["light_power"] = *image.light_power;
     if (image.turntable_deg) ji["turntable_deg"] = *image.turntable_deg;
     if (image.arc_elevation_deg) ji["arc_elevation_deg"] = *image.arc_elevation_deg;
     if (image.highlight_px) ji["highlight_px"] = {image.highlight_px->x(), image.highlight_px->y()};

@@ -23,6 +23,7 @@ struct CaptureImage {
   // y up, z toward the camera. Its direction at that point is the light above, when absent.
   std::optional<Eigen::Vector3d> light_position_in_camera;
   std::optional<Eigen::Vector3d> light_position_in_object;  // The same, turntable undone.
+  std::optional<double> light_power;  // The lamp's relative power, when known (a calibrated dome).
   std::optional<double> turntable_deg;             // Object rotation about the view axis, CCW.
   std::optional<double> arc_elevation_deg;         // Elevation of the lamp on its arc.
   // Overrides for `ptm lights`, given by a person when one light comes out wrong:

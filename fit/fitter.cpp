@@ -305,25 +305,26 @@ std::vector<double> EstimatePowers(const std::vector<fs::path>& paths, const Fit
   estimates.push_back(PowersFromObject(*first.grid, lights, basis, options));
   if (!first.region.pixels.empty()) estimates.push_back(PowersFromReference(first.region, lights));
   if (!first.discs.empty()) estimates.push_back(PowersFromSpheres(first.discs, options.power.spheres, lights));
+  // A reference or the spheres must tell at least half the images: the ones left would be a
+  // biased few (a card that clips under the high lights tells only the low ones).
+  auto tells_half = [&](PowerSource source) {
+    for (const PowerEstimate& e : estimates)
+      if (e.source == source)
+        return 2 * std::count_if(e.power.begin(), e.power.end(), [](double p) { return std::isfinite(p); }) >=
+               static_cast<long>(e.power.size());
+    return false;
+  };
   PowerSource source = options.power.source;
-  if (source == PowerSource::kAuto) {
-    source = PowerSource::kObject;
-    for (const PowerEstimate& e : estimates) {
-      const long told = std::count_if(e.power.begin(), e.power.end(), [](double p) { return std::isfinite(p); });
-      if (e.source == PowerSource::kSpheres && 2 * told >= static_cast<long>(e.power.size())) source = e.source;
-    }
+  if (source != PowerSource::kAuto && source != PowerSource::kObject && !tells_half(source)) {
+    summary->warnings.push_back("the " + PowerSourceName(source) +
+                                " power estimate tells fewer than half the images (it clips, or is too faint): "
+                                "not used; the powers come from the spheres if they tell, else the object");
+    source = PowerSource::kAuto;
   }
+  if (source == PowerSource::kAuto) source = tells_half(PowerSource::kSpheres) ? PowerSource::kSpheres : PowerSource::kObject;
   PowerEstimate* chosen = nullptr;
   for (PowerEstimate& e : estimates)
     if (e.source == source) chosen = &e;
-  if (!chosen) {
-    if (options.power.source == PowerSource::kReference)
-      throw InputError("the reference region " + std::to_string(options.power.reference.width) + "x" +
-                       std::to_string(options.power.reference.height) + " at (" +
-                       std::to_string(options.power.reference.x) + ", " + std::to_string(options.power.reference.y) +
-                       ") holds no pixel of the image");
-    throw InputError("no spheres to estimate the flash power from (give them in the manifest)");
-  }
   for (size_t i = 0; i < chosen->power.size(); ++i)
     if (!std::isfinite(chosen->power[i]))
       summary->warnings.push_back(
@@ -335,14 +336,9 @@ std::vector<double> EstimatePowers(const std::vector<fs::path>& paths, const Fit
   // wrong and a person should look. Against the object, only the jitter can be compared.
   for (PowerEstimate& e : estimates) {
     if (&e == chosen) continue;
-    PowerEstimate a = e, b = *chosen;
-    if (e.source == PowerSource::kObject || chosen->source == PowerSource::kObject) {
-      for (double& p : a.power) p = std::isfinite(p) ? p : 1;
-      for (double& p : b.power) p = std::isfinite(p) ? p : 1;
-      RemoveSmoothPart(basis, lights.directions, &a.power);
-      RemoveSmoothPart(basis, lights.directions, &b.power);
-    }
-    e.rms_log_difference = RmsLogDifference(a, b);
+    if (e.source == PowerSource::kObject) e.rms_log_difference = JitterDisagreement(basis, *chosen, e, lights.directions);
+    else if (chosen->source == PowerSource::kObject) e.rms_log_difference = JitterDisagreement(basis, e, *chosen, lights.directions);
+    else e.rms_log_difference = RmsLogDifference(e, *chosen);
     double expected = 0;
     int both = 0;
     for (size_t i = 0; i < e.power.size(); ++i)
@@ -498,6 +494,13 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
       first.discs.emplace_back();
       first.discs.back().ChooseDisc(size.width, size.height, sphere, options.power.max_samples, cn, n);
     }
+  if (estimate_power && !options.power.reference.empty() && first.region.pixels.empty())
+    throw InputError(paths[0].string(), "the reference region " + std::to_string(options.power.reference.width) + "x" +
+                                            std::to_string(options.power.reference.height) + " at (" +
+                                            std::to_string(options.power.reference.x) + ", " +
+                                            std::to_string(options.power.reference.y) + ") holds no pixel of the image");
+  if (options.power.source == PowerSource::kSpheres && options.power.spheres.empty())
+    throw InputError("no spheres to estimate the flash power from (give them in the manifest)");
   const bool sample_first = options.basis == "auto" || estimate_power;
   if (sample_first)
     ForEachBand(stream, estimate_power ? "fit: sampling for basis and power" : "fit: sampling for basis choice",

@@ -39,6 +39,10 @@ void FitLights::Check() const {
 }
 
 LampSample SeeLamp(const FitLights& lights, size_t i, double x, double y, cv::Size size) {
+  return SeeLampFrom(lights, i, PlanePoint(lights, x, y, size));
+}
+
+LampSample SeeLampFrom(const FitLights& lights, size_t i, const Eigen::Vector3d& point) {
   LampSample s;
   if (lights.positions.empty() || !lights.positions[i]) {
     s.direction = lights.directions[i];
@@ -47,7 +51,7 @@ LampSample SeeLamp(const FitLights& lights, size_t i, double x, double y, cv::Si
   }
   const Eigen::Vector3d& lamp = *lights.positions[i];
   const Eigen::Vector3d centre(0, 0, lights.surface_height_px);
-  const Eigen::Vector3d d = lamp - PlanePoint(lights, x, y, size);
+  const Eigen::Vector3d d = lamp - point;
   const double d2 = d.squaredNorm();
   s.direction = d / std::sqrt(d2);
   s.irradiance = lights.Power(i) * (lamp - centre).squaredNorm() / d2;
@@ -92,11 +96,15 @@ LightTiles::LightTiles(const FitLights& lights, cv::Size size, double tolerance_
   rows_ = (size.height + tile_px_ - 1) / tile_px_;
 }
 
+cv::Point2d LightTiles::Centre(int tx, int ty) const {
+  return {(tx * tile_px_ + std::min(size_.width, (tx + 1) * tile_px_) - 1) / 2.0,
+          (ty * tile_px_ + std::min(size_.height, (ty + 1) * tile_px_) - 1) / 2.0};
+}
+
 std::vector<Eigen::Vector3d> LightTiles::DirectionsAt(int tx, int ty) const {
-  const double x = (tx * tile_px_ + std::min(size_.width, (tx + 1) * tile_px_) - 1) / 2.0;
-  const double y = (ty * tile_px_ + std::min(size_.height, (ty + 1) * tile_px_) - 1) / 2.0;
+  const cv::Point2d c = Centre(tx, ty);
   std::vector<Eigen::Vector3d> d(lights_->size());
-  for (size_t i = 0; i < d.size(); ++i) d[i] = SeeLamp(*lights_, i, x, y, size_).direction;
+  for (size_t i = 0; i < d.size(); ++i) d[i] = SeeLamp(*lights_, i, c.x, c.y, size_).direction;
   return d;
 }
 

@@ -42,6 +42,8 @@ struct LampSample {
   double irradiance = 1;
 };
 LampSample SeeLamp(const FitLights& lights, size_t i, double x, double y, cv::Size size);
+// The same from a point in the positions' frame (pixels about the centre point, y up).
+LampSample SeeLampFrom(const FitLights& lights, size_t i, const Eigen::Vector3d& point);
 
 // Square tiles of `tile_px` pixels whose pixels share one light matrix: the directions at the
 // tile's centre. The tile is as large as keeps every pixel's direction, for every image, within
@@ -54,7 +56,8 @@ class LightTiles {
   cv::Size size() const { return size_; }
   int cols() const { return cols_; }
   int rows() const { return rows_; }
-  // The directions at the centre of tile (tx, ty), one per image.
+  // The centre of tile (tx, ty) (column, row), and the directions there, one per image.
+  cv::Point2d Centre(int tx, int ty) const;
   std::vector<Eigen::Vector3d> DirectionsAt(int tx, int ty) const;
   // The bound on any pixel's direction error, in degrees (0 when uniform).
   double max_error_deg() const { return max_error_deg_; }

@@ -200,22 +200,35 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
 PowerEstimate PowersFromReference(const SampleSet& region, const FitLights& lights) {
   const int n = static_cast<int>(lights.size()), cn = region.channels;
   const cv::Size size(region.width, region.height);
+  // A card that clips anywhere in an image tells nothing of it: its pixels left are the darker
+  // ones (less falloff, less light, noise below the mean), and their median reads low.
+  constexpr double kMaxClippedFraction = 0.01;
   std::vector<std::vector<double>> ratios(n);
+  std::vector<size_t> clipped_pixels(n, 0);
   for (size_t s = 0; s < region.pixels.size(); ++s) {
     const cv::Point p = region.At(s);
     const float* v = region.Values(s);
     for (int i = 0; i < n; ++i) {
       const LampSample lamp = SeeLamp(lights, i, p.x, p.y, size);
       const double falloff = lamp.irradiance / lights.Power(i);
-      if (lamp.direction.z() < kMinElevationSin) continue;
       bool clipped = false;
       double sum = 0;
       for (int c = 0; c < cn; ++c) clipped |= v[i * cn + c] >= kClipped, sum += v[i * cn + c];
+      clipped_pixels[i] += clipped;
+      if (lamp.direction.z() < kMinElevationSin) continue;
       if (!clipped && sum > 0) ratios[i].push_back(sum / cn / (falloff * lamp.direction.z()));
     }
   }
-  return FromRatios(PowerSource::kReference, &ratios, (region.pixels.size() + 3) / 4, region.pixels.size(),
-                    "reference");
+  PowerEstimate e = FromRatios(PowerSource::kReference, &ratios, (region.pixels.size() + 3) / 4,
+                               region.pixels.size(), "reference");
+  for (int i = 0; i < n; ++i)
+    if (clipped_pixels[i] > kMaxClippedFraction * region.pixels.size() && std::isfinite(e.power[i])) {
+      e.power[i] = e.uncertainty[i] = kNaN;
+      e.notes[i] = "the reference clips in " + std::to_string(clipped_pixels[i]) + " of its " +
+                   std::to_string(region.pixels.size()) + " pixels";
+    }
+  Normalise(&e.power);
+  return e;
 }
 
 PowerEstimate PowersFromSpheres(const std::vector<SampleSet>& discs, const std::vector<Eigen::Vector3d>& spheres,
@@ -236,9 +249,12 @@ PowerEstimate PowersFromSpheres(const std::vector<SampleSet>& discs, const std::
       if (r2 >= 1) continue;
       const Eigen::Vector3d normal(nx, ny, std::sqrt(1 - r2));
       const float* v = d.Values(s);
+      // The ball's point under the pixel: its centre on the positions' plane, plus r n.
+      const Eigen::Vector3d point = Eigen::Vector3d(sphere.x() - (size.width - 1) / 2.0,
+                                                    (size.height - 1) / 2.0 - sphere.y(), 0) +
+                                    sphere.z() * normal;
       for (int i = 0; i < n; ++i) {
-        // The whole ball sees the lamp as its centre does (it stands off the object plane).
-        const LampSample lamp = SeeLamp(lights, i, sphere.x(), sphere.y(), size);
+        const LampSample lamp = SeeLampFrom(lights, i, point);
         const double nl = normal.dot(lamp.direction);
         if (nl < 0.2 || normal.dot((lamp.direction + Eigen::Vector3d::UnitZ()).normalized()) > kHighlightCos) continue;
         bool clipped = false;
@@ -256,45 +272,65 @@ PowerEstimate CombineSmoothRough(Basis basis, const PowerEstimate& smooth, const
                                  const std::vector<Eigen::Vector3d>& directions) {
   const int n = static_cast<int>(directions.size()), terms = BasisTerms(basis);
   PowerEstimate out = smooth;
+  std::vector<double> rough = object.power;  // The object's jitter: its estimate less the smooth part.
+  for (double& p : rough) p = std::isfinite(p) ? p : 1;
+  RemoveSmoothPart(basis, directions, &rough);
   std::vector<int> known;
   for (int i = 0; i < n; ++i)
     if (std::isfinite(smooth.power[i])) known.push_back(i);
   if (static_cast<int>(known.size()) <= terms) return out;
-  // The smooth part of the log powers, fitted to the images `smooth` tells (unweighted: the
-  // per-image uncertainties are alike, and a few small ones would take the fit over).
+  // The smooth part: fitted to what `smooth` says less the object's jitter, so that the images
+  // it tells need not be all (the jitter is free of the basis' span over all images, not over
+  // a subset: fitting `smooth` alone there would take some jitter for smooth). Unweighted: the
+  // per-image uncertainties are alike, and a few small ones would take the fit over.
   Eigen::MatrixXd a(known.size(), terms);
   Eigen::VectorXd b(known.size());
   for (size_t j = 0; j < known.size(); ++j) {
     double w[kMaxTerms];
     EvalBasis(basis, directions[known[j]], w);
     for (int k = 0; k < terms; ++k) a(j, k) = w[k];
-    b(j) = std::log(smooth.power[known[j]]);
+    b(j) = std::log(smooth.power[known[j]] / rough[known[j]]);
   }
   const Eigen::VectorXd coeffs = a.colPivHouseholderQr().solve(b);
-  // The rough part: both estimates' where both tell, weighted by 1 / se^2 (independent errors).
-  std::vector<double> rough_object = object.power, rough_smooth = smooth.power;
-  for (double& p : rough_object) p = std::isfinite(p) ? p : 1;
   for (int i = 0; i < n; ++i) {
     double w[kMaxTerms];
     EvalBasis(basis, directions[i], w);
-    double log_smooth = 0;
-    for (int k = 0; k < terms; ++k) log_smooth += w[k] * coeffs(k);
-    rough_smooth[i] = std::isfinite(smooth.power[i]) ? smooth.power[i] / std::exp(log_smooth) : kNaN;
-    out.power[i] = std::exp(log_smooth);
-  }
-  RemoveSmoothPart(basis, directions, &rough_object);
-  for (int i = 0; i < n; ++i) {
-    double rough = std::log(rough_object[i]);
-    const double se_o = object.uncertainty.empty() ? kNaN : object.uncertainty[i], se_s = smooth.uncertainty[i];
-    if (std::isfinite(rough_smooth[i]) && std::isfinite(se_o) && std::isfinite(se_s) && se_o > 0 && se_s > 0) {
+    double log_model = std::log(rough[i]);
+    for (int k = 0; k < terms; ++k) log_model += w[k] * coeffs(k);
+    // Where `smooth` tells the image too, the two are averaged by their uncertainties.
+    const double se_o = object.uncertainty.empty() ? kNaN : object.uncertainty[i];
+    const double se_s = smooth.uncertainty.empty() ? kNaN : smooth.uncertainty[i];
+    double log_power = log_model;
+    if (std::isfinite(smooth.power[i]) && std::isfinite(se_o) && std::isfinite(se_s) && se_o > 0 && se_s > 0) {
       const double wo = 1 / (se_o * se_o), ws = 1 / (se_s * se_s);
-      rough = (wo * rough + ws * std::log(rough_smooth[i])) / (wo + ws);
+      log_power = (wo * log_model + ws * std::log(smooth.power[i])) / (wo + ws);
     }
-    out.power[i] *= std::exp(rough);
+    out.power[i] = std::exp(log_power);
     out.notes[i].clear();
   }
   Normalise(&out.power);
   return out;
+}
+
+double JitterDisagreement(Basis basis, const PowerEstimate& estimate, const PowerEstimate& object,
+                          const std::vector<Eigen::Vector3d>& directions) {
+  const int terms = BasisTerms(basis);
+  std::vector<int> known;
+  for (size_t i = 0; i < directions.size(); ++i)
+    if (std::isfinite(estimate.power[i]) && std::isfinite(object.power[i])) known.push_back(static_cast<int>(i));
+  if (static_cast<int>(known.size()) <= terms) return kNaN;
+  // The log ratio is the smooth part the object lacks plus both estimates' errors: what the
+  // basis cannot fit of it is the disagreement.
+  Eigen::MatrixXd a(known.size(), terms);
+  Eigen::VectorXd b(known.size());
+  for (size_t j = 0; j < known.size(); ++j) {
+    double w[kMaxTerms];
+    EvalBasis(basis, directions[known[j]], w);
+    for (int k = 0; k < terms; ++k) a(j, k) = w[k];
+    b(j) = std::log(estimate.power[known[j]] / object.power[known[j]]);
+  }
+  const Eigen::VectorXd residual = b - a * a.colPivHouseholderQr().solve(b);
+  return std::sqrt(residual.squaredNorm() / std::max<double>(1, static_cast<double>(known.size()) - terms));
 }
 
 int FillFrom(const PowerEstimate& fallback, PowerEstimate* estimate) {

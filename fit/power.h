@@ -44,6 +44,12 @@ PowerEstimate PowersFromSpheres(const std::vector<SampleSet>& discs, const std::
 PowerEstimate CombineSmoothRough(Basis basis, const PowerEstimate& smooth, const PowerEstimate& object,
                                  const std::vector<Eigen::Vector3d>& directions);
 
+// How far `estimate` and the object's estimate disagree from shot to shot: the RMS of what the
+// basis cannot fit of their log ratio over the images both tell (the object lacks the smooth
+// part), per degree of freedom left.
+double JitterDisagreement(Basis basis, const PowerEstimate& estimate, const PowerEstimate& object,
+                          const std::vector<Eigen::Vector3d>& directions);
+
 // Fills the images `estimate` cannot tell from `fallback`, scaled by the median ratio of the two
 // where both can (the same gauge), and renormalises. Returns how many were filled.
 int FillFrom(const PowerEstimate& fallback, PowerEstimate* estimate);

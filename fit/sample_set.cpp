@@ -10,6 +10,9 @@
 #include "capture/base/error.h"
 
 namespace ptm {
+namespace {
+constexpr float kClippedSample = 1.0f - 0.5f / 255;  // At full scale, to half an 8-bit level.
+}  // namespace
 
 void SampleSet::Choose(int w, int h, int count, int cn, int n_lights) {
   width = w, height = h;
@@ -137,11 +140,17 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& li
       for (int i = 0; i < n; ++i) inv_one_minus_h(i) = 1.0 / std::max(1e-6, 1.0 - solve.leverage(i));
       Eigen::VectorXd y(n), fitted(n);
       for (size_t s : group.samples) {
-        const float* v = divide ? corrected.data() + s * n * cn : samples.Values(s);
+        const float* raw = samples.Values(s);
+        const float* v = divide ? corrected.data() + s * n * cn : raw;
         for (int c = 0; c < cn; ++c) {
           for (int i = 0; i < n; ++i) y(i) = v[i * cn + c];
           fitted.noalias() = solve.design * (solve.pinv * y);
-          const Eigen::VectorXd loo = (y - fitted).cwiseProduct(inv_one_minus_h);
+          Eigen::VectorXd loo = (y - fitted).cwiseProduct(inv_one_minus_h);
+          // A clipped sample says "at least": predicting more than it is no error (as the fit
+          // censors it). Without this, a basis that bends to the plateau wins and then
+          // extrapolates wildly where a near lamp clips half the image.
+          for (int i = 0; i < n; ++i)
+            if (raw[i * cn + c] >= kClippedSample && loo(i) < 0) loo(i) = 0;
           sum += loo.squaredNorm();
           count += n;
         }
@@ -164,8 +173,9 @@ void ResidualStatistics(const Model& model, const SampleSet& samples, const FitL
   const int n = static_cast<int>(lights.size()), cn = samples.channels;
   const std::vector<size_t>& at = model_pixels ? *model_pixels : samples.pixels;
   // The basis weights of each sample's light directions: one set for uniform lights, else the
-  // set of its tile (as the fit's; exact directions cost a trigonometric basis per sample).
-  const std::vector<SampleGroup> groups = GroupSamples(samples, lights, tolerance_deg, 1 << 30);
+  // set of its tile (as the fit's, merged into at most 4096: exact directions would cost a
+  // trigonometric basis per sample, and every tile's set a few MB for a close lamp).
+  const std::vector<SampleGroup> groups = GroupSamples(samples, lights, tolerance_deg, 4096);
   std::vector<float> weights_of(groups.size() * n * kMaxTerms);
   std::vector<int> group_of(samples.pixels.size());
   for (size_t g = 0; g < groups.size(); ++g) {
