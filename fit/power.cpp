@@ -100,11 +100,12 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
   const std::vector<SampleGroup> groups = GroupSamples(samples, lights, options.tile_tolerance_deg, 256);
   LightSolveOptions solve_options = options.solve;
   solve_options.fail_if_ill_conditioned = false;
-  std::vector<Eigen::MatrixXd> residual_makers;  // I - H of each group: symmetric, idempotent.
-  for (const SampleGroup& g : groups) {
-    const LightSolve solve = SolveLights(basis, g.directions, solve_options);
-    residual_makers.push_back(Eigen::MatrixXd::Identity(n, n) - solve.design * solve.pinv);
-  }
+  // I - H of group g: symmetric and idempotent; solved again when needed rather than held (a
+  // few ms, where holding them costs 13 kB a group).
+  auto residual_maker = [&](size_t g) {
+    const LightSolve solve = SolveLights(basis, groups[g].directions, solve_options);
+    return Eigen::MatrixXd(Eigen::MatrixXd::Identity(n, n) - solve.design * solve.pinv);
+  };
   // q = 1 / power, so that q_i v_i(x) = B_i a(x): linear in q. The part of log q the basis
   // spans is held at 0 (RemoveSmoothPart); the rest, log q = R c with R an orthonormal basis of
   // the complement, minimises sum_x w_x |(I - H) diag(v_x) q|^2. About the current q_k, with
@@ -153,7 +154,7 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
         outer.selfadjointView<Eigen::Lower>().rankUpdate(u, weight[s]);
         weights += weight[s];
       }
-      scatter += outer.selfadjointView<Eigen::Lower>().toDenseMatrix().cwiseProduct(residual_makers[g]);
+      scatter += outer.selfadjointView<Eigen::Lower>().toDenseMatrix().cwiseProduct(residual_maker(g));
     }
     normal = complement.transpose() * scatter * complement;
     const Eigen::VectorXd c = normal.ldlt().solve(-complement.transpose() * scatter * Eigen::VectorXd::Ones(n));
@@ -167,14 +168,16 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
     // 2 robust deviations (shadows and highlights the basis does not follow weigh less).
     std::vector<double> r;
     double sum2 = 0;
-    for (size_t g = 0; g < groups.size(); ++g)
+    for (size_t g = 0; g < groups.size(); ++g) {
+      const Eigen::MatrixXd m = residual_maker(g);
       for (size_t s : groups[g].samples) {
         if (weight[s] == 0) continue;
         for (int i = 0; i < n; ++i) u(i) = corrected[s * n + i] * q(i);
-        residual[s] = static_cast<float>((residual_makers[g] * u).norm());
+        residual[s] = static_cast<float>((m * u).norm());
         r.push_back(residual[s]);
         sum2 += weight[s] * residual[s] * residual[s];
       }
+    }
     sigma2 = weights > 0 ? sum2 / weights / std::max(1, n - terms) : 0;
     if (r.empty()) break;
     const double scale = 2 * 1.4826 * Median(&r);

@@ -115,9 +115,7 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& li
   const int n = static_cast<int>(lights.size()), cn = samples.channels;
   const std::vector<SampleGroup> groups = GroupSamples(samples, lights, options.tile_tolerance_deg, 256);
   const bool divide = !lights.Uniform() || !lights.power.empty();
-  std::vector<float> corrected(divide ? samples.pixels.size() * n * cn : 0);
-  for (size_t s = 0; divide && s < samples.pixels.size(); ++s)
-    CorrectedSample(samples, lights, s, true, corrected.data() + s * n * cn);
+  std::vector<float> corrected(static_cast<size_t>(n) * cn);  // One sample's, as it is scored.
   for (Basis basis : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
     BasisScore score;
     score.basis = basis;
@@ -141,7 +139,8 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& li
       Eigen::VectorXd y(n), fitted(n);
       for (size_t s : group.samples) {
         const float* raw = samples.Values(s);
-        const float* v = divide ? corrected.data() + s * n * cn : raw;
+        if (divide) CorrectedSample(samples, lights, s, true, corrected.data());
+        const float* v = divide ? corrected.data() : raw;
         for (int c = 0; c < cn; ++c) {
           for (int i = 0; i < n; ++i) y(i) = v[i * cn + c];
           fitted.noalias() = solve.design * (solve.pinv * y);
@@ -173,9 +172,9 @@ void ResidualStatistics(const Model& model, const SampleSet& samples, const FitL
   const int n = static_cast<int>(lights.size()), cn = samples.channels;
   const std::vector<size_t>& at = model_pixels ? *model_pixels : samples.pixels;
   // The basis weights of each sample's light directions: one set for uniform lights, else the
-  // set of its tile (as the fit's, merged into at most 4096: exact directions would cost a
-  // trigonometric basis per sample, and every tile's set a few MB for a close lamp).
-  const std::vector<SampleGroup> groups = GroupSamples(samples, lights, tolerance_deg, 4096);
+  // set of its tile (as the fit's, merged into at most 1024: exact directions would cost a
+  // trigonometric basis per sample, and every tile's set tens of MB for a close lamp).
+  const std::vector<SampleGroup> groups = GroupSamples(samples, lights, tolerance_deg, 1024);
   std::vector<float> weights_of(groups.size() * n * kMaxTerms);
   std::vector<int> group_of(samples.pixels.size());
   for (size_t g = 0; g < groups.size(); ++g) {
