@@ -8,6 +8,7 @@ add_library(ptm_fit
   ptm_jpeg.cpp
   rti_format.cpp
   lamps.cpp
+  tile_pass.cpp
   light_solve.cpp
   factoring.cpp
   samples.cpp

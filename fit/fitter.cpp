@@ -19,6 +19,7 @@
 #include "fit/fit_sink.h"
 #include "fit/power.h"
 #include "fit/sample_set.h"
+#include "fit/tile_pass.h"
 #include "fit/samples.h"
 
 namespace ptm {
@@ -31,13 +32,6 @@ double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 // Rows decoded per band: enough to amortise the per-band synchronisation, few enough that a
 // band's accumulators stay in cache.
 constexpr int kBandRows = 16;
-
-// Censoring of clipped samples, when on: the level at and above which a sample is clipped.
-struct Censor {
-  bool on = false;
-  float level = 1.0f;
-  int iterations = 3;
-};
 
 // Reads every image band by band from its first row, calling visit(row0, rows) after each band
 // is decoded into stream.bands(); progress under `label`.
@@ -71,100 +65,6 @@ struct BandHooks {
   std::function<void(int)> row;
   std::function<void(int, int)> end;
 };
-
-// The light matrices of the tiles of near lamps (fit/lamps.h), solved a row of tiles at a time
-// as the bands reach them and dropped once passed: a few rows of tiles are held, never all.
-class TileCache {
- public:
-  TileCache(const FitLights& lights, const LightTiles& tiles, Basis basis, const LightSolveOptions& options)
-      : lights_(&lights), tiles_(&tiles), basis_(basis), options_(options) {}
-  // Makes the tiles of image rows [row0, row0 + rows) ready.
-  void Prepare(int row0, int rows) {
-    const int t = tiles_->tile_px(), first = row0 / t, last = (row0 + rows - 1) / t;
-    while (!rows_.empty() && rows_.begin()->first < first) rows_.erase(rows_.begin());
-    for (int ty = first; ty <= last; ++ty) {
-      if (rows_.count(ty)) continue;
-      std::vector<TileSolve>& row = rows_[ty];
-      row.resize(tiles_->cols());
-      cv::parallel_for_(cv::Range(0, tiles_->cols()), [&](const cv::Range& r) {
-        for (int tx = r.start; tx < r.end; ++tx) row[tx] = SolveTile(basis_, tiles_->DirectionsAt(tx, ty), options_);
-      });
-      for (const TileSolve& tile : row) {
-        max_condition_ = std::max(max_condition_, tile.solve.condition);
-        regularised_ += !tile.solve.warning.empty();
-      }
-      ++solved_rows_;
-    }
-  }
-  const TileSolve& At(int tx, int y) const { return rows_.at(y / tiles_->tile_px())[tx]; }
-  const LightTiles& tiles() const { return *tiles_; }
-  const FitLights& lights() const { return *lights_; }
-  double max_condition() const { return max_condition_; }
-  long regularised() const { return regularised_; }
-
- private:
-  const FitLights* lights_;
-  const LightTiles* tiles_;
-  Basis basis_;
-  LightSolveOptions options_;
-  std::map<int, std::vector<TileSolve>> rows_;
-  double max_condition_ = 0;
-  long regularised_ = 0;
-  int solved_rows_ = 0;
-};
-
-// Band row r (image row y) with near lamps: each image's decoded row (rows[i], interleaved or
-// planar as `spec` says) divided by its irradiance, then each tile's segment accumulated with
-// the tile's light matrix (and censored) and scattered into the band's row r.
-void AccumulateTiledRow(const PassSpec& spec, const TileCache& cache, const Censor& censor,
-                        const std::vector<float*>& rows, const float* brightest, int r, int y, Accumulators* acc) {
-  const int n = static_cast<int>(rows.size()), w = acc->width, cn = acc->channels, t = cache.tiles().tile_px();
-  const cv::Size size = cache.tiles().size();
-  thread_local std::vector<float> inverse, compact;
-  thread_local Accumulators seg;
-  inverse.resize(static_cast<size_t>(n) * w);
-  for (int i = 0; i < n; ++i) {
-    float* inv = inverse.data() + static_cast<size_t>(i) * w;
-    InverseIrradianceRow(cache.lights(), i, y, 0, w, size, inv);
-    float* v = rows[i];
-    if (spec.interleaved) {
-      for (int x = 0; x < w; ++x)
-        for (int j = 0; j < cn; ++j) v[x * cn + j] *= inv[x];
-    } else {
-      for (int c = 0; c < cn; ++c)
-        for (int x = 0; x < w; ++x) v[c * w + x] *= inv[x];
-    }
-  }
-  seg.terms = acc->terms, seg.channels = cn;
-  seg.use_rgb = acc->use_rgb, seg.use_lum = acc->use_lum, seg.use_chroma = acc->use_chroma;
-  seg.zero_rgb = acc->zero_rgb;
-  std::vector<const float*> seg_rows(n), scales(n);
-  for (int tx = 0; tx * t < w; ++tx) {
-    const int x0 = tx * t, sw = std::min(w, x0 + t) - x0;
-    const TileSolve& tile = cache.At(tx, y);
-    seg.width = sw;
-    seg.Zero(1);
-    if (spec.interleaved) {
-      for (int i = 0; i < n; ++i) seg_rows[i] = rows[i] + static_cast<size_t>(x0) * cn;
-    } else {  // Planar rows have planes w apart; the segment's must be sw apart.
-      compact.resize(static_cast<size_t>(n) * cn * sw);
-      for (int i = 0; i < n; ++i) {
-        float* out = compact.data() + static_cast<size_t>(i) * cn * sw;
-        for (int c = 0; c < cn; ++c) std::copy_n(rows[i] + static_cast<size_t>(c) * w + x0, sw, out + c * sw);
-        seg_rows[i] = out;
-      }
-    }
-    AccumulateRow(spec, seg_rows, tile.pinv_cols.data(), 0, static_cast<size_t>(y) * w + x0, &seg);
-    if (censor.on) {  // Per-channel passes only, which are interleaved.
-      for (int i = 0; i < n; ++i) scales[i] = inverse.data() + static_cast<size_t>(i) * w + x0;
-      SampleRows samples;
-      samples.floats = &seg_rows;
-      CensorClippedRow(samples, brightest + static_cast<size_t>(x0) * cn, tile.design_cols.data(),
-                       tile.pinv_cols.data(), censor.level, censor.iterations, 0, true, &seg, &scales);
-    }
-    ScatterSegment(seg, x0, r, acc);
-  }
-}
 
 // One pass over the images: band b's rows are accumulated while band b + 1 decodes, all in
 // one parallel loop per band (the decoders of the next band and the rows of this one are
@@ -287,87 +187,6 @@ Basis ChooseBasis(const FitOptions& options, const FitLights& lights, const Samp
   throw InputError(std::to_string(lights.size()) + " lights are too few for any basis (at least 4)");
 }
 
-// The pixels sampled before the fit: the grid for basis selection and the power estimates,
-// and the reference region and sphere discs the power estimates read.
-struct FirstSamples {
-  SampleSet* grid = nullptr;
-  SampleSet region;
-  std::vector<SampleSet> discs;
-};
-
-// Every image's power from options.power.source, with every other source that can tell as a
-// check (PowerEstimate::rms_log_difference), into summary; returns the powers to fit with.
-std::vector<double> EstimatePowers(const std::vector<fs::path>& paths, const FitOptions& options,
-                                   const FitLights& lights, Basis basis, const FirstSamples& first,
-                                   FitSummary* summary) {
-  const auto start = Clock::now();
-  std::vector<PowerEstimate> estimates;
-  estimates.push_back(PowersFromObject(*first.grid, lights, basis, options));
-  if (!first.region.pixels.empty()) estimates.push_back(PowersFromReference(first.region, lights));
-  if (!first.discs.empty()) estimates.push_back(PowersFromSpheres(first.discs, options.power.spheres, lights));
-  // A reference or the spheres must tell at least half the images: the ones left would be a
-  // biased few (a card that clips under the high lights tells only the low ones).
-  auto tells_half = [&](PowerSource source) {
-    for (const PowerEstimate& e : estimates)
-      if (e.source == source)
-        return 2 * std::count_if(e.power.begin(), e.power.end(), [](double p) { return std::isfinite(p); }) >=
-               static_cast<long>(e.power.size());
-    return false;
-  };
-  PowerSource source = options.power.source;
-  if (source != PowerSource::kAuto && source != PowerSource::kObject && !tells_half(source)) {
-    summary->warnings.push_back("the " + PowerSourceName(source) +
-                                " power estimate tells fewer than half the images (it clips, or is too faint): "
-                                "not used; the powers come from the spheres if they tell, else the object");
-    source = PowerSource::kAuto;
-  }
-  if (source == PowerSource::kAuto) source = tells_half(PowerSource::kSpheres) ? PowerSource::kSpheres : PowerSource::kObject;
-  PowerEstimate* chosen = nullptr;
-  for (PowerEstimate& e : estimates)
-    if (e.source == source) chosen = &e;
-  for (size_t i = 0; i < chosen->power.size(); ++i)
-    if (!std::isfinite(chosen->power[i]))
-      summary->warnings.push_back(
-          "no " + PowerSourceName(chosen->source) + " power for " + paths[i].filename().string() + " (" +
-          chosen->notes[i] + ")" +
-          (chosen->source == PowerSource::kObject ? ": fitted at power 1"
-                                                  : ": its smooth part from the other images, its jitter from the object"));
-  // Checks: two estimates of one thing agree within their uncertainty, or one of them is
-  // wrong and a person should look. Against the object, only the jitter can be compared.
-  for (PowerEstimate& e : estimates) {
-    if (&e == chosen) continue;
-    if (e.source == PowerSource::kObject) e.rms_log_difference = JitterDisagreement(basis, *chosen, e, lights.directions);
-    else if (chosen->source == PowerSource::kObject) e.rms_log_difference = JitterDisagreement(basis, e, *chosen, lights.directions);
-    else e.rms_log_difference = RmsLogDifference(e, *chosen);
-    double expected = 0;
-    int both = 0;
-    for (size_t i = 0; i < e.power.size(); ++i)
-      if (std::isfinite(e.uncertainty[i]) && std::isfinite(chosen->uncertainty[i]))
-        expected += e.uncertainty[i] * e.uncertainty[i] + chosen->uncertainty[i] * chosen->uncertainty[i], ++both;
-    expected = both ? std::sqrt(expected / both) : 0;
-    constexpr double kAgreementFloor = 0.01;  // Model error no estimate states: 1%.
-    if (std::isfinite(e.rms_log_difference) && e.rms_log_difference > kAgreementFloor + 3 * expected) {
-      char text[240];
-      std::snprintf(text, sizeof(text),
-                    "the %s and %s power estimates disagree: %.1f%% rms from shot to shot, where their "
-                    "uncertainty allows %.1f%%; look at the report's power estimates",
-                    PowerSourceName(e.source).c_str(), PowerSourceName(chosen->source).c_str(),
-                    e.rms_log_difference * 100, (kAgreementFloor + 3 * expected) * 100);
-      summary->warnings.push_back(text);
-    }
-  }
-  PowerEstimate used = *chosen;
-  if (chosen->source != PowerSource::kObject) used = CombineSmoothRough(basis, *chosen, estimates[0], lights.directions);
-  for (double& p : used.power)
-    if (!std::isfinite(p)) p = 1;
-  chosen = &used;
-  summary->power = chosen->power;
-  summary->power_source = chosen->source;
-  summary->power_estimates = estimates;
-  summary->seconds_power = Since(start);
-  return chosen->power;
-}
-
 // Band row `row` of factored accumulators into a row of the model (`coeffs`: width x terms,
 // null when no luminance accumulators are in use; `chroma`: width x 3): chroma from the sums, then the luminance: for malzbender/length with
 // refit from the per-channel accumulators, linear in the colour:
@@ -485,7 +304,7 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
 
   // Pixels sampled on a first pass: for basis selection and for the power estimates.
   const bool estimate_power = options.power.source != PowerSource::kNone;
-  FirstSamples first;
+  PowerSamples first;
   first.grid = &samples;
   if (estimate_power && !options.power.reference.empty())
     first.region.ChooseRegion(size.width, size.height, options.power.reference, options.power.max_samples, cn, n);

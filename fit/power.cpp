@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <Eigen/QR>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -65,18 +66,25 @@ PowerEstimate FromRatios(PowerSource source, std::vector<std::vector<double>>* r
   Normalise(&e.power);
   return e;
 }
+// The basis at the directions of `images` (all when empty): the design of the smooth part.
+Eigen::MatrixXd SmoothDesign(Basis basis, const std::vector<Eigen::Vector3d>& directions,
+                             const std::vector<int>& images = {}) {
+  const int terms = BasisTerms(basis);
+  const size_t rows = images.empty() ? directions.size() : images.size();
+  Eigen::MatrixXd a(rows, terms);
+  for (size_t j = 0; j < rows; ++j) {
+    double w[kMaxTerms];
+    EvalBasis(basis, directions[images.empty() ? j : images[j]], w);
+    for (int k = 0; k < terms; ++k) a(j, k) = w[k];
+  }
+  return a;
+}
 }  // namespace
 
 void RemoveSmoothPart(Basis basis, const std::vector<Eigen::Vector3d>& directions, std::vector<double>* power) {
   const int n = static_cast<int>(directions.size());
-  const int terms = BasisTerms(basis);
-  if (n <= terms) return;
-  Eigen::MatrixXd smooth(n, terms);
-  for (int i = 0; i < n; ++i) {
-    double w[kMaxTerms];
-    EvalBasis(basis, directions[i], w);
-    for (int k = 0; k < terms; ++k) smooth(i, k) = w[k];
-  }
+  if (n <= BasisTerms(basis)) return;
+  const Eigen::MatrixXd smooth = SmoothDesign(basis, directions);
   Eigen::VectorXd logs(n);
   for (int i = 0; i < n; ++i) logs(i) = std::log((*power)[i]);
   const Eigen::VectorXd rough = logs - smooth * smooth.colPivHouseholderQr().solve(logs);
@@ -112,13 +120,7 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
   // u_x = v_x o q_k and q = q_k o (1 + R c), that is (1 + R c)^T S (1 + R c), a quadratic in c,
   // with S = sum over groups of (sum_x w_x u_x u_x^T) o (I - H) (o: element-wise; I - H is a
   // projection, so (I - H)^T (I - H) = I - H).
-  Eigen::MatrixXd span(n, terms);
-  for (int i = 0; i < n; ++i) {
-    double w[kMaxTerms];
-    EvalBasis(basis, lights.directions[i], w);
-    for (int k = 0; k < terms; ++k) span(i, k) = w[k];
-  }
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr(span);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(SmoothDesign(basis, lights.directions));
   const Eigen::MatrixXd full_q = qr.householderQ() * Eigen::MatrixXd::Identity(n, n);
   const Eigen::MatrixXd complement = full_q.rightCols(n - terms);
   // Each pixel's channels summed (a power scales them alike), divided by the falloff; NaN when
@@ -286,20 +288,12 @@ PowerEstimate CombineSmoothRough(Basis basis, const PowerEstimate& smooth, const
   // it tells need not be all (the jitter is free of the basis' span over all images, not over
   // a subset: fitting `smooth` alone there would take some jitter for smooth). Unweighted: the
   // per-image uncertainties are alike, and a few small ones would take the fit over.
-  Eigen::MatrixXd a(known.size(), terms);
   Eigen::VectorXd b(known.size());
-  for (size_t j = 0; j < known.size(); ++j) {
-    double w[kMaxTerms];
-    EvalBasis(basis, directions[known[j]], w);
-    for (int k = 0; k < terms; ++k) a(j, k) = w[k];
-    b(j) = std::log(smooth.power[known[j]] / rough[known[j]]);
-  }
-  const Eigen::VectorXd coeffs = a.colPivHouseholderQr().solve(b);
+  for (size_t j = 0; j < known.size(); ++j) b(j) = std::log(smooth.power[known[j]] / rough[known[j]]);
+  const Eigen::VectorXd fitted = SmoothDesign(basis, directions) *
+                                 SmoothDesign(basis, directions, known).colPivHouseholderQr().solve(b);
   for (int i = 0; i < n; ++i) {
-    double w[kMaxTerms];
-    EvalBasis(basis, directions[i], w);
-    double log_model = std::log(rough[i]);
-    for (int k = 0; k < terms; ++k) log_model += w[k] * coeffs(k);
+    const double log_model = std::log(rough[i]) + fitted(i);
     // Where `smooth` tells the image too, the two are averaged by their uncertainties.
     const double se_o = object.uncertainty.empty() ? kNaN : object.uncertainty[i];
     const double se_s = smooth.uncertainty.empty() ? kNaN : smooth.uncertainty[i];
@@ -324,14 +318,9 @@ double JitterDisagreement(Basis basis, const PowerEstimate& estimate, const Powe
   if (static_cast<int>(known.size()) <= terms) return kNaN;
   // The log ratio is the smooth part the object lacks plus both estimates' errors: what the
   // basis cannot fit of it is the disagreement.
-  Eigen::MatrixXd a(known.size(), terms);
   Eigen::VectorXd b(known.size());
-  for (size_t j = 0; j < known.size(); ++j) {
-    double w[kMaxTerms];
-    EvalBasis(basis, directions[known[j]], w);
-    for (int k = 0; k < terms; ++k) a(j, k) = w[k];
-    b(j) = std::log(estimate.power[known[j]] / object.power[known[j]]);
-  }
+  for (size_t j = 0; j < known.size(); ++j) b(j) = std::log(estimate.power[known[j]] / object.power[known[j]]);
+  const Eigen::MatrixXd a = SmoothDesign(basis, directions, known);
   const Eigen::VectorXd residual = b - a * a.colPivHouseholderQr().solve(b);
   return std::sqrt(residual.squaredNorm() / std::max<double>(1, static_cast<double>(known.size()) - terms));
 }
@@ -359,6 +348,77 @@ double RmsLogDifference(const PowerEstimate& a, const PowerEstimate& b) {
   for (double x : d) mean += x / d.size();
   for (double x : d) sum += (x - mean) * (x - mean);
   return std::sqrt(sum / d.size());
+}
+
+std::vector<double> EstimatePowers(const std::vector<std::filesystem::path>& paths, const FitOptions& options,
+                                   const FitLights& lights, Basis basis, const PowerSamples& first,
+                                   FitSummary* summary) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<PowerEstimate> estimates;
+  estimates.push_back(PowersFromObject(*first.grid, lights, basis, options));
+  if (!first.region.pixels.empty()) estimates.push_back(PowersFromReference(first.region, lights));
+  if (!first.discs.empty()) estimates.push_back(PowersFromSpheres(first.discs, options.power.spheres, lights));
+  // A reference or the spheres must tell at least half the images: the ones left would be a
+  // biased few (a card that clips under the high lights tells only the low ones).
+  auto tells_half = [&](PowerSource source) {
+    for (const PowerEstimate& e : estimates)
+      if (e.source == source)
+        return 2 * std::count_if(e.power.begin(), e.power.end(), [](double p) { return std::isfinite(p); }) >=
+               static_cast<long>(e.power.size());
+    return false;
+  };
+  PowerSource source = options.power.source;
+  if (source != PowerSource::kAuto && source != PowerSource::kObject && !tells_half(source)) {
+    summary->warnings.push_back("the " + PowerSourceName(source) +
+                                " power estimate tells fewer than half the images (it clips, or is too faint): "
+                                "not used; the powers come from the spheres if they tell, else the object");
+    source = PowerSource::kAuto;
+  }
+  if (source == PowerSource::kAuto) source = tells_half(PowerSource::kSpheres) ? PowerSource::kSpheres : PowerSource::kObject;
+  PowerEstimate* chosen = nullptr;
+  for (PowerEstimate& e : estimates)
+    if (e.source == source) chosen = &e;
+  for (size_t i = 0; i < chosen->power.size(); ++i)
+    if (!std::isfinite(chosen->power[i]))
+      summary->warnings.push_back(
+          "no " + PowerSourceName(chosen->source) + " power for " + paths[i].filename().string() + " (" +
+          chosen->notes[i] + ")" +
+          (chosen->source == PowerSource::kObject ? ": fitted at power 1"
+                                                  : ": its smooth part from the other images, its jitter from the object"));
+  // Checks: two estimates of one thing agree within their uncertainty, or one of them is
+  // wrong and a person should look. Against the object, only the jitter can be compared.
+  for (PowerEstimate& e : estimates) {
+    if (&e == chosen) continue;
+    if (e.source == PowerSource::kObject) e.rms_log_difference = JitterDisagreement(basis, *chosen, e, lights.directions);
+    else if (chosen->source == PowerSource::kObject) e.rms_log_difference = JitterDisagreement(basis, e, *chosen, lights.directions);
+    else e.rms_log_difference = RmsLogDifference(e, *chosen);
+    double expected = 0;
+    int both = 0;
+    for (size_t i = 0; i < e.power.size(); ++i)
+      if (std::isfinite(e.uncertainty[i]) && std::isfinite(chosen->uncertainty[i]))
+        expected += e.uncertainty[i] * e.uncertainty[i] + chosen->uncertainty[i] * chosen->uncertainty[i], ++both;
+    expected = both ? std::sqrt(expected / both) : 0;
+    constexpr double kAgreementFloor = 0.01;  // Model error no estimate states: 1%.
+    if (std::isfinite(e.rms_log_difference) && e.rms_log_difference > kAgreementFloor + 3 * expected) {
+      char text[240];
+      std::snprintf(text, sizeof(text),
+                    "the %s and %s power estimates disagree: %.1f%% rms from shot to shot, where their "
+                    "uncertainty allows %.1f%%; look at the report's power estimates",
+                    PowerSourceName(e.source).c_str(), PowerSourceName(chosen->source).c_str(),
+                    e.rms_log_difference * 100, (kAgreementFloor + 3 * expected) * 100);
+      summary->warnings.push_back(text);
+    }
+  }
+  PowerEstimate used = *chosen;
+  if (chosen->source != PowerSource::kObject) used = CombineSmoothRough(basis, *chosen, estimates[0], lights.directions);
+  for (double& p : used.power)
+    if (!std::isfinite(p)) p = 1;
+  chosen = &used;
+  summary->power = chosen->power;
+  summary->power_source = chosen->source;
+  summary->power_estimates = estimates;
+  summary->seconds_power = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return chosen->power;
 }
 
 }  // namespace ptm

@@ -11,6 +11,22 @@
 
 namespace ptm {
 
+// The pixels sampled before the fit: the grid for basis selection and the power estimates,
+// and the reference region and sphere discs the power estimates read.
+struct PowerSamples {
+  const SampleSet* grid = nullptr;
+  SampleSet region;
+  std::vector<SampleSet> discs;
+};
+
+// Every image's power from options.power.source (kAuto: the spheres when they tell at least half
+// the images, else the object; a reference or the spheres that tell fewer are not used), with
+// every other source that can tell as a check, into summary (powers, estimates, warnings naming
+// images by `paths`); returns the powers to fit with, geometric mean 1.
+std::vector<double> EstimatePowers(const std::vector<std::filesystem::path>& paths, const FitOptions& options,
+                                   const FitLights& lights, Basis basis, const PowerSamples& samples,
+                                   FitSummary* summary);
+
 // A power that changes with the light direction as the model's basis can is the same as a
 // model that does: the object cannot tell them apart. Its estimate therefore says nothing of
 // that part, which is removed: the log powers' least-squares fit by `basis` at the directions
