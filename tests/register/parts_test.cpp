@@ -176,6 +176,36 @@ TEST(Align, GaussNewtonAndEccRecoverAKnownTurn) {
   EXPECT_LT(CornerDisplacement(ecc.reference_from_image, truth, size).max_px, kResampledPx);
 }
 
+// A lamp at a position turns into the object frame as its direction does: on a turntable about
+// the image centre, the registered capture's position is the object-frame light times the
+// lamp's distance (the direction from the centre point, turned).
+TEST(RegistrationFile, LampPositionsTurnWithTheirLights) {
+  test::RegisterTempDir dir;
+  Capture capture;
+  capture.kind = CaptureKind::kTurntable;
+  RegisterResult result;
+  result.size = {64, 48};
+  const Eigen::Vector3d light = Eigen::Vector3d(0.5, -0.3, 0.8).normalized();
+  for (double angle : {0.0, 20.0, -35.0}) {
+    CaptureImage c;
+    c.path = dir / ("img_" + std::to_string(capture.images.size()) + ".png");
+    c.light_in_camera = light;
+    c.light_position_in_camera = 300 * light;
+    capture.images.push_back(c);
+    ImageRegistration r;
+    r.path = c.path;
+    r.turntable_deg = angle;
+    r.reference_from_image = TurntableReferenceFromImage(angle, {31.5, 23.5});
+    result.images.push_back(r);
+  }
+  const Capture registered = RegisteredCapture(capture, result, dir / "out");
+  for (const CaptureImage& image : registered.images) {
+    ASSERT_TRUE(image.light_position_in_object && image.light_in_object);
+    EXPECT_LT((*image.light_position_in_object - 300 * *image.light_in_object).norm(), 1e-9)
+        << *image.light_position_in_object << " / " << *image.light_in_object;
+  }
+}
+
 TEST(RegistrationFile, RoundTripsAndRejectsNewerVersions) {
   test::RegisterTempDir dir;
   Capture capture;
