@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
-#include <map>
 #include <new>
 #include <opencv2/core.hpp>
 
