@@ -5,6 +5,9 @@ add_library(ptm_fit
   ptm_writer.cpp
   ptm_quantise.cpp
   ptm_sink.cpp
+  rti_sink.cpp
+  exr_sink.cpp
+  convert_sink.cpp
   ptm_jpeg.cpp
   rti_format.cpp
   light_solve.cpp

@@ -6,6 +6,7 @@
 
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
+#include "fit/convert_sink.h"
 #include "fit/light_solve.h"
 #include "fit/samples.h"
 
@@ -69,35 +70,14 @@ HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images,
 }
 
 Model ConvertToRgb(const Model& model, Basis basis, const std::vector<Eigen::Vector3d>& lights) {
-  LightSolve solve = SolveLights(basis, lights, LightSolveOptions{});
-  Model out;
-  out.width = model.width;
-  out.height = model.height;
-  out.basis = basis;
-  out.factoring = Factoring::kRgb;
-  out.channels = 3;
-  out.value_max = model.value_max;
-  out.linear_light = model.linear_light;
-  out.light_frame = model.light_frame;
+  const RgbConversion conversion(model, basis, lights);
+  Model out = conversion.rgb_shape();
   out.Allocate();
-  const int n = static_cast<int>(lights.size()), terms = BasisTerms(basis);
-  std::vector<float> weights(static_cast<size_t>(n) * kMaxTerms), pinv(static_cast<size_t>(n) * terms);
-  for (int i = 0; i < n; ++i) {
-    EvalBasis(model.basis, lights[i], weights.data() + i * kMaxTerms);
-    for (int t = 0; t < terms; ++t) pinv[i * terms + t] = static_cast<float>(solve.pinv(t, i));
-  }
+  const size_t w = model.width;
   cv::parallel_for_(cv::Range(0, model.height), [&](const cv::Range& rows) {
     for (int r = rows.start; r < rows.end; ++r)
-      for (int c = 0; c < model.width; ++c) {
-        const size_t p = static_cast<size_t>(r) * model.width + c;
-        float* a = out.coeffs.data() + p * 3 * terms;
-        for (int i = 0; i < n; ++i) {
-          float rgb[3];
-          EvalPixel(model, p, weights.data() + i * kMaxTerms, rgb);
-          for (int ch = 0; ch < 3; ++ch)
-            for (int t = 0; t < terms; ++t) a[ch * terms + t] += pinv[i * terms + t] * rgb[ch];
-        }
-      }
+      conversion.ConvertRow(model.CoeffsAt(r, 0), model.chroma.empty() ? nullptr : model.chroma.data() + r * w * 3,
+                            out.CoeffsAt(r, 0));
   });
   return out;
 }

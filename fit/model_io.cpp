@@ -18,6 +18,7 @@
 #include "capture/base/atomic_file.h"
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
+#include "fit/native_exr.h"
 #include "fit/rti_format.h"
 
 namespace ptm {
@@ -42,7 +43,7 @@ const A* Attribute(const Imf::Header& h, const char* name, const std::string& sr
 }
 }  // namespace
 
-namespace {
+namespace internal {
 // OpenEXR compresses and decompresses line blocks on a thread pool; the default is none.
 void UseAllCores() {
   static const bool once = [] {
@@ -51,51 +52,117 @@ void UseAllCores() {
   }();
   (void)once;
 }
-}  // namespace
+}  // namespace internal
+using internal::UseAllCores;
+
+namespace internal {
+
+Imf::Header NativeModelHeader(const Model& shape) {
+  Imf::Header header(shape.width, shape.height);
+  // Uncompressed: ZIP saves only 10% on float coefficients (their low mantissa bits are
+  // noise) and took 5.5-6 s of a 2048x2048 HSH-9 fit's 7 s (any zlib level); readers take
+  // any OpenEXR compression. Scanlines in increasing order, so a writer can stream them.
+  header.compression() = Imf::NO_COMPRESSION;
+  header.lineOrder() = Imf::INCREASING_Y;
+  header.insert("ptmkit.format", Imf::StringAttribute(kModelFormat));
+  header.insert("ptmkit.format_version", Imf::IntAttribute(kModelFormatVersion));
+  header.insert("ptmkit.basis", Imf::StringAttribute(BasisName(shape.basis)));
+  header.insert("ptmkit.factoring", Imf::StringAttribute(FactoringName(shape.factoring)));
+  header.insert("ptmkit.channels", Imf::IntAttribute(shape.channels));
+  header.insert("ptmkit.value_max", Imf::DoubleAttribute(shape.value_max));
+  header.insert("ptmkit.linear_light", Imf::IntAttribute(shape.linear_light ? 1 : 0));
+  header.insert("ptmkit.light_frame", Imf::StringAttribute(shape.light_frame));
+  for (int p = 0; p < shape.CoeffPlanes(); ++p)
+    for (int k = 0; k < shape.Terms(); ++k) header.channels().insert(CoeffChannel(p, k), Imf::Channel(Imf::FLOAT));
+  if (shape.factoring != Factoring::kRgb)
+    for (int c = 0; c < 3; ++c) header.channels().insert(kChromaNames[c], Imf::Channel(Imf::FLOAT));
+  return header;
+}
+
+Imf::FrameBuffer NativeModelRows(const Model& shape, const float* coeffs, const float* chroma, int row0, int rows) {
+  // Slice::Make anchors the slices at the rows' window without out-of-range pointer arithmetic.
+  const Imath::Box2i window(Imath::V2i(0, row0), Imath::V2i(shape.width - 1, row0 + rows - 1));
+  Imf::FrameBuffer fb;
+  const size_t per_pixel = shape.FloatsPerPixel();
+  const size_t xs = per_pixel * sizeof(float), ys = xs * shape.width;
+  const char* base = reinterpret_cast<const char*>(coeffs);
+  for (int p = 0; p < shape.CoeffPlanes(); ++p)
+    for (int k = 0; k < shape.Terms(); ++k)
+      fb.insert(CoeffChannel(p, k),
+                Imf::Slice::Make(Imf::FLOAT, base + (p * shape.Terms() + k) * sizeof(float), window, xs, ys));
+  if (shape.factoring != Factoring::kRgb) {
+    const char* cbase = reinterpret_cast<const char*>(chroma);
+    const size_t cx = 3 * sizeof(float), cy = cx * shape.width;
+    for (int c = 0; c < 3; ++c)
+      fb.insert(kChromaNames[c], Imf::Slice::Make(Imf::FLOAT, cbase + c * sizeof(float), window, cx, cy));
+  }
+  return fb;
+}
+
+}  // namespace internal
 
 void WriteNativeModel(const fs::path& path, const Model& model) {
   UseAllCores();
   model.Validate(path.string());
   AtomicFile file(path);
   try {
-    Imf::Header header(model.width, model.height);
-    // Uncompressed: ZIP saves only 10% on float coefficients (their low mantissa bits are
-    // noise) and took 5.5-6 s of a 2048x2048 HSH-9 fit's 7 s (any zlib level); readers take
-    // any OpenEXR compression.
-    header.compression() = Imf::NO_COMPRESSION;
-    header.insert("ptmkit.format", Imf::StringAttribute(kModelFormat));
-    header.insert("ptmkit.format_version", Imf::IntAttribute(kModelFormatVersion));
-    header.insert("ptmkit.basis", Imf::StringAttribute(BasisName(model.basis)));
-    header.insert("ptmkit.factoring", Imf::StringAttribute(FactoringName(model.factoring)));
-    header.insert("ptmkit.channels", Imf::IntAttribute(model.channels));
-    header.insert("ptmkit.value_max", Imf::DoubleAttribute(model.value_max));
-    header.insert("ptmkit.linear_light", Imf::IntAttribute(model.linear_light ? 1 : 0));
-    header.insert("ptmkit.light_frame", Imf::StringAttribute(model.light_frame));
-    Imf::FrameBuffer fb;
-    const int per_pixel = static_cast<int>(model.FloatsPerPixel());
-    const size_t xs = per_pixel * sizeof(float), ys = xs * model.width;
-    char* base = reinterpret_cast<char*>(const_cast<float*>(model.coeffs.data()));
-    for (int p = 0; p < model.CoeffPlanes(); ++p)
-      for (int k = 0; k < model.Terms(); ++k) {
-        const std::string name = CoeffChannel(p, k);
-        header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-        fb.insert(name, Imf::Slice(Imf::FLOAT, base + (p * model.Terms() + k) * sizeof(float), xs, ys));
-      }
-    if (!model.chroma.empty()) {
-      char* cbase = reinterpret_cast<char*>(const_cast<float*>(model.chroma.data()));
-      for (int c = 0; c < 3; ++c) {
-        header.channels().insert(kChromaNames[c], Imf::Channel(Imf::FLOAT));
-        fb.insert(kChromaNames[c], Imf::Slice(Imf::FLOAT, cbase + c * sizeof(float), 3 * sizeof(float),
-                                              3 * sizeof(float) * model.width));
-      }
-    }
-    Imf::OutputFile out(file.temp_path().c_str(), header);
-    out.setFrameBuffer(fb);
+    Imf::OutputFile out(file.temp_path().c_str(), internal::NativeModelHeader(model));
+    out.setFrameBuffer(internal::NativeModelRows(model, model.coeffs.data(), model.chroma.data(), 0, model.height));
     out.writePixels(model.height);
   } catch (const std::exception& e) {
     throw InputError(path.string(), std::string("cannot write native model: ") + e.what());
   }
   file.Commit();
+}
+
+namespace {
+// The model's shape from a native file's header: attributes and size checked, no coefficients.
+Model NativeShape(const Imf::Header& h, const fs::path& path) {
+  const std::string src = path.string();
+  Model model;
+  const Imf::StringAttribute* format = h.findTypedAttribute<Imf::StringAttribute>("ptmkit.format");
+  if (!format || format->value() != kModelFormat)
+    throw InputError(src, "an OpenEXR file but not a ptmkit model (no ptmkit.format attribute)");
+  const int version = Attribute<Imf::IntAttribute>(h, "ptmkit.format_version", src)->value();
+  if (version < 1 || version > kModelFormatVersion)
+    throw InputError(src, "model format_version " + std::to_string(version) +
+                              " is not supported (this ptm reads 1.." + std::to_string(kModelFormatVersion) + ")");
+  if (!ParseBasis(Attribute<Imf::StringAttribute>(h, "ptmkit.basis", src)->value(), &model.basis))
+    throw InputError(src, "unknown basis in the model attributes");
+  if (!ParseFactoring(Attribute<Imf::StringAttribute>(h, "ptmkit.factoring", src)->value(), &model.factoring))
+    throw InputError(src, "unknown factoring in the model attributes");
+  model.channels = Attribute<Imf::IntAttribute>(h, "ptmkit.channels", src)->value();
+  model.value_max = Attribute<Imf::DoubleAttribute>(h, "ptmkit.value_max", src)->value();
+  model.linear_light = Attribute<Imf::IntAttribute>(h, "ptmkit.linear_light", src)->value() != 0;
+  model.light_frame = Attribute<Imf::StringAttribute>(h, "ptmkit.light_frame", src)->value();
+  const Imath::Box2i dw = h.dataWindow();
+  const long w = static_cast<long>(dw.max.x) - dw.min.x + 1, ht = static_cast<long>(dw.max.y) - dw.min.y + 1;
+  if (w <= 0 || ht <= 0 || w * ht > kMaxModelPixels)
+    throw InputError(src, "model size " + std::to_string(w) + "x" + std::to_string(ht) + " is out of range");
+  if ((model.channels != 1 && model.channels != 3) || !(model.value_max > 0) || !std::isfinite(model.value_max))
+    throw InputError(src, "model attributes out of range (channels, value_max)");
+  model.width = static_cast<int>(w);
+  model.height = static_cast<int>(ht);
+  if (model.factoring != Factoring::kRgb && model.channels != 3)
+    throw InputError(src, "a factored model must have 3 channels");
+  const double floats = static_cast<double>(model.Pixels()) *
+                        (model.FloatsPerPixel() + (model.factoring == Factoring::kRgb ? 0 : 3));
+  if (floats * sizeof(float) > kMaxExrExpansion * static_cast<double>(fs::file_size(path)))
+    throw InputError(src, "model size " + std::to_string(w) + "x" + std::to_string(ht) +
+                              " needs more data than the file can hold (truncated or damaged)");
+  return model;
+}
+}  // namespace
+
+Model ReadNativeModelShape(const fs::path& path) {
+  try {
+    Imf::InputFile file(path.c_str());
+    return NativeShape(file.header(), path);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(path.string(), std::string("cannot read native model: ") + e.what());
+  }
 }
 
 Model ReadNativeModel(const fs::path& path) {
@@ -105,36 +172,8 @@ Model ReadNativeModel(const fs::path& path) {
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& h = file.header();
-    const Imf::StringAttribute* format = h.findTypedAttribute<Imf::StringAttribute>("ptmkit.format");
-    if (!format || format->value() != kModelFormat)
-      throw InputError(src, "an OpenEXR file but not a ptmkit model (no ptmkit.format attribute)");
-    const int version = Attribute<Imf::IntAttribute>(h, "ptmkit.format_version", src)->value();
-    if (version < 1 || version > kModelFormatVersion)
-      throw InputError(src, "model format_version " + std::to_string(version) +
-                                " is not supported (this ptm reads 1.." + std::to_string(kModelFormatVersion) + ")");
-    if (!ParseBasis(Attribute<Imf::StringAttribute>(h, "ptmkit.basis", src)->value(), &model.basis))
-      throw InputError(src, "unknown basis in the model attributes");
-    if (!ParseFactoring(Attribute<Imf::StringAttribute>(h, "ptmkit.factoring", src)->value(), &model.factoring))
-      throw InputError(src, "unknown factoring in the model attributes");
-    model.channels = Attribute<Imf::IntAttribute>(h, "ptmkit.channels", src)->value();
-    model.value_max = Attribute<Imf::DoubleAttribute>(h, "ptmkit.value_max", src)->value();
-    model.linear_light = Attribute<Imf::IntAttribute>(h, "ptmkit.linear_light", src)->value() != 0;
-    model.light_frame = Attribute<Imf::StringAttribute>(h, "ptmkit.light_frame", src)->value();
+    model = NativeShape(h, path);
     const Imath::Box2i dw = h.dataWindow();
-    const long w = static_cast<long>(dw.max.x) - dw.min.x + 1, ht = static_cast<long>(dw.max.y) - dw.min.y + 1;
-    if (w <= 0 || ht <= 0 || w * ht > kMaxModelPixels)
-      throw InputError(src, "model size " + std::to_string(w) + "x" + std::to_string(ht) + " is out of range");
-    if ((model.channels != 1 && model.channels != 3) || !(model.value_max > 0) || !std::isfinite(model.value_max))
-      throw InputError(src, "model attributes out of range (channels, value_max)");
-    model.width = static_cast<int>(w);
-    model.height = static_cast<int>(ht);
-    if (model.factoring != Factoring::kRgb && model.channels != 3)
-      throw InputError(src, "a factored model must have 3 channels");
-    const double floats = static_cast<double>(model.Pixels()) *
-                          (model.FloatsPerPixel() + (model.factoring == Factoring::kRgb ? 0 : 3));
-    if (floats * sizeof(float) > kMaxExrExpansion * static_cast<double>(fs::file_size(path)))
-      throw InputError(src, "model size " + std::to_string(w) + "x" + std::to_string(ht) +
-                                " needs more data than the file can hold (truncated or damaged)");
     // (Checked before the model, whose memory is committed at once, is allocated.)
     model.Allocate();
     Imf::FrameBuffer fb;
@@ -174,6 +213,25 @@ Model ReadNativeModel(const fs::path& path) {
   for (float v : model.chroma)
     if (!std::isfinite(v)) throw InputError(src, "model holds non-finite chroma");
   return model;
+}
+
+Model ReadModelShape(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError(path.string(), "model file not found");
+  const std::string ext = LowerExtension(path);
+  if (ext == ".exr") return ReadNativeModelShape(path);
+  if (ext == ".ptm") return ReadPtmShape(path);
+  if (ext == ".rti") return ReadRtiShape(path);
+  throw InputError(path.string(), "unknown model extension (expected .exr, .ptm or .rti)");
+}
+
+uint64_t ModelReadBytes(const Model& shape, const fs::path& path) {
+  const uint64_t floats = shape.Pixels() * (shape.FloatsPerPixel() + (shape.factoring == Factoring::kRgb ? 0 : 3));
+  std::error_code ec;
+  const uint64_t file = LowerExtension(path) == ".exr" ? 0 : fs::file_size(path, ec);
+  // The .ptm and .rti readers hold the file's bytes (or decoded JPEG planes, as large) while
+  // they fill the floats; OpenEXR reads into the floats directly.
+  return floats * sizeof(float) + (ec ? 0 : file);
 }
 
 Model ReadModel(const fs::path& path) {

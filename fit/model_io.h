@@ -1,6 +1,7 @@
 // Reading and writing models by file extension: .exr (native), .ptm, .rti.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -17,6 +18,14 @@ void WriteNativeModel(const std::filesystem::path& path, const Model& model);
 
 // Dispatches on the extension (.exr, .ptm, .rti). Throws InputError for anything else.
 Model ReadModel(const std::filesystem::path& path);
+
+// The model ReadModel would give, without its coefficients (empty vectors): only the header is
+// read. Throws as ReadModel does for a bad header.
+Model ReadModelShape(const std::filesystem::path& path);
+Model ReadNativeModelShape(const std::filesystem::path& path);
+// The bytes ReadModel holds at its peak for this model: its floats (coefficients and chroma),
+// plus the file's bytes for .ptm and .rti, whose readers decode from a copy in memory.
+uint64_t ModelReadBytes(const Model& shape, const std::filesystem::path& path);
 
 struct ModelWriteOptions {
   PtmFormat ptm_format = PtmFormat::kLrgb;  // For .ptm: LRGB or RGB.

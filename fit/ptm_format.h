@@ -38,4 +38,7 @@ void WritePtm(std::ostream& out, const Model& model, PtmFormat format);
 // decoding the coefficients; throws InputError like ReadPtm.
 std::string DescribePtm(const std::filesystem::path& path);
 
+// The model ReadPtm would give, without its coefficients (empty vectors), from the header only.
+Model ReadPtmShape(const std::filesystem::path& path);
+
 }  // namespace ptm

@@ -314,4 +314,18 @@ std::string DescribePtm(const std::filesystem::path& path) {
          std::to_string(h.height);
 }
 
+Model ReadPtmShape(const std::filesystem::path& path) {
+  using namespace internal;
+  size_t size = 0;
+  std::ifstream stream = OpenModelFile(path, &size);
+  ByteReader in(stream, path.string(), size);
+  const PtmHeader h = ReadPtmHeader(in);
+  if (h.Jpeg()) {
+    ReadJpegHeader(in, h);  // As DescribePtm: a size the file cannot hold is bad input.
+  } else if (h.Pixels() > in.Remaining() / h.Planes()) {
+    in.Fail("truncated: the header claims more pixels than the file holds");
+  }
+  return EmptyModel(h);
+}
+
 }  // namespace ptm

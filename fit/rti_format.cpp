@@ -107,6 +107,48 @@ float MinimalScale(float lo, float hi) {
 
 void CheckWritable(const Model& m, const std::string& target) {
   m.Validate(target);
+  internal::CheckRtiShape(m, target);
+  if (!std::all_of(m.coeffs.begin(), m.coeffs.end(), [](float v) { return std::isfinite(v); }))
+    throw InputError(target, "the model has non-finite coefficients");
+}
+
+void WriteRtiTo(std::ostream& out, const Model& m, const std::string& target) {
+  CheckWritable(m, target);
+  const int terms = m.Terms();
+  // Each term's range, rows in parallel; then the bytes a band of rows at a time, quantised in
+  // parallel into one reused buffer (a 2048x2048 HSH-16 file is 201 MB: no copy of it held).
+  const size_t row_values = static_cast<size_t>(m.width) * m.CoeffPlanes() * terms;
+  internal::RtiRanges ranges(terms);
+  std::mutex mutex;
+  cv::parallel_for_(cv::Range(0, m.height), [&](const cv::Range& rows) {
+    internal::RtiRanges part(terms);
+    for (int r = rows.start; r < rows.end; ++r)
+      part.Add(m.coeffs.data() + static_cast<size_t>(r) * row_values, row_values);
+    std::lock_guard lock(mutex);
+    ranges.Merge(part);
+  });
+  const std::vector<float> scale = internal::RtiScales(ranges, target);
+  const std::string header = internal::RtiHeaderText(m.width, m.height, scale, ranges.lo);
+  out.write(header.data(), static_cast<std::streamsize>(header.size()));
+  constexpr int kBandRows = 32;
+  std::vector<uint8_t> bytes(static_cast<size_t>(kBandRows) * row_values);  // As the model: pixel, colour, term.
+  for (int r0 = 0; r0 < m.height && out; r0 += kBandRows) {
+    const int rows = std::min(kBandRows, m.height - r0);
+    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+      for (int r = band.start; r < band.end; ++r)
+        internal::QuantiseRti(m.coeffs.data() + static_cast<size_t>(r0 + r) * row_values, row_values, scale,
+                              ranges.lo, bytes.data() + static_cast<size_t>(r) * row_values);
+    });
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(rows * row_values));
+  }
+  if (!out) throw InputError(target, "write failed");
+}
+
+}  // namespace
+
+namespace internal {
+
+void CheckRtiShape(const Model& m, const std::string& target) {
   if (m.basis == Basis::kPtm)
     throw InputError(target,
                      "an .rti holds an HSH basis (hsh4, hsh9, hsh16), this model uses "
@@ -119,70 +161,59 @@ void CheckWritable(const Model& m, const std::string& target) {
     throw InputError(target,
                      "RTI viewers show coefficients as display (sRGB) values, this model "
                      "is in linear light (fit it without linear light for an .rti)");
-  if (!std::all_of(m.coeffs.begin(), m.coeffs.end(), [](float v) { return std::isfinite(v); }))
-    throw InputError(target, "the model has non-finite coefficients");
 }
 
-void WriteRtiTo(std::ostream& out, const Model& m, const std::string& target) {
-  CheckWritable(m, target);
-  const int terms = m.Terms();
-  // Each term's range, rows in parallel; then the bytes a band of rows at a time, quantised in
-  // parallel into one reused buffer (a 2048x2048 HSH-16 file is 201 MB: no copy of it held).
-  const size_t row_values = static_cast<size_t>(m.width) * m.CoeffPlanes() * terms;
-  std::vector<float> lo(terms, std::numeric_limits<float>::max());
-  std::vector<float> hi(terms, std::numeric_limits<float>::lowest());
-  std::mutex mutex;
-  cv::parallel_for_(cv::Range(0, m.height), [&](const cv::Range& rows) {
-    std::vector<float> part_lo(terms, std::numeric_limits<float>::max());
-    std::vector<float> part_hi(terms, std::numeric_limits<float>::lowest());
-    for (int r = rows.start; r < rows.end; ++r) {
-      const float* a = m.coeffs.data() + static_cast<size_t>(r) * row_values;
-      for (size_t j = 0; j < row_values; j += terms)
-        for (int k = 0; k < terms; ++k) {
-          part_lo[k] = std::min(part_lo[k], a[j + k]);
-          part_hi[k] = std::max(part_hi[k], a[j + k]);
-        }
+RtiRanges::RtiRanges(int terms)
+    : lo(terms, std::numeric_limits<float>::max()), hi(terms, std::numeric_limits<float>::lowest()) {}
+
+void RtiRanges::Add(const float* a, size_t values) {
+  const size_t terms = lo.size();
+  for (size_t j = 0; j < values; j += terms)
+    for (size_t k = 0; k < terms; ++k) {
+      lo[k] = std::min(lo[k], a[j + k]);
+      hi[k] = std::max(hi[k], a[j + k]);
     }
-    std::lock_guard lock(mutex);
-    for (int k = 0; k < terms; ++k) lo[k] = std::min(lo[k], part_lo[k]), hi[k] = std::max(hi[k], part_hi[k]);
-  });
-  std::vector<float> scale(terms);
-  for (int k = 0; k < terms; ++k) {
-    scale[k] = MinimalScale(lo[k], hi[k]);
+}
+
+void RtiRanges::Merge(const RtiRanges& other) {
+  for (size_t k = 0; k < lo.size(); ++k) lo[k] = std::min(lo[k], other.lo[k]), hi[k] = std::max(hi[k], other.hi[k]);
+}
+
+std::vector<float> RtiScales(const RtiRanges& ranges, const std::string& target) {
+  std::vector<float> scale(ranges.lo.size());
+  for (size_t k = 0; k < scale.size(); ++k) {
+    scale[k] = MinimalScale(ranges.lo[k], ranges.hi[k]);
     if (!std::isfinite(scale[k]))
       throw InputError(target, "term " + std::to_string(k) + " spans more than a float holds");
   }
-  std::string header = "#HSH1.2\r\n" + std::to_string(kRtiTypeHsh) + "\r\n" +
-                       std::to_string(m.width) + " " + std::to_string(m.height) + " 3\r\n" +
-                       std::to_string(terms) + " " + std::to_string(kWrittenBasisType) + " 1\r\n";
-  for (int k = 0; k < terms; ++k) AppendFloat(scale[k], &header);
-  for (int k = 0; k < terms; ++k) AppendFloat(lo[k], &header);
-  out.write(header.data(), static_cast<std::streamsize>(header.size()));
-  constexpr int kBandRows = 32;
-  std::vector<uint8_t> bytes(static_cast<size_t>(kBandRows) * row_values);  // As the model: pixel, colour, term.
-  for (int r0 = 0; r0 < m.height && out; r0 += kBandRows) {
-    const int rows = std::min(kBandRows, m.height - r0);
-    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
-      for (int r = band.start; r < band.end; ++r) {
-        const float* a = m.coeffs.data() + static_cast<size_t>(r0 + r) * row_values;
-        uint8_t* b = bytes.data() + static_cast<size_t>(r) * row_values;
-        for (size_t j = 0; j < row_values; j += terms)
-          for (int k = 0; k < terms; ++k) {
-            if (scale[k] == 0) {  // A constant term: every value is the bias.
-              b[j + k] = 0;
-              continue;
-            }
-            const double x = (static_cast<double>(a[j + k]) - lo[k]) / scale[k] * 255.0;
-            b[j + k] = static_cast<uint8_t>(std::clamp<long>(std::lround(x), 0, 255));
-          }
-      }
-    });
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(rows * row_values));
-  }
-  if (!out) throw InputError(target, "write failed");
+  return scale;
 }
 
-}  // namespace
+std::string RtiHeaderText(int width, int height, const std::vector<float>& scale, const std::vector<float>& bias) {
+  const int terms = static_cast<int>(scale.size());
+  std::string header = "#HSH1.2\r\n" + std::to_string(kRtiTypeHsh) + "\r\n" + std::to_string(width) + " " +
+                       std::to_string(height) + " 3\r\n" + std::to_string(terms) + " " +
+                       std::to_string(kWrittenBasisType) + " 1\r\n";
+  for (int k = 0; k < terms; ++k) AppendFloat(scale[k], &header);
+  for (int k = 0; k < terms; ++k) AppendFloat(bias[k], &header);
+  return header;
+}
+
+void QuantiseRti(const float* a, size_t values, const std::vector<float>& scale, const std::vector<float>& bias,
+                 uint8_t* out) {
+  const size_t terms = scale.size();
+  for (size_t j = 0; j < values; j += terms)
+    for (size_t k = 0; k < terms; ++k) {
+      if (scale[k] == 0) {  // A constant term: every value is the bias.
+        out[j + k] = 0;
+        continue;
+      }
+      const double x = (static_cast<double>(a[j + k]) - bias[k]) / scale[k] * 255.0;
+      out[j + k] = static_cast<uint8_t>(std::clamp<long>(std::lround(x), 0, 255));
+    }
+}
+
+}  // namespace internal
 
 Model ReadRti(std::istream& stream, const std::string& source, size_t size_limit) {
   ByteReader in(stream, source, size_limit);
@@ -224,6 +255,21 @@ void WriteRti(std::ostream& out, const Model& model) { WriteRtiTo(out, model, "R
 void WriteRti(const std::filesystem::path& path, const Model& model) {
   CheckWritable(model, path.string());  // Before a temporary file exists.
   WriteStreamAtomic(path, [&](std::ostream& out) { WriteRtiTo(out, model, path.string()); });
+}
+
+Model ReadRtiShape(const std::filesystem::path& path) {
+  size_t size = 0;
+  std::ifstream stream = internal::OpenModelFile(path, &size);
+  ByteReader in(stream, path.string(), size);
+  const RtiHeader h = ReadRtiHeader(in);
+  Model m;
+  m.width = h.width;
+  m.height = h.height;
+  m.basis = BasisForTerms(h.terms);
+  m.factoring = Factoring::kRgb;
+  m.channels = 3;
+  m.value_max = 255.0;
+  return m;
 }
 
 std::string DescribeRti(const std::filesystem::path& path) {

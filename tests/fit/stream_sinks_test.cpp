@@ -1,0 +1,149 @@
+// The streaming sinks of every model format (fit/rti_sink.h, fit/exr_sink.h, fit/convert_sink.h)
+// write the files the in-memory writers write for the same fit, byte for byte; an unfinished
+// write leaves nothing behind.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "capture/base/error.h"
+#include "fit/convert_sink.h"
+#include "fit/evaluate.h"
+#include "fit/exr_sink.h"
+#include "fit/fitter.h"
+#include "fit/model_io.h"
+#include "fit/rti_format.h"
+#include "fit/rti_sink.h"
+#include "tests/support/test_support.h"
+
+namespace ptm {
+namespace {
+namespace fs = std::filesystem;
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+struct Capture {
+  test::TempDir dir;
+  std::vector<Eigen::Vector3d> lights = test::HemisphereLights(24);
+  std::vector<fs::path> images;
+};
+
+// A 37-pixel-wide (odd: vector loop tails), 41-row (three bands of 16) capture of a random model.
+void Simulate(Capture* c, Basis basis, Factoring factoring, const std::string& extension = ".png") {
+  const Model truth = test::RandomModel(37, 41, basis, factoring, 5, -0.2f, 0.35f);
+  c->images = test::WriteModelImages(c->dir.path(), truth, c->lights, extension);
+}
+
+FitOptions Options(const std::string& basis, Factoring factoring) {
+  FitOptions o;
+  o.basis = basis;
+  o.factoring = factoring;
+  o.quiet = true;
+  return o;
+}
+
+TEST(RtiSink, WritesTheBytesWriteRtiWritesForTheSameFit) {
+  Capture c;
+  Simulate(&c, Basis::kHsh9, Factoring::kRgb);
+  const FitOptions o = Options("hsh9", Factoring::kRgb);
+  Model fitted;
+  const FitSummary by_model = FitModel(c.images, c.lights, o, &fitted);
+  const fs::path scratch = c.dir / "scratch";
+  fs::create_directory(scratch);
+  RtiSink sink(scratch);
+  const FitSummary by_sink = FitToSink(c.images, c.lights, o, &sink);
+  EXPECT_TRUE(fs::is_empty(scratch));  // The floats live in an unlinked file.
+  EXPECT_DOUBLE_EQ(by_sink.residual_rms, by_model.residual_rms);
+  sink.Write(c.dir / "sink.rti");
+  WriteRti(c.dir / "model.rti", fitted);
+  const std::string streamed = Slurp(c.dir / "sink.rti"), written = Slurp(c.dir / "model.rti");
+  ASSERT_GT(written.size(), 37u * 41 * 27);
+  EXPECT_TRUE(streamed == written) << "streamed .rti differs from WriteRti's";
+}
+
+TEST(RtiSink, RefusesFitsAnRtiCannotHold) {
+  Model shape;
+  shape.width = 4, shape.height = 2;
+  shape.basis = Basis::kPtm;
+  RtiSink sink;
+  EXPECT_THROW(sink.Begin(shape), InputError);
+  shape.basis = Basis::kHsh4;
+  shape.factoring = Factoring::kMalzbender;
+  EXPECT_THROW(sink.Begin(shape), InputError);
+}
+
+void ExpectExrStreamsAsWritten(const std::string& basis, Factoring factoring) {
+  Capture c;
+  Basis b = Basis::kHsh16;
+  ASSERT_TRUE(ParseBasis(basis, &b));
+  Simulate(&c, b, factoring);
+  const FitOptions o = Options(basis, factoring);
+  Model fitted;
+  FitModel(c.images, c.lights, o, &fitted);
+  ExrSink sink(c.dir / "sink.exr");
+  FitToSink(c.images, c.lights, o, &sink);
+  EXPECT_FALSE(fs::exists(c.dir / "sink.exr"));  // Only after Finish.
+  sink.Finish();
+  WriteNativeModel(c.dir / "model.exr", fitted);
+  EXPECT_TRUE(Slurp(c.dir / "sink.exr") == Slurp(c.dir / "model.exr")) << "streamed .exr differs";
+  // And read back, the very floats of the in-memory fit.
+  const Model back = ReadNativeModel(c.dir / "sink.exr");
+  ASSERT_EQ(back.coeffs.size(), fitted.coeffs.size());
+  EXPECT_TRUE(std::equal(back.coeffs.begin(), back.coeffs.end(), fitted.coeffs.begin()));
+  EXPECT_TRUE(std::equal(back.chroma.begin(), back.chroma.end(), fitted.chroma.begin()));
+  EXPECT_EQ(back.basis, fitted.basis);
+  EXPECT_EQ(back.factoring, fitted.factoring);
+}
+
+TEST(ExrSink, PerChannelHsh16FileIsWriteNativeModels) { ExpectExrStreamsAsWritten("hsh16", Factoring::kRgb); }
+TEST(ExrSink, MalzbenderPtmFileIsWriteNativeModels) { ExpectExrStreamsAsWritten("ptm", Factoring::kMalzbender); }
+TEST(ExrSink, PlaneRefitFileIsWriteNativeModels) { ExpectExrStreamsAsWritten("hsh9", Factoring::kPlane); }
+
+TEST(ExrSink, AnUnfinishedWriteLeavesNoFile) {
+  test::TempDir dir;
+  Model shape;
+  shape.width = 8, shape.height = 40;
+  shape.basis = Basis::kHsh4;
+  {
+    ExrSink sink(dir / "model.exr");
+    sink.Begin(shape);
+    std::fill_n(sink.Coeffs(0, 16), 16 * 8 * 12, 0.5f);
+    sink.Commit(0, 16);
+    EXPECT_THROW(sink.Finish(), InputError);  // 16 of 40 rows.
+  }  // The fit failed, say: the sink goes.
+  EXPECT_TRUE(fs::is_empty(dir.path())) << "a temporary or a half model was left";
+}
+
+TEST(ExrSink, AFailedFitLeavesNoFile) {
+  Capture c;
+  Simulate(&c, Basis::kHsh4, Factoring::kRgb);
+  // The last image cut short: the fit fails on its last band, after the first bands were written.
+  const std::string bytes = Slurp(c.images.back());
+  std::ofstream(c.images.back(), std::ios::binary | std::ios::trunc).write(bytes.data(), bytes.size() * 3 / 4);
+  const fs::path out = c.dir / "out" / "model.exr";
+  fs::create_directory(out.parent_path());
+  {
+    ExrSink sink(out);
+    EXPECT_THROW(FitToSink(c.images, c.lights, Options("hsh4", Factoring::kRgb), &sink), InputError);
+  }
+  EXPECT_TRUE(fs::is_empty(out.parent_path()));
+}
+
+TEST(RgbConvertingSink, PlaneFitStreamsToTheRtiConvertToRgbGives) {
+  Capture c;
+  Simulate(&c, Basis::kHsh9, Factoring::kPlane);
+  const FitOptions o = Options("hsh9", Factoring::kPlane);
+  Model fitted;
+  FitModel(c.images, c.lights, o, &fitted);
+  WriteRti(c.dir / "model.rti", ConvertToRgb(fitted, fitted.basis, c.lights));
+  RtiSink rti(c.dir.path());
+  RgbConvertingSink sink(&rti, c.lights);
+  FitToSink(c.images, c.lights, o, &sink);
+  rti.Write(c.dir / "sink.rti");
+  EXPECT_TRUE(Slurp(c.dir / "sink.rti") == Slurp(c.dir / "model.rti")) << "streamed conversion differs";
+}
+
+}  // namespace
+}  // namespace ptm
