@@ -12,7 +12,10 @@
 #include "fit/evaluate.h"
 #include "fit/fitter.h"
 #include "fit/model_io.h"
+#include "fit/convert_sink.h"
+#include "fit/exr_sink.h"
 #include "fit/ptm_sink.h"
+#include "fit/rti_sink.h"
 
 namespace ptm {
 namespace {
@@ -108,40 +111,40 @@ void Run(FitCommandOptions& o) {
   ApplyFormat(o, &ptm_format);
   const FitInput input = LoadFitInput(o.input, o.images_dir);
   const std::string ext = LowerExtension(o.output);
-  // A .ptm of a per-channel or luminance fit streams to the file through a PtmSink, which holds
-  // half the memory of the float model; everything else is fitted into a Model and written.
-  const bool stream_ptm = ext == ".ptm" && o.fit.factoring != Factoring::kPlane;
-  Model model;
-  // Its scratch file goes beside the output, on the disk chosen for the result: in the
-  // output's folder, or the nearest folder above it that exists (the output's is created only
-  // when there is something to write).
+  // Every format streams: the fit's bands go to a sink that keeps only what its file needs
+  // (PtmSink, RtiSink: a scratch file; ExrSink: the output's scanlines), never the float model.
+  // A plane-factored fit for .ptm or .rti is converted to per-channel band by band.
+  // Scratch files go beside the output, on the disk chosen for the result: in the output's
+  // folder, or the nearest folder above it that exists (the output's is created before the fit).
   std::error_code ec;
-  std::filesystem::path scratch_dir = std::filesystem::absolute(o.output, ec).parent_path();
-  while (!std::filesystem::is_directory(scratch_dir, ec) && scratch_dir.has_relative_path())
-    scratch_dir = scratch_dir.parent_path();
+  EnsureDirectory(std::filesystem::path(o.output).parent_path());
+  const std::filesystem::path scratch_dir = std::filesystem::absolute(o.output, ec).parent_path();
   PtmSink ptm_sink(ptm_format, scratch_dir);
+  RtiSink rti_sink(scratch_dir);
+  ExrSink exr_sink(o.output);
+  FitSink* sink = &exr_sink;
+  if (ext == ".ptm") sink = &ptm_sink;
+  if (ext == ".rti") sink = &rti_sink;
+  const bool convert = ext != ".exr" && o.fit.factoring == Factoring::kPlane;
+  RgbConvertingSink converting(sink, input.lights_in_object);
   FitSummary summary;
   try {
-    summary = stream_ptm ? FitToSink(input.images, input.lights_in_object, o.fit, &ptm_sink)
-                         : FitModel(input.images, input.lights_in_object, o.fit, &model);
+    summary = FitToSink(input.images, input.lights_in_object, o.fit, convert ? &converting : sink);
   } catch (const NumericalError& e) {
     throw NumericalError(o.input + ": " + e.what());  // Name the capture whose lights fail.
   }
   for (const std::string& w : summary.warnings) std::fprintf(stderr, "fit: warning: %s\n", w.c_str());
-  if (ext != ".exr" && !stream_ptm && model.factoring == Factoring::kPlane) {
-    // The plane factoring has no home in .ptm/.rti: export a per-channel fit of its reconstruction.
-    model = ConvertToRgb(model, model.basis, input.lights_in_object);
-    if (!cli::QuietRequested())
-      std::fprintf(stderr, "fit: plane-factored model converted to a per-channel %s fit for %s\n",
-                 BasisName(model.basis).c_str(), o.output.c_str());
-  }
+  if (convert && !cli::QuietRequested())
+    std::fprintf(stderr, "fit: plane-factored model converted to a per-channel %s fit for %s\n",
+                 BasisName(summary.basis).c_str(), o.output.c_str());
   if (ext == ".ptm" && summary.width % 4 != 0)
     std::fprintf(stderr, "fit: warning: width %d is not a multiple of 4, which RTIViewer needs for .ptm files\n",
                  summary.width);
-  EnsureDirectory(std::filesystem::path(o.output).parent_path());
   const auto write_start = std::chrono::steady_clock::now();
-  if (stream_ptm) ptm_sink.Write(o.output);
-  else WriteModel(o.output, model, ModelWriteOptions{ptm_format});
+  if (ext == ".ptm") ptm_sink.Write(o.output);
+  else if (ext == ".rti") rti_sink.Write(o.output);
+  else exr_sink.Finish();
+  // (An .exr's scanlines are written during the fit; this is only the closing of the file.)
   const double write_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   std::unique_ptr<HoldoutResult> holdout;
   if (o.holdout > 0) {
