@@ -10,6 +10,18 @@ namespace ptm {
 BandStream::BandStream(const std::vector<std::filesystem::path>& paths, cv::Size size, int type, int band_rows)
     : paths_(&paths), size_(size), type_(type), band_rows_(band_rows) {}
 
+std::unique_ptr<RowReader> BandStream::Open(int i) const {
+  const std::filesystem::path& path = (*paths_)[i];
+  auto reader = OpenRowReader(path);
+  if (reader->width() != size_.width || reader->height() != size_.height)
+    throw InputError(path.string() + ": size " + std::to_string(reader->width()) + "x" +
+                     std::to_string(reader->height()) + " differs from the first image's " +
+                     std::to_string(size_.width) + "x" + std::to_string(size_.height));
+  if (reader->type() != type_)
+    throw InputError(path.string() + ": bit depth or channel count differs from the first image");
+  return reader;
+}
+
 void BandStream::Begin() {
   const std::vector<std::filesystem::path>& paths = *paths_;
   readers_.clear();
@@ -18,14 +30,7 @@ void BandStream::Begin() {
   cv::parallel_for_(cv::Range(0, static_cast<int>(paths.size())), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       try {
-        auto reader = OpenRowReader(paths[i]);
-        if (reader->width() != size_.width || reader->height() != size_.height)
-          errors[i] = paths[i].string() + ": size " + std::to_string(reader->width()) + "x" +
-                      std::to_string(reader->height()) + " differs from the first image's " +
-                      std::to_string(size_.width) + "x" + std::to_string(size_.height);
-        else if (reader->type() != type_)
-          errors[i] = paths[i].string() + ": bit depth or channel count differs from the first image";
-        readers_[i] = std::move(reader);
+        readers_[i] = Open(i);
       } catch (const InputError& e) {
         errors[i] = e.what();
       }

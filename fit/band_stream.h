@@ -24,6 +24,9 @@ class BandStream {
   // Decodes the next `count` rows of image i into band(i, slot) rows 0..count-1. Thread-safe
   // across images. Throws InputError naming the file.
   void ReadImage(int i, int count, int slot);
+  // A reader of image i alone at its first row, checked as Begin checks it (for passes that
+  // read the images one at a time).
+  std::unique_ptr<RowReader> Open(int i) const;
   // Closes the readers (their decoders' memory) until the next Begin().
   void End();
   const std::vector<cv::Mat>& bands() const { return bands_[0]; }

@@ -37,28 +37,41 @@ struct Censor {
   int iterations = 3;
 };
 
-// Reads every image band by band from its first row, calling visit(row0, rows) after each band
-// is decoded into stream.bands(); progress under `label`.
-template <typename Visit>
-void ForEachBand(BandStream& stream, const std::string& label, bool quiet, Visit visit) {
-  const int height = stream.height();
-  Progress progress(label, height, quiet);
-  stream.Begin();
-  for (int row0 = 0; row0 < height; row0 += stream.band_rows()) {
-    const int rows = std::min(stream.band_rows(), height - row0);
-    stream.Read(rows);
-    visit(row0, rows);
-    progress.Advance(rows);
-  }
-  stream.End();
-}
-
-// Copies the sampled pixels of the band just read into `samples`.
-void GatherBand(const BandStream& stream, int row0, int rows, const SampleDecoder& decoder, SampleSet* samples) {
-  cv::parallel_for_(cv::Range(0, static_cast<int>(stream.size())), [&](const cv::Range& r) {
-    for (int i = r.start; i < r.end; ++i)
-      samples->GatherBand(stream.bands()[i], row0, rows, stream.width(), i, decoder);
+// Gathers the samples image by image, decoding only the rows that hold samples (one row in 34
+// for a 6000x4000 capture and 20000 samples): the rows between are skipped (RowReader::SkipRows:
+// JPEG without its inverse DCT, upsampling and colour conversion), so the values are those a
+// full pass would give and the basis chosen from them is the same. A reader per thread at a time.
+void GatherSampleRows(const BandStream& stream, const SampleDecoder& decoder, bool quiet, SampleSet* samples) {
+  const size_t width = static_cast<size_t>(stream.width());
+  std::vector<int> rows;
+  for (size_t p : samples->pixels)  // Sorted.
+    if (rows.empty() || rows.back() != static_cast<int>(p / width)) rows.push_back(static_cast<int>(p / width));
+  const int n = static_cast<int>(stream.size());
+  Progress progress("fit: sampling for basis choice", n, quiet);
+  std::vector<std::string> errors(n);
+  cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& range) {
+    cv::Mat row;
+    for (int i = range.start; i < range.end; ++i) {
+      try {
+        std::unique_ptr<RowReader> reader = stream.Open(i);
+        row.create(1, reader->width(), reader->type());
+        int next = 0;
+        for (int r : rows) {
+          reader->SkipRows(r - next);
+          reader->ReadRows(1, &row);
+          next = r + 1;
+          samples->GatherBand(row, r, 1, stream.width(), i, decoder);
+        }
+      } catch (const InputError& e) {
+        errors[i] = e.what();
+      } catch (const std::exception& e) {
+        errors[i] = "sampling image " + std::to_string(i + 1) + ": " + e.what();
+      }
+      progress.Advance();
+    }
   });
+  for (const std::string& e : errors)
+    if (!e.empty()) throw InputError(e);
 }
 
 // What a pass does with each band's accumulators: begin(row0, rows) before the band's rows are
@@ -171,8 +184,7 @@ Basis ChooseBasis(const FitOptions& options, BandStream& stream, const std::vect
       throw UsageError("unknown basis '" + options.basis + "' (auto, ptm, hsh4, hsh9, hsh16)");
     return basis;
   }
-  ForEachBand(stream, "fit: sampling for basis choice", options.quiet,
-              [&](int row0, int rows) { GatherBand(stream, row0, rows, decoder, samples); });
+  GatherSampleRows(stream, decoder, options.quiet, samples);
   summary->scores = ScoreBases(*samples, lights, options);
   const BasisScore* best = nullptr;
   for (const BasisScore& s : summary->scores)

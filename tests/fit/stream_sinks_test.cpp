@@ -1,6 +1,6 @@
 // The streaming sinks of every model format (fit/rti_sink.h, fit/exr_sink.h, fit/convert_sink.h)
 // write the files the in-memory writers write for the same fit, byte for byte; an unfinished
-// write leaves nothing behind.
+// write leaves nothing behind; basis selection reads only the sampled rows, with the same result.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -13,7 +13,9 @@
 #include "fit/model_io.h"
 #include "fit/rti_format.h"
 #include "fit/rti_sink.h"
+#include "fit/sample_set.h"
 #include "tests/support/test_support.h"
+#include "capture/codecs/image_io.h"
 
 namespace ptm {
 namespace {
@@ -143,6 +145,31 @@ TEST(RgbConvertingSink, PlaneFitStreamsToTheRtiConvertToRgbGives) {
   FitToSink(c.images, c.lights, o, &sink);
   rti.Write(c.dir / "sink.rti");
   EXPECT_TRUE(Slurp(c.dir / "sink.rti") == Slurp(c.dir / "model.rti")) << "streamed conversion differs";
+}
+
+// Basis selection decodes only the sampled rows (skipping the others): its scores must be those
+// of samples gathered from the whole decoded images. Exact: the same pixel values go in.
+TEST(BasisSelection, SkippingRowsGivesTheScoresOfAFullDecode) {
+  for (const std::string ext : {".jpg", ".png"}) {
+    Capture c;
+    const Model truth = test::RandomModel(200, 150, Basis::kHsh9, Factoring::kRgb, 9, -0.2f, 0.35f);
+    c.images = test::WriteModelImages(c.dir.path(), truth, c.lights, ext);
+    FitOptions o = Options("auto", Factoring::kRgb);
+    o.sample_pixels = 500;  // A stride of 7 rows: most rows skipped.
+    Model fitted;
+    const FitSummary summary = FitModel(c.images, c.lights, o, &fitted);
+    SampleSet full;
+    full.Choose(200, 150, o.sample_pixels, 3, static_cast<int>(c.images.size()));
+    const SampleDecoder decoder(CV_8U, false);
+    for (size_t i = 0; i < c.images.size(); ++i)
+      full.GatherBand(ReadImage(c.images[i]), 0, 150, 200, static_cast<int>(i), decoder);
+    const std::vector<BasisScore> scores = ScoreBases(full, c.lights, o);
+    ASSERT_EQ(summary.scores.size(), scores.size());
+    for (size_t k = 0; k < scores.size(); ++k) {
+      EXPECT_EQ(summary.scores[k].eligible, scores[k].eligible) << ext << " " << k;
+      EXPECT_EQ(summary.scores[k].loo_rmse, scores[k].loo_rmse) << ext << " " << k;
+    }
+  }
 }
 
 }  // namespace
