@@ -1,5 +1,8 @@
 #include "apps/cli_util.h"
 
+#include "capture/base/memory.h"
+#include "fit/model_io.h"
+
 #include <atomic>
 #include <cctype>
 #include <cmath>
@@ -84,6 +87,18 @@ std::string FormatSeconds(double seconds) {
   out.precision(seconds < 10 ? 2 : 1);
   out << std::fixed << seconds << " s";
   return out.str();
+}
+
+Model ReadModelWithinMemory(const std::string& path, const std::string& command, uint64_t extra_bytes_per_pixel) {
+  const Model shape = ReadModelShape(path);
+  const uint64_t floats = shape.Pixels() * (shape.FloatsPerPixel() + (shape.factoring == Factoring::kRgb ? 0 : 3));
+  const uint64_t needed =
+      std::max(ModelReadBytes(shape, path), floats * sizeof(float) + shape.Pixels() * extra_bytes_per_pixel);
+  CheckMemory(path, command + " of this " + std::to_string(shape.width) + "x" + std::to_string(shape.height) + " " +
+                        BasisName(shape.basis) + " " + FactoringName(shape.factoring) + " model (" +
+                        MiB(floats * sizeof(float)) + " of coefficients)",
+              needed);
+  return ReadModel(path);
 }
 
 }  // namespace ptm::cli

@@ -3,8 +3,11 @@
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
+
+#include "fit/model.h"
 
 namespace ptm::cli {
 
@@ -20,6 +23,12 @@ bool QuietRequested();
 // lu,lv convention), or "az=A,el=E" in degrees (azimuth from +x toward +y, elevation above
 // the surface). Throws UsageError with the accepted forms.
 Eigen::Vector3d ParseLight(const std::string& text);
+
+// Reads a model for `command` after checking, from its header alone, that the machine's memory
+// (capture/base/memory.h: MemAvailable, or PTM_MEMORY_LIMIT_MIB) holds the larger of the
+// reader's peak (ModelReadBytes) and the model's floats plus `extra_bytes_per_pixel` per pixel
+// (the command's own images). Throws ResourceError (exit 4) naming the file and the numbers.
+Model ReadModelWithinMemory(const std::string& path, const std::string& command, uint64_t extra_bytes_per_pixel);
 
 // "1.23 s", classic locale.
 std::string FormatSeconds(double seconds);

@@ -10,6 +10,7 @@
 #include "capture/base/error.h"
 #include "fit/model_io.h"
 #include "render/cpu_render.h"
+#include "render/gl_context.h"
 #include "render/gl_renderer.h"
 
 namespace ptm {
@@ -34,11 +35,19 @@ void Run(RenderCommandOptions& o) {
     throw UsageError("--mode must be default, normals, diffuse-gain or specular, not '" + o.mode + "'");
   std::vector<Eigen::Vector3d> lights;
   for (const std::string& text : o.lights) lights.push_back(cli::ParseLight(text));
-  const Model model = ReadModel(o.model);
+  // The render (3 floats a pixel) and the image written from it (3 values of up to 2 bytes).
+  constexpr uint64_t kRenderBytesPerPixel = 3 * sizeof(float) + 3 * 2;
+  const Model model = cli::ReadModelWithinMemory(o.model, "rendering", kRenderBytesPerPixel);
   const std::filesystem::path out = o.output;
   EnsureDirectory(out.parent_path());
   std::unique_ptr<GlOffscreenRenderer> gpu;  // The model is uploaded once for all lights.
-  if (o.gpu) gpu = std::make_unique<GlOffscreenRenderer>(model);
+  if (o.gpu) {
+    try {
+      gpu = std::make_unique<GlOffscreenRenderer>(model);
+    } catch (const GlError& e) {
+      throw GlError(o.model + ": " + (std::string(e.what()).substr(4)), e.code());  // Names the file.
+    }
+  }
   for (size_t i = 0; i < lights.size(); ++i) {
     o.render.light_in_object = lights[i];
     auto start = std::chrono::steady_clock::now();

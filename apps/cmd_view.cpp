@@ -8,6 +8,7 @@
 #include "capture/base/atomic_file.h"
 #include "capture/base/error.h"
 #include "fit/model_io.h"
+#include "render/gl_context.h"
 #include "render/viewer.h"
 
 namespace ptm {
@@ -29,7 +30,9 @@ void Run(ViewCommandOptions& o) {
   if (o.viewer.max_window_width < 64 || o.viewer.max_window_height < 64)
     throw UsageError("--max-width and --max-height must be at least 64");
   o.viewer.render.light_in_object = cli::ParseLight(o.light);
-  const Model model = ReadModel(o.model);
+  // A screenshot's render (3 floats a pixel) and image; the window's frame is no larger.
+  constexpr uint64_t kViewBytesPerPixel = 3 * sizeof(float) + 3 * 2;
+  const Model model = cli::ReadModelWithinMemory(o.model, "viewing", kViewBytesPerPixel);
   if (!o.screenshot.empty()) {
     const std::filesystem::path out = o.screenshot;
     EnsureDirectory(out.parent_path());
@@ -42,7 +45,11 @@ void Run(ViewCommandOptions& o) {
   o.viewer.title = std::filesystem::path(o.model).filename().string();
   o.viewer.overlay = !o.no_overlay;
   o.viewer.verbose = !cli::QuietRequested();
-  RunViewer(model, o.viewer);
+  try {
+    RunViewer(model, o.viewer);
+  } catch (const GlError& e) {
+    throw GlError(o.model + ": " + std::string(e.what()).substr(4), e.code());  // Names the file.
+  }
 }
 
 }  // namespace

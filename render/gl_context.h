@@ -16,7 +16,8 @@ namespace ptm {
 // compile, a model too large for the textures. Exit code 2 (the GPU is a missing input).
 class GlError : public Error {
  public:
-  explicit GlError(const std::string& message) : Error(kExitBadInput, "GL: " + message) {}
+  // Limits the machine cannot meet (texture size, GPU memory) exit with kExitResources.
+  explicit GlError(const std::string& message, ExitCode code = kExitBadInput) : Error(code, "GL: " + message) {}
 };
 
 enum class EglPlatform {

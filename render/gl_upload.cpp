@@ -1,8 +1,10 @@
 // Texture uploads, band by band so the staging buffer stays small at 4096^2 and beyond.
 #include <Eigen/Core>
 #include <algorithm>
+#include <cstdint>
 #include <functional>
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 #include "render/derived.h"
@@ -45,17 +47,43 @@ GLuint CreateArrayTexture(int width, int height, int layers) {
   return texture;
 }
 
-// Allocates the stack's textures after checking the GL limits.
+// Free GPU memory in bytes where the driver says (NVIDIA's GL_NVX_gpu_memory_info), else 0.
+uint64_t FreeGpuMemory() {
+  constexpr GLenum kCurrentAvailableVidmemNvx = 0x9049;  // In KiB.
+  GLint count = 0;
+  glGetIntegerv(GL_NUM_EXTENSIONS, &count);
+  for (GLint i = 0; i < count; ++i) {
+    const char* name = reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, i));
+    if (name && std::string(name) == "GL_NVX_gpu_memory_info") {
+      GLint kib = 0;
+      glGetIntegerv(kCurrentAvailableVidmemNvx, &kib);
+      glGetError();
+      return static_cast<uint64_t>(std::max(kib, 0)) * 1024;
+    }
+  }
+  return 0;
+}
+
+// Allocates the stack's textures after checking the GL limits: the texture size, the layers,
+// and the texture bytes against the GPU's free memory where the driver reports it.
 LayerStack CreateStack(int width, int height, int layers, int per_texture) {
   GLint max_size = 0, max_layers = 0;
   glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
   glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
+  const uint64_t bytes = static_cast<uint64_t>(width) * height * layers * 4 * sizeof(float);
+  const std::string textures = std::to_string(layers) + " RGBA32F layers of " + std::to_string(width) + "x" +
+                               std::to_string(height) + " (" + std::to_string((bytes + (1u << 20) - 1) >> 20) +
+                               " MiB)";
   if (width > max_size || height > max_size)
     throw GlError("model of " + std::to_string(width) + "x" + std::to_string(height) +
-                  " pixels exceeds GL_MAX_TEXTURE_SIZE " + std::to_string(max_size));
+                  " pixels exceeds GL_MAX_TEXTURE_SIZE " + std::to_string(max_size) + " (it needs " + textures + ")",
+                  kExitResources);
   if (std::min(per_texture, layers) > max_layers)
     throw GlError(std::to_string(layers) + " texture layers exceed GL_MAX_ARRAY_TEXTURE_LAYERS " +
-                  std::to_string(max_layers));
+                  std::to_string(max_layers), kExitResources);
+  if (const uint64_t free = FreeGpuMemory(); free > 0 && bytes > free)
+    throw GlError("the model needs " + textures + ", more than the GPU's " + std::to_string(free >> 20) +
+                  " MiB free (GL_NVX_gpu_memory_info)", kExitResources);
   LayerStack stack;
   stack.layers = layers;
   stack.per_texture = std::max(1, per_texture);

@@ -5,6 +5,7 @@ add_library(ptm_base
   raw_file.cpp
   json_file.cpp
   progress.cpp
+  memory.cpp
 )
 target_link_libraries(ptm_base
   PUBLIC ptm_flags opencv_core nlohmann_json::nlohmann_json)

@@ -1,5 +1,6 @@
 // Errors that carry the process exit code the CLI returns for them.
-//   1 usage error, 2 bad or missing input, 3 numerical failure (design.md).
+//   1 usage error, 2 bad or missing input, 3 numerical failure (design.md), 4 the work needs
+//   more memory (or GPU texture space) than the machine has (capture/base/memory.h).
 #pragma once
 
 #include <stdexcept>
@@ -7,7 +8,7 @@
 
 namespace ptm {
 
-enum ExitCode : int { kExitOk = 0, kExitUsage = 1, kExitBadInput = 2, kExitNumerical = 3 };
+enum ExitCode : int { kExitOk = 0, kExitUsage = 1, kExitBadInput = 2, kExitNumerical = 3, kExitResources = 4 };
 
 class Error : public std::runtime_error {
  public:
@@ -30,6 +31,13 @@ class InputError : public Error {
 class NumericalError : public Error {
  public:
   explicit NumericalError(const std::string& message) : Error(kExitNumerical, message) {}
+};
+
+// The input is fine but too big for this machine: the message names the file and the numbers
+// (what it needs, what there is). Raised before the memory is allocated.
+class ResourceError : public Error {
+ public:
+  explicit ResourceError(const std::string& message) : Error(kExitResources, message) {}
 };
 
 // A wrong or inconsistent command line.

@@ -174,5 +174,32 @@ TEST_F(Cli, SixteenBitAndFloatPhotosRenderInTheirOwnValueSpace) {
   }
 }
 
+// A model too big for the memory left is refused from its header, before anything is allocated,
+// naming the file and the numbers, with exit 4; PTM_MEMORY_LIMIT_MIB stands in for a small
+// machine. The 64x48 HSH-16 .exr needs 64 * 48 * 48 floats (576 KiB) plus the render: over 0 MiB.
+TEST_F(Cli, ModelsBeyondTheMemoryAreRefusedBeforeReading) {
+  for (const std::string model : {"m.exr", "m.rti", "m.ptm"}) {
+    ASSERT_EQ(Ptm("fit " + Path("cap/capture.json") + " -o " + Path(model) + " -q").code, 0);
+    Result r = test::RunCommand("PTM_MEMORY_LIMIT_MIB=0 " + std::string(PTM_BINARY) + " render " + Path(model) +
+                                " --light 0,0,1 -o " + Path("big.png"));
+    EXPECT_EQ(r.code, 4) << r.output;
+    EXPECT_NE(r.output.find(model), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("MiB"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("PTM_MEMORY_LIMIT_MIB"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(Path("big.png")));
+    Result view = test::RunCommand("PTM_MEMORY_LIMIT_MIB=0 " + std::string(PTM_BINARY) + " view " + Path(model) +
+                                   " --screenshot " + Path("big.png"));
+    EXPECT_EQ(view.code, 4) << view.output;
+    // Enough memory: the same command renders.
+    Result ok = test::RunCommand("PTM_MEMORY_LIMIT_MIB=64 " + std::string(PTM_BINARY) + " render " + Path(model) +
+                                 " --light 0,0,1 -q -o " + Path("small.png"));
+    EXPECT_EQ(ok.code, 0) << ok.output;
+  }
+  Result bad = test::RunCommand("PTM_MEMORY_LIMIT_MIB=lots " + std::string(PTM_BINARY) + " render " + Path("m.exr") +
+                                " --light 0,0,1 -o " + Path("big.png"));
+  EXPECT_EQ(bad.code, 1) << bad.output;
+}
+
 }  // namespace
 }  // namespace ptm
+
