@@ -121,6 +121,7 @@ void Run(FitCommandOptions& o) {
   const std::filesystem::path scratch_dir = std::filesystem::absolute(o.output, ec).parent_path();
   PtmSink ptm_sink(ptm_format, scratch_dir);
   RtiSink rti_sink(scratch_dir);
+  o.fit.scratch_dir = scratch_dir.string();  // The decoded capture of the sampling pass, too.
   ExrSink exr_sink(o.output);
   FitSink* sink = &exr_sink;
   if (ext == ".ptm") sink = &ptm_sink;

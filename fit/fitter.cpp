@@ -37,41 +37,40 @@ struct Censor {
   int iterations = 3;
 };
 
-// Gathers the samples image by image, decoding only the rows that hold samples (one row in 34
-// for a 6000x4000 capture and 20000 samples): the rows between are skipped (RowReader::SkipRows:
-// JPEG without its inverse DCT, upsampling and colour conversion), so the values are those a
-// full pass would give and the basis chosen from them is the same. A reader per thread at a time.
-void GatherSampleRows(const BandStream& stream, const SampleDecoder& decoder, bool quiet, SampleSet* samples) {
-  const size_t width = static_cast<size_t>(stream.width());
-  std::vector<int> rows;
-  for (size_t p : samples->pixels)  // Sorted.
-    if (rows.empty() || rows.back() != static_cast<int>(p / width)) rows.push_back(static_cast<int>(p / width));
+// Gathers the samples image by image, one decoder per thread at a time, recording the decoded
+// bands so that the fit's passes replay them instead of decoding the photographs a second time
+// (BandStream::RecordImage). Without a scratch file (none can be made, or the disk fills) the
+// fit decodes them again, with a warning.
+void GatherSamples(const FitOptions& options, BandStream& stream, const SampleDecoder& decoder, SampleSet* samples,
+                   FitSummary* summary) {
+  const char* again = "; the fit decodes the photographs again";
+  bool record = true;
+  try {
+    stream.StartRecording(options.scratch_dir.empty() ? fs::temp_directory_path() : fs::path(options.scratch_dir));
+  } catch (const InputError& e) {
+    record = false;
+    summary->warnings.push_back(std::string("no scratch file for the decoded capture (") + e.what() + ")" + again);
+  }
   const int n = static_cast<int>(stream.size());
-  Progress progress("fit: sampling for basis choice", n, quiet);
+  Progress progress("fit: sampling for basis choice", n, options.quiet);
   std::vector<std::string> errors(n);
   cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& range) {
-    cv::Mat row;
     for (int i = range.start; i < range.end; ++i) {
       try {
-        std::unique_ptr<RowReader> reader = stream.Open(i);
-        row.create(1, reader->width(), reader->type());
-        int next = 0;
-        for (int r : rows) {
-          reader->SkipRows(r - next);
-          reader->ReadRows(1, &row);
-          next = r + 1;
-          samples->GatherBand(row, r, 1, stream.width(), i, decoder);
-        }
+        stream.RecordImage(i, [&](int row0, int rows, const cv::Mat& band) {
+          samples->GatherBand(band, row0, rows, stream.width(), i, decoder);
+        });
       } catch (const InputError& e) {
         errors[i] = e.what();
-      } catch (const std::exception& e) {
-        errors[i] = "sampling image " + std::to_string(i + 1) + ": " + e.what();
       }
       progress.Advance();
     }
   });
   for (const std::string& e : errors)
     if (!e.empty()) throw InputError(e);
+  std::string reason;
+  if (record && !stream.FinishRecording(&reason))
+    summary->warnings.push_back("the decoded capture could not be kept (" + reason + ")" + again);
 }
 
 // What a pass does with each band's accumulators: begin(row0, rows) before the band's rows are
@@ -184,7 +183,7 @@ Basis ChooseBasis(const FitOptions& options, BandStream& stream, const std::vect
       throw UsageError("unknown basis '" + options.basis + "' (auto, ptm, hsh4, hsh9, hsh16)");
     return basis;
   }
-  GatherSampleRows(stream, decoder, options.quiet, samples);
+  GatherSamples(options, stream, decoder, samples, summary);
   summary->scores = ScoreBases(*samples, lights, options);
   const BasisScore* best = nullptr;
   for (const BasisScore& s : summary->scores)

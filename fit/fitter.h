@@ -1,7 +1,9 @@
 // Per-pixel fitting: streams the photographs band by band, all images in lockstep, once (plus a
 // sampling pass for automatic basis choice, and a second pass for the plane factoring's
 // refit), accumulating every pixel's coefficients as a product with the light matrix's
-// pseudo-inverse. Memory holds the model and a few rows of each photograph, never a whole one.
+// pseudo-inverse. Memory holds a few rows of each photograph, never a whole one, and the model
+// or only what the sink keeps (fit/fit_sink.h). The sampling pass decodes the photographs
+// once: the passes after it replay the decoded bands from a scratch file (fit/band_stream.h).
 #pragma once
 
 #include <Eigen/Core>
@@ -26,6 +28,7 @@ struct FitOptions {
   int sample_pixels = 20000;         // Pixels sampled for cross-validation and residual statistics.
   int min_extra_lights = 3;          // Auto selection needs at least terms + this many lights.
   int threads = 0;                   // 0: all hardware threads.
+  std::string scratch_dir;           // Where the sampling pass keeps the decoded capture ("": the system's temporary folder).
   bool quiet = false;                // No progress on stderr.
 };
 

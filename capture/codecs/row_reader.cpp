@@ -181,17 +181,6 @@ class JpegRowReader : public RowReader {
       r += static_cast<int>(jpeg_read_scanlines(&cinfo_, rows_.data() + r, static_cast<JDIMENSION>(count - r)));
     next_row_ += count;
   }
-  void SkipRows(int count) override {
-    CheckRange(count);
-    if (setjmp(error_.jump)) Fail();
-    // jpeg_skip_scanlines may skip fewer rows than asked only at the end of the image.
-    for (int r = 0; r < count;) {
-      const int skipped = static_cast<int>(jpeg_skip_scanlines(&cinfo_, static_cast<JDIMENSION>(count - r)));
-      if (skipped <= 0) throw InputError(path_.string(), "corrupt JPEG: cannot skip rows");
-      r += skipped;
-    }
-    next_row_ += count;
-  }
 
  private:
   [[noreturn]] void Fail() { throw InputError(path_.string(), std::string("corrupt JPEG: ") + error_.message); }
@@ -429,13 +418,6 @@ std::unique_ptr<RowReader> OpenRowReader(const fs::path& path) {
 std::unique_ptr<RowReader> OpenJpegMemory(const uint8_t* data, size_t size, const std::string& name,
                                           bool force_grey) {
   return std::make_unique<JpegRowReader>(fs::path(name), data, size, force_grey);
-}
-
-void RowReader::SkipRows(int count) {
-  CheckRange(count);
-  constexpr int kScratchRows = 16;
-  cv::Mat scratch(std::min(count, kScratchRows), width_, type_);
-  for (int r = 0; r < count; r += kScratchRows) ReadRows(std::min(kScratchRows, count - r), &scratch);
 }
 
 cv::Mat ReadAllRows(RowReader& reader) {

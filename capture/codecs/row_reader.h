@@ -31,11 +31,6 @@ class RowReader {
   // at least `count` rows, width() columns and type()). Throws InputError naming the file when
   // the data are corrupt or truncated, or when reading past the last row.
   virtual void ReadRows(int count, cv::Mat* band) = 0;
-  // Passes over the next `count` rows; the rows read after them are those ReadRows would have
-  // given. JPEG skips them without their inverse DCT, upsampling and colour conversion
-  // (jpeg_skip_scanlines; the entropy decoding remains); the other formats decode them into a
-  // scratch band. Throws as ReadRows does.
-  virtual void SkipRows(int count);
 
  protected:
   RowReader(std::filesystem::path path) : path_(std::move(path)) {}

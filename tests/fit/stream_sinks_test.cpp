@@ -14,6 +14,8 @@
 #include "fit/rti_format.h"
 #include "fit/rti_sink.h"
 #include "fit/sample_set.h"
+#include "capture/codecs/image_io.h"
+#include "fit/sample_set.h"
 #include "tests/support/test_support.h"
 #include "capture/codecs/image_io.h"
 
@@ -147,29 +149,49 @@ TEST(RgbConvertingSink, PlaneFitStreamsToTheRtiConvertToRgbGives) {
   EXPECT_TRUE(Slurp(c.dir / "sink.rti") == Slurp(c.dir / "model.rti")) << "streamed conversion differs";
 }
 
-// Basis selection decodes only the sampled rows (skipping the others): its scores must be those
-// of samples gathered from the whole decoded images. Exact: the same pixel values go in.
-TEST(BasisSelection, SkippingRowsGivesTheScoresOfAFullDecode) {
-  for (const std::string ext : {".jpg", ".png"}) {
-    Capture c;
-    const Model truth = test::RandomModel(200, 150, Basis::kHsh9, Factoring::kRgb, 9, -0.2f, 0.35f);
-    c.images = test::WriteModelImages(c.dir.path(), truth, c.lights, ext);
-    FitOptions o = Options("auto", Factoring::kRgb);
-    o.sample_pixels = 500;  // A stride of 7 rows: most rows skipped.
-    Model fitted;
-    const FitSummary summary = FitModel(c.images, c.lights, o, &fitted);
-    SampleSet full;
-    full.Choose(200, 150, o.sample_pixels, 3, static_cast<int>(c.images.size()));
-    const SampleDecoder decoder(CV_8U, false);
-    for (size_t i = 0; i < c.images.size(); ++i)
-      full.GatherBand(ReadImage(c.images[i]), 0, 150, 200, static_cast<int>(i), decoder);
-    const std::vector<BasisScore> scores = ScoreBases(full, c.lights, o);
-    ASSERT_EQ(summary.scores.size(), scores.size());
-    for (size_t k = 0; k < scores.size(); ++k) {
-      EXPECT_EQ(summary.scores[k].eligible, scores[k].eligible) << ext << " " << k;
-      EXPECT_EQ(summary.scores[k].loo_rmse, scores[k].loo_rmse) << ext << " " << k;
-    }
+// Basis selection decodes each photograph once: its samples are those of the whole decoded
+// images (so the scores and the choice are), and the fit replays the decoded bands, giving the
+// very model a fit of that basis decoding the photographs gives. Exact: the same bytes go in.
+void ExpectRecordedCaptureFitsAsDecoded(const std::string& ext, const std::string& scratch_dir,
+                                        size_t expected_warnings) {
+  Capture c;
+  const Model truth = test::RandomModel(200, 150, Basis::kHsh9, Factoring::kRgb, 9, -0.2f, 0.35f);
+  c.images = test::WriteModelImages(c.dir.path(), truth, c.lights, ext);
+  FitOptions o = Options("auto", Factoring::kRgb);
+  o.scratch_dir = scratch_dir.empty() ? c.dir.path().string() : scratch_dir;
+  Model fitted;
+  const FitSummary summary = FitModel(c.images, c.lights, o, &fitted);
+  EXPECT_EQ(summary.warnings.size(), expected_warnings) << ext;
+  SampleSet full;
+  full.Choose(200, 150, o.sample_pixels, 3, static_cast<int>(c.images.size()));
+  const SampleDecoder decoder(CV_8U, false);
+  for (size_t i = 0; i < c.images.size(); ++i)
+    full.GatherBand(ReadImage(c.images[i]), 0, 150, 200, static_cast<int>(i), decoder);
+  const std::vector<BasisScore> scores = ScoreBases(full, c.lights, o);
+  ASSERT_EQ(summary.scores.size(), scores.size());
+  for (size_t k = 0; k < scores.size(); ++k) {
+    EXPECT_EQ(summary.scores[k].eligible, scores[k].eligible) << ext << " " << k;
+    EXPECT_EQ(summary.scores[k].loo_rmse, scores[k].loo_rmse) << ext << " " << k;
   }
+  FitOptions fixed = o;
+  fixed.basis = BasisName(summary.basis);
+  Model decoded;
+  const FitSummary direct = FitModel(c.images, c.lights, fixed, &decoded);
+  ASSERT_EQ(decoded.coeffs.size(), fitted.coeffs.size());
+  EXPECT_TRUE(std::equal(decoded.coeffs.begin(), decoded.coeffs.end(), fitted.coeffs.begin())) << ext;
+  EXPECT_DOUBLE_EQ(direct.residual_rms, summary.residual_rms);  // Summed in parallel: 4 ulps.
+}
+
+TEST(BasisSelection, RecordedJpegCaptureGivesTheScoresAndModelOfAFullDecode) {
+  ExpectRecordedCaptureFitsAsDecoded(".jpg", "", 0);
+}
+
+TEST(BasisSelection, RecordedPngCaptureGivesTheScoresAndModelOfAFullDecode) {
+  ExpectRecordedCaptureFitsAsDecoded(".png", "", 0);
+}
+
+TEST(BasisSelection, WithoutAScratchFolderTheFitDecodesAgainAndWarns) {
+  ExpectRecordedCaptureFitsAsDecoded(".png", "/nonexistent-ptmkit-scratch", 1);
 }
 
 }  // namespace
