@@ -33,7 +33,7 @@ std::string DescribeLights(const std::vector<Eigen::Vector3d>& lights) {
 }
 
 std::string DescribeModel(const fs::path& path) {
-  Model m = ReadModel(path);
+  const Model m = ReadModelShape(path);  // The header only: a 4 GB model is not read for this.
   std::ostringstream out;
   out << path.string() << ": model " << m.width << "x" << m.height << ", basis " << BasisName(m.basis) << " ("
       << m.Terms() << " terms), factoring " << FactoringName(m.factoring) << ", " << m.channels
@@ -41,6 +41,7 @@ std::string DescribeModel(const fs::path& path) {
       << ", lights in " << m.light_frame << " frame";
   if (LowerExtension(path) == ".ptm") out << "\n  " << DescribePtm(path);
   if (LowerExtension(path) == ".rti") out << "\n  " << DescribeRti(path);
+  out << "\n  reading it whole needs " << ((ModelReadBytes(m, path) + (1u << 20) - 1) >> 20) << " MiB";
   return out.str();
 }
 

@@ -209,7 +209,11 @@ void QuantiseRti(const float* a, size_t values, const std::vector<float>& scale,
         continue;
       }
       const double x = (static_cast<double>(a[j + k]) - bias[k]) / scale[k] * 255.0;
-      out[j + k] = static_cast<uint8_t>(std::clamp<long>(std::lround(x), 0, 255));
+      // std::lround (half away from zero) without its library call: t = trunc(x) and the
+      // fraction x - t are exact, so this is lround for every finite x; then clamped.
+      double t = std::trunc(x);
+      if (std::abs(x - t) >= 0.5) t += x < 0 ? -1.0 : 1.0;
+      out[j + k] = static_cast<uint8_t>(std::clamp(t, 0.0, 255.0));
     }
 }
 

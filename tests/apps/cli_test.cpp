@@ -1,6 +1,7 @@
 // The `ptm` command line end to end: help, the photo -> model -> relit PNG path, lights as
 // people type them, and the exit codes and messages for bad input (design.md: 1 usage,
-// 2 bad input, 3 numerical failure), with no output left behind on failure.
+// 2 bad input, 3 numerical failure, 4 more memory than there is), with no output left behind
+// on failure.
 #include <gtest/gtest.h>
 
 #include <cstdio>

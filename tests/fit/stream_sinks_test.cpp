@@ -3,6 +3,7 @@
 // write leaves nothing behind; basis selection reads only the sampled rows, with the same result.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "capture/base/error.h"
@@ -65,6 +66,24 @@ TEST(RtiSink, WritesTheBytesWriteRtiWritesForTheSameFit) {
   const std::string streamed = Slurp(c.dir / "sink.rti"), written = Slurp(c.dir / "model.rti");
   ASSERT_GT(written.size(), 37u * 41 * 27);
   EXPECT_TRUE(streamed == written) << "streamed .rti differs from WriteRti's";
+}
+
+// The quantiser rounds as the writer always did, std::lround of the scaled value clamped to a
+// byte, including values exactly half way (which lround takes away from zero) and beyond range.
+TEST(RtiSink, QuantisesAsLroundDid) {
+  const std::vector<float> scale = {1.0f, 0.3f, 0.0f}, bias = {-0.5f, 0.1f, 0.25f};
+  std::vector<float> a;
+  for (int b = -3; b <= 260; ++b)
+    for (double f : {0.0, 0.25, 0.5, 0.75, 0.4999999, 0.5000001})
+      for (int k = 0; k < 3; ++k) a.push_back(static_cast<float>((b + f) / 255.0 * scale[k] + bias[k]));
+  std::vector<uint8_t> out(a.size());
+  internal::QuantiseRti(a.data(), a.size(), scale, bias, out.data());
+  for (size_t j = 0; j < a.size(); ++j) {
+    const size_t k = j % 3;
+    const double x = (static_cast<double>(a[j]) - bias[k]) / scale[k] * 255.0;
+    const uint8_t expected = scale[k] == 0 ? 0 : static_cast<uint8_t>(std::clamp<long>(std::lround(x), 0, 255));
+    ASSERT_EQ(out[j], expected) << j << " " << x;
+  }
 }
 
 TEST(RtiSink, RefusesFitsAnRtiCannotHold) {
