@@ -115,10 +115,12 @@ void Run(FitCommandOptions& o) {
   // (PtmSink, RtiSink: a scratch file; ExrSink: the output's scanlines), never the float model.
   // A plane-factored fit for .ptm or .rti is converted to per-channel band by band.
   // Scratch files go beside the output, on the disk chosen for the result: in the output's
-  // folder, or the nearest folder above it that exists (the output's is created before the fit).
+  // folder, or the nearest folder above it that exists (the output's is created only when
+  // there is something to write: by ExrSink::Begin, or before the other formats' Write).
   std::error_code ec;
-  EnsureDirectory(std::filesystem::path(o.output).parent_path());
-  const std::filesystem::path scratch_dir = std::filesystem::absolute(o.output, ec).parent_path();
+  std::filesystem::path scratch_dir = std::filesystem::absolute(o.output, ec).parent_path();
+  while (!std::filesystem::is_directory(scratch_dir, ec) && scratch_dir.has_relative_path())
+    scratch_dir = scratch_dir.parent_path();
   PtmSink ptm_sink(ptm_format, scratch_dir);
   RtiSink rti_sink(scratch_dir);
   o.fit.scratch_dir = scratch_dir.string();  // The decoded capture of the sampling pass, too.
@@ -141,6 +143,7 @@ void Run(FitCommandOptions& o) {
   if (ext == ".ptm" && summary.width % 4 != 0)
     std::fprintf(stderr, "fit: warning: width %d is not a multiple of 4, which RTIViewer needs for .ptm files\n",
                  summary.width);
+  EnsureDirectory(std::filesystem::path(o.output).parent_path());
   const auto write_start = std::chrono::steady_clock::now();
   if (ext == ".ptm") ptm_sink.Write(o.output);
   else if (ext == ".rti") rti_sink.Write(o.output);

@@ -30,6 +30,7 @@ void ExrSink::Begin(const Model& shape) {
   if (writing_.valid()) writing_.wait();
   shape_ = shape;
   out_.reset();
+  EnsureDirectory(path_.parent_path());  // Only now that there is something to write.
   file_ = std::make_unique<AtomicFile>(path_);
   rows_written_ = 0;
   try {

@@ -22,7 +22,8 @@ class ExrSink : public FitSink {
  public:
   explicit ExrSink(std::filesystem::path path);
   ~ExrSink() override;
-  // Creates the temporary file. Throws InputError naming the output when it cannot.
+  // Creates the output's folder and the temporary file. Throws InputError naming the output
+  // when it cannot.
   void Begin(const Model& shape) override;
   float* Coeffs(int row0, int rows) override;
   float* Chroma(int row0, int rows) override;
