@@ -3,6 +3,8 @@
 // little-endian scales and biases, then per pixel `terms` R, G and B bytes, rows top first.
 #include "fit/rti_format.h"
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -201,20 +203,47 @@ std::string RtiHeaderText(int width, int height, const std::vector<float>& scale
 
 void QuantiseRti(const float* a, size_t values, const std::vector<float>& scale, const std::vector<float>& bias,
                  uint8_t* out) {
-  const size_t terms = scale.size();
-  for (size_t j = 0; j < values; j += terms)
-    for (size_t k = 0; k < terms; ++k) {
-      if (scale[k] == 0) {  // A constant term: every value is the bias.
-        out[j + k] = 0;
-        continue;
-      }
-      const double x = (static_cast<double>(a[j + k]) - bias[k]) / scale[k] * 255.0;
-      // std::lround (half away from zero) without its library call: t = trunc(x) and the
-      // fraction x - t are exact, so this is lround for every finite x; then clamped.
-      double t = std::trunc(x);
-      if (std::abs(x - t) >= 0.5) t += x < 0 ? -1.0 : 1.0;
-      out[j + k] = static_cast<uint8_t>(std::clamp(t, 0.0, 255.0));
+  // Each value exactly as the writer always computed it: x = (a - bias) / scale * 255 in double,
+  // std::lround (half away from zero), clamped to 0..255; a constant term (scale 0) is byte 0.
+  // In blocks of 4 pixels (a multiple of the terms and of the 4-double vector) against each
+  // term's bias, scale and mask repeated 4 times.
+  constexpr size_t kRepeat = 4;
+  const size_t terms = scale.size(), block = terms * kRepeat;
+  alignas(32) double lo[kRepeat * kMaxTerms], step[kRepeat * kMaxTerms], keep[kRepeat * kMaxTerms];
+  for (size_t i = 0; i < block; ++i) {
+    const size_t k = i % terms;
+    lo[i] = bias[k];
+    step[i] = scale[k] == 0 ? 1.0 : scale[k];
+    keep[i] = scale[k] == 0 ? 0.0 : 1.0;
+  }
+  // r = trunc(x) and the fraction x - r are exact, so r + (|x - r| >= 0.5 ? sign(x) : 0) is
+  // lround(x) for every finite x.
+  const auto one = [&](float v, size_t t) {
+    const double x = (static_cast<double>(v) - lo[t]) / step[t] * 255.0;
+    double r = std::trunc(x);
+    r += std::abs(x - r) >= 0.5 ? std::copysign(1.0, x) : 0.0;
+    return static_cast<uint8_t>(static_cast<int>(std::min(std::max(r, 0.0), 255.0) * keep[t]));
+  };
+  size_t i = 0;
+#if defined(__AVX2__)
+  const __m256d half = _mm256_set1_pd(0.5), sign = _mm256_set1_pd(-0.0), unit = _mm256_set1_pd(1.0);
+  const __m256d zero = _mm256_setzero_pd(), top = _mm256_set1_pd(255.0);
+  for (; i + block <= values; i += block)
+    for (size_t t = 0; t < block; t += 4) {
+      const __m256d v = _mm256_cvtps_pd(_mm_loadu_ps(a + i + t));
+      const __m256d x = _mm256_mul_pd(_mm256_div_pd(_mm256_sub_pd(v, _mm256_load_pd(lo + t)), _mm256_load_pd(step + t)),
+                                      top);
+      __m256d r = _mm256_round_pd(x, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
+      const __m256d frac = _mm256_andnot_pd(sign, _mm256_sub_pd(x, r));
+      const __m256d away = _mm256_or_pd(_mm256_and_pd(sign, x), unit);  // copysign(1, x)
+      r = _mm256_add_pd(r, _mm256_and_pd(_mm256_cmp_pd(frac, half, _CMP_GE_OQ), away));
+      r = _mm256_mul_pd(_mm256_min_pd(_mm256_max_pd(r, zero), top), _mm256_load_pd(keep + t));
+      alignas(16) int32_t q[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(q), _mm256_cvttpd_epi32(r));
+      for (int j = 0; j < 4; ++j) out[i + t + j] = static_cast<uint8_t>(q[j]);
     }
+#endif
+  for (; i < values; ++i) out[i] = one(a[i], i % block);
 }
 
 }  // namespace internal

@@ -76,6 +76,8 @@ TEST(RtiSink, QuantisesAsLroundDid) {
   for (int b = -3; b <= 260; ++b)
     for (double f : {0.0, 0.25, 0.5, 0.75, 0.4999999, 0.5000001})
       for (int k = 0; k < 3; ++k) a.push_back(static_cast<float>((b + f) / 255.0 * scale[k] + bias[k]));
+  // Whole blocks of 4 pixels (vector code), and a tail of 3 pixels after them (scalar code).
+  a.resize(a.size() + 9, 0.2f);
   std::vector<uint8_t> out(a.size());
   internal::QuantiseRti(a.data(), a.size(), scale, bias, out.data());
   for (size_t j = 0; j < a.size(); ++j) {
