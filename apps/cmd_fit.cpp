@@ -195,6 +195,9 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_option("--report", o->report, "Write a JSON report (conditioning, residuals, timings, selection)");
   cmd->add_option("--holdout", o->holdout, "Leave-k-out check: PSNR at k lights left out of a second fit (in the report)");
   cmd->add_option("--threads", o->fit.threads, "Threads (0: all cores)")->capture_default_str();
+  cmd->add_flag("!--decode-twice", o->fit.replay_decoded,
+                "With --basis auto, decode the photographs again for the fit instead of replaying the sampling "
+                "pass's decoded capture from a scratch file beside the output (less disk traffic)");
   cli::AddQuietFlag(cmd);
   cmd->callback([o] { Run(*o); });
 }

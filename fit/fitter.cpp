@@ -44,9 +44,10 @@ struct Censor {
 void GatherSamples(const FitOptions& options, BandStream& stream, const SampleDecoder& decoder, SampleSet* samples,
                    FitSummary* summary) {
   const char* again = "; the fit decodes the photographs again";
-  bool record = true;
+  bool record = options.replay_decoded;
   try {
-    stream.StartRecording(options.scratch_dir.empty() ? fs::temp_directory_path() : fs::path(options.scratch_dir));
+    if (record)
+      stream.StartRecording(options.scratch_dir.empty() ? fs::temp_directory_path() : fs::path(options.scratch_dir));
   } catch (const InputError& e) {
     record = false;
     summary->warnings.push_back(std::string("no scratch file for the decoded capture (") + e.what() + ")" + again);

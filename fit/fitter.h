@@ -28,7 +28,8 @@ struct FitOptions {
   int sample_pixels = 20000;         // Pixels sampled for cross-validation and residual statistics.
   int min_extra_lights = 3;          // Auto selection needs at least terms + this many lights.
   int threads = 0;                   // 0: all hardware threads.
-  std::string scratch_dir;           // Where the sampling pass keeps the decoded capture ("": the system's temporary folder).
+  bool replay_decoded = true;        // The fit replays the sampling pass's decoded capture (scratch file) instead of decoding again.
+  std::string scratch_dir;           // Where that decoded capture is kept ("": the system's temporary folder).
   bool quiet = false;                // No progress on stderr.
 };
 

@@ -174,12 +174,13 @@ TEST(RgbConvertingSink, PlaneFitStreamsToTheRtiConvertToRgbGives) {
 // images (so the scores and the choice are), and the fit replays the decoded bands, giving the
 // very model a fit of that basis decoding the photographs gives. Exact: the same bytes go in.
 void ExpectRecordedCaptureFitsAsDecoded(const std::string& ext, const std::string& scratch_dir,
-                                        size_t expected_warnings) {
+                                        size_t expected_warnings, bool replay = true) {
   Capture c;
   const Model truth = test::RandomModel(200, 150, Basis::kHsh9, Factoring::kRgb, 9, -0.2f, 0.35f);
   c.images = test::WriteModelImages(c.dir.path(), truth, c.lights, ext);
   FitOptions o = Options("auto", Factoring::kRgb);
   o.scratch_dir = scratch_dir.empty() ? c.dir.path().string() : scratch_dir;
+  o.replay_decoded = replay;
   Model fitted;
   const FitSummary summary = FitModel(c.images, c.lights, o, &fitted);
   EXPECT_EQ(summary.warnings.size(), expected_warnings) << ext;
@@ -210,6 +211,8 @@ TEST(BasisSelection, RecordedJpegCaptureGivesTheScoresAndModelOfAFullDecode) {
 TEST(BasisSelection, RecordedPngCaptureGivesTheScoresAndModelOfAFullDecode) {
   ExpectRecordedCaptureFitsAsDecoded(".png", "", 0);
 }
+
+TEST(BasisSelection, DecodingTwiceGivesTheSameModel) { ExpectRecordedCaptureFitsAsDecoded(".jpg", "", 0, false); }
 
 TEST(BasisSelection, WithoutAScratchFolderTheFitDecodesAgainAndWarns) {
   ExpectRecordedCaptureFitsAsDecoded(".png", "/nonexistent-ptmkit-scratch", 1);
