@@ -9,11 +9,10 @@
 #include "capture/base/atomic_file.h"
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
-#include "fit/evaluate.h"
-#include "fit/fitter.h"
-#include "fit/model_io.h"
 #include "fit/convert_sink.h"
+#include "fit/evaluate.h"
 #include "fit/exr_sink.h"
+#include "fit/fitter.h"
 #include "fit/ptm_sink.h"
 #include "fit/rti_sink.h"
 

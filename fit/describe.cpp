@@ -33,7 +33,9 @@ std::string DescribeLights(const std::vector<Eigen::Vector3d>& lights) {
 }
 
 std::string DescribeModel(const fs::path& path) {
-  const Model m = ReadModelShape(path);  // The header only: a 4 GB model is not read for this.
+  // Read whole, so that a damaged file is reported (tests/hard_cases); the memory it needs is
+  // what the renderers check before reading (cli::ReadModelWithinMemory).
+  const Model m = ReadModel(path);
   std::ostringstream out;
   out << path.string() << ": model " << m.width << "x" << m.height << ", basis " << BasisName(m.basis) << " ("
       << m.Terms() << " terms), factoring " << FactoringName(m.factoring) << ", " << m.channels
