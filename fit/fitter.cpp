@@ -32,28 +32,41 @@ double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 // band's accumulators stay in cache.
 constexpr int kBandRows = 16;
 
-// Reads every image band by band from its first row, calling visit(row0, rows) after each band
-// is decoded into stream.bands(); progress under `label`.
-template <typename Visit>
-void ForEachBand(BandStream& stream, const std::string& label, bool quiet, Visit visit) {
-  const int height = stream.height();
-  Progress progress(label, height, quiet);
-  stream.Begin();
-  for (int row0 = 0; row0 < height; row0 += stream.band_rows()) {
-    const int rows = std::min(stream.band_rows(), height - row0);
-    stream.Read(rows);
-    visit(row0, rows);
-    progress.Advance(rows);
+// Gathers the samples image by image, one decoder per thread at a time, recording the decoded
+// bands so that the fit's passes replay them instead of decoding the photographs a second time
+// (BandStream::RecordImage). Without a scratch file (none can be made, or the disk fills) the
+// fit decodes them again, with a warning.
+void GatherSamples(const FitOptions& options, BandStream& stream, const SampleDecoder& decoder,
+                   const std::vector<SampleSet*>& sets, const std::string& label, FitSummary* summary) {
+  const char* again = "; the fit decodes the photographs again";
+  bool record = options.replay_decoded;
+  try {
+    if (record)
+      stream.StartRecording(options.scratch_dir.empty() ? fs::temp_directory_path() : fs::path(options.scratch_dir));
+  } catch (const InputError& e) {
+    record = false;
+    summary->warnings.push_back(std::string("no scratch file for the decoded capture (") + e.what() + ")" + again);
   }
-  stream.End();
-}
-
-// Copies the sampled pixels of the band just read into `samples`.
-void GatherBand(const BandStream& stream, int row0, int rows, const SampleDecoder& decoder, SampleSet* samples) {
-  cv::parallel_for_(cv::Range(0, static_cast<int>(stream.size())), [&](const cv::Range& r) {
-    for (int i = r.start; i < r.end; ++i)
-      samples->GatherBand(stream.bands()[i], row0, rows, stream.width(), i, decoder);
+  const int n = static_cast<int>(stream.size());
+  Progress progress(label, n, options.quiet);
+  std::vector<std::string> errors(n);
+  cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      try {
+        stream.RecordImage(i, [&](int row0, int rows, const cv::Mat& band) {
+          for (SampleSet* set : sets) set->GatherBand(band, row0, rows, stream.width(), i, decoder);
+        });
+      } catch (const InputError& e) {
+        errors[i] = e.what();
+      }
+      progress.Advance();
+    }
   });
+  for (const std::string& e : errors)
+    if (!e.empty()) throw InputError(e);
+  std::string reason;
+  if (record && !stream.FinishRecording(&reason))
+    summary->warnings.push_back("the decoded capture could not be kept (" + reason + ")" + again);
 }
 
 // What a pass does with each band's accumulators: begin(row0, rows) before the band's rows are
@@ -320,13 +333,12 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
   if (options.power.source == PowerSource::kSpheres && options.power.spheres.empty())
     throw InputError("no spheres to estimate the flash power from (give them in the manifest)");
   const bool sample_first = options.basis == "auto" || estimate_power;
-  if (sample_first)
-    ForEachBand(stream, estimate_power ? "fit: sampling for basis and power" : "fit: sampling for basis choice",
-                options.quiet, [&](int row0, int rows) {
-                  GatherBand(stream, row0, rows, decoder, &samples);
-                  GatherBand(stream, row0, rows, decoder, &first.region);
-                  for (SampleSet& disc : first.discs) GatherBand(stream, row0, rows, decoder, &disc);
-                });
+  if (sample_first) {
+    std::vector<SampleSet*> sets = {&samples, &first.region};
+    for (SampleSet& disc : first.discs) sets.push_back(&disc);
+    GatherSamples(options, stream, decoder, sets,
+                  estimate_power ? "fit: sampling for basis and power" : "fit: sampling for basis choice", &summary);
+  }
   Basis basis;
   if (estimate_power) {
     // The powers are estimated against a model, and the model chosen with the powers: the

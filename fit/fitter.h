@@ -1,7 +1,9 @@
 // Per-pixel fitting: streams the photographs band by band, all images in lockstep, once (plus a
 // sampling pass for automatic basis choice, and a second pass for the plane factoring's
 // refit), accumulating every pixel's coefficients as a product with the light matrix's
-// pseudo-inverse. Memory holds the model and a few rows of each photograph, never a whole one.
+// pseudo-inverse. Memory holds a few rows of each photograph, never a whole one, and the model
+// or only what the sink keeps (fit/fit_sink.h). The sampling pass decodes the photographs
+// once: the passes after it replay the decoded bands from a scratch file (fit/band_stream.h).
 #pragma once
 
 #include <Eigen/Core>
@@ -46,6 +48,8 @@ struct FitOptions {
   int threads = 0;                   // 0: all hardware threads.
   double tile_tolerance_deg = 0.5;  // Near lamps: largest direction error of a tile's shared light matrix.
   PowerOptions power;                // Flash power estimation.
+  bool replay_decoded = true;        // The fit replays the sampling pass's decoded capture (scratch file) instead of decoding again.
+  std::string scratch_dir;           // Where that decoded capture is kept ("": the system's temporary folder).
   bool quiet = false;                // No progress on stderr.
 };
 

@@ -8,3 +8,4 @@ ptm_add_test(model_io_test SOURCES model_io_test.cpp LIBS ptm_test_support OpenE
 ptm_add_test(ptm_sink_test SOURCES ptm_sink_test.cpp LIBS ptm_test_support)
 ptm_add_test(accumulate_test SOURCES accumulate_test.cpp LIBS ptm_test_support)
 ptm_add_test(near_lamp_fit_test SOURCES near_lamp_fit_test.cpp LIBS ptm_test_support)
+ptm_add_test(stream_sinks_test SOURCES stream_sinks_test.cpp LIBS ptm_test_support)
