@@ -387,6 +387,7 @@ std::vector<double> EstimatePowers(const std::vector<std::filesystem::path>& pat
                                                   : ": its smooth part from the other images, its jitter from the object"));
   // Checks: two estimates of one thing agree within their uncertainty, or one of them is
   // wrong and a person should look. Against the object, only the jitter can be compared.
+  bool object_agrees = true;
   for (PowerEstimate& e : estimates) {
     if (&e == chosen) continue;
     if (e.source == PowerSource::kObject) e.rms_log_difference = JitterDisagreement(basis, *chosen, e, lights.directions);
@@ -400,17 +401,34 @@ std::vector<double> EstimatePowers(const std::vector<std::filesystem::path>& pat
     expected = both ? std::sqrt(expected / both) : 0;
     constexpr double kAgreementFloor = 0.01;  // Model error no estimate states: 1%.
     if (std::isfinite(e.rms_log_difference) && e.rms_log_difference > kAgreementFloor + 3 * expected) {
-      char text[240];
-      std::snprintf(text, sizeof(text),
-                    "the %s and %s power estimates disagree: %.1f%% rms from shot to shot, where their "
-                    "uncertainty allows %.1f%%; look at the report's power estimates",
-                    PowerSourceName(e.source).c_str(), PowerSourceName(chosen->source).c_str(),
-                    e.rms_log_difference * 100, (kAgreementFloor + 3 * expected) * 100);
+      char text[320];
+      if (e.source == PowerSource::kObject) {
+        object_agrees = false;
+        std::snprintf(text, sizeof(text),
+                      "the object's power estimate (through the %s basis) disagrees with the %s' by %.1f%% rms "
+                      "from shot to shot, where their uncertainty allows %.1f%%: the %s' are used alone (a "
+                      "basis that follows the surface better may agree; see the report)",
+                      BasisName(basis).c_str(), PowerSourceName(chosen->source).c_str(), e.rms_log_difference * 100,
+                      (kAgreementFloor + 3 * expected) * 100, PowerSourceName(chosen->source).c_str());
+      } else {
+        std::snprintf(text, sizeof(text),
+                      "the %s and %s power estimates disagree: %.1f%% rms from shot to shot, where their "
+                      "uncertainty allows %.1f%%; look at the report's power estimates",
+                      PowerSourceName(e.source).c_str(), PowerSourceName(chosen->source).c_str(),
+                      e.rms_log_difference * 100, (kAgreementFloor + 3 * expected) * 100);
+      }
       summary->warnings.push_back(text);
     }
   }
+  // The object's jitter joins a direct measurement (a card, the spheres) only when the two
+  // agree: the object's estimate leans on the model (a basis that cannot follow the surface
+  // bends it), the card's and the spheres' do not. Otherwise the measurement alone, the
+  // images it cannot tell filled from the object.
   PowerEstimate used = *chosen;
-  if (chosen->source != PowerSource::kObject) used = CombineSmoothRough(basis, *chosen, estimates[0], lights.directions);
+  if (chosen->source != PowerSource::kObject && object_agrees)
+    used = CombineSmoothRough(basis, *chosen, estimates[0], lights.directions);
+  else if (chosen->source != PowerSource::kObject)
+    FillFrom(estimates[0], &used);
   for (double& p : used.power)
     if (!std::isfinite(p)) p = 1;
   chosen = &used;
