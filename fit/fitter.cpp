@@ -290,7 +290,9 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
   if (paths.empty()) throw InputError("no images to fit");
   if (paths.size() != given.size())
     throw InputError(std::to_string(paths.size()) + " images but " + std::to_string(given.size()) + " lights");
-  given.Check();
+  std::vector<std::string> names;
+  for (const fs::path& p : paths) names.push_back(p.string());
+  given.Check(names);
   if (options.threads > 0) cv::setNumThreads(options.threads);
   FitSummary summary;
   // The first image's header fixes the size and type every image must have.

@@ -23,19 +23,19 @@ bool FitLights::Near() const {
 
 bool FitLights::Uniform() const { return !Near(); }
 
-void FitLights::Check() const {
+void FitLights::Check(const std::vector<std::string>& names) const {
   if (!positions.empty() && positions.size() != directions.size())
     throw InputError(std::to_string(directions.size()) + " lights but " + std::to_string(positions.size()) +
                      " light positions");
   if (!power.empty() && power.size() != directions.size())
     throw InputError(std::to_string(directions.size()) + " lights but " + std::to_string(power.size()) + " powers");
+  auto name = [&](size_t i) { return i < names.size() ? names[i] : "image " + std::to_string(i); };
   for (size_t i = 0; i < positions.size(); ++i)
     if (positions[i] && !(positions[i]->z() > surface_height_px && positions[i]->allFinite()))
-      throw InputError("the lamp of image " + std::to_string(i) + " is not above the surface (z " +
-                       std::to_string(positions[i]->z()) + " px, surface at " + std::to_string(surface_height_px) +
-                       " px)");
-  for (double p : power)
-    if (!(p > 0 && std::isfinite(p))) throw InputError("a flash power must be positive and finite");
+      throw InputError(name(i), "its lamp is not above the surface (z " + std::to_string(positions[i]->z()) +
+                                    " px, the surface at " + std::to_string(surface_height_px) + " px)");
+  for (size_t i = 0; i < power.size(); ++i)
+    if (!(power[i] > 0 && std::isfinite(power[i]))) throw InputError(name(i), "its power must be positive and finite");
 }
 
 LampSample SeeLamp(const FitLights& lights, size_t i, double x, double y, cv::Size size) {

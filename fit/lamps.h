@@ -31,8 +31,9 @@ struct FitLights {
   bool Uniform() const;           // Every pixel sees every image alike (distant, any power).
   double Power(size_t i) const { return power.empty() ? 1.0 : power[i]; }
   // Throws InputError when the sizes disagree or a value is not physical (a lamp at or behind
-  // the surface, a power that is not positive and finite).
-  void Check() const;
+  // the surface, a power that is not positive and finite), naming the image by `names[i]`
+  // when given.
+  void Check(const std::vector<std::string>& names = {}) const;
 };
 
 // Image i's lamp from the pixel (x, y) of a `size` image: unit direction and irradiance

@@ -92,6 +92,10 @@ TEST(NearLampCli, BadPowerOptionsAreRefusedNamingThem) {
     EXPECT_EQ(r.code, 1) << bad << ": " << r.output;
     EXPECT_FALSE(fs::exists(d / "x.exr")) << bad;
   }
+  // A surface above a lamp is bad input (exit 2), naming the image.
+  const auto above = Ptm(fit + "--surface-height 5000");
+  EXPECT_EQ(above.code, 2) << above.output;
+  EXPECT_NE(above.output.find("img_000.png: its lamp is not above the surface"), std::string::npos) << above.output;
   // A region that misses the image is bad input (exit 2), named.
   const auto r = Ptm(fit + "--reference 5000,5000,10,10");
   EXPECT_EQ(r.code, 2) << r.output;
