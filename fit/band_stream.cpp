@@ -111,21 +111,6 @@ void BandStream::ReadImage(int i, int count, int slot) {
   }
 }
 
-void BandStream::Read(int count) {
-  std::vector<std::string> errors(readers_.size());
-  cv::parallel_for_(cv::Range(0, static_cast<int>(readers_.size())), [&](const cv::Range& range) {
-    for (int i = range.start; i < range.end; ++i) {
-      try {
-        ReadImage(i, count, 0);
-      } catch (const InputError& e) {
-        errors[i] = e.what();
-      }
-    }
-  });
-  for (const std::string& e : errors)
-    if (!e.empty()) throw InputError(e);
-}
-
 void BandStream::End() { readers_.clear(); }
 
 }  // namespace ptm

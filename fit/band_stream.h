@@ -30,8 +30,6 @@ class BandStream {
   // (Re)opens every image at its first row. Throws InputError naming a file that is missing,
   // not an image, or differs in size or type from the first.
   void Begin();
-  // Decodes the next `count` rows of every image into bands()[i] rows 0..count-1.
-  void Read(int count);
   // Decodes the next `count` rows of image i into band(i, slot) rows 0..count-1. Thread-safe
   // across images. Throws InputError naming the file.
   void ReadImage(int i, int count, int slot);
@@ -50,7 +48,6 @@ class BandStream {
   bool FinishRecording(std::string* reason);
   // Closes the readers (their decoders' memory) until the next Begin().
   void End();
-  const std::vector<cv::Mat>& bands() const { return bands_[0]; }
   const cv::Mat& band(int i, int slot) const { return bands_[slot][i]; }
   int band_rows() const { return band_rows_; }
   int width() const { return size_.width; }
