@@ -364,17 +364,19 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
     summary.power = lights.power;
   }
   summary.seconds_select = Since(start);
-  summary.solve = SolveLights(basis, lights.directions, options.solve);
-  if (!summary.solve.warning.empty() && lights.Uniform()) summary.warnings.push_back(summary.solve.warning);
-  // One light matrix for every pixel (its columns divided by the powers, its rows multiplied,
-  // so samples enter as they are), or near lamps: one per tile.
+  // One light matrix for every pixel (with powers, its columns divided by them and its rows
+  // multiplied, so samples enter as they are), or near lamps: one per tile (this one is the
+  // centre point's, for the report).
   TileSolve uniform = SolveTile(basis, lights.directions, options.solve);
+  summary.solve = uniform.solve;
+  if (!summary.solve.warning.empty() && lights.Uniform()) summary.warnings.push_back(summary.solve.warning);
   const int terms_of_basis = BasisTerms(basis);
-  for (int i = 0; i < n && lights.Uniform(); ++i)
-    for (int k = 0; k < terms_of_basis; ++k) {
-      uniform.pinv_cols[i * terms_of_basis + k] /= static_cast<float>(lights.Power(i));
-      uniform.design_cols[i * terms_of_basis + k] *= static_cast<float>(lights.Power(i));
-    }
+  if (lights.Uniform() && !lights.power.empty())
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < terms_of_basis; ++k) {
+        uniform.pinv_cols[i * terms_of_basis + k] /= static_cast<float>(lights.Power(i));
+        uniform.design_cols[i * terms_of_basis + k] *= static_cast<float>(lights.Power(i));
+      }
   std::unique_ptr<LightTiles> light_tiles;
   std::unique_ptr<TileCache> tile_cache;
   if (lights.Near()) {

@@ -29,6 +29,7 @@ struct FitLights {
   size_t size() const { return directions.size(); }
   bool Near() const;              // Some image has a position.
   bool Uniform() const;           // Every pixel sees every image alike (distant, any power).
+  bool UnitIrradiance() const { return Uniform() && power.empty(); }  // Samples enter as they are.
   double Power(size_t i) const { return power.empty() ? 1.0 : power[i]; }
   // Throws InputError when the sizes disagree or a value is not physical (a lamp at or behind
   // the surface, a power that is not positive and finite), naming the image by `names[i]`

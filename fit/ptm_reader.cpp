@@ -299,7 +299,10 @@ Model ReadPtm(const std::filesystem::path& path) {
   return ReadPtm(in, path.string(), size);
 }
 
-std::string DescribePtm(const std::filesystem::path& path) {
+namespace {
+// The header of the .ptm at `path`, checked against the file's size (for JPEG planes, their
+// table): a size the file cannot hold is bad input before anything is allocated.
+internal::PtmHeader ReadCheckedPtmHeader(const std::filesystem::path& path) {
   using namespace internal;
   size_t size = 0;
   std::ifstream stream = OpenModelFile(path, &size);
@@ -310,22 +313,16 @@ std::string DescribePtm(const std::filesystem::path& path) {
   } else if (h.Pixels() > in.Remaining() / h.Planes()) {
     in.Fail("truncated: the header claims more pixels than the file holds");
   }
+  return h;
+}
+}  // namespace
+
+std::string DescribePtm(const std::filesystem::path& path) {
+  const internal::PtmHeader h = ReadCheckedPtmHeader(path);
   return h.version + " " + h.format_name + " " + std::to_string(h.width) + "x" +
          std::to_string(h.height);
 }
 
-Model ReadPtmShape(const std::filesystem::path& path) {
-  using namespace internal;
-  size_t size = 0;
-  std::ifstream stream = OpenModelFile(path, &size);
-  ByteReader in(stream, path.string(), size);
-  const PtmHeader h = ReadPtmHeader(in);
-  if (h.Jpeg()) {
-    ReadJpegHeader(in, h);  // As DescribePtm: a size the file cannot hold is bad input.
-  } else if (h.Pixels() > in.Remaining() / h.Planes()) {
-    in.Fail("truncated: the header claims more pixels than the file holds");
-  }
-  return EmptyModel(h);
-}
+Model ReadPtmShape(const std::filesystem::path& path) { return internal::EmptyModel(ReadCheckedPtmHeader(path)); }
 
 }  // namespace ptm

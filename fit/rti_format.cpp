@@ -72,6 +72,18 @@ RtiHeader ReadRtiHeader(ByteReader& in) {
   return h;
 }
 
+// The model an .rti of header `h` holds, without its coefficients.
+Model ShapeOf(const RtiHeader& h) {
+  Model m;
+  m.width = h.width;
+  m.height = h.height;
+  m.basis = BasisForTerms(h.terms);
+  m.factoring = Factoring::kRgb;
+  m.channels = 3;
+  m.value_max = 255.0;
+  return m;
+}
+
 void ReadFloats(ByteReader& in, int count, const std::string& what, float* out) {
   uint8_t bytes[4 * 16];
   in.Read(bytes, 4 * static_cast<size_t>(count), what);
@@ -261,13 +273,7 @@ Model ReadRti(std::istream& stream, const std::string& source, size_t size_limit
         !std::isfinite(Dequantise(255, scale[k], bias[k])))
       in.Fail("term " + std::to_string(k) + ": scale and bias give values beyond float range");
   const std::vector<uint8_t> bytes = in.Bytes(h.DataBytes(), "the coefficient data");
-  Model m;
-  m.width = h.width;
-  m.height = h.height;
-  m.basis = BasisForTerms(h.terms);
-  m.factoring = Factoring::kRgb;
-  m.channels = 3;
-  m.value_max = 255.0;
+  Model m = ShapeOf(h);
   m.Allocate();  // Same layout as the file: rows top first, pixel, colour, term.
   for (size_t i = 0; i < bytes.size(); ++i) {
     const int k = static_cast<int>(i % h.terms);
@@ -294,15 +300,7 @@ Model ReadRtiShape(const std::filesystem::path& path) {
   size_t size = 0;
   std::ifstream stream = internal::OpenModelFile(path, &size);
   ByteReader in(stream, path.string(), size);
-  const RtiHeader h = ReadRtiHeader(in);
-  Model m;
-  m.width = h.width;
-  m.height = h.height;
-  m.basis = BasisForTerms(h.terms);
-  m.factoring = Factoring::kRgb;
-  m.channels = 3;
-  m.value_max = 255.0;
-  return m;
+  return ShapeOf(ReadRtiHeader(in));
 }
 
 std::string DescribeRti(const std::filesystem::path& path) {

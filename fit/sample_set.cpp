@@ -114,7 +114,7 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& li
   std::vector<BasisScore> scores;
   const int n = static_cast<int>(lights.size()), cn = samples.channels;
   const std::vector<SampleGroup> groups = GroupSamples(samples, lights, options.tile_tolerance_deg, 256);
-  const bool divide = !lights.Uniform() || !lights.power.empty();
+  const bool divide = !lights.UnitIrradiance();
   std::vector<float> corrected(static_cast<size_t>(n) * cn);  // One sample's, as it is scored.
   for (Basis basis : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
     BasisScore score;
@@ -188,9 +188,11 @@ void ResidualStatistics(const Model& model, const SampleSet& samples, const FitL
   double sum = 0;
   cv::parallel_for_(cv::Range(0, static_cast<int>(samples.pixels.size())), [&](const cv::Range& range) {
     double part = 0;
-    std::vector<float> corrected(per_sample);
+    std::vector<float> divided(per_sample);
+    const bool divide = !lights.UnitIrradiance();
     for (int s = range.start; s < range.end; ++s) {
-      CorrectedSample(samples, lights, s, true, corrected.data());
+      if (divide) CorrectedSample(samples, lights, s, true, divided.data());
+      const float* corrected = divide ? divided.data() : samples.Values(s);
       const float* weights = weights_of.data() + static_cast<size_t>(group_of[s]) * n * kMaxTerms;
       for (int i = 0; i < n; ++i) {
         float rgb[3];
