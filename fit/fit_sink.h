@@ -4,6 +4,11 @@
 // 300 MB float model.
 #pragma once
 
+#include <atomic>
+#include <mutex>
+#include <string>
+
+#include "capture/base/error.h"
 #include "fit/model.h"
 
 namespace ptm {
@@ -23,6 +28,36 @@ class FitSink {
   virtual void CommitRow(int row0, int r) = 0;
   // The band's values are final. Bands come in order, from one thread.
   virtual void Commit(int row0, int rows) = 0;
+};
+
+// For sinks that write each band to a file once it is final: counts a band's committed rows
+// so that whichever worker commits the last one writes the band (usually while the other
+// still decodes the next band), and keeps a failed write's message for Commit, which runs on
+// the fitter's thread.
+class BandWrites {
+ public:
+  void Reset() { error_.clear(); }                         // At Begin.
+  void StartBand(int rows) { rows_ = rows, done_ = 0; }     // When a band's buffers are handed out.
+  // From CommitRow, once per row: runs write() after the band's last row.
+  template <typename Write>
+  void RowCommitted(Write write) {
+    if (done_.fetch_add(1) + 1 != rows_) return;
+    try {
+      write();
+    } catch (const InputError& e) {
+      std::lock_guard lock(mutex_);
+      error_ = e.what();
+    }
+  }
+  void Check() const {  // From Commit: throws the failed write's InputError.
+    if (!error_.empty()) throw InputError(error_);
+  }
+
+ private:
+  int rows_ = 0;
+  std::atomic<int> done_{0};
+  std::mutex mutex_;
+  std::string error_;
 };
 
 // Fills a Model in place: Coeffs and Chroma point into it, so nothing is copied.

@@ -44,7 +44,7 @@ void PtmSink::Begin(const Model& shape) {
   band_chroma_.clear();
   range_ = {};
   finite_ = true;
-  write_error_.clear();
+  writes_.Reset();
 }
 
 uint64_t PtmSink::HalvesOffset(int plane, int file_row) const {
@@ -58,7 +58,7 @@ uint64_t PtmSink::ColourOffset(int file_row) const {
 float* PtmSink::Coeffs(int row0, int rows) {
   const size_t w = shape_.width;
   band_row0_ = row0, band_rows_ = rows;
-  rows_done_ = 0;
+  writes_.StartBand(rows);
   band_coeffs_.resize(rows * w * shape_.FloatsPerPixel());
   band_halves_.resize(static_cast<size_t>(planes_) * rows * w * 6);
   if (format_ == PtmFormat::kLrgb) band_colour_.resize(rows * w * 3);
@@ -134,14 +134,7 @@ void PtmSink::CommitRow(int, int r) {
   }
   // Whichever worker finishes the band's last row writes the band, usually while the other
   // still decodes the next one (the band's rows and the next band's decoding share a loop).
-  if (rows_done_.fetch_add(1) + 1 == band_rows_) {
-    try {
-      WriteBand();
-    } catch (const InputError& e) {
-      std::lock_guard lock(mutex_);
-      write_error_ = e.what();
-    }
-  }
+  writes_.RowCommitted([this] { WriteBand(); });
 }
 
 void PtmSink::WriteBand() {
@@ -157,7 +150,7 @@ void PtmSink::WriteBand() {
 }
 
 void PtmSink::Commit(int, int) {
-  if (!write_error_.empty()) throw InputError(write_error_);
+  writes_.Check();
 }
 
 void PtmSink::Write(const std::filesystem::path& path) const {

@@ -9,7 +9,6 @@
 #pragma once
 
 #include <array>
-#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
@@ -51,8 +50,7 @@ class PtmSink : public FitSink {
   void WriteBand();
 
   int band_row0_ = 0, band_rows_ = 0;
-  std::atomic<int> rows_done_{0};  // Rows of the band committed.
-  std::string write_error_;
+  BandWrites writes_;  // The band's last committed row writes it.
   std::vector<float> band_coeffs_, band_chroma_;  // The band being finished.
   std::vector<uint16_t> band_halves_;  // Its halves, [plane][band file row][x][term].
   std::vector<uint8_t> band_colour_;   // Its LRGB chroma bytes, [band file row][x][RGB].

@@ -15,12 +15,12 @@ void RtiSink::Begin(const Model& shape) {
   band_.clear();
   ranges_ = internal::RtiRanges(shape.Terms());
   finite_ = true;
-  write_error_.clear();
+  writes_.Reset();
 }
 
 float* RtiSink::Coeffs(int row0, int rows) {
   band_row0_ = row0, band_rows_ = rows;
-  rows_done_ = 0;
+  writes_.StartBand(rows);
   band_.resize(static_cast<size_t>(rows) * RowValues());
   return band_.data();
 }
@@ -38,15 +38,8 @@ void RtiSink::CommitRow(int, int r) {
     ranges_.Merge(part);
     finite_ = finite_ && std::isfinite(sum);
   }
-  // Whichever worker finishes the band's last row writes the band (as PtmSink does).
-  if (rows_done_.fetch_add(1) + 1 == band_rows_) {
-    try {
-      WriteBand();
-    } catch (const InputError& e) {
-      std::lock_guard lock(mutex_);
-      write_error_ = e.what();
-    }
-  }
+  // The band's last committed row writes it (BandWrites).
+  writes_.RowCommitted([this] { WriteBand(); });
 }
 
 void RtiSink::WriteBand() {
@@ -55,7 +48,7 @@ void RtiSink::WriteBand() {
 }
 
 void RtiSink::Commit(int, int) {
-  if (!write_error_.empty()) throw InputError(write_error_);
+  writes_.Check();
 }
 
 void RtiSink::Write(const std::filesystem::path& path) const {

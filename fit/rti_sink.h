@@ -7,7 +7,6 @@
 // band, the scratch data lives in the page cache (4.6 GB for a 6000x4000 HSH-16 fit).
 #pragma once
 
-#include <atomic>
 #include <filesystem>
 #include <mutex>
 #include <string>
@@ -42,12 +41,11 @@ class RtiSink : public FitSink {
   std::filesystem::path scratch_dir_;
   Model shape_;
   int band_row0_ = 0, band_rows_ = 0;
-  std::atomic<int> rows_done_{0};  // Rows of the band committed.
+  BandWrites writes_;  // The band's last committed row writes it.
   std::vector<float> band_;        // The band being finished, Model layout.
   RawFile scratch_;                // [row][pixel][colour][term] floats.
   internal::RtiRanges ranges_{1};
   bool finite_ = true;
-  std::string write_error_;
   std::mutex mutex_;
 };
 
