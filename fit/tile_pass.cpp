@@ -29,7 +29,9 @@ void AccumulateTiledRow(const PassSpec& spec, const TileCache& cache, const Cens
                         const std::vector<float*>& rows, const float* brightest, int r, int y, Accumulators* acc) {
   const int n = static_cast<int>(rows.size()), w = acc->width, cn = acc->channels, t = cache.tiles().tile_px();
   const cv::Size size = cache.tiles().size();
+  // Per thread and reused: this runs once per pixel row.
   thread_local std::vector<float> inverse, compact;
+  thread_local std::vector<const float*> seg_rows, scales;
   thread_local Accumulators seg;
   inverse.resize(static_cast<size_t>(n) * w);
   for (int i = 0; i < n; ++i) {
@@ -47,7 +49,7 @@ void AccumulateTiledRow(const PassSpec& spec, const TileCache& cache, const Cens
   seg.terms = acc->terms, seg.channels = cn;
   seg.use_rgb = acc->use_rgb, seg.use_lum = acc->use_lum, seg.use_chroma = acc->use_chroma;
   seg.zero_rgb = acc->zero_rgb;
-  std::vector<const float*> seg_rows(n), scales(n);
+  seg_rows.resize(n), scales.resize(n);
   for (int tx = 0; tx * t < w; ++tx) {
     const int x0 = tx * t, sw = std::min(w, x0 + t) - x0;
     const TileSolve& tile = cache.At(tx, y);
