@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Lights on spheres as real photographs show them (issue 11): the simulator's chrome ball
 # (faint rim, dark backdrop, table edge, window, floor, stand, flare, response), two small
-# glossy spheres by the top corners, and balls cut by the image border. Each scene three ways:
+# glossy spheres by the top corners, and balls cut by the image border. Each scene four ways:
 # the true circles as hints (--sphere), rough hints (centre 5 px off, radius 5% large, given
-# with --hint-tolerance 5,5%), and no hint (--detect). Per run: spheres found, their worst
-# centre and radius errors (% of the radius), the `ok` lights' mean and worst error against
-# truth/lights_camera.lp, how many `ok` lights are more than 5 degrees off (target: none), and
-# the exit code. Targets: centre and radius within 2%; lights 0.5 / 1.5 deg (radius >= 20 px).
+# with --hint-tolerance 5,5%), no hint (--detect), and the true circles with --no-refine
+# (closed: the closed form alone, whose checks must catch what the refinement would have).
+# Per run: spheres found, their worst centre and radius errors (% of the radius), the `ok`
+# lights' mean and worst error against truth/lights_camera.lp, how many `ok` lights are more
+# than 5 degrees off (target: none), and the exit code. Targets: centre and radius within 2%;
+# lights 0.5 / 1.5 deg (radius >= 20 px), 1 / 3 deg below.
 # Writes a markdown table to stdout. PTM=path/to/ptm overrides build/bin/ptm.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -36,11 +38,12 @@ for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_fl
   d=$work/$s
   scene=$work/$s.json
   $ptm simulate "$scene" -o "$d/sim" --quiet > /dev/null || { echo "simulate $s failed" >&2; exit 1; }
-  for mode in exact rough none; do
+  for mode in exact rough none closed; do
     case $mode in
       exact) args=$($tool hints "$scene") ;;
       rough) args="$($tool hints "$scene" 3.5355 -3.5355 0.05) --hint-tolerance 5,5%" ;;
       none) args="--detect" ;;
+      closed) args="$($tool hints "$scene") --no-refine" ;;
     esac
     out=$d/$mode
     rm -rf "$out"

@@ -12,6 +12,29 @@ constexpr double kDeg = 180 / std::numbers::pi;
 // The refined highlight may sit this far outside the blob's quarter-peak radius: the centroid
 // and the model's reflection point are both sub-pixel estimates.
 constexpr double kBlobSlackPx = 1.0;
+// The refined highlight's move from the blob may turn the light this far: what the closed form
+// legitimately misses (up to 5 degrees on a perspective sphere, docs/lights.md). On a small
+// sphere the pixel bound above allows more (one pixel turns a light on a 15 px ball by 8 deg).
+constexpr double kMaxRefineTurnDeg = 5.0;
+// A highlight whose quarter-peak part is at most this many pixels places the light only to
+// within half a pixel (its centroid is a pixel's centre or the middle of two).
+constexpr double kUnresolvedAreaPx = 2.0;
+// The light error half a pixel may cause before an unresolved highlight's light is not ok.
+constexpr double kMaxQuantisationDeg = 5.0;
+
+// How far half a pixel turns the light at a highlight `rho` px from the centre of a sphere of
+// radius r, radially (the steepest way): the normal tilts by 0.5 / (r cos theta), the light by
+// twice that.
+double HalfPixelTurnDeg(double rho, double r) {
+  const double cos_theta = std::sqrt(std::max(1e-6, 1 - std::pow(std::min(rho / r, 1.0), 2)));
+  return 2 * 0.5 / (r * cos_theta) * kDeg;
+}
+
+// The point where `p` enters the crop's pixels (p itself when inside).
+Eigen::Vector2d IntoCrop(const Eigen::Vector2d& p, const cv::Rect& crop) {
+  return {std::clamp(p.x(), crop.x - 0.5, crop.x + crop.width - 0.5),
+          std::clamp(p.y(), crop.y - 0.5, crop.y + crop.height - 0.5)};
+}
 
 std::string Format(const char* format, double a, double b = 0, double c = 0) {
   char buffer[256];
@@ -52,8 +75,8 @@ double ClampToTrust(const Eigen::Vector3d& start, double trust_px, Eigen::Vector
 
 double MaxOutlineRmsPx(double radius_px) { return std::max(0.5, 0.01 * radius_px); }
 
-void CheckSphere(const SphereWork& work, const LightsOptions& options, bool refined,
-                 SphereFit* fit, std::vector<SphereLight>* lights) {
+void CheckSphere(const SphereWork& work, const CameraModel& camera, const LightsOptions& options,
+                 bool refined, SphereFit* fit, std::vector<SphereLight>* lights) {
   if (fit->composite != "hint" && fit->edge_rms_px > MaxOutlineRmsPx(fit->geom.z())) {
     fit->suspect = true;
     fit->reason = Format(
@@ -85,21 +108,48 @@ void CheckSphere(const SphereWork& work, const LightsOptions& options, bool refi
       MarkSuspect(&l, Format("the light points away from the camera (z = %.2f): the sphere or "
                              "its highlight is wrong (--allow-behind for back lighting)",
                              l.direction.z()));
-    const Eigen::Vector2d centre = fit->geom.head<2>();
-    if ((l.centroid_px - centre).norm() > fit->geom.z())
+    const double rho = (l.centroid_px - fit->geom.head<2>()).norm();
+    if (rho > fit->geom.z())
       MarkSuspect(&l, Format("the highlight (%.1f, %.1f) lies outside the sphere's disc",
                              l.centroid_px.x(), l.centroid_px.y()));
-    if (refined) {
-      const double blob_radius = work.obs[i].best.radius_px;
-      const double moved = (l.highlight_px - l.centroid_px).norm();
-      const double bound = blob_radius + kBlobSlackPx;
-      if (moved > bound) {
-        const double angle = AngleDeg(l.direction, l.direction_closed);
-        MarkSuspect(&l, Format("the refinement moved the highlight %.1f px from the blob it was "
-                               "fitted to (at most %.1f px), %.1f deg from the closed form",
-                               moved, bound, angle));
-      }
+    const Blob& blob = work.obs[i].best;
+    const double quantisation_deg = HalfPixelTurnDeg(rho, fit->geom.z());
+    const bool unresolved =
+        blob.radius_px * blob.radius_px * std::numbers::pi <= kUnresolvedAreaPx + 1e-9;
+    if (unresolved && blob.cut)
+      MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) is one or two pixels cut by the image "
+                             "border: where its centre lies is not known",
+                             l.centroid_px.x(), l.centroid_px.y()));
+    if (unresolved && quantisation_deg > kMaxQuantisationDeg)
+      MarkSuspect(&l, Format("the highlight is one or two pixels on a sphere this small: half a "
+                             "pixel turns its light by %.1f deg (at most %.1f)",
+                             quantisation_deg, kMaxQuantisationDeg));
+    if (!refined) {
+      if (blob.cut)
+        MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) is cut by the image border: its "
+                               "centroid is not its centre (the refinement fits its visible "
+                               "part; it is off with --no-refine)",
+                               l.centroid_px.x(), l.centroid_px.y()));
+      continue;
     }
+    // A cut highlight's centre may lie beyond the border: the move is measured to where the
+    // refined highlight enters the image, and the closed form is no reference for its angle.
+    const Eigen::Vector2d seen = blob.cut ? IntoCrop(l.highlight_px, work.crop) : l.highlight_px;
+    const double moved = (seen - l.centroid_px).norm();
+    const double bound = blob.radius_px + kBlobSlackPx;
+    const double angle = AngleDeg(l.direction, l.direction_closed);
+    // The turn the move alone makes, on the refined sphere (the perspective outline alone can
+    // turn a light by a few degrees from the closed form's circle).
+    const double move_turn =
+        AngleDeg(l.direction, MirrorDirection(camera, fit->geom, l.centroid_px));
+    if (moved > bound)
+      MarkSuspect(&l, Format("the refinement moved the highlight %.1f px from the blob it was "
+                             "fitted to (at most %.1f px), %.1f deg from the closed form",
+                             moved, bound, angle));
+    else if (!blob.cut && move_turn > kMaxRefineTurnDeg)
+      MarkSuspect(&l, Format("the refinement's %.1f px move from the blob turned the light %.1f "
+                             "deg (at most %.1f deg) on a sphere this small",
+                             moved, move_turn, kMaxRefineTurnDeg));
   }
 }
 

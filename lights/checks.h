@@ -10,7 +10,11 @@
 //     nothing the camera sees, and such a "light" is the sign of a wrong sphere (unless the
 //     capture is back-lit on purpose: LightsOptions::allow_behind);
 //   * the refined light must reflect at a point inside the blob that the closed form measured
-//     (the refinement corrects the centroid's bias, which is smaller than the blob);
+//     (the refinement corrects the centroid's bias, which is smaller than the blob), and that
+//     move must not turn the light by more than the closed form can be off; a highlight cut by
+//     the image border is measured where it enters the image, and is not ok unrefined;
+//   * a highlight of one or two pixels is not ok where half a pixel turns its light by more
+//     than 5 degrees (a small sphere, near its rim), nor when the border cuts it;
 //   * the highlight must lie inside the sphere's disc.
 #pragma once
 
@@ -53,7 +57,7 @@ double MaxOutlineRmsPx(double radius_px);
 
 // Runs the checks on one sphere's fit and its lights (after the refinement), turning a failed
 // light's status into kSuspect with the reason. `work` holds the closed-form blobs.
-void CheckSphere(const SphereWork& work, const LightsOptions& options, bool refined,
-                 SphereFit* fit, std::vector<SphereLight>* lights);
+void CheckSphere(const SphereWork& work, const CameraModel& camera, const LightsOptions& options,
+                 bool refined, SphereFit* fit, std::vector<SphereLight>* lights);
 
 }  // namespace ptm::lights

@@ -15,19 +15,32 @@ struct Component {
   double peak = -HUGE_VAL, energy = 0;
   Eigen::Vector2i peak_px{0, 0};
   int pixels = 0, saturated = 0;
+  bool on_edge = false;  // Some pixel lies on an edge of the crop that cuts the disc.
 };
+
+// The crop's edges beyond which the disc goes on: where the crop was clipped to the image.
+struct CutEdges {
+  bool left = false, right = false, top = false, bottom = false;
+};
+
+CutEdges EdgesThatCut(cv::Size crop, cv::Point offset, const Eigen::Vector3d& geom) {
+  return {geom.x() - geom.z() < offset.x - 0.5, geom.x() + geom.z() > offset.x + crop.width - 0.5,
+          geom.y() - geom.z() < offset.y - 0.5, geom.y() + geom.z() > offset.y + crop.height - 0.5};
+}
 
 // Per-component sums over the labelled pixels.
 std::vector<Component> Summarise(const cv::Mat& diff, const cv::Mat& grey, const cv::Mat& labels,
-                                 int count, double saturation) {
+                                 int count, double saturation, const CutEdges& cut) {
   std::vector<Component> comps(static_cast<size_t>(count));
   for (int r = 0; r < labels.rows; ++r) {
     const int* lab = labels.ptr<int>(r);
     const float* d = diff.ptr<float>(r);
     const float* g = grey.ptr<float>(r);
+    const bool row_cut = (cut.top && r == 0) || (cut.bottom && r == labels.rows - 1);
     for (int c = 0; c < labels.cols; ++c) {
       if (lab[c] <= 0) continue;
       Component& k = comps[static_cast<size_t>(lab[c])];
+      k.on_edge |= row_cut || (cut.left && c == 0) || (cut.right && c == labels.cols - 1);
       k.energy += d[c];
       ++k.pixels;
       if (g[c] >= saturation) ++k.saturated;
@@ -44,6 +57,7 @@ Blob Describe(const Component& k, int label, const cv::Mat& diff, const cv::Mat&
   b.peak = k.peak;
   b.energy = k.energy;
   b.saturated = k.saturated;
+  b.cut = k.on_edge;
   b.peak_px = {k.peak_px.x() + offset.x, k.peak_px.y() + offset.y};
   double sw = 0, sx = 0, sy = 0;
   int quarter = 0;
@@ -101,7 +115,8 @@ HighlightObservation FindHighlight(const cv::Mat& grey, const cv::Mat& median, c
   cv::Mat above = (diff >= threshold) & disc;
   cv::Mat labels;
   const int count = cv::connectedComponents(above, labels, 8, CV_32S);
-  const std::vector<Component> comps = Summarise(diff, grey, labels, count, options.saturation);
+  const std::vector<Component> comps = Summarise(diff, grey, labels, count, options.saturation,
+                                                 EdgesThatCut(grey.size(), offset, geom));
   std::vector<Blob> blobs;
   double total_energy = 0;
   for (int label = 1; label < count; ++label) {

@@ -31,6 +31,8 @@ struct Blob {
   int area_half = 0;     // Pixels at or above half the peak.
   int saturated = 0;     // Saturated pixels.
   double radius_px = 0;  // Radius of a disc with the area at or above a quarter of the peak.
+  bool cut = false;      // Touches an edge of the crop beyond which the disc goes on (the
+                         // image border): its centroid is not the highlight's centre.
 };
 
 struct HighlightObservation {

@@ -153,7 +153,7 @@ void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOpt
   for (size_t i = 0; i < n; ++i)
     if (lights[i].has_direction)
       lights[i].highlight_px = HighlightPixel(camera, fit.geom, lights[i].direction);
-  CheckSphere(s, o, result->summary.refined, &fit, &lights);
+  CheckSphere(s, camera, o, result->summary.refined, &fit, &lights);
   if (fit.suspect)
     result->summary.warnings.push_back("sphere " + std::to_string(result->summary.spheres) + ": " +
                                        fit.reason + "; its lights are suspect");

@@ -128,7 +128,7 @@ TEST(LightsCases, SaturatedHighlightCore) {
       FindFrom(lights::WriteSyntheticCapture(dir.path(), scene, OneEach(dirs), {}, true));
   double mean = 0, worst = 0;
   for (size_t i = 0; i < dirs.size(); ++i) {
-    ASSERT_EQ(r.images[i].status, LightStatus::kOk) << i;
+    ASSERT_EQ(r.images[i].status, LightStatus::kOk) << i << " " << r.images[i].reason;
     EXPECT_GE(r.images[i].spheres[0].saturated_px, 3) << i;
     const double e = test::AngleDeg(r.images[i].light_in_camera, dirs[i]);
     mean += e / 16, worst = std::max(worst, e);
@@ -181,7 +181,7 @@ TEST(LightsCases, LampBehindPutsTheHighlightNextToTheRim) {
   const LightsResult r = FindFrom(capture, back_lit);
   double mean = 0, worst = 0;
   for (size_t i = 0; i < 12; ++i) {
-    ASSERT_EQ(r.images[i].status, LightStatus::kOk) << i;
+    ASSERT_EQ(r.images[i].status, LightStatus::kOk) << i << " " << r.images[i].reason;
     const double e = test::AngleDeg(r.images[i].light_in_camera, dirs[i]);
     mean += e / 12, worst = std::max(worst, e);
   }
@@ -203,7 +203,7 @@ TEST(LightsCases, PerspectiveCameraFromTheManifestsFocalLength) {
   EXPECT_DOUBLE_EQ(r.focal_length_px, 300);
   double mean = 0, worst = 0;
   for (size_t i = 0; i < dirs.size(); ++i) {
-    ASSERT_EQ(r.images[i].status, LightStatus::kOk) << i;
+    ASSERT_EQ(r.images[i].status, LightStatus::kOk) << i << " " << r.images[i].reason;
     const double e = test::AngleDeg(r.images[i].light_in_camera, dirs[i]);
     mean += e / 20, worst = std::max(worst, e);
   }

@@ -46,8 +46,7 @@ Truth Simulate(const fs::path& dir, const std::string& sample) {
 
 enum class Hint { kExact, kRough, kNone };
 
-LightsResult FindWith(const fs::path& dir, const Truth& t, Hint hint) {
-  LightsOptions o;
+LightsResult FindWith(const fs::path& dir, const Truth& t, Hint hint, LightsOptions o = {}) {
   o.quiet = true;
   for (const Eigen::Vector3d& s : t.spheres) {
     if (hint == Hint::kExact) o.spheres.push_back(s);
@@ -120,7 +119,8 @@ TEST(LightsRealSpheres, SmallSpheresByTheCorners) {
 // Balls cut by the border (a radius-150 glossy ball in a corner, a radius-15 chrome ball with its
 // centre on the right edge): found from every start (detection judges the part of the outline
 // inside the image; a rough hint's centre 3.5 px outside it is read over rays narrowed to stay
-// inside), and no ok light is wrong.
+// inside), and no ok light is wrong: also without the refinement and with another loss, where
+// the highlights cut by the border and the one-pixel ones on the small ball must be caught.
 TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
   test::LightsTempDir dir;
   const Truth t = Simulate(dir.path(), "border_spheres");
@@ -130,6 +130,27 @@ TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
     EXPECT_EQ(CheckCircles(r, t, what), 2) << what;
     CheckOkLights(r, t, what);
   }
+  LightsOptions closed;
+  closed.refine = false;
+  LightsOptions cauchy;
+  cauchy.loss = "cauchy";
+  for (const LightsOptions& o : {closed, cauchy})
+    CheckOkLights(FindWith(dir.path(), t, Hint::kExact, o), t, o.refine ? "cauchy" : "no refine");
+  // img_011's highlight on the big ball lies 8 px below the image: the closed form takes the
+  // visible part's centroid (7.9 degrees off) and must not be ok; the refinement fits the
+  // visible part of the lobe and finds it (0.02 degrees).
+  const auto img11 = [](const LightsResult& r) -> const ImageLight& {
+    for (const ImageLight& im : r.images)
+      if (im.path.filename() == "img_011.png") return im;
+    throw std::runtime_error("img_011.png missing");
+  };
+  const LightsResult refined = FindWith(dir.path(), t, Hint::kExact);
+  EXPECT_EQ(img11(refined).status, LightStatus::kOk);
+  EXPECT_LT(test::AngleDeg(img11(refined).light_in_camera, t.lights.at("img_011.png")), 0.5);
+  const ImageLight& unrefined = img11(FindWith(dir.path(), t, Hint::kExact, closed));
+  EXPECT_EQ(unrefined.status, LightStatus::kSuspect);
+  EXPECT_NE(unrefined.reason.find("cut by the image border"), std::string::npos)
+      << unrefined.reason;
 }
 
 // Real texture around the spheres: the cuneiform tablet of ../shared/data/real/tablet1.ptm,
@@ -146,7 +167,7 @@ TEST(LightsRealSpheres, DetectedAmongTheRealTextureOfATablet) {
   for (const double albedo : {0.0, kGrey}) {
     std::ofstream(dir / "scene.json") << R"({"format": "ptmkit-scene", "format_version": 1,
       "image": {"width": 512, "height": 512}, "seed": 3, "albedo": {"color": [)"
-        << albedo << ", " << albedo << ", " << albedo << R"(]},
+                                      << albedo << ", " << albedo << ", " << albedo << R"(]},
       "lights": {"type": "spiral", "count": 24, "min_elevation_deg": 15, "max_elevation_deg": 75},
       "spheres": [{"center_px": [452, 60], "radius_px": 36},
                   {"center_px": [70, 440], "radius_px": 50, "material": "chrome"}],
