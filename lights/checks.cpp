@@ -19,6 +19,9 @@ constexpr double kMaxRefineTurnDeg = 5.0;
 // A highlight whose quarter-peak part is at most this many pixels places the light only to
 // within half a pixel (its centroid is a pixel's centre or the middle of two).
 constexpr double kUnresolvedAreaPx = 2.0;
+// A refined light whose standard deviation (covariance) exceeds this is not determined by its
+// pixels: the promise is no ok light 5 degrees off.
+constexpr double kMaxUncertaintyDeg = 5.0;
 // The light error half a pixel may cause before an unresolved highlight's light is not ok.
 constexpr double kMaxQuantisationDeg = 5.0;
 
@@ -134,6 +137,10 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
     }
     // A cut highlight's centre may lie beyond the border: the move is measured to where the
     // refined highlight enters the image, and the closed form is no reference for its angle.
+    if (l.refined && !(l.uncertainty_deg <= kMaxUncertaintyDeg))
+      MarkSuspect(&l, Format("its highlight's pixels hardly determine the light (one standard "
+                             "deviation %.1f deg, at most %.1f)",
+                             l.uncertainty_deg, kMaxUncertaintyDeg));
     const Eigen::Vector2d seen = blob.cut ? IntoCrop(l.highlight_px, work.crop) : l.highlight_px;
     const double moved = (seen - l.centroid_px).norm();
     const double bound = blob.radius_px + kBlobSlackPx;

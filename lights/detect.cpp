@@ -5,9 +5,9 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
+#include "capture/base/error.h"
 #include "lights/highlight.h"
 #include "lights/image_stack.h"
-#include "capture/base/error.h"
 #include "lights/outline.h"
 
 namespace ptm::lights {

@@ -30,8 +30,8 @@ struct DetectedSphere {
 };
 
 struct DetectReport {
-  int candidates = 0;            // Circles the Hough transform proposed.
-  DetectedSphere best_rejected;  // The best-scoring circle that was not kept.
+  int candidates = 0;                  // Circles the Hough transform proposed.
+  DetectedSphere best_rejected;        // The best-scoring circle that was not kept.
   std::vector<DetectedSphere> scored;  // Every candidate with its scores, best first.
   cv::Mat median;                      // The stack's median (CV_32F, full scale 1).
 };

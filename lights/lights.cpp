@@ -331,7 +331,8 @@ void LightsOptions::Check() const {
     fail("--hint-tolerance must be positive (pixels and/or a percentage of the radius)");
   if (!(min_ok_fraction >= 0 && min_ok_fraction <= 1)) fail("--min-ok-fraction must be in [0, 1]");
   for (const Eigen::Vector3d& s : spheres)
-    if (!s.allFinite() || !(s.z() > 0)) fail("--sphere needs a finite centre and a positive radius");
+    if (!s.allFinite() || !(s.z() > 0))
+      fail("--sphere needs a finite centre and a positive radius");
   for (const cv::Rect& r : regions)
     if (r.width <= 0 || r.height <= 0) fail("--region needs a positive width and height");
 }

@@ -35,12 +35,13 @@ std::string ToString(LightStatus status);
 bool ParseLightStatus(const std::string& text, LightStatus* status);
 
 struct LightsOptions {
-  std::vector<Eigen::Vector3d> spheres;  // {cx, cy, r} hints (--sphere) used instead of the manifest's.
-  double hint_tolerance_px = 2;          // A hint is refined only within max(this, the next) ...
+  std::vector<Eigen::Vector3d>
+      spheres;                   // {cx, cy, r} hints (--sphere) used instead of the manifest's.
+  double hint_tolerance_px = 2;  // A hint is refined only within max(this, the next) ...
   double hint_tolerance_fraction = 0.02;  // ... or this share of its radius (centre and radius).
   std::vector<std::string> drop;          // Image file names left out of the stage (--drop).
   double min_ok_fraction = 0.5;           // Fewer `ok` images than this share: NumericalError.
-  bool allow_behind = false;  // Lamps behind the object's plane (z <= 0) are not suspect.
+  bool allow_behind = false;      // Lamps behind the object's plane (z <= 0) are not suspect.
   bool detect = false;            // Find spheres even when the manifest has hints.
   std::vector<cv::Rect> regions;  // Find spheres (hints or not), centres inside these (pixels).
   int max_spheres = 4;            // Most spheres detection keeps.
@@ -52,14 +53,15 @@ struct LightsOptions {
   double min_highlight_contrast = 0.04;  // Least highlight peak above the median (full scale 1).
   double max_highlight_area =
       0.05;  // Blobs whose half-peak area is a larger share of the disc are not highlights.
-  double ambiguous_ratio = 0.3;   // A second blob with this share of the first's energy: ambiguous.
-  double shadowed_ratio = 0.25;   // A peak below this share of the typical peak: shadowed.
-  bool refine = true;             // Ceres joint refinement (false: the closed form only).
-  std::string loss = "huber";     // Robust loss of the refinement: huber | cauchy | none.
-  double loss_scale = 2;          // Where the robust loss bends, in standard deviations.
-  int supersample = 3;            // Sub-samples per pixel side in the highlight model.
-  int max_iterations = 50;        // Ceres iterations per solve.
-  bool keep_flagged = false;  // Also write shadowed, ambiguous and suspect images to capture.json / .lp.
+  double ambiguous_ratio = 0.3;  // A second blob with this share of the first's energy: ambiguous.
+  double shadowed_ratio = 0.25;  // A peak below this share of the typical peak: shadowed.
+  bool refine = true;            // Ceres joint refinement (false: the closed form only).
+  std::string loss = "huber";    // Robust loss of the refinement: huber | cauchy | none.
+  double loss_scale = 2;         // Where the robust loss bends, in standard deviations.
+  int supersample = 3;           // Sub-samples per pixel side in the highlight model.
+  int max_iterations = 50;       // Ceres iterations per solve.
+  bool keep_flagged =
+      false;  // Also write shadowed, ambiguous and suspect images to capture.json / .lp.
   double min_parallax_deg = 0.5;  // Triangulate a light only when its rays differ by this much.
   bool overlays = true;           // Write DIR/overlays/.
   int threads = 0;                // Decoding and solver threads (0: all cores).
@@ -80,8 +82,8 @@ struct DetectionCandidate {
 
 // What detection saw, for the overlays (empty when hints were used).
 struct DetectionView {
-  cv::Mat median;     // The per-pixel median of the detection stack (CV_32F, full scale 1).
-  double scale = 1;   // Its pixels per full-resolution pixel.
+  cv::Mat median;    // The per-pixel median of the detection stack (CV_32F, full scale 1).
+  double scale = 1;  // Its pixels per full-resolution pixel.
   std::vector<DetectionCandidate> candidates;  // Best first.
 };
 
@@ -111,6 +113,7 @@ struct SphereLight {
   Eigen::Vector3d direction{0, 0, 1};         // Refined light, camera frame.
   Eigen::Vector3d direction_closed{0, 0, 1};  // Closed form, camera frame.
   double uncertainty_deg = 0;                 // One standard deviation, largest axis.
+  bool refined = false;                       // The refinement fitted it (else closed form).
   double peak = 0;                            // Highlight peak above the median (full scale 1).
   int saturated_px = 0;                       // Saturated pixels in the highlight.
   int blobs = 0;                              // Highlight-like blobs found.
@@ -165,9 +168,9 @@ struct LightsResult {
 // UsageError for a name that is not in the capture.
 Capture WithoutImages(const Capture& capture, const std::vector<std::string>& names);
 
-// Finds the spheres and every image's light (the images of options.drop left out). Throws InputError for unreadable or inconsistent
-// images, when no sphere is found (naming what was tried) and when no image has a highlight;
-// NumericalError when the refinement fails.
+// Finds the spheres and every image's light (the images of options.drop left out). Throws
+// InputError for unreadable or inconsistent images, when no sphere is found (naming what was tried)
+// and when no image has a highlight; NumericalError when the refinement fails.
 LightsResult FindLights(const Capture& capture, const LightsOptions& options);
 
 // The stage: reads `capture_path`, runs FindLights and writes into `out_dir` lights.json,

@@ -200,8 +200,8 @@ LightsFile ReadLightsJson(const fs::path& path) {
         !ParseLightStatus(ji["status"].get<std::string>(), &im.status))
       throw InputError(where +
                        ": \"status\" must be ok, shadowed, no-highlight, ambiguous or suspect");
-    im.reason = ji.contains("reason") && ji["reason"].is_string() ? ji["reason"].get<std::string>()
-                                                                  : "";
+    im.reason =
+        ji.contains("reason") && ji["reason"].is_string() ? ji["reason"].get<std::string>() : "";
     if (ji.contains("light_in_camera"))
       im.light_in_camera = ReadVec3(ji["light_in_camera"], where + ".light_in_camera");
     if (ji.contains("position")) im.position = ReadVec3(ji["position"], where + ".position");
@@ -215,7 +215,8 @@ LightsFile ReadLightsJson(const fs::path& path) {
 namespace {
 // A triangulated lamp in the manifest's frame (docs/formats.md): pixels of the object plane,
 // which is taken to be the plane of the spheres' centres.
-std::optional<Eigen::Vector3d> PositionInPlanePixels(const LightsResult& result, const ImageLight& im) {
+std::optional<Eigen::Vector3d> PositionInPlanePixels(const LightsResult& result,
+                                                     const ImageLight& im) {
   if (!im.position) return std::nullopt;
   if (result.focal_length_px <= 0) return im.position;  // Already pixels of the plane (lights.h).
   // Perspective: sphere radii from the camera. The plane is the one through the spheres'
@@ -223,12 +224,15 @@ std::optional<Eigen::Vector3d> PositionInPlanePixels(const LightsResult& result,
   // its point on the optical axis (the principal point: the image centre) is the origin.
   lights::CameraModel camera;
   camera.focal_px = result.focal_length_px;
-  camera.principal_px = Eigen::Vector2d((result.image_size.width - 1) / 2.0, (result.image_size.height - 1) / 2.0);
+  camera.principal_px =
+      Eigen::Vector2d((result.image_size.width - 1) / 2.0, (result.image_size.height - 1) / 2.0);
   double depth = 0;
-  for (const SphereFit& s : result.spheres) depth += -lights::SphereCentre3d<double>(camera, s.geom.data()).z();
+  for (const SphereFit& s : result.spheres)
+    depth += -lights::SphereCentre3d<double>(camera, s.geom.data()).z();
   depth /= std::max<size_t>(1, result.spheres.size());
   if (!(depth > 0)) return std::nullopt;
-  const Eigen::Vector3d p = (*im.position - Eigen::Vector3d(0, 0, -depth)) * (camera.focal_px / depth);
+  const Eigen::Vector3d p =
+      (*im.position - Eigen::Vector3d(0, 0, -depth)) * (camera.focal_px / depth);
   return p.z() > 0 ? std::optional<Eigen::Vector3d>(p) : std::nullopt;
 }
 }  // namespace

@@ -13,7 +13,7 @@
 namespace ptm::lights {
 namespace {
 
-constexpr double kStepPx = 0.25;  // Profile sampling step along a ray.
+constexpr double kStepPx = 0.25;    // Profile sampling step along a ray.
 constexpr double kMinWindowPx = 3;  // Narrowest profile window (half-width) a ray is read over.
 // The fine passes' Tukey scale: four robust deviations of the rim points, within these bounds
 // (a sharp rim's points scatter by a few hundredths of a pixel; a noisy one by a few tenths;
@@ -186,8 +186,7 @@ Eigen::Vector3d FitCircleAlgebraic(const std::vector<Eigen::Vector2d>& points,
   }
   size_t used = 0;
   for (size_t i = 0; i < points.size(); ++i) used += !weighted || weights[i] > 0;
-  if (used < 3 || !(total > 0))
-    throw NumericalError("circle fit: fewer than three outline points");
+  if (used < 3 || !(total > 0)) throw NumericalError("circle fit: fewer than three outline points");
   mean /= total;
   // x^2 + y^2 + D x + E y + F = 0 in coordinates centred on the points' mean.
   Eigen::MatrixXd a(points.size(), 3);
@@ -229,9 +228,8 @@ bool CircleThrough(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eig
   const Eigen::Vector2d ab = b - a, ac = c - a;
   const double d = 2 * (ab.x() * ac.y() - ab.y() * ac.x());
   if (std::abs(d) < 1e-9 * ab.squaredNorm() * ac.norm()) return false;
-  const Eigen::Vector2d o(
-      (ac.y() * ab.squaredNorm() - ab.y() * ac.squaredNorm()) / d,
-      (ab.x() * ac.squaredNorm() - ac.x() * ab.squaredNorm()) / d);
+  const Eigen::Vector2d o((ac.y() * ab.squaredNorm() - ab.y() * ac.squaredNorm()) / d,
+                          (ab.x() * ac.squaredNorm() - ac.x() * ab.squaredNorm()) / d);
   *circle = Eigen::Vector3d(a.x() + o.x(), a.y() + o.y(), o.norm());
   return true;
 }
@@ -243,8 +241,7 @@ Eigen::Vector3d LeastMedianCircle(const std::vector<Eigen::Vector2d>& pts,
   Eigen::Vector3d best = near;
   std::vector<double> r(pts.size());
   auto median_of = [&](const Eigen::Vector3d& g) {
-    for (size_t i = 0; i < pts.size(); ++i)
-      r[i] = std::abs((pts[i] - g.head<2>()).norm() - g.z());
+    for (size_t i = 0; i < pts.size(); ++i) r[i] = std::abs((pts[i] - g.head<2>()).norm() - g.z());
     return Median(r);
   };
   double best_median = median_of(near);
@@ -324,8 +321,9 @@ OutlineFit FitOutline(const std::vector<Composite>& composites, const Eigen::Vec
     if (pass > 0 || options.anchor_scale_px > 0) {
       // Tukey weights from the last circle. A hint's rough pass weighs its whole trusted band.
       // The fine passes weigh the points within four robust deviations of the last circle
-      // (kMinFineScalePx to kMaxFineScalePx): a rim that a minority of rays see displaced (a chrome ball reflects a
-      // bright floor to within a pixel of its rim, a stand, a table edge) does not pull it.
+      // (kMinFineScalePx to kMaxFineScalePx): a rim that a minority of rays see displaced (a chrome
+      // ball reflects a bright floor to within a pixel of its rim, a stand, a table edge) does not
+      // pull it.
       double scale = options.anchor_scale_px;
       Eigen::Vector3d start = fit.geom;
       if (pass > 0) {

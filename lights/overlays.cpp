@@ -180,10 +180,11 @@ cv::Mat DrawPolarPlot(const LightsResult& result, int size) {
     cv::putText(img, std::to_string(i), at(d.x(), d.y()) / kFix + cv::Point(5, -4),
                 cv::FONT_HERSHEY_SIMPLEX, 0.3, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
   }
-  cv::putText(
-      img,
-      "from above: ok green, shadowed orange, ambiguous magenta, suspect red; hollow: below horizon",
-      cv::Point(8, size - 10), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(img,
+              "from above: ok green, shadowed orange, ambiguous magenta, suspect red; hollow: "
+              "below horizon",
+              cv::Point(8, size - 10), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1,
+              cv::LINE_AA);
   return img;
 }
 

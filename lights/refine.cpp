@@ -170,37 +170,73 @@ ceres::Solver::Options SolverOptions(const RefineOptions& o) {
   return so;
 }
 
-// Per light: the largest standard deviation of its direction, in degrees, from the ambient
-// 3x3 covariance (a unit vector moved by a small angle e moves by e).
-void Covariances(State& s, ceres::Problem& problem, const RefineOptions& o, RefineResult* out) {
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::SPARSE_QR;
-  co.num_threads = o.threads;
-  ceres::Covariance covariance(co);
-  std::vector<std::pair<const double*, const double*>> blocks;
-  const bool geom_free =
-      problem.HasParameterBlock(s.geom.data()) && !problem.IsParameterBlockConstant(s.geom.data());
-  if (geom_free) blocks.emplace_back(s.geom.data(), s.geom.data());
-  for (size_t k = 0; k < s.lights.size(); ++k)
-    if (s.used[k]) blocks.emplace_back(s.lights[k].data(), s.lights[k].data());
+// Per light: the largest standard deviation its highlight leaves, in degrees. With the geometry
+// held, each image's light and lobe are a problem of their own, so each gets its own
+// information matrix F = sum of w J^T J over its pixels (J from the cost itself in jets, w the
+// loss's weight rho'(r^2)), the lobe eliminated by its Schur complement. A lobe direction the
+// pixels do not determine (a chrome ball's clipped lamp says nothing of its height) carries no
+// information about the light either (F is positive semi-definite), so it is dropped by a
+// pseudo-inverse; a light the pixels do not determine gets NaN, for that image only.
+void Covariances(const State& s, const RefineOptions& o, RefineResult* out) {
+  using Jet = ceres::Jet<double, 6>;
+  const std::unique_ptr<ceres::LossFunction> loss(MakeLoss(o));
+  std::vector<Eigen::Matrix<double, 6, 6>> info(s.lights.size(),
+                                                Eigen::Matrix<double, 6, 6>::Zero());
+  const Jet geom[3] = {Jet(s.geom[0]), Jet(s.geom[1]), Jet(s.geom[2])};
+  for (const auto& [k, cost] : s.pixels) {
+    Jet light[3], lobe[3], residual;
+    for (int i = 0; i < 3; ++i)
+      light[i] = Jet(s.lights[k][i], i), lobe[i] = Jet(s.lobes[k][i], 3 + i);
+    cost(geom, light, lobe, &residual);
+    double rho[3] = {0, 1, 0};
+    if (loss) loss->Evaluate(residual.a * residual.a, rho);
+    info[k] += rho[1] * residual.v * residual.v.transpose();
+  }
   out->uncertainty_deg.assign(s.lights.size(), std::nan(""));
-  // A rank-deficient Jacobian is reported in RefineResult; keep glog's warning off stderr.
-  const int log_level = FLAGS_minloglevel;
-  FLAGS_minloglevel = google::GLOG_ERROR;
-  const bool computed = covariance.Compute(blocks, &problem);
-  FLAGS_minloglevel = log_level;
-  if (!computed) return;
   out->covariance_ok = true;
-  if (geom_free)
-    covariance.GetCovarianceBlock(s.geom.data(), s.geom.data(), out->geom_covariance.data());
   for (size_t k = 0; k < s.lights.size(); ++k) {
     if (!s.used[k]) continue;
-    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> c;
-    covariance.GetCovarianceBlock(s.lights[k].data(), s.lights[k].data(), c.data());
-    const double largest =
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c).eigenvalues().maxCoeff();
-    out->uncertainty_deg[k] = std::sqrt(std::max(0.0, largest)) * 180 / std::numbers::pi;
+    // The light's two tangent directions (the cost normalises it: along it nothing changes).
+    const Eigen::Vector3d l = s.lights[k].normalized();
+    const Eigen::Vector3d a = l.unitOrthogonal(), b = l.cross(a);
+    Eigen::Matrix<double, 6, 5> basis = Eigen::Matrix<double, 6, 5>::Zero();
+    basis.block<3, 1>(0, 0) = a, basis.block<3, 1>(0, 1) = b;
+    basis.block<3, 3>(3, 2).setIdentity();
+    const Eigen::Matrix<double, 5, 5> f = basis.transpose() * info[k] * basis;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> lobe(f.block<3, 3>(2, 2));
+    const double scale = std::max(1e-300, f.diagonal().maxCoeff());
+    Eigen::Vector3d inverse = Eigen::Vector3d::Zero();
+    for (int i = 0; i < 3; ++i)
+      if (lobe.eigenvalues()[i] > 1e-12 * scale) inverse[i] = 1 / lobe.eigenvalues()[i];
+    const Eigen::Matrix3d lobe_pinv =
+        lobe.eigenvectors() * inverse.asDiagonal() * lobe.eigenvectors().transpose();
+    const Eigen::Matrix2d schur =
+        f.block<2, 2>(0, 0) - f.block<2, 3>(0, 2) * lobe_pinv * f.block<3, 2>(2, 0);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> light(schur);
+    if (!(light.eigenvalues()[0] > 1e-12 * scale)) {
+      out->covariance_ok = false;
+      continue;
+    }
+    out->uncertainty_deg[k] = std::sqrt(1 / light.eigenvalues()[0]) * 180 / std::numbers::pi;
   }
+}
+
+// The variance (rad^2, worst axis) the sphere's own uncertainty adds to a light: the light
+// reflected at the same highlight pixel moves with the circle (a 0.02 px rim error on a 150 px
+// ball is 0.015 degrees, ten times what the highlight's pixels leave).
+double GeometryVariance(const CameraModel& camera, const Eigen::Vector3d& geom,
+                        const Eigen::Matrix3d& geom_covariance, const Eigen::Vector3d& light) {
+  const Eigen::Vector2d px = HighlightPixel(camera, geom, light);
+  Eigen::Matrix3d jacobian;
+  constexpr double kStepPx = 1e-3;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d plus = geom, minus = geom;
+    plus[k] += kStepPx, minus[k] -= kStepPx;
+    jacobian.col(k) =
+        (MirrorDirection(camera, plus, px) - MirrorDirection(camera, minus, px)) / (2 * kStepPx);
+  }
+  const Eigen::Matrix3d c = jacobian * geom_covariance * jacobian.transpose();
+  return std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c).eigenvalues().maxCoeff());
 }
 
 // Fits the geometry to the outline points alone (robust loss, reweighted once), inside the
@@ -279,7 +315,15 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   out.edge_sigma_px = 1 / s.inv_edge_sigma;
   out.pixel_sigma = 1 / s.inv_pixel_sigma;
   const auto t1 = std::chrono::steady_clock::now();
-  Covariances(s, problem, o, &out);
+  Covariances(s, o, &out);
+  for (size_t k = 0; k < s.lights.size(); ++k) {
+    const double deg = 180 / std::numbers::pi;
+    const double u = out.uncertainty_deg[k] / deg;
+    if (s.used[k] && std::isfinite(u))
+      out.uncertainty_deg[k] =
+          std::sqrt(u * u + GeometryVariance(p.camera, s.geom, out.geom_covariance, s.lights[k])) *
+          deg;
+  }
   out.seconds_covariance = Seconds(t1);
   out.geom = s.geom;
   if (geom_free && std::isfinite(p.trust_px))

@@ -11,7 +11,8 @@
 //     saturation level": its residual is zero once the model reaches it.
 // The lobe is symmetric about h in the sphere's normal space, so foreshortening near the rim,
 // pixel integration and clipped cores, which bias an image-space centroid, are modelled rather
-// than averaged. ceres::Covariance then gives the geometry's and each light's covariance.
+// than averaged. ceres::Covariance gives the geometry's covariance (from the rim), and each
+// image's information matrix its light's (refine.cpp, Covariances).
 #pragma once
 
 #include <Eigen/Core>
@@ -44,11 +45,11 @@ struct RefineImage {
 
 struct RefineProblem {
   CameraModel camera;
-  Eigen::Vector3d geom{0, 0, 0};       // Closed-form start.
+  Eigen::Vector3d geom{0, 0, 0};          // Closed-form start.
   Eigen::Vector3d trust_center{0, 0, 0};  // The geometry stays within trust_px of this
   double trust_px = HUGE_VAL;             // on each of cx, cy and r (a box).
-  std::vector<Eigen::Vector2d> edges;  // Outline points, image pixels.
-  double edge_sigma_px = 0.1;          // Starting deviations (re-estimated).
+  std::vector<Eigen::Vector2d> edges;     // Outline points, image pixels.
+  double edge_sigma_px = 0.1;             // Starting deviations (re-estimated).
   double pixel_sigma = 0.01;
   double pixel_sigma_floor = 1e-4;  // Quantisation: the deviation never drops below this.
   double saturation = HUGE_VAL;     // Grey level counted as saturated.
@@ -60,16 +61,19 @@ struct RefineResult {
   Eigen::Vector3d geom{0, 0, 0};
   Eigen::Matrix3d geom_covariance = Eigen::Matrix3d::Zero();
   std::vector<Eigen::Vector3d> lights;  // Unit, per RefineProblem::images.
-  std::vector<double> uncertainty_deg;  // One standard deviation along the worst axis.
-  std::vector<Eigen::Vector3d> lobes;   // {A, b, k} (k itself, not its log).
-  std::vector<bool> refined;            // Image k had window pixels (else its light is the start).
+  // One standard deviation along the worst axis, of the highlight's pixels and the rim's circle
+  // together (the root of the sum of each's worst-axis variance); NaN where the pixels do not
+  // determine the light.
+  std::vector<double> uncertainty_deg;
+  std::vector<Eigen::Vector3d> lobes;  // {A, b, k} (k itself, not its log).
+  std::vector<bool> refined;           // Image k had window pixels (else its light is the start).
   double edge_sigma_px = 0, pixel_sigma = 0;  // As re-estimated.
   int iterations = 0, residuals = 0;
   double initial_cost = 0, final_cost = 0;
   bool usable = false;
-  bool covariance_ok = false;
+  bool covariance_ok = false;  // Every refined light's uncertainty is known.
   bool at_trust_edge = false;  // Some of the geometry ended on its trust region's bound.
-  std::string report;  // Ceres' BriefReport of the final solve.
+  std::string report;          // Ceres' BriefReport of the final solve.
   double seconds_solve = 0, seconds_covariance = 0;
 };
 

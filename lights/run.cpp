@@ -38,7 +38,8 @@ LightsSummary RunLights(const std::filesystem::path& capture_path,
     if (dropped.size() > 12) list += ", ...";
     s.warnings.push_back(
         std::to_string(dropped.size()) + " image(s) left out of capture.json and lights.lp" +
-        (options.keep_flagged ? "" : " (--keep-flagged keeps shadowed, ambiguous and suspect ones)") +
+        (options.keep_flagged ? ""
+                              : " (--keep-flagged keeps shadowed, ambiguous and suspect ones)") +
         ": " + list);
   }
   bool any_direction = false;

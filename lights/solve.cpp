@@ -100,15 +100,17 @@ void Refine(const SphereWork& s, const CameraModel& camera, const LightsOptions&
     SphereLight& l = (*lights)[index[k]];
     l.direction = r.lights[k];
     l.uncertainty_deg = r.uncertainty_deg[k];
+    l.refined = true;
   }
-  char line[256];
+  char line[320];
   std::snprintf(
       line, sizeof(line),
       "sphere %d: %d iterations, cost %.4g -> %.4g over %d residuals, sigma edge %.3f px, "
       "pixel %.4f, %.3f s + covariance %.3f s%s",
       summary->spheres, r.iterations, r.initial_cost, r.final_cost, r.residuals, r.edge_sigma_px,
       r.pixel_sigma, r.seconds_solve, r.seconds_covariance,
-      r.covariance_ok ? "" : " (covariance failed: rank-deficient)");
+      r.covariance_ok ? ""
+                      : " (some lights' uncertainty unknown: their pixels do not determine them)");
   summary->refine_report += std::string(summary->refine_report.empty() ? "" : "; ") + line;
   if (!r.covariance_ok) summary->warnings.push_back(std::string("lights: ") + line);
   summary->seconds_refine += r.seconds_solve;
@@ -166,7 +168,8 @@ void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsRes
   for (ImageLight& im : result->images) {
     int best = 4;
     bool hand = false;
-    for (const SphereLight& s : im.spheres) best = std::min(best, Rank(s.status)), hand |= s.by_hand;
+    for (const SphereLight& s : im.spheres)
+      best = std::min(best, Rank(s.status)), hand |= s.by_hand;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     double weights = 0;
     bool all_known = true;
@@ -264,8 +267,10 @@ void Summarise(LightsResult* result, std::vector<SphereWork>* spheres) {
   s.mean_refine_change_deg = n_change ? sum_change / n_change : 0;
   if (result->spheres.size() == 1)
     s.warnings.push_back(
-        "one sphere gives each image a direction but no lamp position: `ptm fit` takes the lamps as distant, "
-        "every pixel lit along the direction seen at the sphere. For a hand-held flash or a dome add a second "
+        "one sphere gives each image a direction but no lamp position: `ptm fit` takes the lamps "
+        "as distant, "
+        "every pixel lit along the direction seen at the sphere. For a hand-held flash or a dome "
+        "add a second "
         "sphere, or give `ptm fit --dome-diameter`");
   for (SphereWork& w : *spheres) result->crops.push_back(std::move(w.greys));
 }

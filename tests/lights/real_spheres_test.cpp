@@ -145,6 +145,23 @@ TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
     throw std::runtime_error("img_011.png missing");
   };
   const LightsResult refined = FindWith(dir.path(), t, Hint::kExact);
+  // Every ok light says how far off it may be (the chrome ball's clipped lamp said nothing
+  // before: NaN), and says it honestly: the errors over their standard deviations average
+  // neither an order of magnitude below 1 nor far above it (measured 1.2; 0.8 on the big
+  // ball, whose rim's share dominates, 1.7 on the small one, whose lamp is a disc the lobe
+  // model only approximates).
+  double ratio = 0;
+  int ok = 0;
+  for (const ImageLight& im : refined.images) {
+    if (im.status != LightStatus::kOk) continue;
+    ASSERT_TRUE(std::isfinite(im.uncertainty_deg)) << im.path;
+    ratio += test::AngleDeg(im.light_in_camera, t.lights.at(im.path.filename().string())) /
+             im.uncertainty_deg;
+    ++ok;
+  }
+  ASSERT_GE(ok, 8);
+  EXPECT_GT(ratio / ok, 0.2);
+  EXPECT_LT(ratio / ok, 3);
   EXPECT_EQ(img11(refined).status, LightStatus::kOk);
   EXPECT_LT(test::AngleDeg(img11(refined).light_in_camera, t.lights.at("img_011.png")), 0.5);
   const ImageLight& unrefined = img11(FindWith(dir.path(), t, Hint::kExact, closed));
