@@ -84,9 +84,9 @@ TEST(LightsChecks, TooFewTrustedLightsExitThreeWithTheFilesToLookAt) {
   test::LightsTempDir dir;
   const fs::path cap = test::SimulateScene(dir.path(), test::SphereScene(kSpiral, kSphere));
   const fs::path out = dir / "lights";
-  const test::CommandResult r = test::RunCommand(std::string(PTM_BINARY) + " lights " +
-                                                 cap.string() + " -o " + out.string() +
-                                                 " --sphere 63.5,45,30");
+  const test::CommandResult r =
+      test::RunCommand(std::string(PTM_BINARY) + " lights " + cap.string() + " -o " + out.string() +
+                       " --sphere 63.5,45,30");
   EXPECT_EQ(r.code, 3) << r.output;
   EXPECT_NE(r.output.find("0 ok, 16 suspect"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("only 0 of 16 images"), std::string::npos) << r.output;
@@ -104,9 +104,9 @@ TEST(LightsChecks, TooFewTrustedLightsExitThreeWithTheFilesToLookAt) {
   // Bad override values are usage errors.
   for (const char* bad : {"--sphere 60,45", "--sphere 60,45,-3", "--hint-tolerance 5px",
                           "--hint-tolerance 0", "--drop nosuch.png"}) {
-    const test::CommandResult u = test::RunCommand(std::string(PTM_BINARY) + " lights " +
-                                                   cap.string() + " -o " + (dir / "u").string() +
-                                                   " -q " + bad);
+    const test::CommandResult u =
+        test::RunCommand(std::string(PTM_BINARY) + " lights " + cap.string() + " -o " +
+                         (dir / "u").string() + " -q " + bad);
     EXPECT_EQ(u.code, 1) << bad << "\n" << u.output;
   }
 }
@@ -155,37 +155,45 @@ TEST(LightsChecks, HighlightsAndLightsByHand) {
   EXPECT_THROW(FindLights(ReadCapture(dir / "off.json"), o), InputError);
 }
 
-// Two spheres are two estimates of each lamp. Here detection takes the dark disc behind a
-// chrome ball (radius 30) for the ball (radius 20): its lights are off by 10-20 degrees, the
-// glossy ball's are right, and no lamp position explains the difference, so the images are
-// suspect rather than ok with a wrong or averaged light.
-TEST(LightsChecks, SpheresThatDisagreeMakeTheirImagesSuspect) {
-  test::LightsTempDir dir;
-  const fs::path cap = test::SimulateScene(dir.path(), R"({"format": "ptmkit-scene",
+// A chrome ball (radius 20) on a dark disc (radius 30) beside a glossy ball.
+std::string BackdropScene() {
+  return R"({"format": "ptmkit-scene",
     "format_version": 1, "image": {"width": 200, "height": 120}, "seed": 4,
-    "albedo": {"color": [0.5, 0.5, 0.5]}, "lights": )" + std::string(kSpiral) + R"(,
+    "albedo": {"color": [0.5, 0.5, 0.5]}, "lights": )" +
+         std::string(kSpiral) + R"(,
     "spheres": [{"center_px": [50, 60], "radius_px": 25},
                 {"center_px": [150, 60], "radius_px": 20, "material": "chrome",
                  "backdrop": {"radius_px": 30, "color": [0.004, 0.004, 0.004]}}],
-    "environment": {"windows": [{"direction": [-0.4, 0.5, 0.7681146]}]}})");
+    "environment": {"windows": [{"direction": [-0.4, 0.5, 0.7681146]}]}})";
+}
+
+// Two spheres are two estimates of each lamp. Here the disc is taken for the chrome ball (as
+// detection does: its edge is the stronger circle, docs/lights.md): its lights are off by 10-20
+// degrees, the glossy ball's are right, and no lamp position explains the difference, so the
+// images are suspect rather than ok with a wrong or averaged light. Both ways: detected, and
+// the disc given as the circle.
+TEST(LightsChecks, SpheresThatDisagreeMakeTheirImagesSuspect) {
+  test::LightsTempDir dir;
+  const fs::path cap = test::SimulateScene(dir.path(), BackdropScene());
   const auto truth = test::TruthLights(dir / "sim");
-  LightsOptions o;
-  o.detect = true;
-  const LightsResult r = Find(cap, o);
-  int disagree = 0;
-  for (const ImageLight& im : r.images) {
-    disagree += im.reason.find("spheres disagree") != std::string::npos;
-    if (im.status == LightStatus::kOk) {
-      EXPECT_LT(test::AngleDeg(im.light_in_camera, truth.at(im.path.filename().string())), 5)
-          << im.path.filename();
+  LightsOptions detect, hinted;
+  detect.detect = true;
+  hinted.spheres = {{50, 60, 25}, {150, 60, 30}};
+  for (const LightsOptions& o : {detect, hinted}) {
+    const LightsResult r = Find(cap, o);
+    int disagree = 0;
+    for (const ImageLight& im : r.images) {
+      disagree += im.reason.find("spheres disagree") != std::string::npos;
+      if (im.status == LightStatus::kOk) {
+        EXPECT_LT(test::AngleDeg(im.light_in_camera, truth.at(im.path.filename().string())), 5)
+            << im.path.filename();
+      }
     }
+    bool disc_taken = false;
+    for (const SphereFit& f : r.spheres) disc_taken |= std::abs(f.geom.z() - 30) < 2;
+    ASSERT_TRUE(disc_taken) << "the scene no longer tests the check";
+    EXPECT_GE(disagree, 12);
   }
-  // Detection takes the backdrop (the limit docs/lights.md names; should it learn better, this
-  // scene no longer tests the check); then the disagreement flags 15 of the 16 images.
-  bool backdrop_taken = false;
-  for (const SphereFit& f : r.spheres) backdrop_taken |= std::abs(f.geom.z() - 30) < 2;
-  ASSERT_TRUE(backdrop_taken);
-  EXPECT_GE(disagree, 12);
 }
 
 }  // namespace

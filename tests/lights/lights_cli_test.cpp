@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-
 #include <cstdio>
 #include <string>
 
@@ -16,7 +15,9 @@ namespace fs = std::filesystem;
 
 using Result = test::CommandResult;
 
-Result Ptm(const std::string& args) { return test::RunCommand(std::string(PTM_BINARY) + " " + args); }
+Result Ptm(const std::string& args) {
+  return test::RunCommand(std::string(PTM_BINARY) + " " + args);
+}
 
 const char* kSpiral =
     R"({"type": "spiral", "count": 16, "min_elevation_deg": 15, "max_elevation_deg": 75})";
@@ -47,7 +48,8 @@ TEST(LightsCli, WritesLightsThatFitTakes) {
       Ptm("lights " + cap.string() + " -o " + (dir / "again").string() + " --no-overlays -q");
   ASSERT_EQ(quiet.code, 0) << quiet.output;
   // Quiet: nothing but the warning one sphere always gives (no lamp position).
-  EXPECT_EQ(quiet.output.find("lights: warning: one sphere gives each image a direction"), 0u) << quiet.output;
+  EXPECT_EQ(quiet.output.find("lights: warning: one sphere gives each image a direction"), 0u)
+      << quiet.output;
   EXPECT_EQ(std::count(quiet.output.begin(), quiet.output.end(), '\n'), 1) << quiet.output;
   EXPECT_FALSE(fs::exists(dir / "again" / "overlays"));
 }
