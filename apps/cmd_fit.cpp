@@ -175,6 +175,7 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   const bool given = s.power_source == PowerSource::kNone && !s.power.empty();
   json power = {{"source", given ? "manifest" : PowerSourceName(s.power_source)},
                 {"normalised", s.power_source != PowerSource::kNone || given}};
+  if (!s.power_note.empty()) power["note"] = s.power_note;
   if (!s.power.empty()) {
     power["per_image"] = s.power;
     double lo = s.power[0], hi = s.power[0], sum2 = 0;
@@ -282,6 +283,7 @@ void Run(FitCommandOptions& o) {
       std::fprintf(stderr, "fit: flash power from the %s: %.3f to %.3f of the mean (--no-power-normalise: all 1)\n",
                    PowerSourceName(summary.power_source).c_str(), lo, hi);
     }
+    if (!summary.power_note.empty()) std::fprintf(stderr, "fit: flash power: %s\n", summary.power_note.c_str());
     if (holdout) std::fprintf(stderr, "fit: leave-%d-out PSNR %.2f dB\n", o.holdout, holdout->psnr_db);
   }
 }

@@ -359,6 +359,7 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
     summary.power_source = scratch.power_source;
     summary.power_estimates = scratch.power_estimates;
     summary.seconds_power = scratch.seconds_power;
+    summary.power_note = scratch.power_note;
   } else {
     basis = ChooseBasis(options, lights, samples, &summary);
     summary.power = lights.power;

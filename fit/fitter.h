@@ -91,6 +91,7 @@ struct FitSummary {
   std::vector<double> power;             // The powers fitted with (empty: all 1).
   PowerSource power_source = PowerSource::kNone;
   std::vector<PowerEstimate> power_estimates;  // Every source that could tell.
+  std::string power_note;  // Why an estimate was not applied (no jitter beyond its uncertainty).
 };
 
 std::string PowerSourceName(PowerSource source);  // "none", "object", "reference", "spheres".

@@ -15,6 +15,19 @@ constexpr double kDark = 0.02;        // Predictions below this say too little a
 constexpr double kMinElevationSin = 0.1;  // Light at under 6 degrees over a reference: left out.
 constexpr size_t kMinRatios = 20;     // Fewer usable samples than this: the image's power is unknown.
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Model error no estimate states (a glossy ball's lobe in its diffuse part, a card's sheen):
+// 1% of the power, added to every stated uncertainty when estimates are compared or tested.
+constexpr double kModelFloor = 0.01;
+// The powers that `--power auto` estimated are applied only when they jitter from shot to shot
+// by more than their uncertainty explains, at this one-sided chi-square quantile (99%).
+constexpr double kSpreadQuantileZ = 2.326;
+
+// The chi-square quantile of `dof` degrees of freedom at the normal quantile z
+// (Wilson-Hilferty: good to a percent from 3 degrees up).
+double ChiSquareQuantile(int dof, double z) {
+  const double k = dof, a = 2 / (9 * k);
+  return k * std::pow(1 - a + z * std::sqrt(a), 3);
+}
 
 double Median(std::vector<double>* v) {
   const size_t mid = v->size() / 2;
@@ -350,6 +363,29 @@ double RmsLogDifference(const PowerEstimate& a, const PowerEstimate& b) {
   return std::sqrt(sum / d.size());
 }
 
+PowerSpread SpreadOf(const PowerEstimate& e, Basis basis, const std::vector<Eigen::Vector3d>& directions) {
+  std::vector<double> logs, sigmas;
+  std::vector<Eigen::Vector3d> told;
+  for (size_t i = 0; i < e.power.size(); ++i)
+    if (std::isfinite(e.power[i]) && e.power[i] > 0 && i < e.uncertainty.size() && std::isfinite(e.uncertainty[i])) {
+      logs.push_back(std::log(e.power[i]));
+      sigmas.push_back(std::hypot(e.uncertainty[i], kModelFloor));
+      told.push_back(directions[i]);
+    }
+  PowerSpread s;
+  const int m = static_cast<int>(logs.size()), terms = BasisTerms(basis);
+  if (m < terms + 3) return s;
+  // Weighted least squares of the logs on the smooth design; the chi-square of what is left.
+  Eigen::MatrixXd a = SmoothDesign(basis, told);
+  Eigen::VectorXd y(m);
+  for (int i = 0; i < m; ++i) a.row(i) /= sigmas[i], y(i) = logs[i] / sigmas[i];
+  const Eigen::VectorXd rough = y - a * a.colPivHouseholderQr().solve(y);
+  s.chi2 = rough.squaredNorm();
+  s.dof = m - terms;
+  s.bound = ChiSquareQuantile(s.dof, kSpreadQuantileZ);
+  return s;
+}
+
 std::vector<double> EstimatePowers(const std::vector<std::filesystem::path>& paths, const FitOptions& options,
                                    const FitLights& lights, Basis basis, const PowerSamples& first,
                                    FitSummary* summary) {
@@ -378,6 +414,26 @@ std::vector<double> EstimatePowers(const std::vector<std::filesystem::path>& pat
   PowerEstimate* chosen = nullptr;
   for (PowerEstimate& e : estimates)
     if (e.source == source) chosen = &e;
+  // Spheres in the frame do not make a flash: what `auto` estimated is applied only when the
+  // powers jitter from shot to shot by more than their uncertainty explains. The part that is
+  // smooth in the light direction is left out of the test: the model takes it up, and it is
+  // what a model error looks like (a glossy ball's lobe leaks a 2% trend with elevation into
+  // its diffuse part, which applied cost a capture at one power 0.9 dB).
+  const PowerSpread spread = SpreadOf(*chosen, basis, lights.directions);
+  if (options.power.source == PowerSource::kAuto && spread.dof >= 2 && spread.chi2 <= spread.bound) {
+    char text[320];
+    std::snprintf(text, sizeof(text),
+                  "the %s' power estimate does not jitter from shot to shot beyond its uncertainty (chi-square "
+                  "%.1f over %d degrees of freedom, the 99%% bound %.1f): fitted at power 1 (--power %s applies it)",
+                  PowerSourceName(chosen->source).c_str(), spread.chi2, spread.dof, spread.bound,
+                  PowerSourceName(chosen->source).c_str());
+    summary->power_note = text;
+    summary->power.clear();
+    summary->power_estimates = estimates;
+    summary->power_source = PowerSource::kNone;
+    summary->seconds_power = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return {};
+  }
   for (size_t i = 0; i < chosen->power.size(); ++i)
     if (!std::isfinite(chosen->power[i]))
       summary->warnings.push_back(
@@ -399,7 +455,7 @@ std::vector<double> EstimatePowers(const std::vector<std::filesystem::path>& pat
       if (std::isfinite(e.uncertainty[i]) && std::isfinite(chosen->uncertainty[i]))
         expected += e.uncertainty[i] * e.uncertainty[i] + chosen->uncertainty[i] * chosen->uncertainty[i], ++both;
     expected = both ? std::sqrt(expected / both) : 0;
-    constexpr double kAgreementFloor = 0.01;  // Model error no estimate states: 1%.
+    constexpr double kAgreementFloor = kModelFloor;
     if (std::isfinite(e.rms_log_difference) && e.rms_log_difference > kAgreementFloor + 3 * expected) {
       char text[320];
       if (e.source == PowerSource::kObject) {

@@ -73,4 +73,14 @@ int FillFrom(const PowerEstimate& fallback, PowerEstimate* estimate);
 // RMS of the log ratio of two estimates after one global gain, over the images both can tell.
 double RmsLogDifference(const PowerEstimate& a, const PowerEstimate& b);
 
+// How far an estimate's log powers jitter about a part smooth in the light direction (the
+// basis' span, as RemoveSmoothPart), against their uncertainty (each with a 1% model floor):
+// the chi-square of the weighted residual, its degrees of freedom, and their 99% quantile.
+// dof 0 when too few images have an uncertainty to tell.
+struct PowerSpread {
+  double chi2 = 0, bound = 0;
+  int dof = 0;
+};
+PowerSpread SpreadOf(const PowerEstimate& estimate, Basis basis, const std::vector<Eigen::Vector3d>& directions);
+
 }  // namespace ptm

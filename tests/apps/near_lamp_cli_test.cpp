@@ -58,7 +58,8 @@ const std::string kNear = R"("near_lamp": {"distance_px": 800},)";
 const std::string kFlash = R"("flash": {"power_sigma": 0.1},)";
 
 // The issue's target: within 0.5 dB (bench/near_lamp.sh measures the margin; the distant scene
-// fits to 39.2 dB here). Before issue 13 the near capture fitted to 19.6 dB.
+// fits to 39.2 dB here). Before issue 13 the near capture fitted to 19.6 dB. A capture with
+// spheres but steady lamps is fitted at power 1.
 TEST(NearLampCli, ANearLampWithUnevenFlashRelightsLikeDistantLights) {
   test::TempDir dir;
   const fs::path distant = SimulateAndFindLights(dir.path(), "distant", {kNear, kFlash});
@@ -71,6 +72,14 @@ TEST(NearLampCli, ANearLampWithUnevenFlashRelightsLikeDistantLights) {
   EXPECT_GT(report.at("near_lamps").at("tiles").get<int>(), 1);
   // Without the power normalisation the jitter costs dB: the estimate is doing the work.
   EXPECT_LT(HeldOutPsnr(near, "--no-power-normalise"), psnr - 1.0);
+  // The distant scene's lamps are steady: the spheres' estimate does not jitter beyond its
+  // uncertainty, so it is not applied (a glossy ball's smooth leak, applied, cost a capture
+  // like this 0.9 dB), and the report says why; the model is the one fitted without powers.
+  const nlohmann::json steady = nlohmann::json::parse(Read(distant / "fit.json"));
+  EXPECT_EQ(steady.at("power").at("source"), "none");
+  EXPECT_NE(steady.at("power").value("note", "").find("does not jitter"), std::string::npos) << steady.at("power");
+  EXPECT_EQ(steady.at("power").at("estimates").size(), 2u);  // The object's and the spheres'.
+  EXPECT_NEAR(HeldOutPsnr(distant, "--no-power-normalise"), reference, 1e-9);
 }
 
 TEST(NearLampCli, OneSphereSaysTheLampsAreTakenAsDistant) {

@@ -226,5 +226,37 @@ TEST(FlashPower, FillFromKeepsTheGaugeOfWhatItFills) {
   EXPECT_NEAR(RmsLogDifference(known, fallback), 0, 1e-12);
 }
 
+// What `--power auto` applies: a spread that jitters from shot to shot beyond its uncertainty.
+// A smooth trend with the light direction (what a glossy ball's lobe leaks into its diffuse
+// part; here 4% per unit of l_x: in PTM's span, nearly in HSH's) is not jitter, however large against the
+// uncertainty; a 3%
+// jitter at a stated 1.5% is (chi-square about 4 per degree of freedom, the 99% bound 1.5).
+TEST(FlashPower, OnlyJitterBeyondItsUncertaintyIsSpread) {
+  const std::vector<Eigen::Vector3d> lights = test::HemisphereLights(40, 15, 75);
+  PowerEstimate trend, jitter;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss(0, 1);
+  for (const Eigen::Vector3d& l : lights) {
+    trend.power.push_back(std::exp(0.04 * l.x()));
+    jitter.power.push_back(std::exp(0.03 * gauss(rng)));
+    trend.uncertainty.push_back(0.005), jitter.uncertainty.push_back(0.015);
+  }
+  for (Basis b : {Basis::kPtm, Basis::kHsh9}) {
+    const PowerSpread smooth = SpreadOf(trend, b, lights), rough = SpreadOf(jitter, b, lights);
+    EXPECT_EQ(smooth.dof, 40 - BasisTerms(b));
+    EXPECT_LT(smooth.chi2, 0.05 * smooth.bound) << BasisName(b);  // Exactly 0 for PTM's span.
+    EXPECT_GT(rough.chi2, rough.bound) << BasisName(b);
+    // The 99% quantile of chi-square: for 34 degrees of freedom 56.06 (tables).
+    if (b == Basis::kPtm) {
+      EXPECT_NEAR(rough.bound, 56.06, 0.3);
+    }
+  }
+  // Too few images to tell: no test (dof 0), so the estimate would be applied as it is.
+  PowerEstimate few = jitter;
+  few.power.resize(8), few.uncertainty.resize(8);
+  EXPECT_EQ(SpreadOf(few, Basis::kPtm, std::vector<Eigen::Vector3d>(lights.begin(), lights.begin() + 8)).dof,
+            0);
+}
+
 }  // namespace
 }  // namespace ptm
