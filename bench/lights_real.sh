@@ -31,10 +31,16 @@ variant chrome_stand "${plain[@]}" "spheres=[{$ball, $backdrop}, \"stand\": {\"w
 variant chrome_flare "${plain[@]}" 'flare={"threshold": 1, "bloom_radius_px": 3, "bloom_strength": 0.06, "star_points": 6, "star_length_px": 45, "star_strength": 0.08, "star_angle_deg": 15}'
 variant chrome_camera "${plain[@]}" 'response={"knee": 0.6}' 'vignetting={"strength": 0.2}' 'noise={"sigma": 0.002}'
 for s in chrome_ball small_spheres border_spheres; do cp "samples/$s.json" "$work/$s.json"; done
+# The three samples as a camera's JPEG (quality 95, 4:2:0): the rim and highlights carry its
+# block and ringing errors, the same in every image wherever the scene does not change.
+jpeg='output={"format": "jpeg", "quality": 95, "bit_depth": null}'
+for s in chrome_ball small_spheres border_spheres; do
+  $tool variant "samples/$s.json" "$work/${s}_jpeg.json" "$jpeg"
+done
 
 echo "| scene | hint | exit | spheres | centre / radius err % | ok / images | suspect | mean / worst deg | ok > 5 deg |"
 echo "|---|---|---|---|---|---|---|---|---|"
-for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_flare chrome_camera chrome_ball small_spheres border_spheres}; do
+for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_flare chrome_camera chrome_ball small_spheres border_spheres chrome_ball_jpeg small_spheres_jpeg border_spheres_jpeg}; do
   d=$work/$s
   scene=$work/$s.json
   $ptm simulate "$scene" -o "$d/sim" --quiet > /dev/null || { echo "simulate $s failed" >&2; exit 1; }
