@@ -393,6 +393,13 @@ const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const Ren
   if (scene.exposure) image *= scene.exposure->gain;
   // Lens flare spreads what will clip, so it follows the gain; the sensor's noise comes after.
   if (scene.flare) ApplyFlare(*scene.flare, &image);
+  // The lens' point spread: every edge softened, what will clip spread before it does.
+  if (scene.blur) {
+    const double sigma = scene.blur->sigma_px;
+    const int half = static_cast<int>(std::ceil(4 * sigma));
+    cv::GaussianBlur(image, image, cv::Size(2 * half + 1, 2 * half + 1), sigma, sigma,
+                     cv::BORDER_REFLECT);
+  }
   if (scene.noise && request.noise_stream)
     AddSensorNoise(*scene.noise, *request.noise_stream, &image);
   if (scene.response) ApplyResponse(*scene.response, &image);

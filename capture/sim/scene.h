@@ -197,6 +197,13 @@ struct VignettingSpec {
   double strength = 0.3;  // Attenuation at the image corners: 1 - strength (r/r_corner)^2.
 };
 
+// The lens' point spread (render.cpp applies it after the flare, before the sensor's noise): a
+// Gaussian of this sigma, which no real lens beats (diffraction and aberrations, defocus,
+// the demosaicing's interpolation all soften an edge over a pixel or two).
+struct BlurSpec {
+  double sigma_px = 0.8;
+};
+
 enum class OutputFormat { kPng8, kPng16, kJpeg, kExr };
 
 struct OutputSpec {
@@ -225,6 +232,7 @@ struct Scene {
   std::optional<ResponseSpec> response;
   std::optional<VignettingSpec> vignetting;
   std::optional<FlareSpec> flare;
+  std::optional<BlurSpec> blur;
   OutputSpec output;
 
   // The passes that run, comma-separated, ending with the output format ("lambert,shadows,png8").

@@ -300,6 +300,11 @@ void ReadSensorEffects(JsonObject& top, Scene& scene) {
     o.Finish();
   }
   if (const json* j = EffectObject(top, "flare")) scene.flare = ReadFlare(*j, file);
+  if (const json* j = EffectObject(top, "blur")) {
+    JsonObject o(*j, "blur", file);
+    scene.blur = BlurSpec{o.Number("sigma_px", BlurSpec{}.sigma_px, 0.1, 50)};
+    o.Finish();
+  }
   if (const json* j = EffectObject(top, "noise")) {
     JsonObject o(*j, "noise", file);
     SensorNoiseSpec n;
@@ -389,6 +394,7 @@ std::string Scene::Effects() const {
   if (vignetting) e += ",vignetting";
   if (exposure) e += ",exposure";
   if (flare) e += ",flare";
+  if (blur) e += ",blur";
   if (noise) e += ",noise";
   if (response) e += ",response";
   const char* formats[] = {",png8", ",png16", ",jpeg", ",exr"};

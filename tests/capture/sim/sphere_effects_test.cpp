@@ -1,6 +1,7 @@
 // The reference spheres' looks that make them like real photographs: chrome balls reflecting an
 // environment (window, floor, dim room), dark backdrops with a faint rim and a table edge, stands,
-// balls cut by the image border, hint-less spheres, and bloom and star flare around what clips.
+// balls cut by the image border, hint-less spheres, bloom and star flare around what clips, and
+// the lens' blur.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -331,6 +332,40 @@ TEST(SphereEffects, BadValuesThrowNamingTheKey) {
   ExpectSceneError(R"("flare": {"star_points": -1})", "flare.star_points");
   ExpectSceneError(R"("flare": {"threshold": 0})", "flare.threshold");
   ExpectSceneError(R"("flare": 3)", "flare");
+}
+
+// The lens' blur: a Gaussian point spread of sigma_px. The ball's rim (a step from the ball's
+// grey to the background's, 4 px blur) widens from about a pixel to the Gaussian's 25-75%
+// width, 1.349 sigma; what the image holds is kept (the border reflects a uniform background,
+// so nothing is lost or added there); a sigma out of range or an unknown key is an error.
+TEST(SphereEffects, BlurSpreadsEveryEdgeByTheLensSigma) {
+  TempDir dir;
+  const std::string ball = R"("spheres": [)" + Ball("") + R"(], "output": {"format": "exr"})";
+  RunScene(dir, BigScene(kTwoLights, ball), "sharp");
+  const SimulateSummary blurred =
+      RunScene(dir, BigScene(kTwoLights, ball + R"(, "blur": {"sigma_px": 3})"), "blurred");
+  EXPECT_NE(blurred.effects.find("blur"), std::string::npos) << blurred.effects;
+  const cv::Mat sharp = ReadRgb(dir / "sharp/images/img_001.exr");
+  const cv::Mat soft = ReadRgb(dir / "blurred/images/img_001.exr");
+  // The 25-75% width of the rim on the ball's horizontal diameter, left side (x from 8 to 28).
+  const auto width = [](const cv::Mat& rgb) {
+    const int row = static_cast<int>(kCy);
+    const double outside = Grey(rgb, row, 2), inside = Grey(rgb, row, 30);
+    double lo = 0, hi = 0;
+    for (int c = 2; c < 30; ++c) {
+      const double a = (Grey(rgb, row, c) - outside) / (inside - outside);
+      const double b = (Grey(rgb, row, c + 1) - outside) / (inside - outside);
+      if (a < 0.25 && b >= 0.25) lo = c + (0.25 - a) / (b - a);
+      if (a < 0.75 && b >= 0.75) hi = c + (0.75 - a) / (b - a);
+    }
+    return hi - lo;
+  };
+  EXPECT_LT(width(sharp), 1.5);
+  // Blurring the sharp edge adds its width in quadrature (within 10%: the ball's shading slopes).
+  EXPECT_NEAR(width(soft), std::hypot(1.349 * 3, width(sharp)), 0.1 * 1.349 * 3);
+  EXPECT_NEAR(cv::sum(soft)[1] / cv::sum(sharp)[1], 1, 1e-3);
+  ExpectSceneTextError(BigScene(kTwoLights, ball + R"(, "blur": {"sigma_px": 0})"), "sigma_px");
+  ExpectSceneTextError(BigScene(kTwoLights, ball + R"(, "blur": {"sigma": 1})"), "sigma");
 }
 
 }  // namespace
