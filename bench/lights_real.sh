@@ -36,11 +36,13 @@ for s in chrome_ball small_spheres border_spheres; do cp "samples/$s.json" "$wor
 jpeg='output={"format": "jpeg", "quality": 95, "bit_depth": null}'
 for s in chrome_ball small_spheres border_spheres; do
   $tool variant "samples/$s.json" "$work/${s}_jpeg.json" "$jpeg"
+  # And through a lens that draws an edge over a pixel or two (blur sigma 1 px).
+  $tool variant "samples/$s.json" "$work/${s}_blur.json" 'blur={"sigma_px": 1}'
 done
 
 echo "| scene | hint | exit | spheres | centre / radius err % | ok / images | suspect | mean / worst deg | ok > 5 deg |"
 echo "|---|---|---|---|---|---|---|---|---|"
-for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_flare chrome_camera chrome_ball small_spheres border_spheres chrome_ball_jpeg small_spheres_jpeg border_spheres_jpeg}; do
+for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_flare chrome_camera chrome_ball small_spheres border_spheres chrome_ball_jpeg small_spheres_jpeg border_spheres_jpeg chrome_ball_blur small_spheres_blur border_spheres_blur}; do
   d=$work/$s
   scene=$work/$s.json
   $ptm simulate "$scene" -o "$d/sim" --quiet > /dev/null || { echo "simulate $s failed" >&2; exit 1; }
