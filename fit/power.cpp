@@ -420,7 +420,7 @@ std::vector<double> EstimatePowers(const std::vector<std::filesystem::path>& pat
   // what a model error looks like (a glossy ball's lobe leaks a 2% trend with elevation into
   // its diffuse part, which applied cost a capture at one power 0.9 dB).
   const PowerSpread spread = SpreadOf(*chosen, basis, lights.directions);
-  if (options.power.source == PowerSource::kAuto && spread.dof >= 2 && spread.chi2 <= spread.bound) {
+  if (options.power.source == PowerSource::kAuto && spread.dof > 0 && spread.chi2 <= spread.bound) {
     char text[320];
     std::snprintf(text, sizeof(text),
                   "the %s' power estimate does not jitter from shot to shot beyond its uncertainty (chi-square "

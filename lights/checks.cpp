@@ -135,12 +135,12 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
                                l.centroid_px.x(), l.centroid_px.y()));
       continue;
     }
-    // A cut highlight's centre may lie beyond the border: the move is measured to where the
-    // refined highlight enters the image, and the closed form is no reference for its angle.
     if (l.refined && !(l.uncertainty_deg <= kMaxUncertaintyDeg))
       MarkSuspect(&l, Format("its highlight's pixels hardly determine the light (one standard "
                              "deviation %.1f deg, at most %.1f)",
                              l.uncertainty_deg, kMaxUncertaintyDeg));
+    // A cut highlight's centre may lie beyond the border: the move is measured to where the
+    // refined highlight enters the image, and the closed form is no reference for its angle.
     const Eigen::Vector2d seen = blob.cut ? IntoCrop(l.highlight_px, work.crop) : l.highlight_px;
     const double moved = (seen - l.centroid_px).norm();
     const double bound = blob.radius_px + kBlobSlackPx;

@@ -268,10 +268,8 @@ void Summarise(LightsResult* result, std::vector<SphereWork>* spheres) {
   if (result->spheres.size() == 1)
     s.warnings.push_back(
         "one sphere gives each image a direction but no lamp position: `ptm fit` takes the lamps "
-        "as distant, "
-        "every pixel lit along the direction seen at the sphere. For a hand-held flash or a dome "
-        "add a second "
-        "sphere, or give `ptm fit --dome-diameter`");
+        "as distant, every pixel lit along the direction seen at the sphere. For a hand-held "
+        "flash or a dome add a second sphere, or give `ptm fit --dome-diameter`");
   for (SphereWork& w : *spheres) result->crops.push_back(std::move(w.greys));
 }
 
