@@ -313,7 +313,8 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_option("--power", o->power,
                   "Flash power per image from: auto (the --reference region if given; else, for a near lamp or "
                   "a capture with spheres, the spheres when they tell at least half the images, else the "
-                  "object; else none) | object | reference | spheres | none")
+                  "object; else none; applied only when it jitters from shot to shot beyond its "
+                  "uncertainty) | object | reference | spheres | none")
       ->capture_default_str();
   cmd->add_flag("--no-power-normalise", o->no_power_normalise, "Fit every image at power 1 (the same as --power none)");
   cmd->add_option("--reference", o->reference,
