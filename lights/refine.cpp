@@ -239,6 +239,36 @@ double GeometryVariance(const CameraModel& camera, const Eigen::Vector3d& geom,
   return std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c).eigenvalues().maxCoeff());
 }
 
+// Half the spread of the radii that each half of the rim gives on its own (top, bottom, left,
+// right; a half is used when it holds a quarter of the points). The fit's covariance takes the
+// rim points' errors as independent; an error an arc shares (a chrome ball's reflected floor
+// next to its lower rim under JPEG or blur, a stand, a table edge) is not, moves the circle
+// by up to itself, and shows as halves that disagree: on a JPEG chrome ball the circle was
+// 0.6 px off where the covariance said 0.02. Added to each of cx, cy, r as a deviation.
+double HalvesDisagreement(const RefineProblem& p, const State& s, const RefineOptions& o) {
+  const Eigen::Vector2d axes[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  double lo = HUGE_VAL, hi = -HUGE_VAL;
+  for (const Eigen::Vector2d& axis : axes) {
+    Eigen::Vector3d geom = s.geom;
+    ceres::Problem problem;
+    size_t kept = 0;
+    for (const Eigen::Vector2d& e : p.edges) {
+      if ((e - s.geom.head<2>()).dot(axis) <= 0) continue;
+      auto* cost = new EdgeCost{&p.camera, e.x(), e.y(), &s.inv_edge_sigma};
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeCost, 1, 3>(cost), MakeLoss(o),
+                               geom.data());
+      ++kept;
+    }
+    if (kept < std::max<size_t>(12, p.edges.size() / 4)) continue;
+    problem.SetParameterLowerBound(geom.data(), 2, 2.0);
+    ceres::Solver::Summary summary;
+    ceres::Solve(SolverOptions(o), &problem, &summary);
+    if (!summary.IsSolutionUsable()) continue;
+    lo = std::min(lo, geom.z()), hi = std::max(hi, geom.z());
+  }
+  return hi >= lo ? (hi - lo) / 2 : 0;
+}
+
 // Fits the geometry to the outline points alone (robust loss, reweighted once), inside the
 // trust region; its covariance goes to out->geom_covariance.
 void RimGeometry(const RefineProblem& p, State& s, const RefineOptions& o, RefineResult* out) {
@@ -270,6 +300,8 @@ void RimGeometry(const RefineProblem& p, State& s, const RefineOptions& o, Refin
   const std::vector<std::pair<const double*, const double*>> blocks{{s.geom.data(), s.geom.data()}};
   if (covariance.Compute(blocks, &rim))
     covariance.GetCovarianceBlock(s.geom.data(), s.geom.data(), out->geom_covariance.data());
+  const double shared = HalvesDisagreement(p, s, o);
+  out->geom_covariance += Eigen::Matrix3d::Identity() * shared * shared;
 }
 
 }  // namespace

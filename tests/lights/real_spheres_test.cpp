@@ -30,16 +30,21 @@ struct Truth {
   std::map<std::string, Eigen::Vector3d> lights;
 };
 
-Truth Simulate(const fs::path& dir, const std::string& sample) {
+// `patch` is merged into the sample's scene (JSON merge patch) before it is simulated.
+Truth Simulate(const fs::path& dir, const std::string& sample,
+               const nlohmann::json& patch = nlohmann::json::object()) {
   std::ifstream in(fs::path(PTM_SOURCE_DIR) / "samples" / (sample + ".json"));
-  const nlohmann::json scene = nlohmann::json::parse(in);
+  nlohmann::json scene = nlohmann::json::parse(in);
+  scene.merge_patch(patch);
+  fs::create_directories(dir);
+  std::ofstream(dir / "scene.json") << scene.dump(1);
   Truth t;
   for (const nlohmann::json& s : scene["spheres"])
     t.spheres.emplace_back(s["center_px"][0].get<double>(), s["center_px"][1].get<double>(),
                            s["radius_px"].get<double>());
   SimulateOptions o;
   o.quiet = true;
-  Simulate(fs::path(PTM_SOURCE_DIR) / "samples" / (sample + ".json"), dir / "sim", o);
+  Simulate(dir / "scene.json", dir / "sim", o);
   t.lights = test::TruthLights(dir / "sim");
   return t;
 }
@@ -114,6 +119,31 @@ TEST(LightsRealSpheres, SmallSpheresByTheCorners) {
     EXPECT_EQ(r.summary.ok, 24) << what;
     EXPECT_LT(CheckOkLights(r, t, what), 0.1) << what;
   }
+}
+
+// The chrome ball as a camera's JPEG (quality 95): the rim's block and ringing errors are the
+// same in every image, so its circle is 0.6 px off (bench/lights_real.sh; 0.06 as PNG) and the
+// lights 0.73 degrees. No light may be ok and wrong, and the uncertainty must say so: the fit's
+// covariance, which takes the rim points' errors as independent, said 0.04 degrees; the halves
+// of the rim disagree, and that goes into it (measured: errors over deviations 1.3).
+TEST(LightsRealSpheres, AChromeBallAsJpegSaysHowUncertainItIs) {
+  test::LightsTempDir dir;
+  const Truth t =
+      Simulate(dir.path(), "chrome_ball",
+               {{"output", {{"format", "jpeg"}, {"quality", 95}, {"bit_depth", nullptr}}}});
+  const LightsResult r = FindWith(dir.path(), t, Hint::kExact);
+  EXPECT_EQ(CheckCircles(r, t, "jpeg"), 1);
+  CheckOkLights(r, t, "jpeg");
+  double ratio = 0;
+  int ok = 0;
+  for (const ImageLight& im : r.images) {
+    if (im.status != LightStatus::kOk) continue;
+    ratio += test::AngleDeg(im.light_in_camera, t.lights.at(im.path.filename().string())) /
+             im.uncertainty_deg;
+    ++ok;
+  }
+  ASSERT_GE(ok, 20);
+  EXPECT_LT(ratio / ok, 3);  // Before the halves: 17.
 }
 
 // Balls cut by the border (a radius-150 glossy ball in a corner, a radius-15 chrome ball with its
