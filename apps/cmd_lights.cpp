@@ -63,10 +63,10 @@ void PrintSummary(const LightsCommandOptions& o, const LightsResult& r) {
     const SphereFit& f = r.spheres[k];
     std::fprintf(stderr,
                  "lights: sphere %zu (%s): centre (%.2f, %.2f) radius %.2f px, +-(%.3f, %.3f, "
-                 "%.3f); outline %d points, rms %.3f px (%s)\n",
+                 "%.3f); outline %d points of %d rays, rms %.3f px (%s)\n",
                  k, f.from_hint ? "hint" : "detected", f.geom.x(), f.geom.y(), f.geom.z(),
-                 f.geom_sigma.x(), f.geom_sigma.y(), f.geom_sigma.z(), f.edge_points, f.edge_rms_px,
-                 f.composite.c_str());
+                 f.geom_sigma.x(), f.geom_sigma.y(), f.geom_sigma.z(), f.edge_points, f.edge_rays,
+                 f.edge_rms_px, f.composite.c_str());
   }
   std::fprintf(
       stderr,

@@ -22,6 +22,8 @@ constexpr double kUnresolvedAreaPx = 2.0;
 // A refined light whose standard deviation (covariance) exceeds this is not determined by its
 // pixels: the promise is no ok light 5 degrees off.
 constexpr double kMaxUncertaintyDeg = 5.0;
+// Least share of an outline's rays inside the image that show the rim (Checks).
+constexpr double kMinRimShare = 0.25;
 // The light error half a pixel may cause before an unresolved highlight's light is not ok.
 constexpr double kMaxQuantisationDeg = 5.0;
 
@@ -86,6 +88,19 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
         "its outline fits a circle poorly (rms %.2f px, more than %.2f): not a sphere's rim, or "
         "not only the rim",
         fit->edge_rms_px, MaxOutlineRmsPx(fit->geom.z()));
+  }
+  // A rim shows all round where the sphere is in the image, less what a stand, a table edge or
+  // a reflected edge hides (the chrome samples keep 57-100% of their rays, 39% through blur
+  // and JPEG on the faintest); an outline on far fewer rays is an arc of something else, such as
+  // an edge inside the sphere (a detected circle on a JPEG chrome ball: 10%, lights 21-38 deg
+  // off and ok).
+  if (!fit->suspect && fit->composite != "hint" && fit->edge_rays > 0 &&
+      fit->edge_points < kMinRimShare * fit->edge_rays) {
+    fit->suspect = true;
+    fit->reason = Format(
+        "its rim shows on only %.0f%% of its outline in the image (at least %.0f%%): an arc of "
+        "something else, not the sphere's outline",
+        100.0 * fit->edge_points / fit->edge_rays, 100 * kMinRimShare);
   }
   const double unverified_tilt_deg = 2 * kRimReachPerTrust * fit->trust_px / fit->geom.z() * kDeg;
   if (fit->composite == "hint" && unverified_tilt_deg > kMaxUnverifiedTiltDeg) {

@@ -1,7 +1,8 @@
 // Self-checks of every estimate the lights stage makes, so that no wrong light leaves it with
 // status `ok` (docs/lights.md, "Checks"). Each check is physical or compares two estimates:
 //
-//   * the sphere's outline must fit a circle about as well as a real rim does;
+//   * the sphere's outline must fit a circle about as well as a real rim does, and show on at
+//     least a quarter of its rays in the image (else it is an arc of something else);
 //   * a hinted sphere (and a detected one, about its outline) is refined only inside a trust
 //     region; a solution that wants to leave it stops at the edge (and says so); when the rim
 //     in the images lies so far beyond a hint's region that the lights could tilt by more than

@@ -93,7 +93,8 @@ struct SphereFit {
   Eigen::Vector3d geom_closed{0, 0, 0};  // The closed-form circle fit.
   Eigen::Vector3d geom_sigma{0, 0, 0};   // One standard deviation of each, from the covariance.
   bool from_hint = false;                // The manifest's hint started it (else detection).
-  int edge_points = 0;                   // Outline points used.
+  int edge_points = 0;                   // Outline points used ...
+  int edge_rays = 0;                     // ... of this many rays inside the image.
   double edge_rms_px = 0;                // Their RMS distance from the fitted outline.
   std::string composite = "median";      // The image the outline was found in: median | max.
   cv::Rect crop;                         // The region around it that was read from every image.

@@ -309,7 +309,7 @@ OutlineFit FitOutline(const std::vector<Composite>& composites, const Eigen::Vec
   for (int pass = 0; pass < options.passes; ++pass) {
     const EdgeMethod method = pass == 0 ? EdgeMethod::kCrossing : EdgeMethod::kArea;
     std::vector<Eigen::Vector2d> pts =
-        FindEdgePoints(*chosen, fit.geom, search, method, options, &fit.contrast);
+        FindEdgePoints(*chosen, fit.geom, search, method, options, &fit.contrast, &fit.rays_inside);
     if (pts.size() < 12) {
       throw InputError("sphere near (" + std::to_string(std::lround(guess.x())) + ", " +
                        std::to_string(std::lround(guess.y())) + "): only " +

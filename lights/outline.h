@@ -41,6 +41,7 @@ struct OutlineFit {
   std::vector<Eigen::Vector2d> edges;  // The points of the last pass, outliers removed.
   double rms_px = 0;                   // Their RMS distance from the circle.
   double contrast = 0;                 // Median step across the rim.
+  int rays_inside = 0;                 // Rays of the last pass whose profile lies in the image.
   std::string composite;
 };
 

@@ -126,6 +126,7 @@ void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOpt
   fit.geom = fit.geom_closed = s.outline.geom;
   fit.from_hint = s.from_hint;
   fit.edge_points = static_cast<int>(s.outline.edges.size());
+  fit.edge_rays = s.outline.rays_inside;
   fit.edge_rms_px = s.outline.rms_px;
   fit.composite = s.outline.composite;
   fit.crop = s.crop;

@@ -1,6 +1,8 @@
 // The lights stage's self-checks and a person's overrides (docs/lights.md, "Checks" and
 // "Overrides"): hints held inside their trust region, a hint the images contradict, too few
 // trusted lights (exit 3), --drop, and highlights or lights given by hand in the manifest.
+#include "lights/checks.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -194,6 +196,49 @@ TEST(LightsChecks, SpheresThatDisagreeMakeTheirImagesSuspect) {
     ASSERT_TRUE(disc_taken) << "the scene no longer tests the check";
     EXPECT_GE(disagree, 12);
   }
+}
+
+// The rim-share check on a fit built by hand (closed form, orthographic): an outline on a
+// quarter of its rays or fewer makes the sphere and every light from it suspect. A disc of
+// radius 30 at (50, 50); three highlights inside it. (Several lights from behind do not: a
+// capture lit from behind half the time has a right sphere, LightsCases.LampBehind...)
+TEST(LightsChecks, AnOutlineOnAnArcMakesTheSphereSuspect) {
+  lights::SphereWork work;
+  work.crop = cv::Rect(0, 0, 100, 100);
+  work.obs.resize(3);
+  const auto fit_with = [](int points) {
+    SphereFit fit;
+    fit.geom = Eigen::Vector3d(50, 50, 30);
+    fit.composite = "median";
+    fit.edge_points = points;
+    fit.edge_rays = 188;  // 2 pi 30.
+    return fit;
+  };
+  const auto some_lights = [&]() {
+    std::vector<SphereLight> lights(3);
+    for (size_t i = 0; i < lights.size(); ++i) {
+      SphereLight& l = lights[i];
+      l.status = LightStatus::kOk;
+      l.has_direction = true;
+      l.centroid_px = Eigen::Vector2d(45 + 5.0 * i, 50);
+      l.direction = l.direction_closed = Eigen::Vector3d(0.3, 0.2, 0.9).normalized();
+      work.obs[i].best.radius_px = 3;
+    }
+    return lights;
+  };
+  const lights::CameraModel camera;
+  const LightsOptions o;
+  SphereFit good = fit_with(150);
+  std::vector<SphereLight> fine = some_lights();
+  lights::CheckSphere(work, camera, o, false, &good, &fine);
+  EXPECT_FALSE(good.suspect) << good.reason;
+  for (const SphereLight& l : fine) EXPECT_EQ(l.status, LightStatus::kOk) << l.reason;
+  SphereFit arc = fit_with(40);  // 21% of the rays.
+  std::vector<SphereLight> from_arc = some_lights();
+  lights::CheckSphere(work, camera, o, false, &arc, &from_arc);
+  EXPECT_TRUE(arc.suspect);
+  EXPECT_NE(arc.reason.find("rim shows on only 21%"), std::string::npos) << arc.reason;
+  for (const SphereLight& l : from_arc) EXPECT_EQ(l.status, LightStatus::kSuspect);
 }
 
 }  // namespace

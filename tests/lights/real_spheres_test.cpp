@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
 #include "capture/manifest.h"
 #include "fit/model_io.h"
@@ -144,6 +145,39 @@ TEST(LightsRealSpheres, AChromeBallAsJpegSaysHowUncertainItIs) {
   }
   ASSERT_GE(ok, 20);
   EXPECT_LT(ratio / ok, 3);  // Before the halves: 17.
+}
+
+// A harder one, as a dark room and a cheap lens give: a chrome ball of radius 90 in a 512x340
+// frame, room and backdrop darker (the rim 2-3 levels up), 12 lights, a 1.3 px blur, JPEG 75.
+// Detection's best circle there is an edge inside the ball (radius 37, its rim on 10% of the
+// rays): before the rim-share check, two of its lights were ok and 21
+// and 38 degrees off. Whatever is found, no light may be ok and wrong; with the true circle
+// the lights are within 5 degrees (measured 1.6 on average).
+TEST(LightsRealSpheres, ADarkBlurredJpegChromeBallGivesNoWrongOkLight) {
+  test::LightsTempDir dir;
+  const nlohmann::json patch = nlohmann::json::parse(R"({
+    "image": {"width": 512, "height": 340}, "seed": 12,
+    "lights": {"type": "spiral", "count": 12, "min_elevation_deg": 20, "max_elevation_deg": 70},
+    "spheres": [{"center_px": [300, 150], "radius_px": 90, "material": "chrome",
+                 "backdrop": {"radius_px": 260, "color": [0.003, 0.003, 0.003], "table_y_px": 205,
+                              "table_color": [0.02, 0.018, 0.015]},
+                 "stand": {"width_px": 26, "color": [0.012, 0.012, 0.012]}}],
+    "environment": {"room_color": [0.012, 0.012, 0.013]},
+    "output": {"format": "jpeg", "quality": 75, "bit_depth": null}, "blur": {"sigma_px": 1.3}})");
+  const Truth t = Simulate(dir.path(), "chrome_ball", patch);
+  for (Hint h : {Hint::kExact, Hint::kNone}) {
+    const std::string what = "hint " + std::to_string(static_cast<int>(h));
+    LightsResult r;
+    try {
+      r = FindWith(dir.path(), t, h);
+    } catch (const InputError&) {
+      continue;  // Nothing found (exit 2) is an honest answer.
+    }
+    CheckOkLights(r, t, what);
+    if (h == Hint::kExact) {
+      EXPECT_GE(r.summary.ok, 10) << what;
+    }
+  }
 }
 
 // Balls cut by the border (a radius-150 glossy ball in a corner, a radius-15 chrome ball with its
