@@ -31,6 +31,13 @@ variant chrome_stand "${plain[@]}" "spheres=[{$ball, $backdrop}, \"stand\": {\"w
 variant chrome_flare "${plain[@]}" 'flare={"threshold": 1, "bloom_radius_px": 3, "bloom_strength": 0.06, "star_points": 6, "star_length_px": 45, "star_strength": 0.08, "star_angle_deg": 15}'
 variant chrome_camera "${plain[@]}" 'response={"knee": 0.6}' 'vignetting={"strength": 0.2}' 'noise={"sigma": 0.002}'
 for s in chrome_ball small_spheres border_spheres; do cp "samples/$s.json" "$work/$s.json"; done
+# A dark room and a cheap lens (tests/lights/real_spheres_test.cpp): a radius-90 chrome ball in
+# 512x340, the rim 2-3 levels up, 12 lights, a 1.3 px blur, JPEG 75.
+variant chrome_dark 'image={"width": 512, "height": 340}' 'seed=12' \
+  'lights={"type": "spiral", "count": 12, "min_elevation_deg": 20, "max_elevation_deg": 70}' \
+  "spheres=[{\"center_px\": [300, 150], \"radius_px\": 90, \"material\": \"chrome\", \"backdrop\": {\"radius_px\": 260, \"color\": [0.003, 0.003, 0.003], \"table_y_px\": 205, \"table_color\": [0.02, 0.018, 0.015]}, \"stand\": {\"width_px\": 26, \"color\": [0.012, 0.012, 0.012]}}]" \
+  'environment={"room_color": [0.012, 0.012, 0.013]}' \
+  'output={"format": "jpeg", "quality": 75, "bit_depth": null}' 'blur={"sigma_px": 1.3}'
 # The three samples as a camera's JPEG (quality 95, 4:2:0): the rim and highlights carry its
 # block and ringing errors, the same in every image wherever the scene does not change.
 jpeg='output={"format": "jpeg", "quality": 95, "bit_depth": null}'
@@ -42,7 +49,7 @@ done
 
 echo "| scene | hint | exit | spheres | centre / radius err % | ok / images | suspect | mean / worst deg | ok > 5 deg |"
 echo "|---|---|---|---|---|---|---|---|---|"
-for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_flare chrome_camera chrome_ball small_spheres border_spheres chrome_ball_jpeg small_spheres_jpeg border_spheres_jpeg chrome_ball_blur small_spheres_blur border_spheres_blur}; do
+for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_flare chrome_camera chrome_ball small_spheres border_spheres chrome_ball_jpeg small_spheres_jpeg border_spheres_jpeg chrome_ball_blur small_spheres_blur border_spheres_blur chrome_dark}; do
   d=$work/$s
   scene=$work/$s.json
   $ptm simulate "$scene" -o "$d/sim" --quiet > /dev/null || { echo "simulate $s failed" >&2; exit 1; }

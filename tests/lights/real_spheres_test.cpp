@@ -150,8 +150,8 @@ TEST(LightsRealSpheres, AChromeBallAsJpegSaysHowUncertainItIs) {
 // A harder one, as a dark room and a cheap lens give: a chrome ball of radius 90 in a 512x340
 // frame, room and backdrop darker (the rim 2-3 levels up), 12 lights, a 1.3 px blur, JPEG 75.
 // Detection's best circle there is an edge inside the ball (radius 37, its rim on 10% of the
-// rays): before the rim-share check, two of its lights were ok and 21
-// and 38 degrees off. Whatever is found, no light may be ok and wrong; with the true circle
+// rays): before the rim-share check, two of its lights were ok and 21 and 38 degrees off
+// (bench/lights_real.sh, chrome_dark). Whatever is found, no light may be ok and wrong; with the true circle
 // the lights are within 5 degrees (measured 1.6 on average).
 TEST(LightsRealSpheres, ADarkBlurredJpegChromeBallGivesNoWrongOkLight) {
   test::LightsTempDir dir;
