@@ -29,21 +29,23 @@ std::string RelativeTo(const fs::path& path, const fs::path& dir) {
 json SpheresJson(const LightsResult& r) {
   json spheres = json::array();
   for (const SphereFit& s : r.spheres) {
-    spheres.push_back(
-        {{"center_px", {s.geom.x(), s.geom.y()}},
-         {"radius_px", s.geom.z()},
-         {"sigma_px", Vec(s.geom_sigma)},
-         {"closed_form",
-          {{"center_px", {s.geom_closed.x(), s.geom_closed.y()}},
-           {"radius_px", s.geom_closed.z()}}},
-         {"source", s.from_hint ? "hint" : "detected"},
-         {"outline",
-          {{"points", s.edge_points}, {"rms_px", s.edge_rms_px}, {"composite", s.composite}}},
-         {"crop_px", {s.crop.x, s.crop.y, s.crop.width, s.crop.height}},
-         {"confidence", s.confidence},
-         {"trust_px", s.trust_px},
-         {"at_trust_edge", s.at_trust_edge},
-         {"suspect", s.suspect}});
+    spheres.push_back({{"center_px", {s.geom.x(), s.geom.y()}},
+                       {"radius_px", s.geom.z()},
+                       {"sigma_px", Vec(s.geom_sigma)},
+                       {"closed_form",
+                        {{"center_px", {s.geom_closed.x(), s.geom_closed.y()}},
+                         {"radius_px", s.geom_closed.z()}}},
+                       {"source", s.from_hint ? "hint" : "detected"},
+                       {"outline",
+                        {{"points", s.edge_points},
+                         {"rays", s.edge_rays},
+                         {"rms_px", s.edge_rms_px},
+                         {"composite", s.composite}}},
+                       {"crop_px", {s.crop.x, s.crop.y, s.crop.width, s.crop.height}},
+                       {"confidence", s.confidence},
+                       {"trust_px", s.trust_px},
+                       {"at_trust_edge", s.at_trust_edge},
+                       {"suspect", s.suspect}});
     if (s.suspect) spheres.back()["reason"] = s.reason;
   }
   return spheres;
