@@ -211,8 +211,8 @@ TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
   const LightsResult refined = FindWith(dir.path(), t, Hint::kExact);
   // Every ok light says how far off it may be (the chrome ball's clipped lamp said nothing
   // before: NaN), and says it honestly: the errors over their standard deviations average
-  // neither an order of magnitude below 1 nor far above it (measured 1.2; 0.8 on the big
-  // ball, whose rim's share dominates, 1.7 on the small one, whose lamp is a disc the lobe
+  // neither an order of magnitude below 1 nor far above it (measured 1.1; 0.7 on the big
+  // ball, whose rim's share dominates, 1.5 on the small one, whose lamp is a disc the lobe
   // model only approximates).
   double ratio = 0;
   int ok = 0;
