@@ -16,6 +16,7 @@
 #include "fit/evaluate.h"
 #include "fit/exr_sink.h"
 #include "fit/fitter.h"
+#include "fit/lamps.h"
 #include "fit/ptm_sink.h"
 #include "fit/rti_sink.h"
 
@@ -56,8 +57,7 @@ FitLights ResolveLights(const FitInput& input, FitCommandOptions& o, cv::Size si
     // from the one sphere that measured it, or from the centre point.
     const double radius = o.dome_diameter * size.width / 2;
     Eigen::Vector3d from = Eigen::Vector3d::Zero();
-    if (input.spheres.size() == 1)
-      from = {input.spheres[0].x() - (size.width - 1) / 2.0, (size.height - 1) / 2.0 - input.spheres[0].y(), 0};
+    if (input.spheres.size() == 1) from = PlanePoint(input.spheres[0].x(), input.spheres[0].y(), size);
     if (from.norm() >= radius) throw UsageError("--dome-diameter: the sphere lies outside a dome that small");
     lights.positions.resize(lights.size());
     for (size_t i = 0; i < lights.size(); ++i) {

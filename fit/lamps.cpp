@@ -11,11 +11,11 @@ namespace ptm {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxTilePx = 1024;  // Tiles larger than this gain nothing (one SVD per 1 MP).
-
-Eigen::Vector3d PlanePoint(const FitLights& lights, double x, double y, cv::Size size) {
-  return {x - (size.width - 1) / 2.0, (size.height - 1) / 2.0 - y, lights.surface_height_px};
-}
 }  // namespace
+
+Eigen::Vector3d PlanePoint(double x, double y, cv::Size size, double height) {
+  return {x - (size.width - 1) / 2.0, (size.height - 1) / 2.0 - y, height};
+}
 
 bool FitLights::Near() const {
   return std::any_of(positions.begin(), positions.end(), [](const auto& p) { return p.has_value(); });
@@ -39,7 +39,7 @@ void FitLights::Check(const std::vector<std::string>& names) const {
 }
 
 LampSample SeeLamp(const FitLights& lights, size_t i, double x, double y, cv::Size size) {
-  return SeeLampFrom(lights, i, PlanePoint(lights, x, y, size));
+  return SeeLampFrom(lights, i, PlanePoint(x, y, size, lights.surface_height_px));
 }
 
 LampSample SeeLampFrom(const FitLights& lights, size_t i, const Eigen::Vector3d& point) {
@@ -66,7 +66,7 @@ void InverseIrradianceRow(const FitLights& lights, size_t i, int y, int x0, int 
   }
   const Eigen::Vector3d& lamp = *lights.positions[i];
   const Eigen::Vector3d centre(0, 0, lights.surface_height_px);
-  const Eigen::Vector3d p0 = lamp - PlanePoint(lights, 0, y, size);  // Its x shrinks by 1 per column.
+  const Eigen::Vector3d p0 = lamp - PlanePoint(0, y, size, lights.surface_height_px);  // Its x shrinks by 1 per column.
   const double yz2 = p0.y() * p0.y() + p0.z() * p0.z();
   const double scale = 1 / (lights.Power(i) * (lamp - centre).squaredNorm());
   for (int x = x0; x < x1; ++x) {

@@ -47,6 +47,10 @@ LampSample SeeLamp(const FitLights& lights, size_t i, double x, double y, cv::Si
 // The same from a point in the positions' frame (pixels about the centre point, y up).
 LampSample SeeLampFrom(const FitLights& lights, size_t i, const Eigen::Vector3d& point);
 
+// The pixel (x, y) of a `size` image as a point of the positions' frame, at `height` px above
+// the plane (docs/formats.md).
+Eigen::Vector3d PlanePoint(double x, double y, cv::Size size, double height = 0);
+
 // Square tiles of `tile_px` pixels whose pixels share one light matrix: the directions at the
 // tile's centre. The tile is as large as keeps every pixel's direction, for every image, within
 // `tolerance_deg` of its tile's (a bound: the angle a step moves a direction is at most the

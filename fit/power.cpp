@@ -108,7 +108,6 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
                                const FitOptions& options) {
   const int n = static_cast<int>(lights.size()), cn = samples.channels, terms = BasisTerms(basis);
   PowerEstimate estimate;
-  (void)cn;
   estimate.source = PowerSource::kObject;
   estimate.power.assign(n, 1.0);
   estimate.uncertainty.assign(n, kNaN);
@@ -268,9 +267,7 @@ PowerEstimate PowersFromSpheres(const std::vector<SampleSet>& discs, const std::
       const Eigen::Vector3d normal(nx, ny, std::sqrt(1 - r2));
       const float* v = d.Values(s);
       // The ball's point under the pixel: its centre on the positions' plane, plus r n.
-      const Eigen::Vector3d point = Eigen::Vector3d(sphere.x() - (size.width - 1) / 2.0,
-                                                    (size.height - 1) / 2.0 - sphere.y(), 0) +
-                                    sphere.z() * normal;
+      const Eigen::Vector3d point = PlanePoint(sphere.x(), sphere.y(), size) + sphere.z() * normal;
       for (int i = 0; i < n; ++i) {
         const LampSample lamp = SeeLampFrom(lights, i, point);
         const double nl = normal.dot(lamp.direction);
@@ -364,21 +361,20 @@ double RmsLogDifference(const PowerEstimate& a, const PowerEstimate& b) {
 }
 
 PowerSpread SpreadOf(const PowerEstimate& e, Basis basis, const std::vector<Eigen::Vector3d>& directions) {
-  std::vector<double> logs, sigmas;
-  std::vector<Eigen::Vector3d> told;
+  std::vector<int> known;
   for (size_t i = 0; i < e.power.size(); ++i)
-    if (std::isfinite(e.power[i]) && e.power[i] > 0 && i < e.uncertainty.size() && std::isfinite(e.uncertainty[i])) {
-      logs.push_back(std::log(e.power[i]));
-      sigmas.push_back(std::hypot(e.uncertainty[i], kModelFloor));
-      told.push_back(directions[i]);
-    }
+    if (std::isfinite(e.power[i]) && e.power[i] > 0 && i < e.uncertainty.size() && std::isfinite(e.uncertainty[i]))
+      known.push_back(static_cast<int>(i));
   PowerSpread s;
-  const int m = static_cast<int>(logs.size()), terms = BasisTerms(basis);
+  const int m = static_cast<int>(known.size()), terms = BasisTerms(basis);
   if (m < terms + 3) return s;
   // Weighted least squares of the logs on the smooth design; the chi-square of what is left.
-  Eigen::MatrixXd a = SmoothDesign(basis, told);
+  Eigen::MatrixXd a = SmoothDesign(basis, directions, known);
   Eigen::VectorXd y(m);
-  for (int i = 0; i < m; ++i) a.row(i) /= sigmas[i], y(i) = logs[i] / sigmas[i];
+  for (int j = 0; j < m; ++j) {
+    const double sigma = std::hypot(e.uncertainty[known[j]], kModelFloor);
+    a.row(j) /= sigma, y(j) = std::log(e.power[known[j]]) / sigma;
+  }
   const Eigen::VectorXd rough = y - a * a.colPivHouseholderQr().solve(y);
   s.chi2 = rough.squaredNorm();
   s.dof = m - terms;

@@ -19,7 +19,7 @@ void TileCache::Prepare(int row0, int rows) {
       max_condition_ = std::max(max_condition_, tile.solve.condition);
       regularised_ += !tile.solve.warning.empty();
     }
-    }
+  }
 }
 
 // Band row r (image row y) with near lamps: each image's decoded row (rows[i], interleaved or
