@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <numbers>
 
@@ -86,12 +87,20 @@ struct State {
   std::vector<bool> used;  // Whether image k's blocks are in the problem (it had window pixels).
 };
 
-void AddEdges(const RefineProblem& p, State& s, ceres::Problem& problem, const RefineOptions& o) {
+// The outline points that `keep` accepts (all without one) as residuals of `geom`; returns how
+// many.
+size_t AddEdges(const RefineProblem& p, const State& s, double* geom, ceres::Problem& problem,
+                const RefineOptions& o,
+                const std::function<bool(const Eigen::Vector2d&)>& keep = nullptr) {
+  size_t added = 0;
   for (const Eigen::Vector2d& e : p.edges) {
+    if (keep && !keep(e)) continue;
     auto* cost = new EdgeCost{&p.camera, e.x(), e.y(), &s.inv_edge_sigma};
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeCost, 1, 3>(cost), MakeLoss(o),
-                             s.geom.data());
+                             geom);
+    ++added;
   }
+  return added;
 }
 
 // The highlight window of image k: pixels within a few blob radii of the centroid, inside
@@ -251,14 +260,9 @@ double HalvesDisagreement(const RefineProblem& p, const State& s, const RefineOp
   for (const Eigen::Vector2d& axis : axes) {
     Eigen::Vector3d geom = s.geom;
     ceres::Problem problem;
-    size_t kept = 0;
-    for (const Eigen::Vector2d& e : p.edges) {
-      if ((e - s.geom.head<2>()).dot(axis) <= 0) continue;
-      auto* cost = new EdgeCost{&p.camera, e.x(), e.y(), &s.inv_edge_sigma};
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeCost, 1, 3>(cost), MakeLoss(o),
-                               geom.data());
-      ++kept;
-    }
+    const size_t kept = AddEdges(p, s, geom.data(), problem, o, [&](const Eigen::Vector2d& e) {
+      return (e - s.geom.head<2>()).dot(axis) > 0;
+    });
     if (kept < std::max<size_t>(12, p.edges.size() / 4)) continue;
     problem.SetParameterLowerBound(geom.data(), 2, 2.0);
     ceres::Solver::Summary summary;
@@ -273,7 +277,7 @@ double HalvesDisagreement(const RefineProblem& p, const State& s, const RefineOp
 // trust region; its covariance goes to out->geom_covariance.
 void RimGeometry(const RefineProblem& p, State& s, const RefineOptions& o, RefineResult* out) {
   ceres::Problem rim;
-  AddEdges(p, s, rim, o);
+  AddEdges(p, s, s.geom.data(), rim, o);
   rim.SetParameterLowerBound(s.geom.data(), 2, 2.0);
   if (std::isfinite(p.trust_px)) {
     // The trust region: a start outside it (cannot happen from FindLights) is moved in.

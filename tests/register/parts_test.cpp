@@ -176,27 +176,33 @@ TEST(Align, GaussNewtonAndEccRecoverAKnownTurn) {
   EXPECT_LT(CornerDisplacement(ecc.reference_from_image, truth, size).max_px, kResampledPx);
 }
 
+// Appends image img_<k>.png of a 64x48 turntable capture, turned by `angle` about the image
+// centre, to the capture and to its registration (status ok).
+void AddTurnedImage(const std::filesystem::path& dir, double angle, Capture* capture, RegisterResult* result) {
+  capture->kind = CaptureKind::kTurntable;
+  result->size = {64, 48};
+  CaptureImage c;
+  c.path = dir / ("img_" + std::to_string(capture->images.size()) + ".png");
+  capture->images.push_back(c);
+  ImageRegistration r;
+  r.path = c.path;
+  r.turntable_deg = angle;
+  r.reference_from_image = TurntableReferenceFromImage(angle, {31.5, 23.5});
+  result->images.push_back(r);
+}
+
 // A lamp at a position turns into the object frame as its direction does: on a turntable about
 // the image centre, the registered capture's position is the object-frame light times the
 // lamp's distance (the direction from the centre point, turned).
 TEST(RegistrationFile, LampPositionsTurnWithTheirLights) {
   test::RegisterTempDir dir;
   Capture capture;
-  capture.kind = CaptureKind::kTurntable;
   RegisterResult result;
-  result.size = {64, 48};
   const Eigen::Vector3d light = Eigen::Vector3d(0.5, -0.3, 0.8).normalized();
   for (double angle : {0.0, 20.0, -35.0}) {
-    CaptureImage c;
-    c.path = dir / ("img_" + std::to_string(capture.images.size()) + ".png");
-    c.light_in_camera = light;
-    c.light_position_in_camera = 300 * light;
-    capture.images.push_back(c);
-    ImageRegistration r;
-    r.path = c.path;
-    r.turntable_deg = angle;
-    r.reference_from_image = TurntableReferenceFromImage(angle, {31.5, 23.5});
-    result.images.push_back(r);
+    AddTurnedImage(dir.path(), angle, &capture, &result);
+    capture.images.back().light_in_camera = light;
+    capture.images.back().light_position_in_camera = 300 * light;
   }
   const Capture registered = RegisteredCapture(capture, result, dir / "out");
   for (const CaptureImage& image : registered.images) {
@@ -209,21 +215,10 @@ TEST(RegistrationFile, LampPositionsTurnWithTheirLights) {
 TEST(RegistrationFile, RoundTripsAndRejectsNewerVersions) {
   test::RegisterTempDir dir;
   Capture capture;
-  capture.kind = CaptureKind::kTurntable;
   RegisterResult result;
-  result.size = {64, 48};
-  for (int i = 0; i < 2; ++i) {
-    CaptureImage c;
-    c.path = dir / ("img_" + std::to_string(i) + ".png");
-    capture.images.push_back(c);
-    ImageRegistration r;
-    r.path = c.path;
-    r.turntable_deg = 3.5 * i;
-    r.reference_from_image = TurntableReferenceFromImage(3.5 * i, {31.5, 23.5});
-    r.status = i ? RegisterStatus::kFallback : RegisterStatus::kOk;
-    r.reason = i ? "ECC did not converge" : "";
-    result.images.push_back(r);
-  }
+  for (int i = 0; i < 2; ++i) AddTurnedImage(dir.path(), 3.5 * i, &capture, &result);
+  result.images[1].status = RegisterStatus::kFallback;
+  result.images[1].reason = "ECC did not converge";
   result.summary.center_px = Eigen::Vector2d(31.5, 23.5);
   const nlohmann::json j = RegistrationJson(result, capture, dir / "capture.json", dir.path(), {});
   std::ofstream(dir / "registration.json") << j.dump(2);
