@@ -1,7 +1,7 @@
 #include "apps/cli_util.h"
 
 #include "capture/base/memory.h"
-#include "fit/model_io.h"
+#include "model/model_io.h"
 
 #include <atomic>
 #include <cctype>

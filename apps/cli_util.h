@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "fit/model.h"
+#include "model/model.h"
 
 namespace ptm::cli {
 

@@ -8,7 +8,7 @@
 #include "apps/fit_input.h"
 #include "capture/base/atomic_file.h"
 #include "fit/evaluate.h"
-#include "fit/model_io.h"
+#include "model/model_io.h"
 
 namespace ptm {
 namespace {

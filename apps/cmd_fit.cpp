@@ -12,13 +12,13 @@
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
 #include "capture/codecs/row_reader.h"
-#include "fit/convert_sink.h"
+#include "model/convert_sink.h"
 #include "fit/evaluate.h"
-#include "fit/exr_sink.h"
+#include "model/exr_sink.h"
 #include "fit/fitter.h"
 #include "fit/lamps.h"
-#include "fit/ptm_sink.h"
-#include "fit/rti_sink.h"
+#include "model/ptm_sink.h"
+#include "model/rti_sink.h"
 
 namespace ptm {
 namespace {

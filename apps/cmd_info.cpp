@@ -3,7 +3,7 @@
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
-#include "fit/model_io.h"
+#include "model/model_io.h"
 
 namespace ptm {
 

@@ -7,7 +7,7 @@
 #include "apps/commands.h"
 #include "capture/base/atomic_file.h"
 #include "capture/base/error.h"
-#include "fit/model_io.h"
+#include "model/model_io.h"
 #include "render/gl_context.h"
 #include "render/viewer.h"
 

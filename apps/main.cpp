@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   // unmapped on free) and the heap is never trimmed. Fresh pages cost 1.4-2.7 ms per MiB on the
   // sandboxed machines (bench/README.md) and the register stage allocates 50-70 MB image
   // buffers per image, 0.49 -> 0.47 s per 2048x2048 image; peak memory +7% there. The fit's
-  // large arrays are mmapped directly (fit/large_buffer.h) and do not change.
+  // large arrays are mmapped directly (model/large_buffer.h) and do not change.
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
   CLI::App app{

@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "fit/model.h"
+#include "model/model.h"
 
 namespace ptm::bench {
 

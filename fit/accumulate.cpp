@@ -4,7 +4,7 @@
 #include <cmath>
 #include <immintrin.h>
 
-#include "fit/factoring.h"
+#include "model/factoring.h"
 
 namespace ptm {
 namespace {

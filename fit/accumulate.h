@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "fit/model.h"
+#include "model/model.h"
 
 namespace ptm {
 

@@ -6,8 +6,8 @@
 
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
-#include "fit/convert_sink.h"
-#include "fit/light_solve.h"
+#include "model/convert_sink.h"
+#include "model/light_solve.h"
 #include "fit/samples.h"
 
 namespace ptm {

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "fit/fitter.h"
-#include "fit/model.h"
+#include "model/model.h"
 
 namespace ptm {
 

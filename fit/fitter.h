@@ -2,7 +2,7 @@
 // sampling pass for automatic basis choice, and a second pass for the plane factoring's
 // refit), accumulating every pixel's coefficients as a product with the light matrix's
 // pseudo-inverse. Memory holds a few rows of each photograph, never a whole one, and the model
-// or only what the sink keeps (fit/fit_sink.h). The sampling pass decodes the photographs
+// or only what the sink keeps (model/fit_sink.h). The sampling pass decodes the photographs
 // once: the passes after it replay the decoded bands from a scratch file (fit/band_stream.h).
 #pragma once
 
@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "fit/lamps.h"
-#include "fit/light_solve.h"
-#include "fit/model.h"
+#include "model/light_solve.h"
+#include "model/model.h"
 
 namespace ptm {
 
@@ -96,7 +96,7 @@ struct FitSummary {
 
 std::string PowerSourceName(PowerSource source);  // "none", "object", "reference", "spheres".
 
-class FitSink;  // fit/fit_sink.h
+class FitSink;  // model/fit_sink.h
 
 // Fits `model` to the images (all the same size and type; lights in the object frame, one per
 // image). Throws InputError for unreadable or mismatched images and too few lights,

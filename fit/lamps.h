@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "fit/light_solve.h"
+#include "model/light_solve.h"
 
 namespace ptm {
 

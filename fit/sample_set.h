@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "fit/fitter.h"
-#include "fit/large_buffer.h"
+#include "model/large_buffer.h"
 #include "fit/samples.h"
 
 namespace ptm {

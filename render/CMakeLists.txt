@@ -2,7 +2,7 @@ add_library(ptm_render
   cpu_render.cpp
   derived.cpp
 )
-target_link_libraries(ptm_render PUBLIC ptm_fit)
+target_link_libraries(ptm_render PUBLIC ptm_model)
 
 # GL 3.3 renderer: offscreen through surfaceless EGL or into any current context (libepoxy).
 add_library(ptm_render_gl

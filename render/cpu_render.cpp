@@ -4,7 +4,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "fit/samples.h"
+#include "capture/codecs/srgb.h"
 #include "render/derived.h"
 
 namespace ptm {

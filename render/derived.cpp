@@ -6,7 +6,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "fit/factoring.h"
+#include "model/factoring.h"
 
 namespace ptm {
 

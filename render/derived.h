@@ -6,7 +6,7 @@
 
 #include <Eigen/Core>
 
-#include "fit/model.h"
+#include "model/model.h"
 #include "render/cpu_render.h"
 
 namespace ptm {

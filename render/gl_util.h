@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "fit/model.h"
+#include "model/model.h"
 #include "render/cpu_render.h"
 
 namespace ptm::gl {

@@ -6,7 +6,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
-#include "fit/model.h"
+#include "model/model.h"
 #include "render/cpu_render.h"
 #include "render/viewer_state.h"
 

@@ -11,7 +11,7 @@
 #include "capture/manifest.h"
 #include "fit/evaluate.h"
 #include "fit/fitter.h"
-#include "fit/model_io.h"
+#include "model/model_io.h"
 
 namespace ptm::bench {
 namespace {

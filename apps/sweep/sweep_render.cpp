@@ -1,7 +1,7 @@
 // Render: the CPU renderer (all threads, one thread) against the GL renderer (EGL offscreen,
 // with and without reading the frame back), for float models and the same models as 8-bit
 // files (.ptm, .rti) read back. Error: mean absolute difference, in 8-bit levels, from a
-// double-precision evaluation of the float model (fit/model.h's formulas), both clamped to
+// double-precision evaluation of the float model (model/model.h's formulas), both clamped to
 // 0..1 as displayed. The relief's fitted models are tiled to a larger frame so a frame's time
 // is the evaluation, not the call.
 #include <cmath>
@@ -12,7 +12,7 @@
 #include "capture/base/atomic_file.h"
 #include "capture/manifest.h"
 #include "fit/fitter.h"
-#include "fit/model_io.h"
+#include "model/model_io.h"
 #include "render/cpu_render.h"
 #include "render/gl_renderer.h"
 

@@ -1,10 +1,5 @@
-# Tests of the fit library (bases, factorings, solver, model formats).
+# Tests of the fit library (solver, streaming passes, near lamps, sinks fed by the fitter).
 ptm_add_test(fitter_test SOURCES fitter_test.cpp LIBS ptm_test_support)
-ptm_add_test(ptm_format_test SOURCES ptm_format_test.cpp LIBS ptm_render)
-ptm_add_test(rti_format_test SOURCES rti_format_test.cpp LIBS ptm_render)
-ptm_add_test(real_files_test SOURCES real_files_test.cpp LIBS ptm_render)
-ptm_add_test(ptm_lrgb_test SOURCES ptm_lrgb_test.cpp LIBS ptm_test_support)
-ptm_add_test(model_io_test SOURCES model_io_test.cpp LIBS ptm_test_support OpenEXR::OpenEXR Imath::Imath)
 ptm_add_test(ptm_sink_test SOURCES ptm_sink_test.cpp LIBS ptm_test_support)
 ptm_add_test(accumulate_test SOURCES accumulate_test.cpp LIBS ptm_test_support)
 ptm_add_test(near_lamp_fit_test SOURCES near_lamp_fit_test.cpp LIBS ptm_test_support)

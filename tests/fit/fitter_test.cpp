@@ -8,7 +8,7 @@
 #include <numbers>
 
 #include "capture/base/error.h"
-#include "fit/factoring.h"
+#include "model/factoring.h"
 #include "tests/support/test_support.h"
 
 namespace ptm {

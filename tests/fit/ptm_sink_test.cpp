@@ -1,7 +1,7 @@
-// A fit streamed to a .ptm through PtmSink (half-float storage, fit/ptm_sink.h) gives the file
+// A fit streamed to a .ptm through PtmSink (half-float storage, model/ptm_sink.h) gives the file
 // the float model would: same header but for the half rounding of the extremes, every render
 // within the quantisation bound of the float model, the same residual statistics.
-#include "fit/ptm_sink.h"
+#include "model/ptm_sink.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 
 #include "capture/base/error.h"
 #include "fit/fitter.h"
-#include "tests/fit/ptm_bound.h"
+#include "tests/model/ptm_bound.h"
 #include "tests/support/test_support.h"
 
 namespace ptm {

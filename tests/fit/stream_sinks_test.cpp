@@ -1,4 +1,4 @@
-// The streaming sinks of every model format (fit/rti_sink.h, fit/exr_sink.h, fit/convert_sink.h)
+// The streaming sinks of every model format (model/rti_sink.h, model/exr_sink.h, model/convert_sink.h)
 // write the files the in-memory writers write for the same fit, byte for byte; an unfinished
 // write leaves nothing behind; basis selection reads only the sampled rows, with the same result.
 #include <gtest/gtest.h>
@@ -7,13 +7,13 @@
 #include <fstream>
 
 #include "capture/base/error.h"
-#include "fit/convert_sink.h"
+#include "model/convert_sink.h"
 #include "fit/evaluate.h"
-#include "fit/exr_sink.h"
+#include "model/exr_sink.h"
 #include "fit/fitter.h"
-#include "fit/model_io.h"
-#include "fit/rti_format.h"
-#include "fit/rti_sink.h"
+#include "model/model_io.h"
+#include "model/rti_format.h"
+#include "model/rti_sink.h"
 #include "fit/sample_set.h"
 #include "capture/codecs/image_io.h"
 #include "fit/sample_set.h"

@@ -11,9 +11,9 @@ function(ptm_add_fuzzer name)
 endfunction()
 
 add_custom_target(fuzzers)
-ptm_add_fuzzer(fuzz_ptm LIBS ptm_fit)
-ptm_add_fuzzer(fuzz_rti LIBS ptm_fit)
-ptm_add_fuzzer(fuzz_native_model LIBS ptm_fit)
+ptm_add_fuzzer(fuzz_ptm LIBS ptm_model)
+ptm_add_fuzzer(fuzz_rti LIBS ptm_model)
+ptm_add_fuzzer(fuzz_native_model LIBS ptm_model)
 ptm_add_fuzzer(fuzz_lp LIBS ptm_capture)
 ptm_add_fuzzer(fuzz_manifest LIBS ptm_capture)
 ptm_add_fuzzer(fuzz_scene LIBS ptm_sim nlohmann_json::nlohmann_json)
@@ -22,4 +22,4 @@ ptm_add_fuzzer(fuzz_image LIBS ptm_codecs)
 
 # Writes the seed corpora with our own writers (README.md); not a fuzzer.
 add_executable(fuzz_make_seeds make_seeds.cpp)
-target_link_libraries(fuzz_make_seeds PRIVATE ptm_fit opencv_imgcodecs)
+target_link_libraries(fuzz_make_seeds PRIVATE ptm_model opencv_imgcodecs)

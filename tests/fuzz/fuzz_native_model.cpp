@@ -1,8 +1,8 @@
-// libFuzzer harness: the native model reader (fit/model_io.cpp, OpenEXR underneath), through
+// libFuzzer harness: the native model reader (model/model_io.cpp, OpenEXR underneath), through
 // a file since OpenEXR reads paths. Also `ptm info`'s description of the same file.
 #include <cmath>
 
-#include "fit/model_io.h"
+#include "model/model_io.h"
 #include "tests/fuzz/fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

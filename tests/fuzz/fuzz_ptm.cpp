@@ -1,8 +1,8 @@
-// libFuzzer harness: the HP PTM reader (fit/ptm_reader.cpp, fit/ptm_jpeg.cpp), every variant.
+// libFuzzer harness: the HP PTM reader (model/ptm_reader.cpp, model/ptm_jpeg.cpp), every variant.
 #include <cmath>
 #include <sstream>
 
-#include "fit/ptm_format.h"
+#include "model/ptm_format.h"
 #include "tests/fuzz/fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -1,8 +1,8 @@
-// libFuzzer harness: the CHI .rti (HSH) reader (fit/rti_format.cpp).
+// libFuzzer harness: the CHI .rti (HSH) reader (model/rti_format.cpp).
 #include <cmath>
 #include <sstream>
 
-#include "fit/rti_format.h"
+#include "model/rti_format.h"
 #include "tests/fuzz/fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -8,9 +8,9 @@
 #include "capture/codecs/image_io.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
-#include "fit/model_io.h"
-#include "fit/ptm_format.h"
-#include "fit/rti_format.h"
+#include "model/model_io.h"
+#include "model/ptm_format.h"
+#include "model/rti_format.h"
 
 namespace ptm {
 namespace {

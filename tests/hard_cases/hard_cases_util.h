@@ -16,7 +16,7 @@
 #include "capture/manifest.h"
 #include "capture/sim/simulate.h"
 #include "fit/fitter.h"
-#include "fit/model.h"
+#include "model/model.h"
 
 namespace ptm::hard {
 

@@ -9,8 +9,8 @@
 #include <sstream>
 
 #include "capture/base/error.h"
-#include "fit/model_io.h"
-#include "fit/rti_format.h"
+#include "model/model_io.h"
+#include "model/rti_format.h"
 #include "lights/lights_io.h"
 #include "tests/hard_cases/bad_input_util.h"
 

@@ -14,7 +14,7 @@
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
 #include "capture/manifest.h"
-#include "fit/model_io.h"
+#include "model/model_io.h"
 #include "lights/lights.h"
 #include "render/cpu_render.h"
 #include "tests/lights/lights_test_util.h"

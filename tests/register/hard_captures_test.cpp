@@ -13,7 +13,7 @@
 #include "capture/codecs/image_io.h"
 #include "capture/manifest.h"
 #include "capture/sim/simulate.h"
-#include "fit/model_io.h"
+#include "model/model_io.h"
 #include "register/register.h"
 #include "register/transform.h"
 #include "render/cpu_render.h"

@@ -8,7 +8,7 @@
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 
-#include "fit/model_io.h"
+#include "model/model_io.h"
 #include "render/gl_renderer.h"
 #include "tests/render/gl_test_models.h"
 #include "tests/support/test_support.h"

@@ -7,7 +7,7 @@
 #include <random>
 #include <string>
 
-#include "fit/model.h"
+#include "model/model.h"
 
 namespace ptm::test {
 

@@ -9,7 +9,7 @@
 #include <cstdlib>
 #include <opencv2/imgcodecs.hpp>
 
-#include "fit/model_io.h"
+#include "model/model_io.h"
 #include "render/viewer_overlay.h"
 #include "render/viewer_state.h"
 #include "tests/render/gl_test_models.h"

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "fit/model.h"
+#include "model/model.h"
 
 namespace ptm::test {
 

@@ -1,0 +1,62 @@
+// The relightable model every reader produces and every renderer evaluates.
+//
+// Values are normalised: 1.0 is the full scale of the photos the model was fitted to
+// (`value_max`: 255 for 8-bit photos, 65535 for 16-bit, 1 for float), so a render times
+// value_max lands in the photos' own value space.
+//
+// Per pixel, for a light l with basis weights w(l):
+//   rgb factoring:         C_c = sum_k coeff[c][k] w_k        (one plane per channel)
+//   malzbender / length:   C_c = chroma_c * L,  L = sum_k coeff[0][k] w_k
+//   plane (the report's):  l = sum_k coeff[0][k] w_k,  P = chroma (on r+g+b = 3/2)
+//                          C_c = P_c + l * (l < 0 ? P_c : 1 - P_c)
+// Grey models (channels == 1) use the rgb factoring with one plane.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "model/basis.h"
+#include "model/large_buffer.h"
+
+namespace ptm {
+
+enum class Factoring { kRgb, kMalzbender, kLength, kPlane };
+
+std::string FactoringName(Factoring f);  // "rgb", "malzbender", "length", "plane".
+bool ParseFactoring(const std::string& name, Factoring* f);
+
+struct Model {
+  int width = 0;
+  int height = 0;
+  Basis basis = Basis::kPtm;
+  Factoring factoring = Factoring::kRgb;
+  int channels = 3;            // Output colour channels: 1 (grey) or 3 (RGB order, not BGR).
+  double value_max = 255.0;    // Full scale of the photos (see above).
+  bool linear_light = false;   // Coefficients model linear light; renders re-encode to sRGB.
+  std::string light_frame = "object";
+
+  // coeffs[((row * width + col) * CoeffPlanes() + plane) * Terms() + term], rows top first.
+  FloatBuffer coeffs;
+  // chroma[(row * width + col) * 3 + c], RGB; empty for the rgb factoring.
+  FloatBuffer chroma;
+
+  int Terms() const { return BasisTerms(basis); }
+  int CoeffPlanes() const { return factoring == Factoring::kRgb ? channels : 1; }
+  size_t Pixels() const { return static_cast<size_t>(width) * height; }
+  size_t FloatsPerPixel() const { return static_cast<size_t>(CoeffPlanes()) * Terms(); }
+  const float* CoeffsAt(int row, int col) const {
+    return coeffs.data() + (static_cast<size_t>(row) * width + col) * FloatsPerPixel();
+  }
+  float* CoeffsAt(int row, int col) {
+    return coeffs.data() + (static_cast<size_t>(row) * width + col) * FloatsPerPixel();
+  }
+  // Allocates coeffs (and chroma for factored models) for the current size and kind.
+  void Allocate();
+  // Throws InputError when sizes and vector lengths disagree (readers call it).
+  void Validate(const std::string& source) const;
+};
+
+// Colour of one pixel (RGB, normalised) under basis weights `w` (BasisTerms entries).
+void EvalPixel(const Model& model, size_t pixel, const float* w, float* rgb);
+
+}  // namespace ptm
