@@ -59,7 +59,10 @@ cv::Mat RenderToImage(const cv::Mat& render, const Model& model) {
   cv::max(v, 0.0, v);
   cv::min(v, 1.0, v);
   if (model.linear_light) {
-    v.forEach<float>([](float& x, const int*) { x = LinearToSrgb(x); });
+    // Every value of every channel (forEach<float> on a 3-channel image visits only the first
+    // third of each row's values: the bug that made --linear renders dark).
+    cv::Mat flat = v.reshape(1);
+    flat.forEach<float>([](float& x, const int*) { x = LinearToSrgb(x); });
   }
   if (v.channels() == 3) cv::cvtColor(v, v, cv::COLOR_RGB2BGR);
   cv::Mat image;

@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "capture/codecs/srgb.h"
 #include "render/derived.h"
 #include "tests/support/test_support.h"
 
@@ -83,6 +85,23 @@ TEST(CpuRender, OutputImageIsClampedAndInThePhotosDepth) {
   EXPECT_EQ(img.depth(), CV_8U);
   m.value_max = 65535;
   EXPECT_EQ(RenderToImage(RenderModel(m, o), m).depth(), CV_16U);
+}
+
+// A model in linear light is written re-encoded to sRGB, every channel of every pixel (the
+// written image was once encoded in the first third of each row's values only).
+TEST(CpuRender, LinearModelsAreWrittenAsSrgbInEveryChannel) {
+  Model m = test::RandomModel(17, 5, Basis::kPtm, Factoring::kRgb, 3, 0, 0.5f);
+  m.linear_light = true;
+  RenderOptions o;
+  const cv::Mat render = RenderModel(m, o);
+  const cv::Mat img = RenderToImage(render, m);
+  for (int r = 0; r < m.height; ++r)
+    for (int c = 0; c < m.width; ++c)
+      for (int k = 0; k < 3; ++k) {
+        const float linear = std::clamp(render.at<cv::Vec3f>(r, c)[k], 0.0f, 1.0f);
+        // RGB render, BGR image; half a level of rounding.
+        EXPECT_NEAR(img.at<cv::Vec3b>(r, c)[2 - k], LinearToSrgb(linear) * 255, 0.5 + 1e-3) << r << "," << c << "," << k;
+      }
 }
 
 }  // namespace
