@@ -7,6 +7,7 @@ add_subdirectory(sim)
 
 add_library(ptm_capture
   lp.cpp
+  encoding.cpp
   manifest.cpp
 )
 target_link_libraries(ptm_capture

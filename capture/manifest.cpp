@@ -36,6 +36,18 @@ Eigen::Vector3d ReadPosition(const json& j, double px_per_unit, const std::strin
 
 json WriteDirection(const Eigen::Vector3d& d) { return json::array({d.x(), d.y(), d.z()}); }
 
+// A path relative to `base` (the manifest's folder) as read; absolute once read.
+fs::path ResolvePath(const fs::path& p, const fs::path& base) {
+  return p.is_absolute() ? p : (base / p).lexically_normal();
+}
+
+// Written relative to the manifest's folder when it lies inside it, else absolute.
+std::string RelativePath(const fs::path& path, const fs::path& base) {
+  const fs::path p = fs::absolute(path).lexically_normal();
+  const fs::path rel = p.lexically_relative(base);
+  return (!rel.empty() && *rel.begin() != "..") ? rel.generic_string() : p.generic_string();
+}
+
 // An optional string member; InputError when present but not a string.
 std::string ReadOptionalString(const json& j, const char* key, const std::string& fallback,
                                const std::string& where) {
@@ -99,6 +111,17 @@ bool Capture::HasLightPositions() const {
   return false;
 }
 
+bool Capture::HasValidMasks() const {
+  if (!valid_mask.empty()) return true;
+  for (const CaptureImage& image : images)
+    if (!image.valid_mask.empty()) return true;
+  return false;
+}
+
+fs::path Capture::ValidMaskOf(size_t i) const {
+  return images.at(i).valid_mask.empty() ? valid_mask : images[i].valid_mask;
+}
+
 Capture ReadCapture(const fs::path& path) {
   const json j = ReadVersionedJson(path, kFormatName, kCaptureFormatVersion, "capture manifest");
   const std::string src = path.string();
@@ -125,8 +148,9 @@ Capture ReadCapture(const fs::path& path) {
         ji["path"].get<std::string>().empty())
       throw InputError(where + ": needs a \"path\" string");
     CaptureImage image;
-    fs::path p = ji["path"].get<std::string>();
-    image.path = p.is_absolute() ? p : (base / p).lexically_normal();
+    image.path = ResolvePath(ji["path"].get<std::string>(), base);
+    const std::string mask = ReadOptionalString(ji, "valid_mask", "", where);
+    if (!mask.empty()) image.valid_mask = ResolvePath(mask, base);
     if (ji.contains("light_in_camera") && !ji["light_in_camera"].is_null())
       image.light_in_camera = ReadDirection(ji["light_in_camera"], where + ".light_in_camera");
     if (ji.contains("light_in_object") && !ji["light_in_object"].is_null())
@@ -174,6 +198,16 @@ Capture ReadCapture(const fs::path& path) {
   }
   capture.focal_length_px = ReadOptionalNumber(j, "focal_length_px", src);
   capture.notes = ReadOptionalString(j, "notes", "", src);
+  const std::string mask = ReadOptionalString(j, "valid_mask", "", src);
+  if (!mask.empty()) capture.valid_mask = ResolvePath(mask, base);
+  const std::string encoding = ReadOptionalString(j, "encoding", "", src);
+  if (!encoding.empty()) {
+    Encoding e;
+    if (!ParseEncoding(encoding, &e))
+      throw InputError(src, "\"encoding\" must be \"srgb\", \"linear\" or \"gamma G\", not '" + encoding + "'");
+    e.source = ReadOptionalString(j, "encoding_source", "stated", src);
+    capture.encoding = e;
+  }
   return capture;
 }
 
@@ -186,9 +220,8 @@ void WriteCapture(const fs::path& path, const Capture& capture) {
   fs::path base = fs::absolute(path).parent_path();
   for (const CaptureImage& image : capture.images) {
     json ji;
-    fs::path p = fs::absolute(image.path).lexically_normal();
-    fs::path rel = p.lexically_relative(base);
-    ji["path"] = (!rel.empty() && *rel.begin() != "..") ? rel.generic_string() : p.generic_string();
+    ji["path"] = RelativePath(image.path, base);
+    if (!image.valid_mask.empty()) ji["valid_mask"] = RelativePath(image.valid_mask, base);
     if (image.light_in_camera) ji["light_in_camera"] = WriteDirection(*image.light_in_camera);
     if (image.light_in_object) ji["light_in_object"] = WriteDirection(*image.light_in_object);
     if (image.light_position_in_camera) ji["light_position_in_camera"] = WriteDirection(*image.light_position_in_camera);
@@ -211,6 +244,11 @@ void WriteCapture(const fs::path& path, const Capture& capture) {
   if (capture.HasLightPositions()) j["position_units"] = "px";
   if (capture.pixel_size_mm) j["pixel_size_mm"] = *capture.pixel_size_mm;
   if (!capture.notes.empty()) j["notes"] = capture.notes;
+  if (capture.encoding) {
+    j["encoding"] = capture.encoding->Name();
+    if (!capture.encoding->source.empty()) j["encoding_source"] = capture.encoding->source;
+  }
+  if (!capture.valid_mask.empty()) j["valid_mask"] = RelativePath(capture.valid_mask, base);
   WriteFileAtomic(path, j.dump(2) + "\n");
 }
 

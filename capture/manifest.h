@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "capture/encoding.h"
+
 namespace ptm {
 
 inline constexpr int kCaptureFormatVersion = 1;
@@ -29,6 +31,9 @@ struct CaptureImage {
   // Overrides for `ptm lights`, given by a person when one light comes out wrong:
   std::optional<Eigen::Vector2d> highlight_px;  // The highlight on a sphere (pixels), by hand.
   bool light_by_hand = false;  // light_in_camera is a person's: ptm lights keeps it as it is.
+  // Where this image saw the object (non-zero pixels valid), an 8-bit image of the image's
+  // size; empty: the capture's valid_mask, else every pixel. Not register's object mask.
+  std::filesystem::path valid_mask;
 };
 
 // A hint for the lights stage: where a reflective sphere is, in reference-image pixels.
@@ -46,6 +51,10 @@ struct Capture {
   // on the object plane ("pixel_size_mm"); they are read into pixels, and written in pixels.
   std::optional<double> pixel_size_mm;
   std::string notes;                     // Free text carried along (which stage wrote it).
+  // How the images' values encode light (capture/encoding.h); absent in manifests written
+  // before it was recorded: the stages then decide it from the files (and say it is assumed).
+  std::optional<Encoding> encoding;
+  std::filesystem::path valid_mask;      // Valid pixels of every image without its own; empty: all.
 
   // The light each image is fitted with: light_in_object when known; for a manual capture
   // (camera and object frames coincide) light_in_camera. Throws InputError naming the image
@@ -56,6 +65,10 @@ struct Capture {
   // positions were not turned into the object frame (run `ptm register`).
   std::vector<std::optional<Eigen::Vector3d>> LightPositionsInObject(const std::string& source) const;
   bool HasLightPositions() const;
+  // Whether any image has a validity mask (its own or the capture's).
+  bool HasValidMasks() const;
+  // The validity mask of image i: its own, else the capture's, else empty (every pixel).
+  std::filesystem::path ValidMaskOf(size_t i) const;
 };
 
 // Reads and validates capture.json; image paths come back absolute (resolved against the

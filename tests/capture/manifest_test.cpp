@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "capture/base/error.h"
@@ -32,6 +33,9 @@ TEST(Manifest, RoundTripKeepsEverythingAndPathsRelative) {
   c.images = {a, b};
   c.spheres.push_back({{12.5, 40}, 30});
   c.focal_length_px = 4000;
+  c.encoding = Encoding::Gamma(1.8, "file tags: PNG gAMA 0.55556");
+  c.valid_mask = dir / "masks" / "all.png";
+  c.images[1].valid_mask = dir / "masks" / "b.png";
   WriteCapture(dir / "capture.json", c);
   std::ifstream in(dir / "capture.json");
   std::string text((std::istreambuf_iterator<char>(in)), {});
@@ -50,6 +54,54 @@ TEST(Manifest, RoundTripKeepsEverythingAndPathsRelative) {
   EXPECT_FALSE(back.images[1].light_by_hand);
   EXPECT_EQ(back.spheres[0].radius_px, 30);
   EXPECT_EQ(*back.focal_length_px, 4000);
+  ASSERT_TRUE(back.encoding);
+  EXPECT_TRUE(back.encoding->SameTransfer(*c.encoding));
+  EXPECT_EQ(back.encoding->source, c.encoding->source);
+  EXPECT_EQ(back.ValidMaskOf(0), c.valid_mask);
+  EXPECT_EQ(back.ValidMaskOf(1), c.images[1].valid_mask);
+  EXPECT_NE(text.find("\"masks/b.png\""), std::string::npos);
+}
+
+// Manifests written before the encoding was recorded read without one; a stated encoding reads
+// as stated; an encoding that is none of srgb, linear or a gamma is an error naming the file.
+TEST(Manifest, EncodingIsOptionalStatedOrAnErrorNamingTheFile) {
+  test::TempDir dir;
+  const std::string head = R"({"format": "ptmkit-capture", "format_version": 1, "images": [{"path": "a.png"}])";
+  Write(dir / "old.json", head + "}");
+  EXPECT_FALSE(ReadCapture(dir / "old.json").encoding);
+  Write(dir / "srgb.json", head + R"(, "encoding": "srgb"})");
+  const Capture srgb = ReadCapture(dir / "srgb.json");
+  ASSERT_TRUE(srgb.encoding);
+  EXPECT_EQ(srgb.encoding->transfer, Transfer::kSrgb);
+  EXPECT_EQ(srgb.encoding->source, "stated");
+  Write(dir / "bad.json", head + R"(, "encoding": "adobe-rgb"})");
+  try {
+    ReadCapture(dir / "bad.json");
+    FAIL() << "an unknown encoding was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("adobe-rgb"), std::string::npos) << e.what();
+  }
+}
+
+// The transfers round-trip code values through linear light, and sRGB is the standard curve.
+TEST(Encoding, TransfersInvertAndSrgbIsTheStandardCurve) {
+  for (const Encoding& e : {Encoding::Srgb(), Encoding::Linear(), Encoding::Gamma(2.2)})
+    for (float v : {0.0f, 0.01f, 0.2f, 0.5f, 0.9f, 1.0f}) EXPECT_NEAR(e.ToCode(e.ToLinear(v)), v, 1e-6f) << e.Name();
+  EXPECT_NEAR(Encoding::Srgb().ToLinear(0.5f), 0.21404f, 1e-5f);  // IEC 61966-2-1.
+  EXPECT_NEAR(Encoding::Gamma(2.2).ToLinear(0.5f), std::pow(0.5f, 2.2f), 1e-6f);
+  const std::vector<float> table = Encoding::Srgb().DecodeTable(256);
+  ASSERT_EQ(table.size(), 256u);
+  EXPECT_EQ(table[255], 1.0f);
+  Encoding e;
+  EXPECT_TRUE(ParseEncoding("gamma 1.8", &e));
+  EXPECT_EQ(e.transfer, Transfer::kGamma);
+  EXPECT_NEAR(e.gamma, 1.8, 1e-12);
+  EXPECT_TRUE(ParseEncoding("gamma=1", &e));
+  EXPECT_TRUE(e.IsLinear());
+  EXPECT_FALSE(ParseEncoding("gamma", &e));
+  EXPECT_FALSE(ParseEncoding("gamma 0", &e));
+  EXPECT_FALSE(ParseEncoding("gamma 2.2x", &e));
 }
 
 TEST(Manifest, TurntableLightsNeedRegistrationManualOnesDoNot) {
