@@ -1,5 +1,6 @@
 // ptm evaluate MODEL LIGHTS.lp [--images DIR]: PSNR of a model against photographs (or truth
 // renders) at the lights an .lp names; what the accuracy benchmarks run.
+#include <algorithm>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -25,13 +26,25 @@ void Run(const EvaluateOptions& o) {
   const Model model = ReadModel(o.model);
   const FitInput input = LoadFitInput(o.lights, o.images_dir);
   double gain = 1;
-  const double psnr = o.fit_gain ? ModelPsnrAfterGain(model, input.images, input.lights_in_object, &gain)
-                                 : ModelPsnr(model, input.images, input.lights_in_object);
+  PsnrReport report;
+  if (o.fit_gain) {
+    report.pooled_db = ModelPsnrAfterGain(model, input.images, input.lights_in_object, &gain);
+  } else {
+    FitLights distant;
+    distant.directions = input.lights_in_object;
+    report = MeasurePsnr(model, input.images, distant);
+  }
+  const double psnr = report.pooled_db;
   const double bytes = static_cast<double>(std::filesystem::file_size(o.model)) / model.Pixels();
   std::printf("%s: PSNR %.3f dB at %zu lights%s (%.2f bytes per pixel on disk)\n", o.model.c_str(), psnr,
               input.images.size(), o.fit_gain ? (" after a gain of " + std::to_string(gain)).c_str() : "", bytes);
+  if (!report.per_image_db.empty())
+    std::printf("%s: mean of the per-light PSNRs %.3f dB (worst %.3f)\n", o.model.c_str(), report.mean_db,
+                *std::min_element(report.per_image_db.begin(), report.per_image_db.end()));
   if (!o.json.empty()) {
     nlohmann::json j{{"model", o.model}, {"lights", o.lights}, {"psnr_db", psnr},
+                     {"mean_psnr_db", report.per_image_db.empty() ? nlohmann::json(nullptr) : nlohmann::json(report.mean_db)},
+                     {"per_light_psnr_db", report.per_image_db},
                      {"images", input.images.size()}, {"file_bytes_per_pixel", bytes},
                      {"basis", BasisName(model.basis)}, {"factoring", FactoringName(model.factoring)},
                      {"gain", gain}, {"gain_fitted", o.fit_gain}};

@@ -22,6 +22,7 @@ double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& i
 namespace {
 // Sums over every pixel and channel of the images of (render, photograph) pairs, the render at
 // each pixel's own lamp, times `gain` and clamped as displayed when `displayed`.
+// `visit(rendered, photographed, image index)`.
 template <typename Visit>
 void ForEachRendered(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights,
                      float gain, bool displayed, Visit visit) {
@@ -53,7 +54,7 @@ void ForEachRendered(const Model& model, const std::vector<std::filesystem::path
           float v = rgb[k] * irradiance * gain;
           if (displayed) v = std::clamp(v, 0.0f, 1.0f);
           if (displayed && model.linear_light) v = LinearToSrgb(v);
-          visit(v, std::clamp(row[static_cast<size_t>(c) * cn + k], 0.0f, 1.0f));
+          visit(v, std::clamp(row[static_cast<size_t>(c) * cn + k], 0.0f, 1.0f), i);
         }
       }
     }
@@ -72,26 +73,39 @@ double ModelPsnrAfterGain(const Model& model, const std::vector<std::filesystem:
   distant.directions = lights;
   // The gain that fits the renders in the model's own light (linear models: before sRGB).
   double mm = 0, my = 0;
-  ForEachRendered(model, images, distant, 1.0f, false, [&](float m, float y) {
+  ForEachRendered(model, images, distant, 1.0f, false, [&](float m, float y, size_t) {
     if (y >= 1.0f) return;  // A clipped photograph says only "at least".
     mm += static_cast<double>(m) * m, my += static_cast<double>(m) * (model.linear_light ? SrgbToLinear(y) : y);
   });
   *gain = mm > 0 ? my / mm : 1.0;
   double sum = 0;
   long count = 0;
-  ForEachRendered(model, images, distant, static_cast<float>(*gain), true, [&](float m, float y) {
+  ForEachRendered(model, images, distant, static_cast<float>(*gain), true, [&](float m, float y, size_t) {
     sum += (m - y) * static_cast<double>(m - y), ++count;
   });
   return Psnr(sum, count);
 }
 
-double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights) {
-  double sum = 0;
-  long count = 0;
-  ForEachRendered(model, images, lights, 1.0f, true, [&](float m, float y) {
-    sum += (m - y) * static_cast<double>(m - y), ++count;
+PsnrReport MeasurePsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights) {
+  std::vector<double> sum(images.size(), 0.0);
+  std::vector<long> count(images.size(), 0);
+  ForEachRendered(model, images, lights, 1.0f, true, [&](float m, float y, size_t i) {
+    sum[i] += (m - y) * static_cast<double>(m - y), ++count[i];
   });
-  return Psnr(sum, count);
+  PsnrReport report;
+  double all = 0, mean = 0;
+  long n = 0;
+  for (size_t i = 0; i < images.size(); ++i) {
+    report.per_image_db.push_back(Psnr(sum[i], count[i]));
+    all += sum[i], n += count[i], mean += report.per_image_db.back();
+  }
+  report.pooled_db = Psnr(all, n);
+  report.mean_db = images.empty() ? 0 : mean / images.size();
+  return report;
+}
+
+double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights) {
+  return MeasurePsnr(model, images, lights).pooled_db;
 }
 
 HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images,

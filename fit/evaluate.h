@@ -11,6 +11,16 @@
 
 namespace ptm {
 
+// PSNR of a model at each of the images' lights.
+struct PsnrReport {
+  double pooled_db = 0;               // Over every pixel, channel and image together.
+  double mean_db = 0;                 // The mean of the per-image PSNRs (the real captures' protocol).
+  std::vector<double> per_image_db;   // One per image.
+};
+
+// The same measurement as ModelPsnr(FitLights) below, with the per-image breakdown.
+PsnrReport MeasurePsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights);
+
 // PSNR (dB, peak = full scale) of the model rendered at `lights` against the images,
 // over all pixels and channels, model values (re-encoded to sRGB for linear-light models) clamped to 0..1 as they would be displayed.
 double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& images,
