@@ -5,6 +5,7 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
+#include "capture/codecs/srgb.h"
 #include "capture/sim/flare.h"
 #include "capture/sim/lamp.h"
 #include "capture/sim/random.h"
@@ -411,9 +412,15 @@ const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const Ren
   return image;
 }
 
-const cv::Mat& ToFilePixels(const cv::Mat& rgb, OutputFormat format, RenderBuffers* buffers) {
+const cv::Mat& ToFilePixels(const cv::Mat& rgb, const OutputSpec& output, OutputFormat format,
+                            RenderBuffers* buffers) {
   cv::cvtColor(rgb, buffers->bgr, cv::COLOR_RGB2BGR);
   if (format == OutputFormat::kExr) return buffers->bgr;
+  if (output.encoding == OutputEncoding::kSrgb) {
+    // The camera's encoding of its linear signal (what clips stays at full scale).
+    cv::Mat flat = buffers->bgr.reshape(1);
+    flat.forEach<float>([](float& v, const int*) { v = LinearToSrgb(std::clamp(v, 0.0f, 1.0f)); });
+  }
   const bool sixteen = format == OutputFormat::kPng16;
   // convertTo rounds to nearest and saturates to [0, full scale].
   buffers->bgr.convertTo(buffers->pixels, sixteen ? CV_16UC3 : CV_8UC3, sixteen ? 65535.0 : 255.0);

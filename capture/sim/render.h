@@ -1,7 +1,8 @@
 // Rendering one simulated photograph: each pass runs only when the scene names its effect.
 // Order: pose (turntable) -> Lambert (+ specular) x shadows (x near-lamp falloff) -> spheres ->
 // flash power -> vignetting -> exposure
-// gain -> flare -> sensor noise -> camera response -> clipping -> quantisation (ToFilePixels).
+// gain -> flare -> sensor noise -> camera response -> clipping -> encoding and quantisation
+// (ToFilePixels).
 #pragma once
 
 #include <Eigen/Core>
@@ -77,6 +78,9 @@ bool SphereTouches(const SphereSpec& sphere, int col, int row);
 
 // The file's pixels: BGR; 8- and 16-bit rounded to nearest and clamped to [0, full scale], float
 // unchanged (EXR). Uses buffers->bgr and buffers->pixels; returns one of them.
-const cv::Mat& ToFilePixels(const cv::Mat& rgb, OutputFormat format, RenderBuffers* buffers);
+// `output.encoding` sRGB encodes 8- and 16-bit values first; `format` may differ from
+// output.format (held-out truth of a JPEG scene is PNG).
+const cv::Mat& ToFilePixels(const cv::Mat& rgb, const OutputSpec& output, OutputFormat format,
+                            RenderBuffers* buffers);
 
 }  // namespace ptm::sim

@@ -206,9 +206,14 @@ struct BlurSpec {
 
 enum class OutputFormat { kPng8, kPng16, kJpeg, kExr };
 
+// How the written code values encode the simulated (linear) light: as is, or through the sRGB
+// curve, as a camera writes its JPEGs (the response's shoulder, when named, comes before it).
+enum class OutputEncoding { kLinear, kSrgb };
+
 struct OutputSpec {
   OutputFormat format = OutputFormat::kPng8;
   int jpeg_quality = 95;
+  OutputEncoding encoding = OutputEncoding::kLinear;  // 8/16-bit files only; EXR is linear.
   std::string Extension() const;  // ".png", ".jpg", ".exr" for the photographs.
 };
 

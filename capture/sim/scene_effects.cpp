@@ -340,6 +340,10 @@ OutputSpec ReadOutput(JsonObject& top, const std::string& file) {
   } else {
     out.format = OutputFormat::kExr;
   }
+  const std::string encoding = o.String("encoding", "linear", {"linear", "srgb"});
+  out.encoding = encoding == "srgb" ? OutputEncoding::kSrgb : OutputEncoding::kLinear;
+  if (out.encoding == OutputEncoding::kSrgb && out.format == OutputFormat::kExr)
+    o.Fail("encoding", "an EXR holds linear light: \"srgb\" is for 8- and 16-bit files");
   o.Finish();
   return out;
 }
@@ -397,6 +401,7 @@ std::string Scene::Effects() const {
   if (blur) e += ",blur";
   if (noise) e += ",noise";
   if (response) e += ",response";
+  if (output.encoding == OutputEncoding::kSrgb) e += ",srgb";
   const char* formats[] = {",png8", ",png16", ",jpeg", ",exr"};
   return e + formats[static_cast<int>(output.format)];
 }

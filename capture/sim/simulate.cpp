@@ -107,9 +107,10 @@ std::vector<ImageJob> MakeJobs(const Scene& scene, const sim::LightSet& lights,
   return jobs;
 }
 
-void WriteRender(const ImageJob& job, const cv::Mat& rgb, int jpeg_quality,
+void WriteRender(const ImageJob& job, const cv::Mat& rgb, const sim::OutputSpec& output,
                  sim::RenderBuffers* buffers) {
-  const cv::Mat& pixels = sim::ToFilePixels(rgb, job.format, buffers);
+  const int jpeg_quality = output.jpeg_quality;
+  const cv::Mat& pixels = sim::ToFilePixels(rgb, output, job.format, buffers);
   if (job.format == sim::OutputFormat::kExr) {
     WriteExrImage(job.path, pixels, false);
   } else if (job.format == sim::OutputFormat::kJpeg) {
@@ -145,7 +146,7 @@ void RunAll(const Scene& scene, const sim::ObjectMaps& maps,
               }
               const ImageJob& job = jobs[t - writers.size()];
               WriteRender(job, sim::RenderImage(scene, maps, job.request, &buffers),
-                          scene.output.jpeg_quality, &buffers);
+                          scene.output, &buffers);
               progress.Advance();
             } catch (const std::exception& e) {
               std::lock_guard lock(mutex);
@@ -195,6 +196,10 @@ Capture MakeCapture(const Scene& scene, const std::vector<ImageJob>& jobs,
     if (s.hint) capture.spheres.push_back({s.center_px, s.radius_px});
   capture.notes = "simulated by ptm simulate from " + scene_path.filename().string() + " (" +
                   scene.Effects() + ")";
+  // The simulator knows how it encoded its files, as a camera's tags say it.
+  capture.encoding = scene.output.encoding == sim::OutputEncoding::kSrgb
+                         ? Encoding::Srgb("ptm simulate: the scene's output encoding")
+                         : Encoding::Linear("ptm simulate: the scene's output encoding");
   return capture;
 }
 
