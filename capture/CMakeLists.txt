@@ -8,8 +8,9 @@ add_subdirectory(sim)
 add_library(ptm_capture
   lp.cpp
   encoding.cpp
+  encoding_test.cpp
   manifest.cpp
 )
 target_link_libraries(ptm_capture
   PUBLIC ptm_base Eigen3::Eigen
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE nlohmann_json::nlohmann_json opencv_imgproc)

@@ -40,6 +40,25 @@ class ResourceError : public Error {
   explicit ResourceError(const std::string& message) : Error(kExitResources, message) {}
 };
 
+// Text quoted from a file, safe for a terminal: printable ASCII kept, every other byte as \xNN,
+// at most `limit` bytes of it (then "...").
+inline std::string EscapeForMessage(const std::string& text, size_t limit = 200) {
+  static const char* kHex = "0123456789abcdef";
+  std::string out;
+  for (size_t i = 0; i < text.size() && i < limit; ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7f && c != '\\') {
+      out += static_cast<char>(c);
+    } else {
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  if (text.size() > limit) out += "...";
+  return out;
+}
+
 // A wrong or inconsistent command line.
 class UsageError : public Error {
  public:
