@@ -39,7 +39,7 @@ void Run(const EvaluateOptions& o) {
   std::printf("%s: PSNR %.3f dB at %zu lights%s (%.2f bytes per pixel on disk)\n", o.model.c_str(), psnr,
               input.images.size(), o.fit_gain ? (" after a gain of " + std::to_string(gain)).c_str() : "", bytes);
   if (!report.per_image_db.empty())
-    std::printf("%s: mean of the per-light PSNRs %.3f dB (worst %.3f)\n", o.model.c_str(), report.mean_db,
+    std::printf("  mean of the per-light PSNRs %.3f dB (worst %.3f)\n", report.mean_db,
                 *std::min_element(report.per_image_db.begin(), report.per_image_db.end()));
   if (!o.json.empty()) {
     nlohmann::json j{{"model", o.model}, {"lights", o.lights}, {"psnr_db", psnr},

@@ -39,6 +39,9 @@ struct FitCommandOptions {
   std::string reference;             // "x,y,w,h": a flat grey or white card for the powers.
   double dome_diameter = 0;          // Lamps at this diameter (image widths) for lights without a position.
   double surface_height = 0;         // The surface's height (px) above the positions' plane.
+  std::string fit_space = "code";    // code (the photographs' values) | linear (light).
+  bool linear = false;               // The same as --fit-space linear.
+  std::string encoding;              // Overrides what the manifest or the files say: srgb | linear | gamma G.
   FitOptions fit;
 };
 
@@ -122,8 +125,11 @@ void ApplyFormat(FitCommandOptions& o, PtmFormat* ptm_format) {
     if (o.fit.factoring != Factoring::kRgb && o.fit.factoring != Factoring::kPlane)
       throw UsageError(".rti files are per channel: use --factoring rgb");
   }
-  if (o.fit.linear_light && ext != ".exr")
-    throw UsageError("--linear models are stored natively only (.exr): PTM and RTI viewers treat "
+  if (o.linear) o.fit_space = "linear";
+  if (!ParseFitSpace(o.fit_space, &o.fit.fit_space))
+    throw UsageError("--fit-space must be code or linear, not '" + o.fit_space + "'");
+  if (o.fit.fit_space == FitSpace::kLinear && ext != ".exr")
+    throw UsageError("--fit-space linear models are stored natively only (.exr): PTM and RTI viewers treat "
                      "coefficients as display values");
   o.fit.refit = !o.no_refit;
   o.fit.chroma_average = !o.no_chroma_average;
@@ -143,7 +149,9 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   j["factoring"] = FactoringName(s.factoring);
   j["refit"] = o.fit.refit;
   j["chroma_average"] = o.fit.chroma_average;
-  j["linear_light"] = o.fit.linear_light;
+  j["fit_space"] = FitSpaceName(o.fit.fit_space);
+  j["linear_light"] = o.fit.fit_space == FitSpace::kLinear;
+  j["encoding"] = {{"name", o.fit.encoding.Name()}, {"source", o.fit.encoding.source}};
   j["censor_clipped"] = o.fit.censor_clipped;
   j["images"] = s.images;
   j["width"] = s.width;
@@ -210,10 +218,13 @@ void Run(FitCommandOptions& o) {
   ApplyFormat(o, &ptm_format);
   const FitInput input = LoadFitInput(o.input, o.images_dir);
   cv::Size size;
+  int depth = CV_8U;
   if (!input.images.empty()) {
     const auto reader = OpenRowReader(input.images[0]);
     size = cv::Size(reader->width(), reader->height());
+    depth = CV_MAT_DEPTH(reader->type());
   }
+  o.fit.encoding = ChooseEncoding(input, o.encoding, depth);
   const FitLights lights = ResolveLights(input, o, size);
   const std::string ext = LowerExtension(o.output);
   // Every format streams: the fit's bands go to a sink that keeps only what its file needs
@@ -303,7 +314,13 @@ void AddFitCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--no-refit", o->no_refit, "Fit each sample's own factored luminance (skip the report's refit)");
   cmd->add_flag("--no-chroma-average", o->no_chroma_average, "Chroma of the mean colour, not the mean of per-image chroma");
-  cmd->add_flag("--linear", o->fit.linear_light, "Fit in linear light (decode sRGB first); renders re-encode");
+  cmd->add_option("--fit-space", o->fit_space,
+                  "Least squares in: code (the photographs' own values, what is displayed; best on real "
+                  "captures, docs/accuracy.md) | linear (light decoded with the encoding; renders re-encode)")
+      ->capture_default_str();
+  cmd->add_flag("--linear", o->linear, "The same as --fit-space linear");
+  cmd->add_option("--encoding", o->encoding,
+                  "How the photographs encode light, overriding the manifest and the files: srgb | linear | gamma G");
   cmd->add_flag("!--no-censor", o->fit.censor_clipped,
                 "Fit clipped samples as measured values instead of as censored (at least full scale)");
   cmd->add_option("--max-condition", o->fit.solve.max_condition, "Regularise the light matrix above this condition number")->capture_default_str();

@@ -1,5 +1,7 @@
 #include "apps/fit_input.h"
 
+#include <opencv2/core.hpp>
+
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
 #include "capture/lp.h"
@@ -30,10 +32,25 @@ FitInput LoadFitInput(const std::filesystem::path& input, const std::filesystem:
   if (!in.powers.empty() && in.powers.size() != capture.images.size())
     throw InputError(input.string(), "\"light_power\" is given for " + std::to_string(in.powers.size()) + " of " +
                                          std::to_string(capture.images.size()) + " images: give it for all or none");
+  in.encoding = capture.encoding;
+  if (capture.HasValidMasks())
+    for (size_t i = 0; i < capture.images.size(); ++i) in.valid_masks.push_back(capture.ValidMaskOf(i));
   // Spheres are where the camera saw them: in a registered turntable capture they have moved.
   if (capture.kind == CaptureKind::kManual)
     for (const SphereHint& s : capture.spheres) in.spheres.emplace_back(s.center_px.x(), s.center_px.y(), s.radius_px);
   return in;
+}
+
+Encoding ChooseEncoding(const FitInput& input, const std::string& stated, int depth) {
+  if (!stated.empty()) {
+    Encoding e;
+    if (!ParseEncoding(stated, &e)) throw UsageError("--encoding must be srgb, linear or 'gamma G', not '" + stated + "'");
+    e.source = "stated (--encoding)";
+    return e;
+  }
+  if (input.encoding) return *input.encoding;
+  if (depth == CV_32F) return Encoding::Linear("assumed: float images hold linear light");
+  return Encoding::Srgb("assumed: 8- and 16-bit photographs are sRGB unless they say otherwise");
 }
 
 }  // namespace ptm

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "capture/encoding.h"
+
 namespace ptm {
 
 struct FitInput {
@@ -17,11 +19,17 @@ struct FitInput {
   std::vector<std::optional<Eigen::Vector3d>> positions_in_object;
   std::vector<Eigen::Vector3d> spheres;  // (cx, cy, r) pixels of a manual capture's spheres.
   std::vector<double> powers;            // Per image when the manifest gives every light_power.
+  std::optional<Encoding> encoding;      // The manifest's, when it states one (never for an .lp).
+  std::vector<std::filesystem::path> valid_masks;  // Per image when the manifest has any ("": all valid).
 };
 
 // capture.json: lights in the object frame (see Capture::LightsInObject). .lp: names resolve
 // against the .lp's folder, then by basename in `images_dir`; .lp files carry directions only.
 // Throws InputError.
 FitInput LoadFitInput(const std::filesystem::path& input, const std::filesystem::path& images_dir);
+
+// The photographs' encoding: `stated` (--encoding) when given, else the manifest's, else float
+// images are linear and 8/16-bit ones assumed sRGB. Throws UsageError for a bad `stated`.
+Encoding ChooseEncoding(const FitInput& input, const std::string& stated, int depth);
 
 }  // namespace ptm

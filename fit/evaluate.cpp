@@ -32,10 +32,12 @@ void ForEachRendered(const Model& model, const std::vector<std::filesystem::path
     cv::Mat image = ReadImage(images[i]);
     if (image.cols != model.width || image.rows != model.height)
       throw InputError(images[i].string(), "size differs from the model");
-    SampleDecoder decoder(image.depth(), false);
+    SampleDecoder decoder(image.depth());
     float w[kMaxTerms];
     EvalBasis(model.basis, lights.directions[i], w);
     const bool uniform = lights.positions.empty() || !lights.positions[i];
+    const Encoding& e = model.encoding;
+    const bool proportional = model.linear_light || e.IsLinear();
     const float power = static_cast<float>(lights.Power(i));
     const int cn = image.channels();
     row.resize(static_cast<size_t>(image.cols) * cn);
@@ -50,10 +52,14 @@ void ForEachRendered(const Model& model, const std::vector<std::filesystem::path
           irradiance = static_cast<float>(lamp.irradiance);
         }
         EvalPixel(model, static_cast<size_t>(r) * model.width + c, w, rgb);
+        const float scale = irradiance * gain;
         for (int k = 0; k < std::min(cn, 3); ++k) {
-          float v = rgb[k] * irradiance * gain;
+          // The lamp's irradiance and the gain multiply light: a model of code values is
+          // decoded for it (and encoded again), one of linear light is multiplied.
+          float v = rgb[k];
+          if (scale != 1.0f) v = proportional ? v * scale : e.ToCode(e.ToLinear(v) * scale);
           if (displayed) v = std::clamp(v, 0.0f, 1.0f);
-          if (displayed && model.linear_light) v = LinearToSrgb(v);
+          if (displayed && model.linear_light) v = model.encoding.ToCode(v);
           visit(v, std::clamp(row[static_cast<size_t>(c) * cn + k], 0.0f, 1.0f), i);
         }
       }
@@ -71,11 +77,13 @@ double ModelPsnrAfterGain(const Model& model, const std::vector<std::filesystem:
                           const std::vector<Eigen::Vector3d>& lights, double* gain) {
   FitLights distant;
   distant.directions = lights;
-  // The gain that fits the renders in the model's own light (linear models: before sRGB).
+  // The gain that fits the renders in linear light (an exposure multiplies light).
+  const Encoding& e = model.encoding;
   double mm = 0, my = 0;
   ForEachRendered(model, images, distant, 1.0f, false, [&](float m, float y, size_t) {
     if (y >= 1.0f) return;  // A clipped photograph says only "at least".
-    mm += static_cast<double>(m) * m, my += static_cast<double>(m) * (model.linear_light ? SrgbToLinear(y) : y);
+    const double light = model.linear_light ? m : e.ToLinear(m);
+    mm += light * light, my += light * e.ToLinear(y);
   });
   *gain = mm > 0 ? my / mm : 1.0;
   double sum = 0;

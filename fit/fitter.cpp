@@ -36,8 +36,11 @@ constexpr int kBandRows = 16;
 // bands so that the fit's passes replay them instead of decoding the photographs a second time
 // (BandStream::RecordImage). Without a scratch file (none can be made, or the disk fills) the
 // fit decodes them again, with a warning.
-void GatherSamples(const FitOptions& options, BandStream& stream, const SampleDecoder& decoder,
-                   const std::vector<SampleSet*>& sets, const std::string& label, FitSummary* summary) {
+// Each set gathers through its own decoder (the grid in the fit space, the power estimates'
+// regions in linear light).
+using GatherTarget = std::pair<SampleSet*, const SampleDecoder*>;
+void GatherSamples(const FitOptions& options, BandStream& stream, const std::vector<GatherTarget>& sets,
+                   const std::string& label, FitSummary* summary) {
   const char* again = "; the fit decodes the photographs again";
   bool record = options.replay_decoded;
   try {
@@ -54,7 +57,7 @@ void GatherSamples(const FitOptions& options, BandStream& stream, const SampleDe
     for (int i = range.start; i < range.end; ++i) {
       try {
         stream.RecordImage(i, [&](int row0, int rows, const cv::Mat& band) {
-          for (SampleSet* set : sets) set->GatherBand(band, row0, rows, stream.width(), i, decoder);
+          for (const GatherTarget& set : sets) set.first->GatherBand(band, row0, rows, stream.width(), i, *set.second);
         });
       } catch (const InputError& e) {
         errors[i] = e.what();
@@ -85,8 +88,8 @@ struct BandHooks {
 // `uniform`: the light matrix of every pixel (its columns scaled by the powers); with `tiles`,
 // near lamps instead: each tile's, and every sample divided by its irradiance.
 long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform, TileCache* tiles,
-             const SampleDecoder& decoder, const Censor& censor, SampleSet* gather, const std::string& label,
-             bool quiet, Accumulators* acc, const BandHooks& hooks) {
+             const SampleSpace& space, const SampleDecoder& decoder, const Censor& censor, GatherTarget gather,
+             const std::string& label, bool quiet, Accumulators* acc, const BandHooks& hooks) {
   const int n = static_cast<int>(stream.size()), cn = acc->channels;
   const int width = stream.width(), height = stream.height(), band_rows = stream.band_rows();
   const int bands = (height + band_rows - 1) / band_rows;
@@ -104,7 +107,8 @@ long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform,
   auto decode = [&](int i, int b) {  // Image i's band b into slot b % 2, and its samples.
     try {
       stream.ReadImage(i, rows_of(b), b % 2);
-      if (gather) gather->GatherBand(stream.band(i, b % 2), b * band_rows, rows_of(b), width, i, decoder);
+      if (gather.first)
+        gather.first->GatherBand(stream.band(i, b % 2), b * band_rows, rows_of(b), width, i, *gather.second);
     } catch (const InputError& e) {
       errors[i] = e.what();
     }
@@ -154,7 +158,7 @@ long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform,
             row_ptrs[i] = tiled_rows[i] = row;
           }
           if (tiles) {
-            AccumulateTiledRow(spec, *tiles, censor, tiled_rows, brightest.data(), r, row0 + r, acc);
+            AccumulateTiledRow(spec, *tiles, censor, space, tiled_rows, brightest.data(), r, row0 + r, acc);
             hooks.row(r);
             continue;
           }
@@ -239,6 +243,7 @@ void FinishFactoredRow(const FitOptions& options, const Accumulators& acc, int r
 }
 
 Model ModelShape(cv::Size size, int type, Basis basis, const FitOptions& options) {
+  // (A fit in linear light of photographs that are linear is a fit in their code values.)
   Model shape;
   shape.width = size.width;
   shape.height = size.height;
@@ -246,7 +251,8 @@ Model ModelShape(cv::Size size, int type, Basis basis, const FitOptions& options
   shape.factoring = options.factoring;
   shape.channels = CV_MAT_CN(type);
   shape.value_max = FullScale(CV_MAT_DEPTH(type));
-  shape.linear_light = options.linear_light && CV_MAT_DEPTH(type) != CV_32F;
+  shape.linear_light = options.fit_space == FitSpace::kLinear && !options.encoding.IsLinear();
+  shape.encoding = options.encoding;
   return shape;
 }
 
@@ -310,7 +316,10 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
     throw InputError(paths[0].string(), "the " + FactoringName(options.factoring) +
                                             " factoring needs colour images (use --factoring rgb)");
   BandStream stream(paths, size, type, kBandRows);
-  const SampleDecoder decoder(depth, options.linear_light && depth != CV_32F);
+  // Samples in the fit space; linear light for the power estimates' regions (and for passes
+  // that divide by irradiance in linear light, below).
+  const SampleSpace space(options.encoding, options.fit_space);
+  const SampleDecoder decoder(depth, space), light_decoder(depth, space, true);
   const int n = static_cast<int>(paths.size());
   SampleSet samples;
   samples.Choose(size.width, size.height, options.sample_pixels, cn, n);
@@ -336,12 +345,18 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
     throw InputError("no spheres to estimate the flash power from (give them in the manifest)");
   const bool sample_first = options.basis == "auto" || estimate_power;
   if (sample_first) {
-    std::vector<SampleSet*> sets = {&samples, &first.region};
-    for (SampleSet& disc : first.discs) sets.push_back(&disc);
-    GatherSamples(options, stream, decoder, sets,
+    std::vector<GatherTarget> sets = {{&samples, &decoder}, {&first.region, &light_decoder}};
+    for (SampleSet& disc : first.discs) sets.emplace_back(&disc, &light_decoder);
+    GatherSamples(options, stream, sets,
                   estimate_power ? "fit: sampling for basis and power" : "fit: sampling for basis choice", &summary);
   }
   Basis basis;
+  // The power estimates are physics: the grid in linear light too.
+  SampleSet light_grid;
+  if (estimate_power && !space.Proportional()) {
+    light_grid = samples.InLight(space);
+    first.grid = &light_grid;
+  }
   if (estimate_power) {
     // The powers are estimated against a model, and the model chosen with the powers: the
     // basis named (or chosen at the powers given) first, and again with the basis chosen at
@@ -367,12 +382,15 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
   summary.seconds_select = Since(start);
   // One light matrix for every pixel (with powers, its columns divided by them and its rows
   // multiplied, so samples enter as they are), or near lamps: one per tile (this one is the
-  // centre point's, for the report).
+  // centre point's, for the report). Powers in a fit space that is not light cannot be folded
+  // into the matrix: that pass divides each sample in linear light, as near lamps do, in one
+  // tile.
+  const bool divide_samples = lights.Near() || (!lights.power.empty() && !space.Proportional());
   TileSolve uniform = SolveTile(basis, lights.directions, options.solve);
   summary.solve = uniform.solve;
   if (!summary.solve.warning.empty() && lights.Uniform()) summary.warnings.push_back(summary.solve.warning);
   const int terms_of_basis = BasisTerms(basis);
-  if (lights.Uniform() && !lights.power.empty())
+  if (!divide_samples && !lights.power.empty())
     for (int i = 0; i < n; ++i)
       for (int k = 0; k < terms_of_basis; ++k) {
         uniform.pinv_cols[i * terms_of_basis + k] /= static_cast<float>(lights.Power(i));
@@ -380,13 +398,17 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
       }
   std::unique_ptr<LightTiles> light_tiles;
   std::unique_ptr<TileCache> tile_cache;
-  if (lights.Near()) {
+  if (divide_samples) {
     light_tiles = std::make_unique<LightTiles>(lights, size, options.tile_tolerance_deg);
     tile_cache = std::make_unique<TileCache>(lights, *light_tiles, basis, options.solve);
+  }
+  if (lights.Near()) {
     summary.tile_px = light_tiles->tile_px();
     summary.tiles = light_tiles->cols() * light_tiles->rows();
     summary.tile_error_deg = light_tiles->max_error_deg();
   }
+  // Passes that divide samples in linear light decode them to light first.
+  const SampleDecoder& pass_decoder = divide_samples && !space.Proportional() ? light_decoder : decoder;
   const Model shape = ModelShape(size, type, basis, options);
   try {
     sink->Begin(shape);
@@ -413,7 +435,7 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
   acc.use_rgb = spec.rgb, acc.use_lum = spec.lum, acc.use_chroma = spec.chroma;
   acc.zero_rgb = !spec.interleaved;
   const auto fit_start = Clock::now();
-  SampleSet* gather = sample_first ? nullptr : &samples;
+  const GatherTarget gather = sample_first ? GatherTarget{} : GatherTarget{&samples, &decoder};
   const int terms = shape.Terms();
   const size_t per_pixel = shape.FloatsPerPixel(), w = static_cast<size_t>(size.width);
   Censor censor;
@@ -444,7 +466,8 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
     sink->Commit(row0, rows);
   };
   summary.nonfinite_samples =
-      RunPass(stream, spec, uniform, tile_cache.get(), decoder, censor, gather, "fit", options.quiet, &acc, hooks);
+      RunPass(stream, spec, uniform, tile_cache.get(), space, pass_decoder, censor, gather, "fit", options.quiet,
+              &acc, hooks);
   if (plane_refit) {
     // The plane refit is piecewise, not linear in the colour: a second pass with the chroma.
     PassSpec refit;
@@ -469,8 +492,8 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
       sampled.Capture(coeffs, chroma, row0, rows, size.width);
       sink->Commit(row0, rows);
     };
-    RunPass(stream, refit, uniform, tile_cache.get(), decoder, Censor{}, nullptr, "fit: plane refit", options.quiet,
-            &acc, second);
+    RunPass(stream, refit, uniform, tile_cache.get(), space, pass_decoder, Censor{}, GatherTarget{}, "fit: plane refit",
+            options.quiet, &acc, second);
   }
   summary.seconds_fit = Since(fit_start);
   if (summary.nonfinite_samples > 0)
@@ -482,7 +505,7 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
                                  " tiles' light matrices are ill-conditioned (condition number up to " +
                                  std::to_string(summary.max_tile_condition) + "): regularised");
   }
-  ResidualStatistics(sampled.model(), samples, lights, options.tile_tolerance_deg, &summary, &sampled.pixels());
+  ResidualStatistics(sampled.model(), samples, lights, options, &summary, &sampled.pixels());
   summary.basis = basis;
   summary.factoring = options.factoring;
   summary.images = static_cast<int>(paths.size());

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "fit/lamps.h"
+#include "fit/samples.h"
 #include "model/light_solve.h"
 #include "model/model.h"
 
@@ -39,7 +40,11 @@ struct FitOptions {
   Factoring factoring = Factoring::kRgb;  // rgb | malzbender | length | plane.
   bool chroma_average = true;        // Chroma = mean of per-image chroma (the report); else the chroma of the mean colour.
   bool refit = true;                 // Refit each sample's luminance against the averaged chroma (the report).
-  bool linear_light = false;         // Decode sRGB to linear light before fitting (8/16-bit photos).
+  FitSpace fit_space = FitSpace::kCode;  // Least squares in the photos' code values, or in linear light.
+  // How the photographs encode light (the capture's, capture/encoding.h). Lamp falloff, flash
+  // powers and their estimates work in linear light decoded with it. The default takes the
+  // values as light: callers with photographs say how they are encoded.
+  Encoding encoding = Encoding::Linear("assumed: the values are light");
   bool censor_clipped = true;        // Treat samples at full scale as "at least" (rgb factoring, 8/16-bit).
   int censor_iterations = 3;         // EM iterations of the censored refit.
   LightSolveOptions solve;           // Conditioning guard.

@@ -139,7 +139,7 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
   // some channel of some image is near full scale (it may clip: its value is not the signal).
   std::vector<float> corrected(samples.pixels.size() * n), scratch(static_cast<size_t>(n) * cn);
   for (size_t s = 0; s < samples.pixels.size(); ++s) {
-    CorrectedSample(samples, lights, s, false, scratch.data());
+    CorrectedSample(samples, lights, s, false, SampleSpace(), scratch.data());  // Linear light.
     const float* raw = samples.Values(s);
     bool clipped = false;
     for (int j = 0; j < n * cn; ++j) clipped |= raw[j] >= kClipped;

@@ -38,6 +38,13 @@ void SampleSet::GatherBand(const cv::Mat& band, int row0, int rows, int width, i
   }
 }
 
+SampleSet SampleSet::InLight(const SampleSpace& space) const {
+  SampleSet light = *this;
+  light.values = FloatBuffer(values.size());
+  for (size_t j = 0; j < values.size(); ++j) light.values[j] = space.ToLight(values[j]);
+  return light;
+}
+
 namespace {
 // Pixels of `rect` (already inside the image) on a grid of about `count` points.
 void RegionGrid(const cv::Rect& rect, int width, int count, const std::function<bool(int, int)>& keep,
@@ -98,7 +105,8 @@ std::vector<SampleGroup> GroupSamples(const SampleSet& samples, const FitLights&
   return used;
 }
 
-void CorrectedSample(const SampleSet& samples, const FitLights& lights, size_t s, bool with_power, float* out) {
+void CorrectedSample(const SampleSet& samples, const FitLights& lights, size_t s, bool with_power,
+                     const SampleSpace& space, float* out) {
   const cv::Point p = samples.At(s);
   const cv::Size size(samples.width, samples.height);
   const float* v = samples.Values(s);
@@ -106,7 +114,10 @@ void CorrectedSample(const SampleSet& samples, const FitLights& lights, size_t s
     double irradiance = SeeLamp(lights, i, p.x, p.y, size).irradiance;
     if (!with_power) irradiance /= lights.Power(i);
     const float inv = static_cast<float>(1 / irradiance);
-    for (int c = 0; c < samples.channels; ++c) out[i * samples.channels + c] = v[i * samples.channels + c] * inv;
+    for (int c = 0; c < samples.channels; ++c) {
+      const float x = v[i * samples.channels + c];
+      out[i * samples.channels + c] = space.Proportional() ? x * inv : space.ToFit(space.ToLight(x) * inv);
+    }
   }
 }
 
@@ -115,6 +126,7 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& li
   const int n = static_cast<int>(lights.size()), cn = samples.channels;
   const std::vector<SampleGroup> groups = GroupSamples(samples, lights, options.tile_tolerance_deg, 256);
   const bool divide = !lights.UnitIrradiance();
+  const SampleSpace space(options.encoding, options.fit_space);
   std::vector<float> corrected(static_cast<size_t>(n) * cn);  // One sample's, as it is scored.
   for (Basis basis : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
     BasisScore score;
@@ -139,7 +151,7 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& li
       Eigen::VectorXd y(n), fitted(n);
       for (size_t s : group.samples) {
         const float* raw = samples.Values(s);
-        if (divide) CorrectedSample(samples, lights, s, true, corrected.data());
+        if (divide) CorrectedSample(samples, lights, s, true, space, corrected.data());
         const float* v = divide ? corrected.data() : raw;
         for (int c = 0; c < cn; ++c) {
           for (int i = 0; i < n; ++i) y(i) = v[i * cn + c];
@@ -167,8 +179,10 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& li
   return scores;
 }
 
-void ResidualStatistics(const Model& model, const SampleSet& samples, const FitLights& lights, double tolerance_deg,
+void ResidualStatistics(const Model& model, const SampleSet& samples, const FitLights& lights, const FitOptions& options,
                         FitSummary* summary, const std::vector<size_t>* model_pixels) {
+  const double tolerance_deg = options.tile_tolerance_deg;
+  const SampleSpace space(options.encoding, options.fit_space);
   const int n = static_cast<int>(lights.size()), cn = samples.channels;
   const std::vector<size_t>& at = model_pixels ? *model_pixels : samples.pixels;
   // The basis weights of each sample's light directions: one set for uniform lights, else the
@@ -191,7 +205,7 @@ void ResidualStatistics(const Model& model, const SampleSet& samples, const FitL
     std::vector<float> divided(per_sample);
     const bool divide = !lights.UnitIrradiance();
     for (int s = range.start; s < range.end; ++s) {
-      if (divide) CorrectedSample(samples, lights, s, true, divided.data());
+      if (divide) CorrectedSample(samples, lights, s, true, space, divided.data());
       const float* corrected = divide ? divided.data() : samples.Values(s);
       const float* weights = weights_of.data() + static_cast<size_t>(group_of[s]) * n * kMaxTerms;
       for (int i = 0; i < n; ++i) {

@@ -29,6 +29,8 @@ struct SampleSet {
   // Copies the samples of image `light` that lie in the rows [row0, row0 + band.rows) from
   // `band` (that image's rows, original depth) through `decoder`. Thread-safe across lights.
   void GatherBand(const cv::Mat& band, int row0, int rows, int width, int light, const SampleDecoder& decoder);
+  // A copy whose values are linear light (space.ToLight of these fit-space values).
+  SampleSet InLight(const SampleSpace& space) const;
 };
 
 // Samples that share one light matrix: the tile's (fit/lamps.h), or every sample when the
@@ -41,8 +43,10 @@ std::vector<SampleGroup> GroupSamples(const SampleSet& samples, const FitLights&
                                       int max_groups);
 
 // Sample s of every image divided by its irradiance (fit/lamps.h), [light][channel]; with
-// `with_power` false, by its falloff only.
-void CorrectedSample(const SampleSet& samples, const FitLights& lights, size_t s, bool with_power, float* out);
+// `with_power` false, by its falloff only. The values are in `space`'s fit space and divided in
+// linear light (a plain division when the space is proportional to light).
+void CorrectedSample(const SampleSet& samples, const FitLights& lights, size_t s, bool with_power,
+                     const SampleSpace& space, float* out);
 
 // Leave-one-out error of a per-channel fit with each basis, on the sample set (closed form:
 // residual / (1 - leverage)), samples divided by their irradiance. A basis needs terms +
@@ -52,7 +56,8 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& li
 // Residuals of `model` against the samples (divided by their irradiance) at the directions of
 // each sample's tile (of `tolerance_deg`, as the fit's); sample s is at pixel model_pixels[s]
 // of the model, or at samples.pixels[s] when model_pixels is null.
-void ResidualStatistics(const Model& model, const SampleSet& samples, const FitLights& lights, double tolerance_deg,
+// The samples are in options' fit space; tiles of options.tile_tolerance_deg.
+void ResidualStatistics(const Model& model, const SampleSet& samples, const FitLights& lights, const FitOptions& options,
                         FitSummary* summary, const std::vector<size_t>* model_pixels = nullptr);
 
 }  // namespace ptm

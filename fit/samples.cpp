@@ -5,14 +5,43 @@
 
 namespace ptm {
 
-SampleDecoder::SampleDecoder(int depth, bool linear) : depth_(depth), linear_(linear) {
+std::string FitSpaceName(FitSpace space) { return space == FitSpace::kLinear ? "linear" : "code"; }
+
+bool ParseFitSpace(const std::string& name, FitSpace* space) {
+  if (name == "code") return *space = FitSpace::kCode, true;
+  if (name == "linear") return *space = FitSpace::kLinear, true;
+  return false;
+}
+
+namespace {
+constexpr int kToCodeSteps = 16384;  // Table steps over [0, kTableTop]: 1/4096 of full scale.
+}  // namespace
+
+SampleSpace::SampleSpace(Encoding encoding, FitSpace space) : encoding_(std::move(encoding)), space_(space) {
+  if (Proportional()) return;
+  auto table = std::make_shared<std::vector<float>>(kToCodeSteps + 1);
+  for (int i = 0; i <= kToCodeSteps; ++i) (*table)[i] = encoding_.ToCode(kTableTop * i / kToCodeSteps);
+  to_code_ = std::move(table);
+}
+
+float SampleSpace::ToFit(float light) const {
+  if (Proportional()) return light;
+  if (!(light >= 0) || light >= kTableTop) return encoding_.ToCode(light);
+  const float x = light * (kToCodeSteps / kTableTop);
+  const int i = static_cast<int>(x);
+  const float t = x - i;
+  const std::vector<float>& table = *to_code_;
+  return table[i] + t * (table[i + 1] - table[i]);
+}
+
+SampleDecoder::SampleDecoder(int depth, const SampleSpace& space, bool to_light)
+    : depth_(depth),
+      decode_((to_light || space.space() == FitSpace::kLinear) && !space.encoding().IsLinear()),
+      encoding_(space.encoding()) {
   if (depth == CV_8U || depth == CV_16U) {
     const int levels = depth == CV_8U ? 256 : 65536;
     lut_.resize(levels);
-    for (int i = 0; i < levels; ++i) {
-      float v = static_cast<float>(i) / (levels - 1);
-      lut_[i] = linear ? SrgbToLinear(v) : v;
-    }
+    for (int i = 0; i < levels; ++i) lut_[i] = Decode(static_cast<float>(i) / (levels - 1));
   }
 }
 
@@ -33,7 +62,7 @@ long SampleDecoder::Pixels(const cv::Mat& image, int r, int x0, int x1, float* o
       } else {
         float v = image.ptr<float>(r)[i];
         if (!std::isfinite(v)) v = 0, ++bad;
-        put(x, j, linear_ ? SrgbToLinear(v) : v);
+        put(x, j, Decode(v));
       }
     }
   return bad;
@@ -42,10 +71,10 @@ long SampleDecoder::Pixels(const cv::Mat& image, int r, int x0, int x1, float* o
 long SampleDecoder::RowInterleaved(const cv::Mat& image, int r, float* __restrict out) const {
   const int n = image.cols * image.channels();
   // The same division as the table (lut_[i] = i / (levels - 1)), so the values are identical.
-  if (depth_ == CV_8U && !linear_) {
+  if (depth_ == CV_8U && !decode_) {
     const uint8_t* __restrict p = image.ptr<uint8_t>(r);
     for (int i = 0; i < n; ++i) out[i] = static_cast<float>(p[i]) / 255.0f;
-  } else if (depth_ == CV_16U && !linear_) {
+  } else if (depth_ == CV_16U && !decode_) {
     const uint16_t* __restrict p = image.ptr<uint16_t>(r);
     for (int i = 0; i < n; ++i) out[i] = static_cast<float>(p[i]) / 65535.0f;
   } else if (depth_ == CV_8U) {
@@ -60,7 +89,7 @@ long SampleDecoder::RowInterleaved(const cv::Mat& image, int r, float* __restric
     for (int i = 0; i < n; ++i) {
       float v = p[i];
       if (!std::isfinite(v)) v = 0, ++bad;
-      out[i] = linear_ ? SrgbToLinear(v) : v;
+      out[i] = Decode(v);
     }
     return bad;
   }
@@ -86,7 +115,7 @@ long SampleDecoder::RowPlanar(const cv::Mat& image, int r, float* out) const {
       for (int x = 0; x < w; ++x) {
         float v = p[x * cn];
         if (!std::isfinite(v)) v = 0, ++bad;
-        dst[x] = linear_ ? SrgbToLinear(v) : v;
+        dst[x] = Decode(v);
       }
     }
   }

@@ -25,25 +25,42 @@ void TileCache::Prepare(int row0, int rows) {
 // Band row r (image row y) with near lamps: each image's decoded row (rows[i], interleaved or
 // planar as `spec` says) divided by its irradiance, then each tile's segment accumulated with
 // the tile's light matrix (and censored) and scattered into the band's row r.
-void AccumulateTiledRow(const PassSpec& spec, const TileCache& cache, const Censor& censor,
+void AccumulateTiledRow(const PassSpec& spec, const TileCache& cache, const Censor& censor, const SampleSpace& space,
                         const std::vector<float*>& rows, const float* brightest, int r, int y, Accumulators* acc) {
   const int n = static_cast<int>(rows.size()), w = acc->width, cn = acc->channels, t = cache.tiles().tile_px();
   const cv::Size size = cache.tiles().size();
   // Per thread and reused: this runs once per pixel row.
-  thread_local std::vector<float> inverse, compact;
+  thread_local std::vector<float> inverse, levels, compact;
   thread_local std::vector<const float*> seg_rows, scales;
   thread_local Accumulators seg;
   inverse.resize(static_cast<size_t>(n) * w);
+  const bool proportional = space.Proportional();
+  // The censoring's clip level of each sample, relative to the level: the inverse irradiance,
+  // or in a space that is not light, the fit-space value of full scale so divided.
+  const float* level_of = inverse.data();
+  if (!proportional) levels.resize(static_cast<size_t>(n) * w), level_of = levels.data();
   for (int i = 0; i < n; ++i) {
     float* inv = inverse.data() + static_cast<size_t>(i) * w;
     InverseIrradianceRow(cache.lights(), i, y, 0, w, size, inv);
     float* v = rows[i];
+    if (proportional) {
+      if (spec.interleaved) {
+        for (int x = 0; x < w; ++x)
+          for (int j = 0; j < cn; ++j) v[x * cn + j] *= inv[x];
+      } else {
+        for (int c = 0; c < cn; ++c)
+          for (int x = 0; x < w; ++x) v[c * w + x] *= inv[x];
+      }
+      continue;
+    }
+    float* level = levels.data() + static_cast<size_t>(i) * w;
+    for (int x = 0; x < w; ++x) level[x] = space.ToFit(inv[x]);
     if (spec.interleaved) {
       for (int x = 0; x < w; ++x)
-        for (int j = 0; j < cn; ++j) v[x * cn + j] *= inv[x];
+        for (int j = 0; j < cn; ++j) v[x * cn + j] = space.ToFit(v[x * cn + j] * inv[x]);
     } else {
       for (int c = 0; c < cn; ++c)
-        for (int x = 0; x < w; ++x) v[c * w + x] *= inv[x];
+        for (int x = 0; x < w; ++x) v[c * w + x] = space.ToFit(v[c * w + x] * inv[x]);
     }
   }
   seg.terms = acc->terms, seg.channels = cn;
@@ -67,7 +84,7 @@ void AccumulateTiledRow(const PassSpec& spec, const TileCache& cache, const Cens
     }
     AccumulateRow(spec, seg_rows, tile.pinv_cols.data(), 0, static_cast<size_t>(y) * w + x0, &seg);
     if (censor.on) {  // Per-channel passes only, which are interleaved.
-      for (int i = 0; i < n; ++i) scales[i] = inverse.data() + static_cast<size_t>(i) * w + x0;
+      for (int i = 0; i < n; ++i) scales[i] = level_of + static_cast<size_t>(i) * w + x0;
       SampleRows samples;
       samples.floats = &seg_rows;
       CensorClippedRow(samples, brightest + static_cast<size_t>(x0) * cn, tile.design_cols.data(),

@@ -7,6 +7,7 @@
 
 #include "fit/accumulate.h"
 #include "fit/lamps.h"
+#include "fit/samples.h"
 
 namespace ptm {
 
@@ -43,8 +44,10 @@ class TileCache {
 
 // Band row r (image row y) with near lamps: each image's decoded row (rows[i], interleaved or
 // planar as `spec` says) divided by its irradiance, then each tile's segment accumulated with
-// the tile's light matrix (and censored) and scattered into the band's row r.
-void AccumulateTiledRow(const PassSpec& spec, const TileCache& cache, const Censor& censor,
+// the tile's light matrix (and censored) and scattered into the band's row r. When `space` is
+// not proportional to light (code values of sRGB photographs), the rows hold linear light and
+// each sample becomes space.ToFit(light / irradiance), clipping at space.ToFit(1 / irradiance).
+void AccumulateTiledRow(const PassSpec& spec, const TileCache& cache, const Censor& censor, const SampleSpace& space,
                         const std::vector<float*>& rows, const float* brightest, int r, int y, Accumulators* acc);
 
 }  // namespace ptm

@@ -12,6 +12,7 @@ Model ShapeOf(const Model& m) {  // Without the coefficients.
   shape.width = m.width, shape.height = m.height;
   shape.basis = m.basis, shape.factoring = m.factoring, shape.channels = m.channels;
   shape.value_max = m.value_max, shape.linear_light = m.linear_light, shape.light_frame = m.light_frame;
+  shape.encoding = m.encoding;
   return shape;
 }
 }  // namespace

@@ -39,8 +39,9 @@ std::string DescribeModel(const fs::path& path) {
   std::ostringstream out;
   out << path.string() << ": model " << m.width << "x" << m.height << ", basis " << BasisName(m.basis) << " ("
       << m.Terms() << " terms), factoring " << FactoringName(m.factoring) << ", " << m.channels
-      << " channel(s), value_max " << m.value_max << (m.linear_light ? ", linear light" : "")
-      << ", lights in " << m.light_frame << " frame";
+      << " channel(s), value_max " << m.value_max << ", lights in " << m.light_frame << " frame"
+      << "\n  fitted in " << (m.linear_light ? "linear light (renders re-encode it)" : "the photographs' code values")
+      << "; photographs encoded " << m.encoding.Name() << " (" << EscapeForMessage(m.encoding.source) << ")";
   if (LowerExtension(path) == ".ptm") out << "\n  " << DescribePtm(path);
   if (LowerExtension(path) == ".rti") out << "\n  " << DescribeRti(path);
   out << "\n  reading it whole needs " << ((ModelReadBytes(m, path) + (1u << 20) - 1) >> 20) << " MiB";

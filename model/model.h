@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "capture/encoding.h"
 #include "model/basis.h"
 #include "model/large_buffer.h"
 
@@ -32,7 +33,12 @@ struct Model {
   Factoring factoring = Factoring::kRgb;
   int channels = 3;            // Output colour channels: 1 (grey) or 3 (RGB order, not BGR).
   double value_max = 255.0;    // Full scale of the photos (see above).
-  bool linear_light = false;   // Coefficients model linear light; renders re-encode to sRGB.
+  // The fit space: false, the coefficients model the photographs' code values (what is
+  // displayed); true, they model linear light and renders re-encode it with `encoding`.
+  bool linear_light = false;
+  // How the photographs encoded light (capture/encoding.h), with why: what a linear-light
+  // model's renders are re-encoded with, and what the model's values mean.
+  Encoding encoding = Encoding::Srgb("assumed");
   std::string light_frame = "object";
 
   // coeffs[((row * width + col) * CoeffPlanes() + plane) * Terms() + term], rows top first.

@@ -71,6 +71,8 @@ Imf::Header NativeModelHeader(const Model& shape) {
   header.insert("ptmkit.channels", Imf::IntAttribute(shape.channels));
   header.insert("ptmkit.value_max", Imf::DoubleAttribute(shape.value_max));
   header.insert("ptmkit.linear_light", Imf::IntAttribute(shape.linear_light ? 1 : 0));
+  header.insert("ptmkit.encoding", Imf::StringAttribute(shape.encoding.Name()));
+  header.insert("ptmkit.encoding_source", Imf::StringAttribute(shape.encoding.source));
   header.insert("ptmkit.light_frame", Imf::StringAttribute(shape.light_frame));
   for (int p = 0; p < shape.CoeffPlanes(); ++p)
     for (int k = 0; k < shape.Terms(); ++k) header.channels().insert(CoeffChannel(p, k), Imf::Channel(Imf::FLOAT));
@@ -134,6 +136,14 @@ Model NativeShape(const Imf::Header& h, const fs::path& path) {
   model.channels = Attribute<Imf::IntAttribute>(h, "ptmkit.channels", src)->value();
   model.value_max = Attribute<Imf::DoubleAttribute>(h, "ptmkit.value_max", src)->value();
   model.linear_light = Attribute<Imf::IntAttribute>(h, "ptmkit.linear_light", src)->value() != 0;
+  // Models written before the encoding was recorded re-encoded linear light as sRGB.
+  model.encoding = Encoding::Srgb("assumed: the model was written before its encoding was recorded");
+  if (const auto* e = h.findTypedAttribute<Imf::StringAttribute>("ptmkit.encoding")) {
+    if (!ParseEncoding(e->value(), &model.encoding))
+      throw InputError(src, "unknown ptmkit.encoding '" + EscapeForMessage(e->value()) + "'");
+    const auto* why = h.findTypedAttribute<Imf::StringAttribute>("ptmkit.encoding_source");
+    model.encoding.source = why ? why->value() : "stated";
+  }
   model.light_frame = Attribute<Imf::StringAttribute>(h, "ptmkit.light_frame", src)->value();
   const Imath::Box2i dw = h.dataWindow();
   const long w = static_cast<long>(dw.max.x) - dw.min.x + 1, ht = static_cast<long>(dw.max.y) - dw.min.y + 1;

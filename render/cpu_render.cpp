@@ -62,7 +62,8 @@ cv::Mat RenderToImage(const cv::Mat& render, const Model& model) {
     // Every value of every channel (forEach<float> on a 3-channel image visits only the first
     // third of each row's values: the bug that made --linear renders dark).
     cv::Mat flat = v.reshape(1);
-    flat.forEach<float>([](float& x, const int*) { x = LinearToSrgb(x); });
+    const Encoding& e = model.encoding;
+    flat.forEach<float>([&e](float& x, const int*) { x = e.ToCode(x); });
   }
   if (v.channels() == 3) cv::cvtColor(v, v, cv::COLOR_RGB2BGR);
   cv::Mat image;

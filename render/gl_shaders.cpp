@@ -132,9 +132,11 @@ void main() {
 #endif
 #endif
 #endif
-#if SRGB  // RenderToImage's clamp and sRGB encoding, for a window showing a linear model.
+#if SRGB == 1  // RenderToImage's clamp and sRGB encoding, for a window showing a linear model.
   vec3 v = clamp(o_colour.rgb, 0.0, 1.0);
   o_colour.rgb = mix(12.92 * v, 1.055 * pow(v, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, v));
+#elif SRGB == 2  // ... or its gamma.
+  o_colour.rgb = pow(clamp(o_colour.rgb, 0.0, 1.0), vec3(1.0 / GAMMA));
 #endif
 }
 )";
@@ -226,7 +228,11 @@ std::string ModelFragmentShader(const Model& model, int per_texture, RenderMode 
   s += "#define LAYERS " + std::to_string(PackedLayers(model)) + "\n";
   s += "#define CHROMA " + std::to_string(model.FloatsPerPixel()) + "\n";
   s += "#define MODE " + std::to_string(ModeCode(mode)) + "\n";
-  s += std::string("#define SRGB ") + (srgb ? "1" : "0") + "\n";
+  // The re-encoding of a linear-light model: the sRGB curve (1) or a gamma (2), as the model's
+  // encoding says (RenderToImage's Encoding::ToCode).
+  const bool gamma = model.encoding.transfer == Transfer::kGamma;
+  s += std::string("#define SRGB ") + (!srgb || model.encoding.IsLinear() ? "0" : gamma ? "2" : "1") + "\n";
+  if (gamma) s += "#define GAMMA " + std::to_string(model.encoding.gamma) + "\n";
   return s + kFragmentHead + FetchFunctions(PackedLayers(model), per_texture) + kFragmentBody;
 }
 

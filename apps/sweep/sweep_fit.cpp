@@ -72,7 +72,7 @@ std::vector<FitSetting> FitSettings(const BenchOptions& o) {
       s.push_back(em);
     }
     FitSetting linear = Make("auto rgb, linear light", "auto");
-    linear.fit.linear_light = true;
+    linear.fit.fit_space = FitSpace::kLinear;
     s.push_back(linear);
     FitSetting sample = Make("auto rgb, basis chosen on 2000 pixels", "auto");
     sample.fit.sample_pixels = 2000;
@@ -120,6 +120,7 @@ void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* resul
   const fs::path models = o.out_dir / "models" / "fit" / scene.name;
   EnsureDirectory(models);
   for (FitSetting s : FitSettings(o)) {
+    if (capture.encoding) s.fit.encoding = *capture.encoding;
     s.fit.threads = o.threads;
     s.fit.quiet = true;
     const fs::path path = models / (Slug(s.name) + s.ext);

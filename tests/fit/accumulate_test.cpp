@@ -57,7 +57,7 @@ void ExpectU8PathMatchesFloatPath(int terms) {
   };
   PassSpec spec;
   spec.rgb = true, spec.interleaved = true;
-  const SampleDecoder decoder(CV_8U, false);
+  const SampleDecoder decoder(CV_8U);
   ASSERT_TRUE(decoder.IsPlain8Bit());
 
   Accumulators by_rows = fresh();

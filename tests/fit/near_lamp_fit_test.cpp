@@ -4,12 +4,15 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <opencv2/core.hpp>
 #include <random>
 
+#include "capture/base/atomic_file.h"
 #include "capture/codecs/image_io.h"
+#include "capture/codecs/srgb.h"
 #include "fit/fitter.h"
 #include "fit/lamps.h"
 #include "fit/power.h"
@@ -141,6 +144,78 @@ TEST(NearLamp, AModelPhotographedUnderANearLampIsRecovered) {
   Model naive;
   FitModel(images, distant, o, &naive);
   EXPECT_GT(test::MaxRenderDifference(truth, naive, held_out), 0.05);
+}
+
+// The photographs of `model` (linear light) under `lights` as a camera writes them: sRGB code
+// values in 16-bit PNGs (16 bits, so that rounding stays far below the tolerances below).
+std::vector<fs::path> PhotographSrgb(const fs::path& dir, const Model& model, const FitLights& lights) {
+  std::vector<fs::path> linear = Photograph(dir / "linear", model, lights), paths;
+  fs::create_directories(dir / "srgb");
+  for (const fs::path& p : linear) {
+    cv::Mat image = ReadImage(p), encoded;
+    cv::Mat flat = image.reshape(1);
+    flat.forEach<float>([](float& v, const int*) { v = LinearToSrgb(std::clamp(v, 0.0f, 1.0f)); });
+    image.convertTo(encoded, CV_16UC3, 65535.0);
+    paths.push_back(dir / "srgb" / p.filename().replace_extension(".png"));
+    WriteImageAtomic(paths.back(), encoded);
+  }
+  return paths;
+}
+
+// A near lamp and uneven power on sRGB photographs: the falloff and the powers divide light,
+// not code values. Fitted in code values with the lamps and powers given, the model sees the
+// code values a distant lamp of power 1 would have given (the same fit as of that capture, but
+// for the tiles' direction error); dividing the code values instead, as the fit once did, is far
+// off. Fitted in linear light, the model is the one photographed.
+TEST(NearLamp, SrgbPhotographsAreDividedInLinearLight) {
+  TempDir dir;
+  const Model truth = PositiveModel(48, 36, Basis::kHsh9, 8);
+  const FitLights near = NearLights(test::HemisphereLights(30, 15, 80), 96, 0.15, 9);
+  FitLights distant;
+  distant.directions = near.directions;
+  const auto near_images = PhotographSrgb(dir.path() / "near", truth, near);
+  const auto distant_images = PhotographSrgb(dir.path() / "distant", truth, distant);
+  FitOptions o = Options("hsh9");
+  o.tile_tolerance_deg = 0.05;
+  o.encoding = Encoding::Srgb("stated");
+  Model from_near, from_distant;
+  FitModel(near_images, near, o, &from_near);
+  FitModel(distant_images, distant, o, &from_distant);
+  EXPECT_FALSE(from_near.linear_light);
+  const auto held_out = test::HemisphereLights(9, 25, 75);
+  // The two fits saw the same code values but for 0.05 degrees of direction (under 2e-3 of a
+  // render, as above, times the sRGB curve's slope of at most 2.5 over these values) and 16-bit
+  // rounding.
+  EXPECT_LT(test::MaxRenderDifference(from_near, from_distant, held_out), 5e-3);
+  // What dividing the code values does: the samples' space taken as light.
+  FitOptions as_light = o;
+  as_light.encoding = Encoding::Linear("wrong on purpose");
+  Model wrong;
+  FitModel(near_images, near, as_light, &wrong);
+  EXPECT_GT(test::MaxRenderDifference(wrong, from_distant, held_out), 0.03);
+  // In linear light the model photographed comes back (its renders, before encoding).
+  o.fit_space = FitSpace::kLinear;
+  Model linear;
+  FitModel(near_images, near, o, &linear);
+  EXPECT_TRUE(linear.linear_light);
+  EXPECT_LT(test::MaxRenderDifference(truth, linear, held_out), 3e-3);
+}
+
+// Known powers of distant lamps on sRGB photographs: the same rule without tiles of lamps (the
+// powers cannot be folded into the light matrix in code values).
+TEST(FlashPower, KnownPowersDivideSrgbPhotographsInLinearLight) {
+  TempDir dir;
+  const Model truth = PositiveModel(40, 30, Basis::kHsh4, 10);
+  const FitLights flash = NearLights(test::HemisphereLights(24, 15, 80), 0, 0.2, 11);
+  FitLights steady;
+  steady.directions = flash.directions;
+  FitOptions o = Options("hsh4");
+  o.encoding = Encoding::Srgb("stated");
+  Model from_flash, from_steady;
+  FitModel(PhotographSrgb(dir.path() / "flash", truth, flash), flash, o, &from_flash);
+  FitModel(PhotographSrgb(dir.path() / "steady", truth, steady), steady, o, &from_steady);
+  // 16-bit rounding of the same code values, a 1e-5 of full scale, and the table of ToFit.
+  EXPECT_LT(test::MaxRenderDifference(from_flash, from_steady, test::HemisphereLights(9, 25, 75)), 1e-3);
 }
 
 // The object estimate tells the powers but for the part the basis spans (RemoveSmoothPart):

@@ -186,7 +186,7 @@ void ExpectRecordedCaptureFitsAsDecoded(const std::string& ext, const std::strin
   EXPECT_EQ(summary.warnings.size(), expected_warnings) << ext;
   SampleSet full;
   full.Choose(200, 150, o.sample_pixels, 3, static_cast<int>(c.images.size()));
-  const SampleDecoder decoder(CV_8U, false);
+  const SampleDecoder decoder(CV_8U);
   for (size_t i = 0; i < c.images.size(); ++i)
     full.GatherBand(ReadImage(c.images[i]), 0, 150, 200, static_cast<int>(i), decoder);
   FitLights distant;
