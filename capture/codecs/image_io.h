@@ -4,8 +4,11 @@
 
 #include <filesystem>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "capture/encoding.h"
 
 namespace ptm {
 
@@ -29,6 +32,21 @@ inline constexpr double kMaxExrExpansion = 2048;
 
 // Writes a CV_32FC1/3 image as a half- or full-float OpenEXR file, atomically.
 void WriteExrImage(const std::filesystem::path& path, const cv::Mat& image, bool half = false);
+
+// How WriteImageAtomic writes an image. The defaults write the bytes that the plain
+// WriteImageAtomic (capture/base/atomic_file.h) writes.
+struct ImageWriteOptions {
+  int jpeg_quality = 95;  // JPEG only, clamped to 1..100.
+  // Tags the file with how its values encode light, as ReadEncodingTag reads it back
+  // (encoding_tags.h). PNG: an sRGB chunk for srgb, a gAMA chunk for linear (100000) or a
+  // gamma G (100000 / G); JPEG: a minimal APP1 Exif with ColorSpace 1 (srgb only; it replaces
+  // the JFIF header); EXR: linear only (the format says so itself: nothing is added). Other
+  // pairings are refused with an InputError. Unset: no tag.
+  std::optional<Encoding> encoding_tag;
+};
+
+// Writes `image` as WriteImageAtomic does, with `options`.
+void WriteImageAtomic(const std::filesystem::path& target, const cv::Mat& image, const ImageWriteOptions& options);
 
 // Checks that every image exists, decodes and has the size, channel count and depth of the
 // first; throws InputError naming the first one that does not. Returns the first image's
