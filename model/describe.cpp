@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "capture/base/error.h"
+#include "capture/codecs/encoding_tags.h"
 #include "capture/codecs/image_io.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
@@ -47,6 +48,14 @@ std::string DescribeModel(const fs::path& path) {
   return out.str();
 }
 
+// "encoding: srgb (file tags: PNG sRGB chunk)", or that the tags say nothing (and why, when
+// the file has tags that say nothing usable).
+std::string DescribeEncodingTag(const EncodingTag& tag) {
+  if (tag.encoding) return "encoding: " + tag.encoding->Name() + " (" + tag.encoding->source + ")";
+  if (tag.evidence.empty()) return "encoding: the file's tags say nothing";
+  return "encoding: the file's tags say nothing (" + tag.evidence + ")";
+}
+
 bool IsNativeModel(const fs::path& path) {
   try {
     Imf::InputFile file(path.c_str());
@@ -82,7 +91,7 @@ std::string DescribeFile(const fs::path& path) {
   std::ostringstream out;
   const char* depth = image.depth() == CV_8U ? "8-bit" : image.depth() == CV_16U ? "16-bit" : "float";
   out << path.string() << ": image " << image.cols << "x" << image.rows << ", " << image.channels()
-      << " channel(s), " << depth;
+      << " channel(s), " << depth << "\n  " << DescribeEncodingTag(ReadEncodingTag(path));
   return out.str();
 }
 

@@ -34,7 +34,8 @@ struct ModelWriteOptions {
 // format can hold (see WritePtm / WriteRti), else InputError says what to fit instead.
 void WriteModel(const std::filesystem::path& path, const Model& model, const ModelWriteOptions& options);
 
-// A human summary of any file ptm reads (models, manifests, .lp, images).
+// A human summary of any file ptm reads (models, manifests, .lp, images; for an image, also
+// what its encoding tags say: capture/codecs/encoding_tags.h).
 std::string DescribeFile(const std::filesystem::path& path);
 
 }  // namespace ptm

@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "capture/codecs/image_io.h"
 #include "tests/support/test_support.h"
 
 namespace ptm {
@@ -172,6 +173,29 @@ TEST_F(Cli, SixteenBitAndFloatPhotosRenderInTheirOwnValueSpace) {
     Result info = Ptm("info " + Path("deep.exr"));
     EXPECT_NE(info.output.find(output.find("exr") != std::string::npos ? "value_max 1" : "value_max 65535"),
               std::string::npos) << info.output;
+  }
+}
+
+// `ptm info IMAGE` says what the image's own tags say of its encoding, or that they say nothing.
+TEST(CliInfo, ImagesShowWhatTheirEncodingTagsSay) {
+  test::TempDir dir;
+  const cv::Mat photo(6, 8, CV_8UC3, cv::Scalar(10, 120, 240));
+  ImageWriteOptions srgb, linear;
+  srgb.encoding_tag = Encoding::Srgb();
+  linear.encoding_tag = Encoding::Linear();
+  WriteImageAtomic(dir / "srgb.jpg", photo, srgb);
+  WriteImageAtomic(dir / "linear.png", photo, linear);
+  WriteImageAtomic(dir / "plain.png", photo, ImageWriteOptions{});
+  WriteExrImage(dir / "light.exr", cv::Mat(2, 2, CV_32FC3, cv::Scalar(0.5, 0.5, 0.5)));
+  const std::vector<std::pair<std::string, std::string>> expected = {
+      {"srgb.jpg", "encoding: srgb (file tags: EXIF ColorSpace 1 (sRGB))"},
+      {"linear.png", "encoding: linear (file tags: PNG gAMA 100000: gamma 1 (linear))"},
+      {"plain.png", "encoding: the file's tags say nothing"},
+      {"light.exr", "encoding: linear (file tags: OpenEXR: linear)"}};
+  for (const auto& [name, line] : expected) {
+    Result r = Ptm("info " + (dir / name).string());
+    EXPECT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find(line), std::string::npos) << r.output;
   }
 }
 
