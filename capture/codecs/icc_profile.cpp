@@ -22,6 +22,9 @@ constexpr uint32_t Sig(const char (&s)[5]) {
 constexpr uint64_t kHeaderBytes = 128;
 constexpr size_t kParaSamples = 1024;  // A parametric curve is judged as a table of this size.
 constexpr size_t kFitSamples = 4096;   // The gamma fit uses at most this many table entries.
+// Longer tables are not judged: 16-bit code values need no more entries, real profiles hold at
+// most 4096, and judging 8 million entries (a 16 MiB profile) would take 2 s.
+constexpr uint32_t kMaxTableEntries = 65536;
 
 std::string Format(const char* format, double value) {
   char text[48];
@@ -37,7 +40,8 @@ struct Curve {
   bool identity = false;
   std::optional<double> gamma;
   std::vector<double> x, y;
-  double resolution = 0;  // Half a step of a table's 16-bit entries; 0 for computed samples.
+  double resolution = 0;   // Half a step of a table's 16-bit entries; 0 for computed samples.
+  std::string not_judged;  // Why the curve is not judged at all (a table too long), if it is not.
 };
 
 // The shortest decimal that a fixed-point number stored as `raw` / `scale` stands for (2.2
@@ -103,6 +107,7 @@ struct CurveReading {
 };
 
 CurveReading Classify(const Curve& c) {
+  if (!c.not_judged.empty()) return {std::nullopt, c.not_judged};
   if (c.identity) return {Encoding::Linear(), "= linear"};
   if (c.gamma) {
     std::optional<Encoding> e = tags::GammaEncoding(*c.gamma);
@@ -161,6 +166,10 @@ Curve ReadCurve(const ByteView& tag) {
     }
     if (n <= 1) return c;
     c.kind = "table of " + std::to_string(n) + " entries";
+    if (n > kMaxTableEntries) {
+      c.not_judged = "is not judged (more than " + std::to_string(kMaxTableEntries) + " entries)";
+      return c;
+    }
     c.resolution = 0.5 / 65535;
     c.x.resize(n), c.y.resize(n);
     for (uint32_t i = 0; i < n; ++i)

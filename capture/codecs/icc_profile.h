@@ -4,9 +4,9 @@
 // Checked: the header (at least 132 bytes, the 'acsp' signature, a declared size no larger
 // than the bytes given), the colour space (RGB or grey), the tag table and every tag it points
 // to lying inside the declared size. Curves:
-//   'curv' 0 entries: linear; 1 entry: the u8Fixed8 gamma; n entries: a table, sRGB when it
-//          lies within kCurveTolerance of the sRGB curve, else the least-squares gamma when
-//          that lies within kCurveTolerance, else unknown.
+//   'curv' 0 entries: linear; 1 entry: the u8Fixed8 gamma; n entries (at most 65536): a
+//          table, sRGB when it lies within kCurveTolerance of the sRGB curve, else the
+//          least-squares gamma when that lies within kCurveTolerance, else unknown.
 //   'para' type 0: its gamma; types 1..4: sRGB, or the closest gamma, as a table.
 // An RGB profile's green and blue curves must agree with its red one (the same encoding,
 // gammas within kGammaAgreement); a grey profile has 'kTRC'.

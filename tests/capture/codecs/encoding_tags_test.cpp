@@ -5,7 +5,6 @@
 #include "capture/codecs/encoding_tags.h"
 
 #include <gtest/gtest.h>
-#include <tiffio.h>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -205,6 +204,9 @@ TEST_F(EncodingTags, IccCurvOfEachKind) {
   const EncodingTag g22 =
       Icc(test::RgbProfile(test::IccTable(1024, [](double v) { return std::pow(v, 2.2); })));
   ExpectTag(g22, Encoding::Gamma(2.2), "~ gamma 2.2", 0.0011);
+  // A table longer than 16-bit code values need is not judged (a hostile one would cost time).
+  ExpectNothing(Icc(test::RgbProfile(test::IccCurv(std::vector<uint16_t>(70000, 7)))),
+                "table of 70000 entries is not judged", false);
   // An S-curve is neither: it says nothing, and why.
   const EncodingTag s =
       Icc(test::RgbProfile(test::IccTable(64, [](double v) { return v * v * (3 - 2 * v); })));
@@ -370,24 +372,11 @@ TEST_F(EncodingTags, BrokenContainersAreInputErrorsNamingTheFile) {
   EXPECT_THROW(ReadEncodingTag(dir_ / "missing.png"), InputError);
 }
 
-// A TIFF of `bits` per sample (32: float) with an optional ICC profile, through libtiff.
-void WriteTiff(const fs::path& path, int bits, const Bytes& profile) {
-  TIFF* t = TIFFOpen(path.c_str(), "w");
-  ASSERT_NE(t, nullptr);
-  TIFFSetField(t, TIFFTAG_IMAGEWIDTH, 4), TIFFSetField(t, TIFFTAG_IMAGELENGTH, 2);
-  TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 3), TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, bits);
-  TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, bits == 32 ? SAMPLEFORMAT_IEEEFP : SAMPLEFORMAT_UINT);
-  TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_RGB),
-      TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
-  if (!profile.empty())
-    TIFFSetField(t, TIFFTAG_ICCPROFILE, static_cast<uint32_t>(profile.size()), profile.data());
-  std::vector<uint8_t> row(4 * 3 * bits / 8, 0);
-  for (uint32_t r = 0; r < 2; ++r) TIFFWriteScanline(t, row.data(), r, 0);
-  TIFFClose(t);
-}
-
 TEST_F(EncodingTags, TiffFloatIsLinearIntegerSpeaksThroughItsProfile) {
   const Bytes srgb = test::RgbProfile(test::IccPara(3, test::SrgbPara()), "sRGB v4");
+  const auto WriteTiff = [](const fs::path& path, int bits, const Bytes& profile) {
+    ASSERT_TRUE(test::WriteTiff(path, bits, profile)) << path;
+  };
   WriteTiff(dir_ / "f.tif", 32, {});
   ExpectTag(ReadEncodingTag(dir_ / "f.tif"), Encoding::Linear(), "float TIFF: linear");
   WriteTiff(dir_ / "fp.tif", 32, srgb);

@@ -1,9 +1,11 @@
 // Image metadata built byte by byte from the specifications, for the encoding-tag tests and the
 // fuzzer's seeds: ICC profiles (ICC.1:2010) with each kind of tone curve, Exif blocks (Exif
 // 2.32's TIFF structure) in either byte order, JPEG segments and PNG chunks (with their CRCs)
-// spliced into files our writers made.
+// spliced into files our writers made, and small TIFFs written through libtiff. Users link
+// zlib and libtiff.
 #pragma once
 
+#include <tiffio.h>
 #include <zlib.h>
 
 #include <cmath>
@@ -249,6 +251,26 @@ inline Bytes WithPngChunks(const Bytes& png, const std::vector<Bytes>& chunks) {
   for (const Bytes& c : chunks) out.insert(out.end(), c.begin(), c.end());
   out.insert(out.end(), png.begin() + 33, png.end());
   return out;
+}
+
+// A 4x2 RGB TIFF of `bits` per sample (32: float) holding `profile` (none when empty).
+inline bool WriteTiff(const std::filesystem::path& path, int bits, const Bytes& profile) {
+  TIFF* t = TIFFOpen(path.c_str(), "w");
+  if (!t) return false;
+  TIFFSetField(t, TIFFTAG_IMAGEWIDTH, 4);
+  TIFFSetField(t, TIFFTAG_IMAGELENGTH, 2);
+  TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 3);
+  TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, bits);
+  TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, bits == 32 ? SAMPLEFORMAT_IEEEFP : SAMPLEFORMAT_UINT);
+  TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_RGB);
+  TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+  if (!profile.empty())
+    TIFFSetField(t, TIFFTAG_ICCPROFILE, static_cast<uint32_t>(profile.size()), profile.data());
+  std::vector<uint8_t> row(4 * 3 * bits / 8, 0);
+  bool ok = true;
+  for (uint32_t r = 0; r < 2; ++r) ok = ok && TIFFWriteScanline(t, row.data(), r, 0) == 1;
+  TIFFClose(t);
+  return ok;
 }
 
 }  // namespace ptm::test
