@@ -148,8 +148,13 @@ TEST_F(Cli, CaptureAndFitReadLpFilesFromTheWild) {
   Result a = Ptm("evaluate " + Path("a.exr") + " " + Path("cap/truth/heldout.lp"));
   Result b = Ptm("evaluate " + Path("b.exr") + " " + Path("cap/truth/heldout.lp"));
   ASSERT_EQ(a.code, 0) << a.output;
-  // The same images and lights by either route: the same model, the same PSNR.
-  EXPECT_EQ(a.output.substr(a.output.find("PSNR")), b.output.substr(b.output.find("PSNR")));
+  // The same images and lights by either route: the same model, the same PSNR (evaluate's
+  // output names each model, so the names are taken out before comparing).
+  auto numbers = [](std::string text, const std::string& model) {
+    for (size_t at; (at = text.find(model)) != std::string::npos;) text.erase(at, model.size());
+    return text.substr(text.find("PSNR"));
+  };
+  EXPECT_EQ(numbers(a.output, Path("a.exr")), numbers(b.output, Path("b.exr")));
 }
 
 TEST_F(Cli, CaptureNamesTheImageThatDoesNotMatch) {
