@@ -19,7 +19,10 @@ ptm_add_fuzzer(fuzz_manifest LIBS ptm_capture)
 ptm_add_fuzzer(fuzz_scene LIBS ptm_sim nlohmann_json::nlohmann_json)
 ptm_add_fuzzer(fuzz_lights_json LIBS ptm_lights)
 ptm_add_fuzzer(fuzz_image LIBS ptm_codecs)
+ptm_add_fuzzer(fuzz_encoding_tags LIBS ptm_codecs)
 
 # Writes the seed corpora with our own writers (README.md); not a fuzzer.
 add_executable(fuzz_make_seeds make_seeds.cpp)
-target_link_libraries(fuzz_make_seeds PRIVATE ptm_model opencv_imgcodecs)
+# The encoding-tag seeds are built with tests/capture/codecs/tag_builders.h (zlib, libtiff).
+find_package(ZLIB REQUIRED)
+target_link_libraries(fuzz_make_seeds PRIVATE ptm_model opencv_imgcodecs ZLIB::ZLIB PkgConfig::TIFF)

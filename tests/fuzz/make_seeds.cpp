@@ -11,6 +11,7 @@
 #include "model/model_io.h"
 #include "model/ptm_format.h"
 #include "model/rti_format.h"
+#include "tests/capture/codecs/tag_builders.h"
 
 namespace ptm {
 namespace {
@@ -119,11 +120,24 @@ void LpSeeds(const fs::path& dir) {
       "9.7e-1\r\n");
 }
 
+// One manifest image (CaptureImage has grown fields since these seeds were written).
+CaptureImage Image(const fs::path& path, std::optional<Eigen::Vector3d> light_in_camera,
+                   std::optional<Eigen::Vector3d> light_in_object, std::optional<double> turntable_deg,
+                   std::optional<double> arc_elevation_deg) {
+  CaptureImage image;
+  image.path = path;
+  image.light_in_camera = light_in_camera;
+  image.light_in_object = light_in_object;
+  image.turntable_deg = turntable_deg;
+  image.arc_elevation_deg = arc_elevation_deg;
+  return image;
+}
+
 void ManifestSeeds(const fs::path& dir) {
   fs::create_directories(dir);
   Capture manual;
-  manual.images.push_back({dir / "images/a.png", Eigen::Vector3d(0, 0, 1), {}, {}, {}});
-  manual.images.push_back({dir / "images/b.png", Eigen::Vector3d(0.6, 0, 0.8), {}, {}, 30.0});
+  manual.images.push_back(Image(dir / "images/a.png", Eigen::Vector3d(0, 0, 1), {}, {}, {}));
+  manual.images.push_back(Image(dir / "images/b.png", Eigen::Vector3d(0.6, 0, 0.8), {}, {}, 30.0));
   manual.spheres.push_back({{10, 12}, 5});
   manual.focal_length_px = 4000;
   manual.notes = "seed";
@@ -131,7 +145,7 @@ void ManifestSeeds(const fs::path& dir) {
   Capture turntable;
   turntable.kind = CaptureKind::kTurntable;
   turntable.images.push_back(
-      {"/data/x.jpg", Eigen::Vector3d(0, 0.6, 0.8), Eigen::Vector3d(0.6, 0, 0.8), 90.0, {}});
+      Image("/data/x.jpg", Eigen::Vector3d(0, 0.6, 0.8), Eigen::Vector3d(0.6, 0, 0.8), 90.0, {}));
   WriteCapture(dir / "turntable.json", turntable);
 }
 
@@ -162,6 +176,46 @@ void ImageSeeds(const fs::path& dir) {
   WriteExrImage(dir / "half_grey.exr", f1, true);
 }
 
+// Files whose tags say each thing ReadEncodingTag reads, small (8x8 pixels), plus raw ICC
+// profiles and an Exif block for the block parsers (tag_builders.h).
+void EncodingTagSeeds(const fs::path& dir) {
+  fs::create_directories(dir);
+  cv::Mat colour(8, 8, CV_8UC3), grey16(8, 8, CV_16UC1);
+  cv::randu(colour, 0, 255);
+  cv::randu(grey16, 0, 65535);
+  ImageWriteOptions srgb;
+  srgb.encoding_tag = Encoding::Srgb();
+  ImageWriteOptions linear;
+  linear.encoding_tag = Encoding::Linear();
+  WriteImageAtomic(dir / "srgb.png", colour, srgb);
+  WriteImageAtomic(dir / "gama_linear.png", grey16, linear);
+  WriteImageAtomic(dir / "exif_srgb.jpg", colour, srgb);
+  WriteImageAtomic(dir / "plain.jpg", colour, ImageWriteOptions{});
+  WriteImageAtomic(dir / "plain.png", colour, ImageWriteOptions{});
+  const test::Bytes jpeg = test::ReadBytes(dir / "plain.jpg"), png = test::ReadBytes(dir / "plain.png");
+  const test::Bytes srgb_table = test::RgbProfile(test::IccTable(64, test::SrgbDecode), "sRGB table");
+  const test::Bytes adobe = test::RgbProfile(test::IccGamma(2.2), "Adobe RGB (1998)");
+  const test::Bytes para = test::RgbProfile(test::IccPara(3, test::SrgbPara()), "sRGB para");
+  const test::Bytes grey = test::IccProfile(
+      {{"desc", test::IccMluc(u"Gray")}, {"kTRC", test::IccPara(0, {1.8})}}, "GRAY");
+  test::WriteBytes(dir / "exif_le_r03.jpg",
+                   test::WithJpegSegments(jpeg, {test::ExifSegment(test::ExifBlock(false, 0xFFFF, "R03"))}));
+  std::vector<test::Bytes> icc = test::IccSegments(srgb_table, 2, {2, 1});
+  icc.push_back(test::ExifSegment(test::ExifBlock(true, 1)));
+  test::WriteBytes(dir / "icc_chunks_exif.jpg", test::WithJpegSegments(jpeg, icc));
+  test::WriteBytes(dir / "iccp_srgb_gama.png",
+                   test::WithPngChunks(png, {test::PngChunk("iCCP", test::IccpChunkData("Adobe", adobe)),
+                                             test::PngChunk("sRGB", {0}),
+                                             test::PngChunk("gAMA", test::GamaChunkData(45455))}));
+  test::WriteBytes(dir / "cicp.png", test::WithPngChunks(png, {test::PngChunk("cICP", {1, 13, 0, 1})}));
+  test::WriteTiff(dir / "float.tif", 32, {});
+  test::WriteTiff(dir / "icc16.tif", 16, para);
+  WriteExrImage(dir / "linear.exr", cv::Mat(2, 2, CV_32FC3, cv::Scalar(0.5, 0.25, 1)));
+  test::WriteBytes(dir / "srgb_table.icc", srgb_table);
+  test::WriteBytes(dir / "grey_para.icc", grey);
+  test::WriteBytes(dir / "exif_be.exif", test::ExifBlock(true, 0xFFFF, "R98"));
+}
+
 }  // namespace
 }  // namespace ptm
 
@@ -178,5 +232,6 @@ int main(int argc, char** argv) {
   ptm::ManifestSeeds(out / "manifest");
   ptm::LightsJsonSeeds(out / "lights_json");
   ptm::ImageSeeds(out / "image");
+  ptm::EncodingTagSeeds(out / "encoding_tags");
   return 0;
 }
