@@ -7,6 +7,8 @@
 #include "apps/commands.h"
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
+#include "capture/encoding_choice.h"
+#include "capture/valid_mask.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
 
@@ -22,6 +24,8 @@ struct CaptureCommandOptions {
   std::vector<double> angles;          // Turntable angle per image, degrees.
   double angle_step = 0;               // Or: equal steps, degrees (first image at 0).
   std::vector<double> elevations;      // Light-arc elevation per image, degrees.
+  std::string encoding;                // Overrides what the files say: srgb | linear | gamma G.
+  std::string mask;                    // Validity mask: one image for all, or a folder of one per image.
   std::string output;                  // capture.json
 };
 
@@ -48,6 +52,27 @@ std::vector<fs::path> ListImages(const std::vector<std::string>& inputs) {
     }
   }
   return images;
+}
+
+// --mask: a file is every image's validity mask; a folder holds one per image, named as the
+// image with .png (every image needs its own). Each is read and checked now (size, a valid
+// pixel), so that a bad mask is named before any stage runs.
+void AddMasks(const std::string& mask, cv::Size size, Capture* capture) {
+  if (mask.empty()) return;
+  std::error_code ec;
+  if (!fs::is_directory(mask, ec)) {
+    ReadValidMask(mask, size);
+    capture->valid_mask = fs::absolute(mask);
+    return;
+  }
+  for (CaptureImage& image : capture->images) {
+    const fs::path own = fs::path(mask) / (image.path.stem().string() + ".png");
+    if (!fs::is_regular_file(own, ec))
+      throw InputError(own.string(), "no validity mask for " + image.path.filename().string() +
+                                         " (a --mask folder holds one NAME.png per image)");
+    ReadValidMask(own, size);
+    image.valid_mask = fs::absolute(own);
+  }
 }
 
 void Run(const CaptureCommandOptions& o) {
@@ -84,13 +109,36 @@ void Run(const CaptureCommandOptions& o) {
     else if (o.turntable && o.angle_step != 0) capture.images[i].turntable_deg = o.angle_step * static_cast<double>(i);
     if (!o.elevations.empty()) capture.images[i].arc_elevation_deg = o.elevations[i];
   }
-  const ImageSetInfo info = CheckImageSet(images, cli::QuietRequested());
+  EncodingInputs encoding;
+  encoding.images = images;
+  const ImageSetInfo info = CheckImageSet(images, cli::QuietRequested(), &encoding.coarse, kLambertianTestPx);
+  encoding.depth = CV_MAT_DEPTH(info.type);
+  AddMasks(o.mask, info.size, &capture);
+  if (!o.encoding.empty()) {
+    Encoding e;
+    if (!ParseEncoding(o.encoding, &e))
+      throw UsageError("--encoding must be srgb, linear or 'gamma G', not '" + o.encoding + "'");
+    e.source = "stated (ptm capture --encoding)";
+    encoding.forced = e;
+  }
+  // The test needs the pixels aligned and lit in one frame: a manual capture with lights (a
+  // turntable capture is tested by ptm register, once aligned).
+  if (capture.kind == CaptureKind::kManual && !o.lp.empty()) {
+    encoding.lights = capture.LightsInObject(o.output);
+    if (!capture.valid_mask.empty()) encoding.valid = ReadValidMask(capture.valid_mask, info.size);
+  }
+  const EncodingChoice chosen = ChooseCaptureEncoding(encoding);
+  for (const std::string& w : chosen.warnings) std::fprintf(stderr, "capture: warning: %s\n", w.c_str());
+  capture.encoding = chosen.encoding;
   capture.notes = "written by ptm capture";
   WriteCapture(o.output, capture);
   if (!cli::QuietRequested())
     std::fprintf(stderr, "capture: %s: %s capture, %zu images %dx%d%s\n", o.output.c_str(),
                  ToString(capture.kind).c_str(), n, info.size.width, info.size.height,
                  o.lp.empty() ? " (no lights yet: run ptm lights or give --lp)" : "");
+  if (!cli::QuietRequested())
+    std::fprintf(stderr, "capture: encoding %s (%s)\n", capture.encoding->Name().c_str(),
+                 capture.encoding->source.c_str());
 }
 
 }  // namespace
@@ -105,6 +153,12 @@ void AddCaptureCommand(CLI::App& app) {
   cmd->add_option("--angles", o->angles, "Turntable angle per image, degrees (comma-separated)")->delimiter(',');
   cmd->add_option("--angle-step", o->angle_step, "Turntable step per image, degrees (first image at 0)");
   cmd->add_option("--arc-elevations", o->elevations, "Light-arc elevation per image, degrees")->delimiter(',');
+  cmd->add_option("--encoding", o->encoding,
+                  "How the values encode light, overriding the files' tags and the Lambertian test: srgb | "
+                  "linear | gamma G (default: the tags, else the test, else assumed; docs/formats.md)");
+  cmd->add_option("--mask", o->mask,
+                  "Validity mask (non-zero: the camera saw the object): one image for every photograph, or a "
+                  "folder of NAME.png, one per photograph");
   cmd->add_option("-o,--output", o->output, "Manifest to write (capture.json)")->required();
   cli::AddQuietFlag(cmd);
   cmd->callback([o] { Run(*o); });

@@ -224,8 +224,12 @@ void Run(FitCommandOptions& o) {
     size = cv::Size(reader->width(), reader->height());
     depth = CV_MAT_DEPTH(reader->type());
   }
-  o.fit.encoding = ChooseEncoding(input, o.encoding, depth);
   const FitLights lights = ResolveLights(input, o, size);
+  // The encoding matters to a fit in linear light and to every division by a lamp's falloff or
+  // a flash's power; a code-value fit of distant steady lamps is the same whatever it is.
+  const bool matters = o.fit.fit_space == FitSpace::kLinear || !lights.UnitIrradiance() ||
+                       o.fit.power.source != PowerSource::kNone;
+  o.fit.encoding = ChooseEncoding(input, o.encoding, depth, matters);
   const std::string ext = LowerExtension(o.output);
   // Every format streams: the fit's bands go to a sink that keeps only what its file needs
   // (PtmSink, RtiSink: a scratch file; ExrSink: the output's scanlines), never the float model.

@@ -1,9 +1,11 @@
 #include "apps/fit_input.h"
 
+#include <cstdio>
 #include <opencv2/core.hpp>
 
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
+#include "capture/encoding_choice.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
 
@@ -41,16 +43,23 @@ FitInput LoadFitInput(const std::filesystem::path& input, const std::filesystem:
   return in;
 }
 
-Encoding ChooseEncoding(const FitInput& input, const std::string& stated, int depth) {
-  if (!stated.empty()) {
+Encoding ChooseEncoding(const FitInput& input, const std::string& forced, int depth, bool matters) {
+  EncodingInputs in;
+  in.images = input.images;
+  in.lights = input.lights_in_object;
+  in.depth = depth;
+  in.run_test = matters;
+  // A manifest whose encoding was itself assumed says nothing: the fit may know better.
+  if (input.encoding && input.encoding->source.rfind("assumed", 0) != 0) in.stated = input.encoding;
+  if (!forced.empty()) {
     Encoding e;
-    if (!ParseEncoding(stated, &e)) throw UsageError("--encoding must be srgb, linear or 'gamma G', not '" + stated + "'");
+    if (!ParseEncoding(forced, &e)) throw UsageError("--encoding must be srgb, linear or 'gamma G', not '" + forced + "'");
     e.source = "stated (--encoding)";
-    return e;
+    in.forced = e;
   }
-  if (input.encoding) return *input.encoding;
-  if (depth == CV_32F) return Encoding::Linear("assumed: float images hold linear light");
-  return Encoding::Srgb("assumed: 8- and 16-bit photographs are sRGB unless they say otherwise");
+  const EncodingChoice choice = ChooseCaptureEncoding(in);
+  for (const std::string& w : choice.warnings) std::fprintf(stderr, "fit: warning: %s\n", w.c_str());
+  return choice.encoding;
 }
 
 }  // namespace ptm

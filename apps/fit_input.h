@@ -28,8 +28,10 @@ struct FitInput {
 // Throws InputError.
 FitInput LoadFitInput(const std::filesystem::path& input, const std::filesystem::path& images_dir);
 
-// The photographs' encoding: `stated` (--encoding) when given, else the manifest's, else float
-// images are linear and 8/16-bit ones assumed sRGB. Throws UsageError for a bad `stated`.
-Encoding ChooseEncoding(const FitInput& input, const std::string& stated, int depth);
+// The photographs' encoding by the rule every stage shares (capture/encoding_choice.h):
+// `forced` (--encoding, "" for none), the files' tags, the manifest's, the Lambertian test
+// (only when `matters`: the fit depends on it), else assumed. Warnings go to stderr. Throws
+// UsageError for a bad `forced`, InputError where the files contradict the manifest.
+Encoding ChooseEncoding(const FitInput& input, const std::string& forced, int depth, bool matters);
 
 }  // namespace ptm

@@ -9,8 +9,10 @@ add_library(ptm_capture
   lp.cpp
   encoding.cpp
   encoding_test.cpp
+  encoding_choice.cpp
+  valid_mask.cpp
   manifest.cpp
 )
 target_link_libraries(ptm_capture
-  PUBLIC ptm_base Eigen3::Eigen
+  PUBLIC ptm_base ptm_codecs Eigen3::Eigen
   PRIVATE nlohmann_json::nlohmann_json opencv_imgproc)

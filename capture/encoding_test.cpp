@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "capture/codecs/srgb.h"
 
 namespace ptm {
@@ -90,28 +91,21 @@ LambertianTest RunLambertianTest(const Samples& samples, const std::vector<Eigen
 LambertianTest RunLambertianTest(const std::vector<cv::Mat>& images, const std::vector<Eigen::Vector3d>& lights,
                                  const cv::Mat& valid) {
   if (images.empty()) throw InputError("the Lambertian test needs images");
-  const cv::Size size = images[0].size();
-  const double scale = std::min(1.0, static_cast<double>(kLambertianTestPx) / std::max(size.width, size.height));
-  const cv::Size coarse(std::max(1, static_cast<int>(std::lround(size.width * scale))),
-                        std::max(1, static_cast<int>(std::lround(size.height * scale))));
-  cv::Mat keep;
-  if (!valid.empty()) cv::resize(valid, keep, coarse, 0, 0, cv::INTER_AREA);
-  std::vector<int> pixels;  // Coarse pixels that every image saw whole.
-  for (int p = 0; p < coarse.area(); ++p)
-    if (keep.empty() || keep.at<uint8_t>(p / coarse.width, p % coarse.width) == 255) pixels.push_back(p);
-  Samples samples(static_cast<long>(pixels.size()), static_cast<long>(images.size()));
-  for (size_t i = 0; i < images.size(); ++i) {
-    const cv::Mat& image = images[i];
-    if (image.size() != size) throw InputError("the Lambertian test needs images of one size");
-    cv::Mat grey, f, small;
-    if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-    else grey = image;
-    const double full = image.depth() == CV_8U ? 255.0 : image.depth() == CV_16U ? 65535.0 : 1.0;
-    grey.convertTo(f, CV_32F, 1.0 / full);
-    cv::resize(f, small, coarse, 0, 0, cv::INTER_AREA);
-    for (size_t q = 0; q < pixels.size(); ++q)
-      samples(static_cast<long>(q), static_cast<long>(i)) = small.at<float>(pixels[q] / coarse.width, pixels[q] % coarse.width);
+  std::vector<cv::Mat> coarse;
+  for (const cv::Mat& image : images) {
+    if (image.size() != images[0].size()) throw InputError("the Lambertian test needs images of one size");
+    coarse.push_back(CoarseGrey(image, kLambertianTestPx));
   }
+  const cv::Size size = coarse[0].size();
+  cv::Mat keep;
+  if (!valid.empty()) cv::resize(valid, keep, size, 0, 0, cv::INTER_AREA);
+  std::vector<int> pixels;  // Coarse pixels that every image saw whole.
+  for (int p = 0; p < size.area(); ++p)
+    if (keep.empty() || keep.at<uint8_t>(p / size.width, p % size.width) == 255) pixels.push_back(p);
+  Samples samples(static_cast<long>(pixels.size()), static_cast<long>(images.size()));
+  for (size_t i = 0; i < coarse.size(); ++i)
+    for (size_t q = 0; q < pixels.size(); ++q)
+      samples(static_cast<long>(q), static_cast<long>(i)) = coarse[i].at<float>(pixels[q] / size.width, pixels[q] % size.width);
   return RunLambertianTest(samples, lights);
 }
 

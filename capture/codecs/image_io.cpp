@@ -7,8 +7,11 @@
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <mutex>
+#include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "capture/base/atomic_file.h"
@@ -73,12 +76,30 @@ cv::Mat ReadImage(const fs::path& path) {
   return ReadAllRows(*reader);
 }
 
-ImageSetInfo CheckImageSet(const std::vector<fs::path>& paths, bool quiet) {
+cv::Mat CoarseGrey(const cv::Mat& image, int coarse_px) {
+  cv::Mat grey, f, small;
+  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else grey = image;
+  grey.convertTo(f, CV_32F, 1.0 / FullScale(image.depth()));
+  const double scale = std::min(1.0, static_cast<double>(coarse_px) / std::max(image.cols, image.rows));
+  if (scale >= 1) return f;
+  const cv::Size size(std::max(1, static_cast<int>(std::lround(image.cols * scale))),
+                      std::max(1, static_cast<int>(std::lround(image.rows * scale))));
+  cv::resize(f, small, size, 0, 0, cv::INTER_AREA);
+  return small;
+}
+
+ImageSetInfo CheckImageSet(const std::vector<fs::path>& paths, bool quiet, std::vector<cv::Mat>* coarse,
+                           int coarse_px) {
   if (paths.empty()) throw InputError("no images given");
   ImageSetInfo first;
   cv::Mat m0 = ReadImage(paths[0]);
   first.size = m0.size();
   first.type = m0.type();
+  if (coarse) {
+    coarse->assign(paths.size(), cv::Mat());
+    (*coarse)[0] = CoarseGrey(m0, coarse_px);
+  }
   std::atomic<size_t> next{1};
   std::mutex error_mutex;
   std::string error;
@@ -97,6 +118,8 @@ ImageSetInfo CheckImageSet(const std::vector<fs::path>& paths, bool quiet) {
         else if (m.type() != first.type)
           problem = paths[i].string() + ": depth or channel count differs from " +
                     paths[0].filename().string();
+        else if (coarse)
+          (*coarse)[i] = CoarseGrey(m, coarse_px);
       } catch (const InputError& e) {
         problem = e.what();
       }

@@ -55,6 +55,13 @@ struct ImageSetInfo {
   cv::Size size;
   int type = 0;  // CV_8UC3, CV_16UC3, ...
 };
-ImageSetInfo CheckImageSet(const std::vector<std::filesystem::path>& paths, bool quiet);
+// With `coarse`, also keeps each image as a grey copy of at most `coarse_px` on its longer
+// side (CV_32F, code values normalised to 0..1, area-averaged): what the Lambertian test reads
+// (capture/encoding_test.h), without a second decoding.
+ImageSetInfo CheckImageSet(const std::vector<std::filesystem::path>& paths, bool quiet,
+                           std::vector<cv::Mat>* coarse = nullptr, int coarse_px = 128);
+
+// The grey copy CheckImageSet keeps.
+cv::Mat CoarseGrey(const cv::Mat& image, int coarse_px);
 
 }  // namespace ptm

@@ -109,15 +109,18 @@ std::vector<ImageJob> MakeJobs(const Scene& scene, const sim::LightSet& lights,
 
 void WriteRender(const ImageJob& job, const cv::Mat& rgb, const sim::OutputSpec& output,
                  sim::RenderBuffers* buffers) {
-  const int jpeg_quality = output.jpeg_quality;
   const cv::Mat& pixels = sim::ToFilePixels(rgb, output, job.format, buffers);
   if (job.format == sim::OutputFormat::kExr) {
     WriteExrImage(job.path, pixels, false);
-  } else if (job.format == sim::OutputFormat::kJpeg) {
-    WriteImageAtomic(job.path, pixels, jpeg_quality);
-  } else {
-    WriteImageAtomic(job.path, pixels);
+    return;
   }
+  // Tagged as a camera tags its files: sRGB (a PNG chunk, a JPEG's Exif colour space), or a
+  // PNG's gAMA 1.0 for linear values (a JPEG has no tag for those: the manifest says it).
+  ImageWriteOptions write;
+  write.jpeg_quality = output.jpeg_quality;
+  const bool srgb = output.encoding == sim::OutputEncoding::kSrgb;
+  if (srgb || job.format != sim::OutputFormat::kJpeg) write.encoding_tag = srgb ? Encoding::Srgb() : Encoding::Linear();
+  WriteImageAtomic(job.path, pixels, write);
 }
 
 // One worker per thread, each with its own reusable buffers, taking tasks in order: first the

@@ -9,3 +9,6 @@ add_dependencies(bench_test ptm)
 # Issue 13 end to end: the near_lamp sample through lights and fit (about 20 s).
 ptm_add_test(near_lamp_cli_test SOURCES near_lamp_cli_test.cpp LIBS ptm_test_support nlohmann_json::nlohmann_json)
 add_dependencies(near_lamp_cli_test ptm)
+# Issue 21 end to end: encodings, fit spaces, validity masks.
+ptm_add_test(encoding_cli_test SOURCES encoding_cli_test.cpp LIBS ptm_test_support)
+add_dependencies(encoding_cli_test ptm)
