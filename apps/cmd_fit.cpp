@@ -12,11 +12,13 @@
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
 #include "capture/codecs/row_reader.h"
-#include "model/convert_sink.h"
+#include "capture/valid_mask.h"
 #include "fit/evaluate.h"
-#include "model/exr_sink.h"
 #include "fit/fitter.h"
 #include "fit/lamps.h"
+#include "model/basis.h"
+#include "model/convert_sink.h"
+#include "model/exr_sink.h"
 #include "model/ptm_sink.h"
 #include "model/rti_sink.h"
 
@@ -107,6 +109,9 @@ void ApplyFormat(FitCommandOptions& o, PtmFormat* ptm_format) {
     throw UsageError("-o " + o.output + ": the extension must be .exr (native), .ptm or .rti");
   if (o.format != "lrgb" && o.format != "rgb") throw UsageError("--format must be lrgb or rgb");
   *ptm_format = o.format == "rgb" ? PtmFormat::kRgb : PtmFormat::kLrgb;
+  Basis named_basis;
+  if (o.fit.basis != "auto" && !ParseBasis(o.fit.basis, &named_basis))
+    throw UsageError("--basis must be auto, ptm, hsh4, hsh9 or hsh16, not '" + o.fit.basis + "'");
   std::string factoring = o.factoring;
   if (factoring.empty()) factoring = ext == ".ptm" && o.format == "lrgb" ? "malzbender" : "rgb";
   if (!ParseFactoring(factoring, &o.fit.factoring))
@@ -173,6 +178,17 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   j["seconds"] = {{"total", s.seconds_total}, {"basis_selection", s.seconds_select}, {"fit", s.seconds_fit},
                   {"write", write_seconds}};
   if (holdout) j["holdout"] = {{"lights", holdout->held_out}, {"psnr_db", holdout->psnr_db}};
+  if (!o.fit.valid_masks.empty())
+    j["coverage"] = {
+        {"pixels", static_cast<long>(s.width) * s.height},
+        {"seen_by_every_image", s.pixels_full},
+        {"fitted_on_fewer_images", s.pixels_masked - s.pixels_empty},
+        {"at_a_lower_order", s.pixels_reduced},
+        {"empty", s.pixels_empty},
+        {"note",
+         "validity masks: a pixel some images did not see is fitted on the samples it has, at a "
+         "lower order of the basis when they cannot carry it, or left empty (coverage 0 in the "
+         "native model; zero coefficients in a .ptm or .rti)"}};
   if (s.tile_px > 0)
     j["near_lamps"] = {{"tile_px", s.tile_px}, {"tiles", s.tiles}, {"tile_tolerance_deg", o.fit.tile_tolerance_deg},
                        {"direction_error_bound_deg", s.tile_error_deg},
@@ -230,6 +246,13 @@ void Run(FitCommandOptions& o) {
   const bool matters = o.fit.fit_space == FitSpace::kLinear || !lights.UnitIrradiance() ||
                        o.fit.power.source != PowerSource::kNone;
   o.fit.encoding = ChooseEncoding(input, o.encoding, depth, matters);
+  // Validity masks: each distinct one checked whole before the fit (its size, a valid pixel),
+  // so that a bad one is named before any work.
+  o.fit.valid_masks = input.valid_masks;
+  std::vector<std::filesystem::path> checked;
+  for (const std::filesystem::path& m : input.valid_masks)
+    if (!m.empty() && std::find(checked.begin(), checked.end(), m) == checked.end())
+      ReadValidMask(m, size), checked.push_back(m);
   const std::string ext = LowerExtension(o.output);
   // Every format streams: the fit's bands go to a sink that keeps only what its file needs
   // (PtmSink, RtiSink: a scratch file; ExrSink: the output's scanlines), never the float model.
@@ -289,6 +312,13 @@ void Run(FitCommandOptions& o) {
                  o.output.c_str(), summary.images, summary.width, summary.height, BasisName(summary.basis).c_str(),
                  FactoringName(summary.factoring).c_str(), summary.solve.condition, summary.residual_rms * 255,
                  cli::FormatSeconds(summary.seconds_total).c_str());
+    if (!o.fit.valid_masks.empty())
+      std::fprintf(stderr,
+                   "fit: validity masks: %ld pixels seen by every image, %ld by fewer (%ld of them "
+                   "at a lower "
+                   "order), %ld empty\n",
+                   summary.pixels_full, summary.pixels_masked - summary.pixels_empty,
+                   summary.pixels_reduced, summary.pixels_empty);
     if (summary.tile_px > 0)
       std::fprintf(stderr, "fit: near lamps: per-pixel directions and falloff, %d tiles of %d px (direction error <= %.2f deg)\n",
                    summary.tiles, summary.tile_px, summary.tile_error_deg);

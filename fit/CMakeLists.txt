@@ -9,6 +9,8 @@ add_library(ptm_fit
   accumulate.cpp
   power.cpp
   sample_set.cpp
+  mask_bands.cpp
+  masked_pixel.cpp
   fitter.cpp
   evaluate.cpp
 )

@@ -44,6 +44,7 @@ void ForEachRendered(const Model& model, const std::vector<std::filesystem::path
     for (int r = 0; r < image.rows; ++r) {
       decoder.Row(image, r, row.data());
       for (int c = 0; c < image.cols; ++c) {
+        if (model.Empty(static_cast<size_t>(r) * model.width + c)) continue;  // Nothing to compare.
         float rgb[3];
         float irradiance = power;
         if (!uniform) {
@@ -137,15 +138,18 @@ HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images, co
   std::vector<std::filesystem::path> fit_images, test_images;
   FitLights fit_lights, test_lights;
   fit_lights.surface_height_px = test_lights.surface_height_px = lights.surface_height_px;
+  std::vector<std::filesystem::path> fit_masks;
   for (int i = 0; i < n; ++i) {
     FitLights& to = out[i] ? test_lights : fit_lights;
     (out[i] ? test_images : fit_images).push_back(images[i]);
+    if (!out[i] && !options.valid_masks.empty()) fit_masks.push_back(options.valid_masks[i]);
     if (out[i]) result.held_out.push_back(i);
     to.directions.push_back(lights.directions[i]);
     if (!lights.positions.empty()) to.positions.push_back(lights.positions[i]);
     if (!lights.power.empty()) to.power.push_back(lights.power[i]);
   }
   options.basis = BasisName(basis);
+  options.valid_masks = fit_masks;
   options.quiet = true;
   options.power.source = PowerSource::kNone;  // The powers `lights` carries.
   Model model;

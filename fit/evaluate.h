@@ -18,7 +18,8 @@ struct PsnrReport {
   std::vector<double> per_image_db;   // One per image.
 };
 
-// The same measurement as ModelPsnr(FitLights) below, with the per-image breakdown.
+// The same measurement as ModelPsnr(FitLights) below, with the per-image breakdown. Pixels the
+// model marks empty (coverage 0) are left out.
 PsnrReport MeasurePsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights);
 
 // PSNR (dB, peak = full scale) of the model rendered at `lights` against the images,

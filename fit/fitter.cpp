@@ -12,14 +12,17 @@
 #include "capture/base/progress.h"
 #include "capture/codecs/image_io.h"
 #include "capture/codecs/row_reader.h"
+#include "capture/valid_mask.h"
 #include "fit/accumulate.h"
 #include "fit/band_stream.h"
-#include "model/factoring.h"
-#include "model/fit_sink.h"
+#include "fit/mask_bands.h"
+#include "fit/masked_pixel.h"
 #include "fit/power.h"
 #include "fit/sample_set.h"
-#include "fit/tile_pass.h"
 #include "fit/samples.h"
+#include "fit/tile_pass.h"
+#include "model/factoring.h"
+#include "model/fit_sink.h"
 
 namespace ptm {
 namespace fs = std::filesystem;
@@ -56,8 +59,16 @@ void GatherSamples(const FitOptions& options, BandStream& stream, const std::vec
   cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       try {
+        // The samples a validity mask leaves out become NaN (the mask read whole, one at a time).
+        const fs::path mask = options.valid_masks.empty() ? fs::path() : options.valid_masks[i];
+        const cv::Mat valid = mask.empty()
+                                  ? cv::Mat()
+                                  : ReadValidMask(mask, cv::Size(stream.width(), stream.height()));
         stream.RecordImage(i, [&](int row0, int rows, const cv::Mat& band) {
-          for (const GatherTarget& set : sets) set.first->GatherBand(band, row0, rows, stream.width(), i, *set.second);
+          for (const GatherTarget& set : sets) {
+            set.first->GatherBand(band, row0, rows, stream.width(), i, *set.second);
+            if (!valid.empty()) set.first->MarkInvalid(i, valid.rowRange(row0, row0 + rows), row0);
+          }
         });
       } catch (const InputError& e) {
         errors[i] = e.what();
@@ -75,11 +86,65 @@ void GatherSamples(const FitOptions& options, BandStream& stream, const std::vec
 // What a pass does with each band's accumulators: begin(row0, rows) before the band's rows are
 // accumulated (from this thread), row(r) once band row r's are complete (worker threads, any
 // order), end(row0, rows) after all of them (this thread).
+// A pixel some image did not see, fitted alone: what replaces the shared fit's values.
+struct PixelOverride {
+  int x = 0;
+  MaskedPixel what;
+  float coeffs[3 * kMaxTerms];  // Model layout.
+  float chroma[3];
+};
+
 struct BandHooks {
   std::function<void(int, int)> begin;
-  std::function<void(int)> row;
+  std::function<void(int, const std::vector<PixelOverride>&)> row;
   std::function<void(int, int)> end;
 };
+
+// Validity masks in a pass: their bands, and the fit of the pixels they leave samples out of.
+struct MaskPass {
+  MaskBands* bands = nullptr;
+  const MaskedPixelFit* fit = nullptr;
+  const FitLights* lights = nullptr;
+};
+
+// The pixels of band row r (image row y) that some image did not see, each fitted alone on the
+// samples it has. `value(i, x, c)` is image i's sample of pixel x, channel c (RGB), as the
+// pass accumulated it (divided by its irradiance with tiles).
+template <typename Value>
+void FitMaskedRow(const MaskPass& m, int slot, int r, int y, int n, int width, int cn,
+                  const TileSolve& uniform, const TileCache* tiles, const SampleSpace& space,
+                  const Censor& censor, Value value, std::vector<PixelOverride>* out) {
+  std::vector<const uint8_t*> mask(n);
+  bool any_mask = false;
+  for (int i = 0; i < n; ++i) any_mask |= (mask[i] = m.bands->Row(i, slot, r)) != nullptr;
+  if (!any_mask) return;
+  std::vector<uint8_t> valid(n);
+  std::vector<float> samples(static_cast<size_t>(n) * 3), levels(n);
+  const cv::Size size = tiles ? tiles->tiles().size() : cv::Size(width, 0);
+  for (int x = 0; x < width; ++x) {
+    bool all = true;
+    for (int i = 0; i < n; ++i) all &= (valid[i] = !mask[i] || mask[i][x] != 0) != 0;
+    if (all) continue;
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < cn; ++c) samples[static_cast<size_t>(i) * cn + c] = value(i, x, c);
+    const float* level = nullptr;
+    if (tiles && censor.on) {  // The clip level of each sample, divided as the sample was.
+      for (int i = 0; i < n; ++i) {
+        float inv;
+        InverseIrradianceRow(*m.lights, i, y, x, x + 1, size, &inv);
+        levels[i] = censor.level * (space.Proportional() ? inv : space.ToFit(inv));
+      }
+      level = levels.data();
+    }
+    const float* design = tiles ? tiles->At(x / tiles->tiles().tile_px(), y).design_cols.data()
+                                : uniform.design_cols.data();
+    PixelOverride o;
+    o.x = x;
+    o.what =
+        m.fit->Fit(samples.data(), cn, valid.data(), design, level, censor.on, o.coeffs, o.chroma);
+    out->push_back(o);
+  }
+}
 
 // One pass over the images: band b's rows are accumulated while band b + 1 decodes, all in
 // one parallel loop per band (the decoders of the next band and the rows of this one are
@@ -87,9 +152,12 @@ struct BandHooks {
 // other's decoding between phases. Samples for `gather` are taken as each band decodes.
 // `uniform`: the light matrix of every pixel (its columns scaled by the powers); with `tiles`,
 // near lamps instead: each tile's, and every sample divided by its irradiance.
+// With `masks`, the pixels some image did not see are fitted alone and handed to hooks.row as
+// overrides of the shared fit's values.
 long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform, TileCache* tiles,
-             const SampleSpace& space, const SampleDecoder& decoder, const Censor& censor, GatherTarget gather,
-             const std::string& label, bool quiet, Accumulators* acc, const BandHooks& hooks) {
+             const SampleSpace& space, const SampleDecoder& decoder, const Censor& censor,
+             GatherTarget gather, const MaskPass* masks, const std::string& label, bool quiet,
+             Accumulators* acc, const BandHooks& hooks) {
   const int n = static_cast<int>(stream.size()), cn = acc->channels;
   const int width = stream.width(), height = stream.height(), band_rows = stream.band_rows();
   const int bands = (height + band_rows - 1) / band_rows;
@@ -104,11 +172,23 @@ long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform,
   const bool direct_u8 = spec.interleaved && spec.rgb && !spec.lum && !spec.chroma && decoder.IsPlain8Bit() && !tiles;
   auto rows_of = [&](int b) { return std::min(band_rows, height - b * band_rows); };
   std::vector<std::string> errors(n);
+  // Band b of every mask into slot b % 2, before the images' band b decodes (their samples'
+  // gathering reads them).
+  auto read_masks = [&](int b) {
+    if (!masks) return;
+    cv::parallel_for_(cv::Range(0, masks->bands->count()), [&](const cv::Range& r) {
+      for (int u = r.start; u < r.end; ++u) masks->bands->Read(u, rows_of(b), b % 2);
+    });
+  };
   auto decode = [&](int i, int b) {  // Image i's band b into slot b % 2, and its samples.
     try {
       stream.ReadImage(i, rows_of(b), b % 2);
-      if (gather.first)
+      if (gather.first) {
         gather.first->GatherBand(stream.band(i, b % 2), b * band_rows, rows_of(b), width, i, *gather.second);
+        if (const uint8_t* m = masks ? masks->bands->Row(i, b % 2, 0) : nullptr)
+          gather.first->MarkInvalid(i, cv::Mat(rows_of(b), width, CV_8U, const_cast<uint8_t*>(m)),
+                                    b * band_rows);
+      }
     } catch (const InputError& e) {
       errors[i] = e.what();
     }
@@ -119,6 +199,8 @@ long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform,
   };
   Progress progress(label, height, quiet);
   stream.Begin();
+  if (masks) masks->bands->Begin();
+  read_masks(0);
   cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& r) {
     for (int i = r.start; i < r.end; ++i) decode(i, 0);
   });
@@ -126,6 +208,7 @@ long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform,
   for (int b = 0; b < bands; ++b) {
     const int row0 = b * band_rows, rows = rows_of(b), slot = b % 2;
     const int decodes = b + 1 < bands ? n : 0;
+    if (decodes) read_masks(b + 1);
     acc->Zero(rows);
     if (tiles) tiles->Prepare(row0, rows);
     hooks.begin(row0, rows);
@@ -133,6 +216,7 @@ long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform,
       std::vector<const float*> row_ptrs(n);
       std::vector<float*> tiled_rows(n);
       std::vector<const uint8_t*> byte_ptrs(n);
+      std::vector<PixelOverride> overrides;
       thread_local std::vector<float> buffer, brightest;
       if (!direct_u8 && buffer.size() < row_floats) buffer.resize(row_floats);
       const size_t row_values = static_cast<size_t>(width) * cn;
@@ -144,6 +228,19 @@ long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform,
         }
         const int r = t - decodes;
         if (censor.on) brightest.assign(row_values, 0.0f);
+        overrides.clear();
+        // Image i's sample of pixel x, channel c (RGB), as this row accumulated it.
+        auto value = [&](int i, int x, int c) -> float {
+          const int j = cn == 3 ? 2 - c : c;  // Interleaved rows are in the images' order (BGR).
+          if (direct_u8) return static_cast<float>(byte_ptrs[i][x * cn + j]) / 255.0f;
+          return spec.interleaved ? tiled_rows[i][x * cn + j]
+                                  : tiled_rows[i][static_cast<size_t>(c) * width + x];
+        };
+        auto fit_masked = [&] {
+          if (masks)
+            FitMaskedRow(*masks, slot, r, row0 + r, n, width, cn, uniform, tiles, space, censor,
+                         value, &overrides);
+        };
         SampleRows samples;
         if (direct_u8) {
           for (int i = 0; i < n; ++i) byte_ptrs[i] = stream.band(i, slot).ptr<uint8_t>(r);
@@ -159,7 +256,8 @@ long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform,
           }
           if (tiles) {
             AccumulateTiledRow(spec, *tiles, censor, space, tiled_rows, brightest.data(), r, row0 + r, acc);
-            hooks.row(r);
+            fit_masked();
+            hooks.row(r, overrides);
             continue;
           }
           AccumulateRow(spec, row_ptrs, pinv_cols.data(), r, static_cast<size_t>(row0 + r) * width, acc);
@@ -168,7 +266,8 @@ long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform,
         if (censor.on)
           CensorClippedRow(samples, brightest.data(), design.data(), pinv_cols.data(), censor.level,
                            censor.iterations, r, spec.interleaved, acc);
-        hooks.row(r);
+        fit_masked();
+        hooks.row(r, overrides);
       }
       nonfinite += bad;
     });
@@ -177,6 +276,7 @@ long RunPass(BandStream& stream, const PassSpec& spec, const TileSolve& uniform,
     progress.Advance(rows);
   }
   stream.End();
+  if (masks) masks->bands->End();
   return nonfinite;
 }
 
@@ -253,6 +353,8 @@ Model ModelShape(cv::Size size, int type, Basis basis, const FitOptions& options
   shape.value_max = FullScale(CV_MAT_DEPTH(type));
   shape.linear_light = options.fit_space == FitSpace::kLinear && !options.encoding.IsLinear();
   shape.encoding = options.encoding;
+  shape.has_coverage = std::any_of(options.valid_masks.begin(), options.valid_masks.end(),
+                                   [](const fs::path& m) { return !m.empty(); });
   return shape;
 }
 
@@ -444,20 +546,55 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
   // The plane refit needs every pixel's chroma in its second pass: held here, not in the sink.
   FloatBuffer plane_chroma(plane_refit ? shape.Pixels() * 3 : 0);
   SampleModel sampled(shape, samples);
+  // Validity masks: their bands, the lone fits of the pixels they touch, what became of those.
+  std::unique_ptr<MaskBands> mask_bands;
+  std::unique_ptr<MaskedPixelFit> masked_fit;
+  MaskPass mask_pass;
+  std::atomic<long> pixels_masked{0}, pixels_reduced{0}, pixels_empty{0};
+  if (shape.has_coverage) {
+    mask_bands = std::make_unique<MaskBands>(options.valid_masks, size, kBandRows);
+    masked_fit = std::make_unique<MaskedPixelFit>(basis, n, options);
+    mask_pass = MaskPass{mask_bands.get(), masked_fit.get(), &lights};
+  }
+  const MaskPass* masks = shape.has_coverage ? &mask_pass : nullptr;
+  // The lone fits replace the shared fit's values of their pixels (after its layout change).
+  auto apply = [&](const std::vector<PixelOverride>& overrides, float* row_coeffs,
+                   float* row_chroma, float* row_coverage, bool count) {
+    if (row_coverage) std::fill_n(row_coverage, w, 1.0f);
+    for (const PixelOverride& o : overrides) {
+      if (row_coeffs) std::copy_n(o.coeffs, per_pixel, row_coeffs + o.x * per_pixel);
+      if (row_chroma) std::copy_n(o.chroma, 3, row_chroma + o.x * 3);
+      if (row_coverage)
+        row_coverage[o.x] = o.what.terms > 0 ? static_cast<float>(o.what.valid) / n : 0.0f;
+      if (!count) continue;
+      ++pixels_masked;
+      if (o.what.terms == 0)
+        ++pixels_empty;
+      else if (o.what.terms < terms)
+        ++pixels_reduced;
+    }
+  };
   // The plane refit's first pass yields chroma only (no luminance accumulators in use).
   float* coeffs = nullptr;
   float* chroma = nullptr;
+  float* coverage = nullptr;
   int band_row0 = 0;
   BandHooks hooks;
   hooks.begin = [&](int row0, int rows) {
     band_row0 = row0;
     coeffs = plane_refit ? nullptr : sink->Coeffs(row0, rows);
     chroma = plane_refit ? plane_chroma.data() + row0 * w * 3 : factored ? sink->Chroma(row0, rows) : nullptr;
+    coverage = plane_refit || !shape.has_coverage ? nullptr : sink->Coverage(row0, rows);
   };
-  hooks.row = [&](int r) {
+  hooks.row = [&](int r, const std::vector<PixelOverride>& overrides) {
     float* row_coeffs = coeffs ? coeffs + r * w * per_pixel : nullptr;
-    if (factored) FinishFactoredRow(options, acc, r, terms, row_coeffs, chroma + r * w * 3);
-    else InterleavedToPixelLayout(acc.rgb.data() + r * per_pixel * w, cn, terms, size.width, row_coeffs);
+    if (factored)
+      FinishFactoredRow(options, acc, r, terms, row_coeffs, chroma + r * w * 3);
+    else
+      InterleavedToPixelLayout(acc.rgb.data() + r * per_pixel * w, cn, terms, size.width,
+                               row_coeffs);
+    apply(overrides, row_coeffs, factored ? chroma + r * w * 3 : nullptr,
+          coverage ? coverage + r * w : nullptr, !plane_refit);
     if (!plane_refit) sink->CommitRow(band_row0, r);
   };
   hooks.end = [&](int row0, int rows) {
@@ -465,9 +602,8 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
     sampled.Capture(coeffs, chroma, row0, rows, size.width);
     sink->Commit(row0, rows);
   };
-  summary.nonfinite_samples =
-      RunPass(stream, spec, uniform, tile_cache.get(), space, pass_decoder, censor, gather, "fit", options.quiet,
-              &acc, hooks);
+  summary.nonfinite_samples = RunPass(stream, spec, uniform, tile_cache.get(), space, pass_decoder,
+                                      censor, gather, masks, "fit", options.quiet, &acc, hooks);
   if (plane_refit) {
     // The plane refit is piecewise, not linear in the colour: a second pass with the chroma.
     PassSpec refit;
@@ -481,20 +617,30 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
       band_row0 = row0;
       coeffs = sink->Coeffs(row0, rows);
       chroma = sink->Chroma(row0, rows);
+      coverage = shape.has_coverage ? sink->Coverage(row0, rows) : nullptr;
     };
-    second.row = [&](int r) {
+    second.row = [&](int r, const std::vector<PixelOverride>& overrides) {
       ToPixelLayout(acc.lum.data() + r * per_pixel * w, static_cast<int>(per_pixel), size.width,
                     coeffs + r * w * per_pixel);
       std::copy_n(plane_chroma.data() + (band_row0 + r) * w * 3, w * 3, chroma + r * w * 3);
+      apply(overrides, coeffs + r * w * per_pixel, chroma + r * w * 3,
+            coverage ? coverage + r * w : nullptr, true);
       sink->CommitRow(band_row0, r);
     };
     second.end = [&](int row0, int rows) {
       sampled.Capture(coeffs, chroma, row0, rows, size.width);
       sink->Commit(row0, rows);
     };
-    RunPass(stream, refit, uniform, tile_cache.get(), space, pass_decoder, Censor{}, GatherTarget{}, "fit: plane refit",
-            options.quiet, &acc, second);
+    RunPass(stream, refit, uniform, tile_cache.get(), space, pass_decoder, Censor{}, GatherTarget{},
+            masks, "fit: plane refit", options.quiet, &acc, second);
   }
+  summary.pixels_masked = pixels_masked, summary.pixels_reduced = pixels_reduced,
+  summary.pixels_empty = pixels_empty;
+  summary.pixels_full = static_cast<long>(shape.Pixels()) - pixels_masked;
+  if (pixels_empty > 0)
+    summary.warnings.push_back(
+        std::to_string(pixels_empty.load()) + " pixels no photograph saw enough of are empty " +
+        "in the model (fewer than " + std::to_string(kMinValidSamples) + " valid samples)");
   summary.seconds_fit = Since(fit_start);
   if (summary.nonfinite_samples > 0)
     summary.warnings.push_back(std::to_string(summary.nonfinite_samples) + " NaN/Inf input values were replaced by 0");

@@ -53,6 +53,11 @@ struct FitOptions {
   int threads = 0;                   // 0: all hardware threads.
   double tile_tolerance_deg = 0.5;  // Near lamps: largest direction error of a tile's shared light matrix.
   PowerOptions power;                // Flash power estimation.
+  // Per image, its validity mask (capture/valid_mask.h; "" for none), or empty: every pixel of
+  // every photograph is valid. Invalid samples are left out of the fit, the basis choice, the
+  // power estimates and the residuals; a pixel that cannot carry the basis is fitted with a
+  // lower order of it or left empty (fit/masked_pixel.h), and the model records its coverage.
+  std::vector<std::filesystem::path> valid_masks;
   bool replay_decoded = true;        // The fit replays the sampling pass's decoded capture (scratch file) instead of decoding again.
   std::string scratch_dir;           // Where that decoded capture is kept ("": the system's temporary folder).
   bool quiet = false;                // No progress on stderr.
@@ -97,6 +102,9 @@ struct FitSummary {
   PowerSource power_source = PowerSource::kNone;
   std::vector<PowerEstimate> power_estimates;  // Every source that could tell.
   std::string power_note;  // Why an estimate was not applied (no jitter beyond its uncertainty).
+  // With validity masks: pixels every image saw, pixels fitted on fewer samples at the basis'
+  // order, at a lower order, and left empty.
+  long pixels_full = 0, pixels_masked = 0, pixels_reduced = 0, pixels_empty = 0;
 };
 
 std::string PowerSourceName(PowerSource source);  // "none", "object", "reference", "spheres".

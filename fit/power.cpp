@@ -141,8 +141,8 @@ PowerEstimate PowersFromObject(const SampleSet& samples, const FitLights& lights
   for (size_t s = 0; s < samples.pixels.size(); ++s) {
     CorrectedSample(samples, lights, s, false, SampleSpace(), scratch.data());  // Linear light.
     const float* raw = samples.Values(s);
-    bool clipped = false;
-    for (int j = 0; j < n * cn; ++j) clipped |= raw[j] >= kClipped;
+    bool clipped = false;  // (Or unseen: a sample a validity mask left out, NaN.)
+    for (int j = 0; j < n * cn; ++j) clipped |= raw[j] >= kClipped || std::isnan(raw[j]);
     for (int i = 0; i < n; ++i) {
       float sum = 0;
       for (int c = 0; c < cn; ++c) sum += scratch[i * cn + c];
@@ -275,7 +275,7 @@ PowerEstimate PowersFromSpheres(const std::vector<SampleSet>& discs, const std::
         bool clipped = false;
         double sum = 0;
         for (int c = 0; c < d.channels; ++c) clipped |= v[i * d.channels + c] >= kClipped, sum += v[i * d.channels + c];
-        if (clipped) continue;
+        if (clipped || std::isnan(sum)) continue;  // (NaN: a validity mask left it out.)
         ratios[i].push_back(sum / d.channels / (lamp.irradiance / lights.Power(i) * nl));
       }
     }

@@ -38,6 +38,26 @@ void SampleSet::GatherBand(const cv::Mat& band, int row0, int rows, int width, i
   }
 }
 
+void SampleSet::MarkInvalid(int light, const cv::Mat& valid, int row0) {
+  const size_t first = static_cast<size_t>(row0) * width,
+               last = static_cast<size_t>(row0 + valid.rows) * width;
+  for (auto it = std::lower_bound(pixels.begin(), pixels.end(), first);
+       it != pixels.end() && *it < last; ++it) {
+    const int r = static_cast<int>(*it / width) - row0, c = static_cast<int>(*it % width);
+    if (valid.at<uint8_t>(r, c) != 0) continue;
+    const size_t s = static_cast<size_t>(it - pixels.begin());
+    std::fill_n(&values[(s * lights + light) * channels], channels,
+                std::numeric_limits<float>::quiet_NaN());
+  }
+}
+
+bool SampleSet::Complete(size_t s) const {
+  const float* v = Values(s);
+  for (int j = 0; j < lights * channels; ++j)
+    if (std::isnan(v[j])) return false;
+  return true;
+}
+
 SampleSet SampleSet::InLight(const SampleSpace& space) const {
   SampleSet light = *this;
   light.values = FloatBuffer(values.size());
@@ -150,6 +170,7 @@ std::vector<BasisScore> ScoreBases(const SampleSet& samples, const FitLights& li
       for (int i = 0; i < n; ++i) inv_one_minus_h(i) = 1.0 / std::max(1e-6, 1.0 - solve.leverage(i));
       Eigen::VectorXd y(n), fitted(n);
       for (size_t s : group.samples) {
+        if (!samples.Complete(s)) continue;  // Scored on the pixels every image saw.
         const float* raw = samples.Values(s);
         if (divide) CorrectedSample(samples, lights, s, true, space, corrected.data());
         const float* v = divide ? corrected.data() : raw;
@@ -213,15 +234,19 @@ void ResidualStatistics(const Model& model, const SampleSet& samples, const FitL
         EvalPixel(model, at[s], weights + i * kMaxTerms, rgb);
         for (int c = 0; c < cn; ++c) {
           const size_t j = s * per_sample + static_cast<size_t>(i) * cn + c;
-          const float e = std::abs(rgb[c] - corrected[static_cast<size_t>(i) * cn + c]);
+          const float v = corrected[static_cast<size_t>(i) * cn + c];
+          const float e =
+              std::isnan(v) ? -1.0f : std::abs(rgb[c] - v);  // -1: unseen (left out below).
           errors[j] = e;
-          part += static_cast<double>(e) * e;
+          if (e >= 0) part += static_cast<double>(e) * e;
         }
       }
     }
     std::lock_guard lock(mutex);
     sum += part;
   }, 64);
+  errors.resize(
+      static_cast<size_t>(std::remove(errors.begin(), errors.end(), -1.0f) - errors.begin()));
   summary->residual_samples = static_cast<long>(errors.size());
   if (errors.empty()) return;
   summary->residual_rms = std::sqrt(sum / errors.size());

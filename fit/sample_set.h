@@ -13,6 +13,8 @@ namespace ptm {
 
 struct SampleSet {
   std::vector<size_t> pixels;  // Pixel indices (row * width + col), sorted.
+  // Samples a validity mask leaves out (the camera did not see them) are NaN; every reader of
+  // the values leaves them out.
   int width = 0, height = 0;   // The image's.
   int channels = 3;
   int lights = 0;
@@ -29,6 +31,11 @@ struct SampleSet {
   // Copies the samples of image `light` that lie in the rows [row0, row0 + band.rows) from
   // `band` (that image's rows, original depth) through `decoder`. Thread-safe across lights.
   void GatherBand(const cv::Mat& band, int row0, int rows, int width, int light, const SampleDecoder& decoder);
+  // Sets image `light`'s samples to NaN where `valid` (CV_8U rows of the image from row0, 0 =
+  // invalid) is 0. Thread-safe across lights.
+  void MarkInvalid(int light, const cv::Mat& valid, int row0);
+  // Whether sample s has every image's value (no NaN).
+  bool Complete(size_t s) const;
   // A copy whose values are linear light (space.ToLight of these fit-space values).
   SampleSet InLight(const SampleSpace& space) const;
 };

@@ -13,6 +13,7 @@ Model ShapeOf(const Model& m) {  // Without the coefficients.
   shape.basis = m.basis, shape.factoring = m.factoring, shape.channels = m.channels;
   shape.value_max = m.value_max, shape.linear_light = m.linear_light, shape.light_frame = m.light_frame;
   shape.encoding = m.encoding;
+  shape.has_coverage = m.has_coverage;
   return shape;
 }
 }  // namespace

@@ -35,6 +35,7 @@ class RgbConvertingSink : public FitSink {
   void Begin(const Model& shape) override;
   float* Coeffs(int row0, int rows) override;
   float* Chroma(int row0, int rows) override;
+  float* Coverage(int row0, int rows) override { return inner_->Coverage(row0, rows); }
   void CommitRow(int row0, int r) override;
   void Commit(int row0, int rows) override { inner_->Commit(row0, rows); }
 

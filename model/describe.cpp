@@ -43,6 +43,12 @@ std::string DescribeModel(const fs::path& path) {
       << " channel(s), value_max " << m.value_max << ", lights in " << m.light_frame << " frame"
       << "\n  fitted in " << (m.linear_light ? "linear light (renders re-encode it)" : "the photographs' code values")
       << "; photographs encoded " << m.encoding.Name() << " (" << EscapeForMessage(m.encoding.source) << ")";
+  if (m.has_coverage) {
+    size_t empty = 0, partial = 0;
+    for (float c : m.coverage) empty += c <= 0, partial += c > 0 && c < 1;
+    out << "\n  coverage: " << empty << " empty pixels (no photograph saw them), " << partial
+        << " fitted on fewer than all photographs, of " << m.Pixels();
+  }
   if (LowerExtension(path) == ".ptm") out << "\n  " << DescribePtm(path);
   if (LowerExtension(path) == ".rti") out << "\n  " << DescribeRti(path);
   out << "\n  reading it whole needs " << ((ModelReadBytes(m, path) + (1u << 20) - 1) >> 20) << " MiB";

@@ -51,6 +51,12 @@ float* ExrSink::Chroma(int, int rows) {
   return chroma_[fill_].data();
 }
 
+float* ExrSink::Coverage(int, int rows) {
+  if (!shape_.has_coverage) return nullptr;
+  coverage_[fill_].resize(static_cast<size_t>(rows) * shape_.width);
+  return coverage_[fill_].data();
+}
+
 void ExrSink::Wait() {
   if (writing_.valid()) writing_.get();
 }
@@ -63,8 +69,8 @@ void ExrSink::Commit(int row0, int rows) {
   rows_written_ += rows;
   writing_ = std::async(std::launch::async, [this, band, row0, rows] {
     try {
-      out_->file.setFrameBuffer(
-          internal::NativeModelRows(shape_, coeffs_[band].data(), chroma_[band].data(), row0, rows));
+      out_->file.setFrameBuffer(internal::NativeModelRows(
+          shape_, coeffs_[band].data(), chroma_[band].data(), coverage_[band].data(), row0, rows));
       out_->file.writePixels(rows);
     } catch (const std::exception& e) {
       throw InputError(path_.string(), std::string("cannot write native model: ") + e.what());

@@ -27,6 +27,7 @@ class ExrSink : public FitSink {
   void Begin(const Model& shape) override;
   float* Coeffs(int row0, int rows) override;
   float* Chroma(int row0, int rows) override;
+  float* Coverage(int row0, int rows) override;
   void CommitRow(int, int) override {}
   // Starts writing the band's scanlines. Throws InputError naming the output when the previous
   // band's write failed (a full disk, say).
@@ -39,7 +40,8 @@ class ExrSink : public FitSink {
 
   std::filesystem::path path_;
   Model shape_;
-  std::vector<float> coeffs_[2], chroma_[2];  // The band being finished and the one being written.
+  std::vector<float> coeffs_[2], chroma_[2],
+      coverage_[2];                           // The band being finished and the one being written.
   int fill_ = 0;                              // Which of the two the fitter fills.
   std::unique_ptr<AtomicFile> file_;
   struct Output;  // The OpenEXR file (exr_sink.cpp), so that users need no OpenEXR headers.

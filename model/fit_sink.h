@@ -23,6 +23,10 @@ class FitSink {
   // coefficients; rows * width * 3 chroma for factored models, else null). Valid until Commit.
   virtual float* Coeffs(int row0, int rows) = 0;
   virtual float* Chroma(int row0, int rows) = 0;
+  // Where the rows' coverage goes (rows * width) when the shape has_coverage; null when the
+  // sink's file has no place for it (a .ptm or .rti: an empty pixel is written as zero
+  // coefficients, docs/formats.md).
+  virtual float* Coverage(int, int) { return nullptr; }
   // Row r (0-based within the band) of the band at row0 is final. Called once per row, from
   // worker threads, rows of one band in any order, all before the band's Commit.
   virtual void CommitRow(int row0, int r) = 0;
@@ -71,6 +75,11 @@ class ModelSink : public FitSink {
   float* Coeffs(int row0, int) override { return model_->CoeffsAt(row0, 0); }
   float* Chroma(int row0, int) override {
     return model_->chroma.empty() ? nullptr : model_->chroma.data() + static_cast<size_t>(row0) * model_->width * 3;
+  }
+  float* Coverage(int row0, int) override {
+    return model_->coverage.empty()
+               ? nullptr
+               : model_->coverage.data() + static_cast<size_t>(row0) * model_->width;
   }
   void CommitRow(int, int) override {}
   void Commit(int, int) override {}

@@ -24,6 +24,7 @@ void Model::Allocate() {
   // Fresh buffers: zeros from the allocator, no write pass (model/large_buffer.h).
   coeffs = FloatBuffer(Pixels() * FloatsPerPixel());
   chroma = factoring == Factoring::kRgb ? FloatBuffer() : FloatBuffer(Pixels() * 3);
+  coverage = has_coverage ? FloatBuffer(Pixels()) : FloatBuffer();
 }
 
 void Model::Validate(const std::string& source) const {
@@ -35,6 +36,8 @@ void Model::Validate(const std::string& source) const {
     throw InputError(source, "coefficient count does not match the model size");
   if (chroma.size() != (factoring == Factoring::kRgb ? 0 : Pixels() * 3))
     throw InputError(source, "chroma size does not match the model size");
+  if (coverage.size() != (has_coverage ? Pixels() : 0))
+    throw InputError(source, "coverage size does not match the model size");
   if (!(value_max > 0)) throw InputError(source, "value_max must be positive");
 }
 

@@ -45,6 +45,11 @@ struct Model {
   FloatBuffer coeffs;
   // chroma[(row * width + col) * 3 + c], RGB; empty for the rgb factoring.
   FloatBuffer chroma;
+  // Whether the model records each pixel's coverage: the share of the photographs that saw it
+  // (validity masks). 0 is an empty pixel, which renderers show as empty (transparent),
+  // never as its coefficients (zero). Without it every pixel is covered.
+  bool has_coverage = false;
+  FloatBuffer coverage;  // [row * width + col], when has_coverage.
 
   int Terms() const { return BasisTerms(basis); }
   int CoeffPlanes() const { return factoring == Factoring::kRgb ? channels : 1; }
@@ -56,7 +61,8 @@ struct Model {
   float* CoeffsAt(int row, int col) {
     return coeffs.data() + (static_cast<size_t>(row) * width + col) * FloatsPerPixel();
   }
-  // Allocates coeffs (and chroma for factored models) for the current size and kind.
+  bool Empty(size_t pixel) const { return has_coverage && coverage[pixel] <= 0; }
+  // Allocates coeffs (chroma for factored models, coverage when recorded) for the size and kind.
   void Allocate();
   // Throws InputError when sizes and vector lengths disagree (readers call it).
   void Validate(const std::string& source) const;

@@ -28,6 +28,8 @@ namespace {
 constexpr const char* kModelFormat = "ptmkit-model";
 constexpr long kMaxModelPixels = 1l << 28;  // 16384 x 16384; bounds every allocation.
 const char* kChromaNames[3] = {"chroma.R", "chroma.G", "chroma.B"};
+// Each pixel's coverage (Model::coverage), present only in models that record it.
+constexpr const char* kCoverageName = "coverage";
 
 std::string CoeffChannel(int plane, int term) {
   char name[32];
@@ -78,10 +80,12 @@ Imf::Header NativeModelHeader(const Model& shape) {
     for (int k = 0; k < shape.Terms(); ++k) header.channels().insert(CoeffChannel(p, k), Imf::Channel(Imf::FLOAT));
   if (shape.factoring != Factoring::kRgb)
     for (int c = 0; c < 3; ++c) header.channels().insert(kChromaNames[c], Imf::Channel(Imf::FLOAT));
+  if (shape.has_coverage) header.channels().insert(kCoverageName, Imf::Channel(Imf::FLOAT));
   return header;
 }
 
-Imf::FrameBuffer NativeModelRows(const Model& shape, const float* coeffs, const float* chroma, int row0, int rows) {
+Imf::FrameBuffer NativeModelRows(const Model& shape, const float* coeffs, const float* chroma,
+                                 const float* coverage, int row0, int rows) {
   // Slice::Make anchors the slices at the rows' window without out-of-range pointer arithmetic.
   const Imath::Box2i window(Imath::V2i(0, row0), Imath::V2i(shape.width - 1, row0 + rows - 1));
   Imf::FrameBuffer fb;
@@ -98,6 +102,9 @@ Imf::FrameBuffer NativeModelRows(const Model& shape, const float* coeffs, const 
     for (int c = 0; c < 3; ++c)
       fb.insert(kChromaNames[c], Imf::Slice::Make(Imf::FLOAT, cbase + c * sizeof(float), window, cx, cy));
   }
+  if (shape.has_coverage)
+    fb.insert(kCoverageName, Imf::Slice::Make(Imf::FLOAT, reinterpret_cast<const char*>(coverage),
+                                              window, sizeof(float), sizeof(float) * shape.width));
   return fb;
 }
 
@@ -109,7 +116,8 @@ void WriteNativeModel(const fs::path& path, const Model& model) {
   AtomicFile file(path);
   try {
     Imf::OutputFile out(file.temp_path().c_str(), internal::NativeModelHeader(model));
-    out.setFrameBuffer(internal::NativeModelRows(model, model.coeffs.data(), model.chroma.data(), 0, model.height));
+    out.setFrameBuffer(internal::NativeModelRows(model, model.coeffs.data(), model.chroma.data(),
+                                                 model.coverage.data(), 0, model.height));
     out.writePixels(model.height);
   } catch (const std::exception& e) {
     throw InputError(path.string(), std::string("cannot write native model: ") + e.what());
@@ -145,6 +153,7 @@ Model NativeShape(const Imf::Header& h, const fs::path& path) {
     model.encoding.source = why ? why->value() : "stated";
   }
   model.light_frame = Attribute<Imf::StringAttribute>(h, "ptmkit.light_frame", src)->value();
+  model.has_coverage = h.channels().findChannel(kCoverageName) != nullptr;
   const Imath::Box2i dw = h.dataWindow();
   const long w = static_cast<long>(dw.max.x) - dw.min.x + 1, ht = static_cast<long>(dw.max.y) - dw.min.y + 1;
   if (w <= 0 || ht <= 0 || w * ht > kMaxModelPixels)
@@ -210,6 +219,10 @@ Model ReadNativeModel(const fs::path& path) {
                   Imf::Slice::Make(Imf::FLOAT, cbase + c * sizeof(float), dw, cx, cy));
       }
     }
+    if (model.has_coverage)
+      fb.insert(kCoverageName,
+                Imf::Slice::Make(Imf::FLOAT, reinterpret_cast<char*>(model.coverage.data()), dw,
+                                 sizeof(float), sizeof(float) * model.width));
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);
   } catch (const InputError&) {
@@ -222,6 +235,8 @@ Model ReadNativeModel(const fs::path& path) {
     if (!std::isfinite(v)) throw InputError(src, "model holds non-finite coefficients");
   for (float v : model.chroma)
     if (!std::isfinite(v)) throw InputError(src, "model holds non-finite chroma");
+  for (float v : model.coverage)
+    if (!(v >= 0 && v <= 1)) throw InputError(src, "model holds a coverage outside 0..1");
   return model;
 }
 
@@ -236,7 +251,9 @@ Model ReadModelShape(const fs::path& path) {
 }
 
 uint64_t ModelReadBytes(const Model& shape, const fs::path& path) {
-  const uint64_t floats = shape.Pixels() * (shape.FloatsPerPixel() + (shape.factoring == Factoring::kRgb ? 0 : 3));
+  const uint64_t floats =
+      shape.Pixels() * (shape.FloatsPerPixel() + (shape.factoring == Factoring::kRgb ? 0 : 3) +
+                        (shape.has_coverage ? 1 : 0));
   std::error_code ec;
   const uint64_t file = LowerExtension(path) == ".exr" ? 0 : fs::file_size(path, ec);
   // The .ptm and .rti readers hold the file's bytes (or decoded JPEG planes, as large) while

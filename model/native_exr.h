@@ -12,9 +12,10 @@ namespace ptm::internal {
 // Size, attributes and channels of a model of this shape (coefficients not looked at);
 // uncompressed scanlines in increasing order.
 Imf::Header NativeModelHeader(const Model& shape);
-// Slices for rows [row0, row0 + rows): `coeffs` and `chroma` (null for rgb) hold those rows only,
-// in Model layout.
-Imf::FrameBuffer NativeModelRows(const Model& shape, const float* coeffs, const float* chroma, int row0, int rows);
+// Slices for rows [row0, row0 + rows): `coeffs`, `chroma` (null for rgb) and `coverage` (null
+// without) hold those rows only, in Model layout.
+Imf::FrameBuffer NativeModelRows(const Model& shape, const float* coeffs, const float* chroma,
+                                 const float* coverage, int row0, int rows);
 // Gives OpenEXR's line-block thread pool all cores (once).
 void UseAllCores();
 

@@ -50,6 +50,11 @@ void RenderModel(const Model& model, const RenderOptions& options, cv::Mat* out_
       } else {
         RenderDerivedRow(model, options, light, row_start, dst);
       }
+      // An empty pixel (no photograph saw it) renders as nothing, whatever its coefficients.
+      const int cn = derived ? 3 : out_channels;
+      if (model.has_coverage)
+        for (int c = 0; c < model.width; ++c)
+          if (model.Empty(row_start + c)) std::fill_n(dst + c * cn, cn, 0.0f);
     }
   });
 }
@@ -69,6 +74,18 @@ cv::Mat RenderToImage(const cv::Mat& render, const Model& model) {
   cv::Mat image;
   if (model.value_max == 255.0) v.convertTo(image, CV_8U, 255.0);
   else v.convertTo(image, CV_16U, 65535.0);
+  // Empty pixels are transparent: an alpha channel, 0 there and full elsewhere.
+  const cv::Mat coverage = model.has_coverage ? cv::Mat(model.height, model.width, CV_32F,
+                                                        const_cast<float*>(model.coverage.data()))
+                                              : cv::Mat();
+  if (coverage.empty() || cv::countNonZero(coverage <= 0) == 0) return image;
+  cv::Mat alpha(image.size(), image.depth(), cv::Scalar(model.value_max == 255.0 ? 255 : 65535));
+  alpha.setTo(0, coverage <= 0);
+  std::vector<cv::Mat> planes;
+  cv::split(image, planes);
+  if (planes.size() == 1) planes = {planes[0], planes[0], planes[0]};
+  planes.push_back(alpha);
+  cv::merge(planes, image);
   return image;
 }
 

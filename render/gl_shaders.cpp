@@ -39,7 +39,7 @@ uniform float u_exponent;          // Specular: Phong exponent.
 in vec2 v_pixel;
 out vec4 o_colour;
 
-float c[LAYERS * 4];  // This pixel's packed vector: coefficient planes, then chroma.
+float c[LAYERS * 4];  // This pixel's packed vector: coefficient planes, then chroma, then coverage.
 )";
 
 constexpr const char* kFragmentBody = R"(
@@ -138,6 +138,12 @@ void main() {
 #elif SRGB == 2  // ... or its gamma.
   o_colour.rgb = pow(clamp(o_colour.rgb, 0.0, 1.0), vec3(1.0 / GAMMA));
 #endif
+#if COVERAGE >= 0  // An empty pixel (no photograph saw it): transparent, as RenderToImage writes it.
+#if MODE == 1
+  FetchCoefficients(p);
+#endif
+  if (c[COVERAGE] <= 0.0) o_colour = vec4(0.0);
+#endif
 }
 )";
 
@@ -212,7 +218,8 @@ int CoefficientTextures(const Model& model, int per_texture) {
 int DerivedTextures(int per_texture) { return (kDerivedLayers + per_texture - 1) / per_texture; }
 
 int PackedFloats(const Model& model) {
-  return static_cast<int>(model.FloatsPerPixel()) + (model.factoring == Factoring::kRgb ? 0 : 3);
+  return static_cast<int>(model.FloatsPerPixel()) + (model.factoring == Factoring::kRgb ? 0 : 3) +
+         (model.has_coverage ? 1 : 0);
 }
 
 int PackedLayers(const Model& model) { return (PackedFloats(model) + 3) / 4; }
@@ -227,6 +234,10 @@ std::string ModelFragmentShader(const Model& model, int per_texture, RenderMode 
   s += "#define FACTORING " + std::to_string(FactoringCode(model.factoring)) + "\n";
   s += "#define LAYERS " + std::to_string(PackedLayers(model)) + "\n";
   s += "#define CHROMA " + std::to_string(model.FloatsPerPixel()) + "\n";
+  // The coverage's index in the packed vector, after the chroma (-1: the model records none).
+  const int coverage =
+      static_cast<int>(model.FloatsPerPixel()) + (model.factoring == Factoring::kRgb ? 0 : 3);
+  s += "#define COVERAGE " + std::to_string(model.has_coverage ? coverage : -1) + "\n";
   s += "#define MODE " + std::to_string(ModeCode(mode)) + "\n";
   // The re-encoding of a linear-light model: the sRGB curve (1) or a gamma (2), as the model's
   // encoding says (RenderToImage's Encoding::ToCode).

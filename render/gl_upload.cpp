@@ -145,12 +145,13 @@ LayerStack UploadCoefficients(const Model& model, int per_texture) {
   const bool factored = model.factoring != Factoring::kRgb;
   LayerStack stack = CreateStack(model.width, model.height, layers, per_texture);
   UploadBands(stack, model.width, model.height, [&](const cv::Range& rows, const Band& band) {
-    float packed[4 * 13] = {};  // PackedFloats <= 3 * 16 = 48 floats, 12 layers.
+    float packed[4 * 13] = {};  // PackedFloats <= 3 * 16 + 1 = 49 floats, 13 layers.
     for (int r = rows.start; r < rows.end; ++r)
       for (int col = 0; col < model.width; ++col) {
         const size_t pixel = static_cast<size_t>(r) * model.width + col;
         std::copy_n(model.coeffs.data() + pixel * per_pixel, per_pixel, packed);
         if (factored) std::copy_n(model.chroma.data() + pixel * 3, 3, packed + per_pixel);
+        if (model.has_coverage) packed[per_pixel + (factored ? 3 : 0)] = model.coverage[pixel];
         for (int l = 0; l < layers; ++l) std::copy_n(packed + 4 * l, 4, band.Texel(l, r, col));
       }
   });

@@ -92,6 +92,39 @@ TEST_F(GlRender, MatchesTheCpuForEveryModelKindAndMode) {
   }
 }
 
+// Whatever the fit space and encoding: a model of linear light re-encoded with its encoding
+// (sRGB or a gamma), and pixels the model marks empty (coverage 0) transparent, by both
+// renderers alike (kMaxLevels: the float arithmetic's order; the images are 8-bit).
+TEST_F(GlRender, LinearModelsAndEmptyPixelsMatchTheCpu) {
+  unsigned seed = 40;
+  for (const Encoding& encoding : {Encoding::Srgb(), Encoding::Gamma(1.8)})
+    for (const test::GlModelKind& kind : {test::GlModelKind{Basis::kHsh9, Factoring::kRgb, 3},
+                                          test::GlModelKind{Basis::kPtm, Factoring::kPlane, 3}}) {
+      Model model = test::GlTestModel(kind, 37, 29, seed++);
+      model.linear_light = true;
+      model.encoding = encoding;
+      model.has_coverage = true;
+      model.coverage = FloatBuffer(model.Pixels(), 1.0f);
+      for (size_t p = 0; p < model.Pixels(); p += 7) model.coverage[p] = 0;
+      GlRenderer gl(model);
+      for (RenderMode mode : kModes) {
+        SCOPED_TRACE(kind.Name() + " " + encoding.Name() + " " + RenderModeName(mode));
+        RenderOptions o;
+        o.mode = mode;
+        o.light_in_object = kLights[1];
+        const cv::Mat cpu = RenderModel(model, o);
+        cv::Mat gpu;
+        gl.Render(o, &gpu);
+        const cv::Mat a = RenderToImage(gpu, model), b = RenderToImage(cpu, model);
+        ASSERT_EQ(b.channels(), 4);  // Empty pixels: an alpha channel.
+        const test::LevelDifference d = test::CompareLevels(a, b);
+        EXPECT_LE(d.mean, kMaxMeanLevels);
+        EXPECT_LE(d.max, kMaxLevels);
+        EXPECT_EQ(b.at<cv::Vec4b>(0, 0), cv::Vec4b(0, 0, 0, 0));
+      }
+    }
+}
+
 TEST_F(GlRender, ALayerPerTextureGivesTheSameImages) {
   // The split that large models get (each texture within max_texture_bytes), forced here:
   // every layer in its own texture, the generated fetches addressing each.
