@@ -18,3 +18,6 @@ target_link_libraries(ptm PRIVATE ptm_render_gl ptm_viewer)
 # `bench`: the accuracy-versus-time sweep (apps/sweep).
 target_sources(ptm PRIVATE cmd_bench.cpp)
 target_link_libraries(ptm PRIVATE ptm_sweep)
+# `publish`: the static web site (publish/).
+target_sources(ptm PRIVATE cmd_publish.cpp)
+target_link_libraries(ptm PRIVATE ptm_publish)

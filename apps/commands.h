@@ -17,5 +17,6 @@ void AddLightsCommand(CLI::App& app);
 void AddRegisterCommand(CLI::App& app);
 void AddViewCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
+void AddPublishCommand(CLI::App& app);
 
 }  // namespace ptm

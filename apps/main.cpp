@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
   CLI::App app{
       "ptmkit: photographs lit from many directions -> relightable Polynomial Texture Maps.\n"
-      "Stages: simulate | capture | register | lights | fit | render | view | info | evaluate. `ptm <stage> --help` for each."};
+      "Stages: simulate | capture | register | lights | fit | render | view | info | evaluate | publish. `ptm <stage> --help` for each."};
   app.require_subcommand(1);
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "No progress output on stderr");
@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   ptm::AddRegisterCommand(app);
   ptm::AddViewCommand(app);
   ptm::AddBenchCommand(app);
+  ptm::AddPublishCommand(app);
   app.parse_complete_callback([&] { ptm::Progress::SetQuiet(quiet || ptm::cli::QuietRequested()); });
 
   std::vector<std::string> args = ptm::cli::NormaliseArgs(argc, argv);

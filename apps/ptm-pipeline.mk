@@ -1,7 +1,7 @@
 # The ptmkit pipeline as file targets, one stage CLI call each (docs/pipeline.md):
 #
 #   make -f apps/ptm-pipeline.mk CAPTURE=path/capture.json OUT=dir [REGISTER=yes|no|auto]
-#        [LIGHTS=auto|manifest|sphere]
+#        [LIGHTS=auto|manifest|sphere] [PUBLISH=yes [TITLE=... CREDIT=... LICENSE=...]]
 #   make -f apps/ptm-pipeline.mk IMAGES=photos/ LP=photos/lights.lp OUT=dir      # from photos
 #   make -j2 -f apps/ptm-pipeline.mk CAPTURES="a/capture.json b/capture.json" OUT=batch
 #
@@ -10,6 +10,7 @@
 # second run does nothing, touching a manifest reruns what depends on it, a failing stage stops
 # the run (and .DELETE_ON_ERROR removes anything it left). With CAPTURES, each capture gets its
 # own folder OUT/<name of the capture's folder> and `make -j` runs them side by side.
+# PUBLISH=yes adds OUT/site/, the model.exr as a web site (`ptm publish`, docs/rendering.md).
 
 MAKEFILE_DIR := $(dir $(lastword $(MAKEFILE_LIST)))
 PTM ?= $(MAKEFILE_DIR)../build/bin/ptm
@@ -22,6 +23,11 @@ FIT_ARGS ?=
 PTM_FORMAT ?= rgb
 # Relit renders, NAME:LIGHT with '/' for the commas of the light (ptm render --light).
 RENDERS ?= left:az=180/el=35 right:az=0/el=35 top:az=90/el=60 raking:az=45/el=12
+# PUBLISH=yes: OUT/site/ (ptm publish of model.exr), with the page's title, credit and licence.
+PUBLISH ?= no
+TITLE ?=
+CREDIT ?=
+LICENSE ?=
 # Quiet stages unless VERBOSE=1 (progress goes to stderr either way for long work).
 QUIET := $(if $(VERBOSE),,--quiet)
 
@@ -30,6 +36,9 @@ comma := ,
 .SUFFIXES:
 
 threads_arg = --threads $(THREADS)
+ifeq ($(filter yes no,$(PUBLISH)),)
+$(error PUBLISH must be yes or no, not '$(PUBLISH)')
+endif
 
 # ---- one capture: $(1) manifest, $(2) output folder ----------------------------------------
 define pipeline
@@ -81,9 +90,14 @@ $(2)/relit/normals.png: $(2)/model.exr
 
 $(foreach r,$(RENDERS),$(call render_rule,$(2),$(word 1,$(subst :, ,$(r))),$(word 2,$(subst :, ,$(r)))))
 
+# The site folder is renamed into place whole (its index.html is there only when it is).
+$(2)/site/index.html: $(2)/model.exr
+	$$(PTM) publish $$< -o $(2)/site --force $$(if $$(TITLE),--title "$$(TITLE)") $$(if $$(CREDIT),--credit "$$(CREDIT)") $$(if $$(LICENSE),--license "$$(LICENSE)") $$(QUIET)
+
 $(2)/done: $(2)/model.exr $(2)/model.ptm $(2)/relit/normals.png \
-           $(foreach r,$(RENDERS),$(2)/relit/$(word 1,$(subst :, ,$(r))).png)
-	@echo "pipeline: $(1) -> $(2)/: model.exr, model.ptm, fit.json, relit/*.png (register/, lights/: overlays/ when run)"
+           $(foreach r,$(RENDERS),$(2)/relit/$(word 1,$(subst :, ,$(r))).png) \
+           $(if $(filter yes,$(PUBLISH)),$(2)/site/index.html)
+	@echo "pipeline: $(1) -> $(2)/: model.exr, model.ptm, fit.json, relit/*.png$(if $(filter yes,$(PUBLISH)),$(comma) site/) (register/, lights/: overlays/ when run)"
 	@touch $$@
 
 all: $(2)/done

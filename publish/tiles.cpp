@@ -1,0 +1,150 @@
+#include "publish/tiles.h"
+
+#include <cmath>
+#include <fstream>
+#include <mutex>
+
+#include "capture/base/atomic_file.h"
+#include "capture/base/error.h"
+#include "publish/planes.h"
+#include "publish/tile_codec.h"
+
+namespace ptm::publish {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr int kBins = 2560;  // Histogram of differences, 0.1 level wide, up to 256 levels.
+
+struct Accumulator {
+  std::vector<long> histogram = std::vector<long>(kBins, 0);
+  double sum = 0, sum_squares = 0, max = 0;
+  long samples = 0;
+  void Add(double levels) {
+    histogram[std::min(kBins - 1, static_cast<int>(levels * 10))]++;
+    sum += levels, sum_squares += levels * levels, max = std::max(max, levels), ++samples;
+  }
+  void Merge(const Accumulator& o) {
+    for (int i = 0; i < kBins; ++i) histogram[i] += o.histogram[i];
+    sum += o.sum, sum_squares += o.sum_squares, max = std::max(max, o.max), samples += o.samples;
+  }
+  Fidelity Result() const {
+    Fidelity f;
+    f.samples = samples;
+    if (samples == 0) return f;
+    f.mean_levels = sum / samples, f.max_levels = max;
+    long seen = 0;
+    for (int i = 0; i < kBins; ++i)
+      if ((seen += histogram[i]) >= 0.99 * samples) {
+        f.p99_levels = (i + 1) / 10.0;
+        break;
+      }
+    const double mse = sum_squares / samples / (255.0 * 255.0);
+    f.psnr_db = mse > 0 ? 10 * std::log10(1 / mse) : 99;
+    return f;
+  }
+};
+
+void WriteBytes(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (!out) throw InputError(path.string(), "cannot write tile (disk full?)");
+}
+
+// Compares the default render of one full-size tile's decoded planes with the float model.
+void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
+               const std::vector<cv::Mat>& decoded, const cv::Rect& rect, const cv::Rect& core, int step,
+               Accumulator* acc) {
+  static const std::vector<Eigen::Vector3d> lights = CheckLights();
+  std::vector<std::array<float, kMaxTerms>> weights(lights.size());
+  for (size_t i = 0; i < lights.size(); ++i) EvalBasis(model.basis, lights[i], weights[i].data());
+  std::vector<float> values(layout.planes.size());
+  const int channels = layout.channels;
+  for (int y = core.y; y < core.y + core.height; y += step)
+    for (int x = core.x; x < core.x + core.width; x += step) {
+      const size_t pixel = static_cast<size_t>(y) * model.width + x;
+      if (coverage && !coverage[pixel]) continue;
+      for (size_t i = 0; i < decoded.size(); ++i) {
+        const unsigned char* px = decoded[i].ptr<unsigned char>(y - rect.y) + (x - rect.x) * decoded[i].channels();
+        const std::vector<int>& planes = layout.images[i].planes;
+        for (size_t k = 0; k < planes.size(); ++k) values[planes[k]] = Dequantise(layout.planes[planes[k]], px[k]);
+      }
+      for (size_t l = 0; l < lights.size(); ++l) {
+        float exact[3], shown[3];
+        EvalPixel(model, pixel, weights[l].data(), exact);
+        EvalCompactDefault(layout, values.data(), weights[l].data(), shown);
+        for (int c = 0; c < channels; ++c)
+          acc->Add(255.0 * std::abs(DisplayTransfer(layout.display_transfer, shown[c]) -
+                                    DisplayTransfer(layout.display_transfer, exact[c])));
+      }
+    }
+}
+
+std::string Encode(const cv::Mat& tile, const std::string& format, const TileOptions& options) {
+  return format == "png" ? EncodePng(tile, options.png_level) : EncodeJpeg(tile, options.jpeg_quality);
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> CheckLights() {
+  std::vector<Eigen::Vector3d> lights{{0, 0, 1}};
+  const double pi = std::acos(-1.0);
+  const double az[4] = {30, 120, 210, 300}, el[4] = {45, 30, 60, 20};
+  for (int i = 0; i < 4; ++i) {
+    const double a = az[i] * pi / 180, e = el[i] * pi / 180;
+    lights.emplace_back(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+  }
+  return lights;
+}
+
+TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
+                       std::vector<cv::Mat> images, const fs::path& dir, const TileOptions& options,
+                       Progress* progress) {
+  DziGeometry g{model.width, model.height, options.tile_size, options.overlap};
+  TileSummary summary;
+  Accumulator total;
+  std::mutex mutex;
+  for (const CompactImage& image : layout.images) {
+    WriteFileAtomic(dir / (image.name + ".dzi"), DziDescriptor(g, image.format));
+    for (int level = 0; level <= g.MaxLevel(); ++level)
+      EnsureDirectory(dir / (image.name + "_files") / std::to_string(level));
+  }
+  for (int level = g.MaxLevel(); level >= 0; --level) {
+    const int columns = g.Columns(level), rows = g.Rows(level);
+    cv::parallel_for_(cv::Range(0, columns * rows), [&](const cv::Range& range) {
+      Accumulator acc;
+      long tiles = 0;
+      uint64_t bytes = 0;
+      for (int t = range.start; t < range.end; ++t) {
+        const int col = t % columns, row = t / columns;
+        const cv::Rect rect = g.TileRect(level, col, row);
+        std::vector<cv::Mat> decoded;
+        for (size_t i = 0; i < images.size(); ++i) {
+          const CompactImage& image = layout.images[i];
+          const cv::Mat tile = images[i](rect).clone();
+          const std::string encoded = Encode(tile, image.format, options);
+          WriteBytes(dir / (image.name + "_files") / std::to_string(level) /
+                         (std::to_string(col) + "_" + std::to_string(row) + "." + image.format),
+                     encoded);
+          bytes += encoded.size(), ++tiles;
+          if (level == g.MaxLevel())
+            decoded.push_back(image.format == "jpg" ? DecodeJpeg(encoded, tile.channels()) : tile);
+        }
+        if (level == g.MaxLevel()) {
+          const cv::Rect core(col * g.tile_size, row * g.tile_size, std::min(g.tile_size, model.width - col * g.tile_size),
+                              std::min(g.tile_size, model.height - row * g.tile_size));
+          CheckTile(model, coverage, layout, decoded, rect, core, options.sample_step, &acc);
+        }
+        if (progress) progress->Advance(static_cast<long>(images.size()));
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      total.Merge(acc);
+      summary.tiles += tiles, summary.bytes += bytes;
+    });
+    if (level > 0)
+      for (cv::Mat& image : images) image = HalveImage(image);
+  }
+  summary.fidelity = total.Result();
+  return summary;
+}
+
+}  // namespace ptm::publish

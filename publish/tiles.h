@@ -1,0 +1,49 @@
+// Writes the layout's images as Deep Zoom pyramids and measures, on the full-size tiles as
+// written (decoded again for JPEG), how far the viewer's default render of them is from the
+// float model's: the numbers `ptm publish` prints and refuses a model by.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "capture/base/progress.h"
+#include "model/model.h"
+#include "publish/compact.h"
+#include "publish/dzi.h"
+
+namespace ptm::publish {
+
+struct TileOptions {
+  int tile_size = 254;   // DZI tile core (256 with the overlap).
+  int overlap = 1;       // Pixels shared with each neighbour (bilinear filtering across tiles).
+  int jpeg_quality = 90; // For "jpg" images.
+  int png_level = 3;     // zlib level for "png" images.
+  int sample_step = 3;   // The fidelity check takes every sample_step-th pixel in x and y.
+};
+
+// Default-mode difference of the 8-bit planes against the float model, in display levels
+// (0..255), over sampled valid pixels and kCheckLights lights.
+struct Fidelity {
+  double mean_levels = 0, p99_levels = 0, max_levels = 0;
+  double psnr_db = 0;  // Of the display values (0..1), clamped as ptm render clamps.
+  long samples = 0;
+};
+
+struct TileSummary {
+  long tiles = 0;
+  uint64_t bytes = 0;
+  Fidelity fidelity;
+};
+
+// The lights the check renders at: overhead, and four around the hemisphere.
+std::vector<Eigen::Vector3d> CheckLights();
+
+// `images` (QuantiseImages) are consumed level by level. Writes NAME.dzi and NAME_files/ for
+// every image under `dir`. Throws InputError naming a file that cannot be written.
+TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
+                       std::vector<cv::Mat> images, const std::filesystem::path& dir,
+                       const TileOptions& options, Progress* progress);
+
+}  // namespace ptm::publish

@@ -1,0 +1,279 @@
+// The published site in a real browser: headless Chromium (Debian's chromium and
+// chromium-driver, SwiftShader's WebGL2) opens it from a static server on 127.0.0.1, takes the
+// light and mode from the URL, waits for window.ptmkit.ready and is screenshotted; the
+// screenshot is compared with `ptm render` of the same float model at zoom 1 and 1/2, for
+// every model kind. Bad URL parameters, a browser without WebGL2 and file:// show messages.
+// Skips when chromium or chromedriver is absent (scripts/install-deps.sh installs them).
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "model/model_io.h"
+#include "publish/site.h"
+#include "tests/publish/browser_harness.h"
+#include "tests/support/test_support.h"
+
+namespace ptm {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// The viewer's bounds against `ptm render` (the issue's): 8-bit levels over the model's pixels.
+constexpr double kMeanBound = 2.0;
+constexpr double kP99Bound = 6.0;
+
+#define SKIP_WITHOUT_CHROMIUM()                                                              \
+  if (test::ChromiumPath().empty() || test::ChromedriverPath().empty())                      \
+  GTEST_SKIP() << "chromium or chromedriver not installed (scripts/install-deps.sh installs them)"
+
+std::string Ptm(const std::string& args) { return std::string(PTM_BINARY) + " " + args + " 2>&1"; }
+
+// 400 x 300 (2 x 2 tiles at full size), a relief with coloured regions, 30 lights.
+constexpr const char* kScene = R"({"format":"ptmkit-scene","format_version":1,
+  "image":{"width":400,"height":300},"seed":3,
+  "surface":{"height_scale":1.5,"features":[
+    {"type":"bump","center_px":[120,110],"sigma_px":30,"height_px":20},
+    {"type":"bump","center_px":[290,190],"sigma_px":40,"height_px":-16},
+    {"type":"ridge","points_px":[[40,260],[360,230]],"sigma_px":6,"height_px":5}]},
+  "albedo":{"color":[0.6,0.55,0.5],"regions":[
+    {"shape":"disc","center_px":[300,80],"radius_px":60,"color":[0.8,0.3,0.2]},
+    {"shape":"rect","min_px":[20,150],"max_px":[160,290],"color":[0.2,0.45,0.75]}]},
+  "lights":{"type":"spiral","count":30,"min_elevation_deg":15,"max_elevation_deg":80}})";
+
+struct Fixture {
+  test::TempDir dir;
+  fs::path capture;
+};
+
+Fixture& Shared() {
+  static Fixture* f = [] {
+    auto* fx = new Fixture;
+    std::ofstream(fx->dir / "scene.json") << kScene;
+    const auto r = test::RunCommand(Ptm("simulate " + (fx->dir / "scene.json").string() + " -o " +
+                                        (fx->dir / "cap").string() + " --quiet"));
+    EXPECT_EQ(r.code, 0) << r.output;
+    fx->capture = fx->dir / "cap" / "capture.json";
+    return fx;
+  }();
+  return *f;
+}
+
+fs::path Fit(const std::string& name, const std::string& args) {
+  const fs::path out = Shared().dir / name;
+  if (!fs::exists(out)) {
+    const auto r = test::RunCommand(Ptm("fit " + Shared().capture.string() + " -o " + out.string() + " " + args + " --quiet"));
+    EXPECT_EQ(r.code, 0) << r.output;
+  }
+  return out;
+}
+
+// `ptm render` as 8-bit BGR (16-bit renders rounded to 8 bits).
+cv::Mat Render(const fs::path& model, const std::string& light, const std::string& mode) {
+  const fs::path png = Shared().dir / "expected.png";
+  const auto r = test::RunCommand(Ptm("render " + model.string() + " --light " + light + " --mode " + mode + " -o " +
+                                      png.string() + " --quiet"));
+  EXPECT_EQ(r.code, 0) << r.output;
+  cv::Mat image = cv::imread(png.string(), cv::IMREAD_UNCHANGED), out;
+  image.convertTo(out, CV_32F, image.depth() == CV_16U ? 255.0 / 65535.0 : 1.0);
+  if (out.channels() == 1) cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
+  return out;  // Float, 8-bit levels: area averaging for zoom 1/2 happens before rounding.
+}
+
+struct Difference {
+  double mean = 0, p99 = 0;
+};
+
+// Over the pixels `valid` marks (CV_8U, nonzero), every channel.
+Difference Compare(const cv::Mat& shown, const cv::Mat& expected, const cv::Mat& valid) {
+  std::vector<double> d;
+  for (int y = 0; y < shown.rows; ++y)
+    for (int x = 0; x < shown.cols; ++x) {
+      if (!valid.at<unsigned char>(y, x)) continue;
+      for (int c = 0; c < 3; ++c)
+        d.push_back(std::abs(shown.at<cv::Vec3b>(y, x)[c] - std::round(expected.at<cv::Vec3f>(y, x)[c])));
+    }
+  Difference out;
+  if (d.empty()) return out;
+  for (double v : d) out.mean += v;
+  out.mean /= d.size();
+  std::nth_element(d.begin(), d.begin() + static_cast<long>(0.99 * (d.size() - 1)), d.end());
+  out.p99 = d[static_cast<size_t>(0.99 * (d.size() - 1))];
+  return out;
+}
+
+constexpr const char* kWaitReady = R"(const done = arguments[arguments.length - 1];
+  window.ptmkit.ready.then((info) => done({ok: true, info, errors: window.ptmkit.errors,
+      origin: window.ptmkit.viewer.modelToScreen(0, 0), zoom: window.ptmkit.viewer.state.zoom}),
+    (e) => done({ok: false, error: String(e && e.message || e)}));)";
+
+class Session {
+ public:
+  explicit Session(const fs::path& site) : server_(site), browser_(800, 600) {}
+  json Open(const std::string& query) {
+    browser_.Navigate(server_.Url("index.html" + query));
+    return browser_.ExecuteAsync(kWaitReady);
+  }
+  // The model's rectangle on screen at `zoom`, from the viewer's own placement.
+  cv::Mat Shown(const json& ready, cv::Size size) {
+    const cv::Mat canvas = browser_.ElementScreenshot("canvas.ptmkit-gl");
+    const int x = static_cast<int>(std::lround(ready["origin"][0].get<double>()));
+    const int y = static_cast<int>(std::lround(ready["origin"][1].get<double>()));
+    EXPECT_TRUE(x >= 0 && y >= 0 && x + size.width <= canvas.cols && y + size.height <= canvas.rows)
+        << "model at " << x << "," << y << " of a " << canvas.cols << "x" << canvas.rows << " canvas";
+    return canvas(cv::Rect(x, y, size.width, size.height)).clone();
+  }
+  test::Browser& browser() { return browser_; }
+  test::StaticServer& server() { return server_; }
+
+ private:
+  test::StaticServer server_;
+  test::Browser browser_;
+};
+
+struct Case {
+  std::string name;
+  fs::path model;
+  bool coverage = false;
+};
+
+void CheckKind(const Case& k, const std::vector<std::string>& modes) {
+  SCOPED_TRACE(k.name);
+  const fs::path site = Shared().dir / ("site_" + k.name);
+  const Model model = ReadModel(k.model);
+  std::vector<uint8_t> coverage(model.Pixels(), 1);
+  cv::Mat valid(model.height, model.width, CV_8U, cv::Scalar(255));
+  if (k.coverage) {  // A hand-marked empty disc and the left strip (issue 21's coverage).
+    for (int y = 0; y < model.height; ++y)
+      for (int x = 0; x < model.width; ++x)
+        if (x < 40 || std::hypot(x - 200, y - 150) < 50) coverage[y * model.width + x] = 0, valid.at<uchar>(y, x) = 0;
+  }
+  publish::PublishOptions o;
+  o.quiet = true;
+  o.force = true;
+  o.title = k.name;
+  if (k.coverage) o.coverage = &coverage;
+  publish::PublishModel(model, k.model.string(), site, o);
+  Session session(site);
+  const std::string light = "0.35,-0.25";
+  for (const std::string& mode : modes) {
+    for (const double zoom : {1.0, 0.5}) {
+      if (zoom != 1.0 && mode != "default" && mode != "diffuse-gain") continue;
+      SCOPED_TRACE(mode + " at zoom " + std::to_string(zoom));
+      const json ready = session.Open("?light=" + light + "&mode=" + mode + "&zoom=" + (zoom == 1 ? "1" : "0.5"));
+      ASSERT_TRUE(ready["ok"].get<bool>()) << ready.dump();
+      EXPECT_TRUE(ready["errors"].empty()) << ready.dump();
+      const cv::Size size(static_cast<int>(model.width * zoom), static_cast<int>(model.height * zoom));
+      const cv::Mat shown = session.Shown(ready, size);
+      cv::Mat expected = Render(k.model, light, mode), mask = valid;
+      if (zoom != 1.0) {
+        cv::resize(expected, expected, size, 0, 0, cv::INTER_AREA);
+        cv::resize(valid, mask, size, 0, 0, cv::INTER_AREA);
+        mask = mask == 255;  // Only pixels whose four sources are all valid.
+      }
+      const Difference d = Compare(shown, expected, mask);
+      EXPECT_LE(d.mean, kMeanBound);
+      EXPECT_LE(d.p99, kP99Bound);
+      std::printf("  %-16s %-13s zoom %.1f: mean %.2f levels, p99 %.1f\n", k.name.c_str(), mode.c_str(), zoom, d.mean, d.p99);
+      if (k.coverage && zoom == 1.0) {  // Empty pixels are transparent: the page shows through.
+        int wrong = 0;
+        for (int y = 0; y < shown.rows; ++y)
+          for (int x = 0; x < shown.cols; ++x)
+            if (!coverage[y * model.width + x] && cv::norm(shown.at<cv::Vec3b>(y, x), cv::Vec3b(41, 38, 38), cv::NORM_INF) > 1)
+              ++wrong;
+        EXPECT_EQ(wrong, 0) << "empty pixels not showing the background";
+      }
+    }
+  }
+}
+
+TEST(Viewer, MatchesRenderForEveryModelKindAtTwoZooms) {
+  SKIP_WITHOUT_CHROMIUM();
+  const std::vector<std::string> all = {"default", "diffuse-gain", "specular", "normals"};
+  const fs::path hsh9 = Fit("hsh9_rgb.exr", "--basis hsh9 --factoring rgb");
+  // Grey: the colour fit's channels averaged, a grey model of real coefficients.
+  const fs::path grey = Shared().dir / "hsh9_grey.exr";
+  {
+    const Model colour = ReadModel(hsh9);
+    Model g = colour;
+    g.channels = 1;
+    g.Allocate();
+    const int t = colour.Terms();
+    for (size_t p = 0; p < colour.Pixels(); ++p)
+      for (int k = 0; k < t; ++k)
+        g.coeffs[p * t + k] = (colour.coeffs[p * 3 * t + k] + colour.coeffs[p * 3 * t + t + k] + colour.coeffs[p * 3 * t + 2 * t + k]) / 3;
+    WriteNativeModel(grey, g);
+  }
+  const std::vector<Case> cases = {
+      {"ptm_rgb", Fit("ptm_rgb.ptm", "--format rgb")},
+      {"ptm_lrgb", Fit("ptm_lrgb.ptm", "--format lrgb")},
+      {"hsh4_rgb", Fit("hsh4_rgb.exr", "--basis hsh4 --factoring rgb")},
+      {"hsh9_rgb", hsh9},
+      {"hsh16_rgb", Fit("hsh16_rgb.exr", "--basis hsh16 --factoring rgb")},
+      {"hsh9_malzbender", Fit("hsh9_malzbender.exr", "--basis hsh9 --factoring malzbender")},
+      {"ptm_length", Fit("ptm_length.exr", "--basis ptm --factoring length")},
+      {"hsh9_plane", Fit("hsh9_plane.exr", "--basis hsh9 --factoring plane")},
+      {"hsh9_grey", grey},
+      {"hsh9_linear", Fit("hsh9_linear.exr", "--basis hsh9 --linear")},
+      {"hsh9_coverage", hsh9, true},
+      {"hsh9_rti", Fit("hsh9.rti", "--basis hsh9")},
+  };
+  for (const Case& k : cases) CheckKind(k, k.name == "hsh9_rgb" || k.name == "ptm_lrgb" || k.name == "hsh9_plane" ||
+                                                   k.name == "hsh9_malzbender" || k.name == "hsh9_grey" || k.name == "hsh9_linear"
+                                               ? all
+                                               : std::vector<std::string>{"default"});
+}
+
+TEST(Viewer, BadUrlParametersShowAMessageAndTheModelStillShows) {
+  SKIP_WITHOUT_CHROMIUM();
+  const fs::path site = Shared().dir / "site_bad_url";
+  const auto r = test::RunCommand(Ptm("publish " + Fit("hsh4_rgb.exr", "--basis hsh4 --factoring rgb").string() + " -o " +
+                                      site.string() + " --force --quiet"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  Session session(site);
+  const json ready = session.Open("?light=2,3&mode=shiny&zoom=abc&colour=red");
+  ASSERT_TRUE(ready["ok"].get<bool>()) << ready.dump();
+  EXPECT_EQ(ready["errors"].size(), 4u) << ready.dump();
+  const json text = session.browser().Execute(
+      "const m = document.querySelector('.ptmkit-message'); return m && m.offsetParent !== null ? m.textContent : null;");
+  ASSERT_TRUE(text.is_string()) << "no visible message";
+  for (const char* part : {"light=2,3", "mode=shiny", "zoom=abc", "colour"})
+    EXPECT_NE(text.get<std::string>().find(part), std::string::npos) << text;
+  // Not a blank canvas: the model is drawn with the defaults.
+  const cv::Mat shown = session.Shown(ready, cv::Size(static_cast<int>(400 * ready["zoom"].get<double>()) - 1,
+                                                     static_cast<int>(300 * ready["zoom"].get<double>()) - 1));
+  cv::Scalar mean, spread;
+  cv::meanStdDev(shown, mean, spread);
+  EXPECT_GT(spread[0], 5.0) << "the view is blank";
+}
+
+TEST(Viewer, WithoutWebGl2OrFromFileTheViewerSaysWhy) {
+  SKIP_WITHOUT_CHROMIUM();
+  const fs::path site = Shared().dir / "site_messages";
+  const auto r = test::RunCommand(Ptm("publish " + Fit("hsh4_rgb.exr", "--basis hsh4 --factoring rgb").string() + " -o " +
+                                      site.string() + " --force --quiet"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string read_message =
+      "const m = document.querySelector('.ptmkit-message'); return m ? m.textContent : null;";
+  {
+    test::StaticServer server(site);
+    test::Browser browser(640, 480, {"--disable-3d-apis"});
+    browser.Navigate(server.Url("index.html"));
+    const json ready = browser.ExecuteAsync(kWaitReady);
+    EXPECT_FALSE(ready["ok"].get<bool>());
+    const json text = browser.Execute(read_message);
+    ASSERT_TRUE(text.is_string());
+    EXPECT_NE(text.get<std::string>().find("WebGL2"), std::string::npos) << text;
+  }
+  test::Browser browser(640, 480);
+  browser.Navigate("file://" + fs::absolute(site / "index.html").string());
+  const json ready = browser.ExecuteAsync(kWaitReady);
+  EXPECT_FALSE(ready["ok"].get<bool>()) << "Chromium refuses file:// fetches: README.txt says so";
+  const json text = browser.Execute(read_message);
+  ASSERT_TRUE(text.is_string());
+  EXPECT_NE(text.get<std::string>().find("Serve the folder"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace ptm

@@ -1,0 +1,220 @@
+// The compact form and its tiles, without a browser: the layout of every model kind, the Deep
+// Zoom geometry, and the site's level-0 tiles read back and recombined as model.json says
+// (the viewer's formulas, EvalCompactDefault) against the float model.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "capture/base/error.h"
+#include "publish/compact.h"
+#include "publish/dzi.h"
+#include "publish/planes.h"
+#include "publish/site.h"
+#include "tests/render/gl_test_models.h"
+#include "tests/support/test_support.h"
+
+namespace ptm::publish {
+namespace {
+namespace fs = std::filesystem;
+using test::GlModelKind;
+
+std::vector<GlModelKind> EveryKind() {
+  std::vector<GlModelKind> kinds;
+  for (Basis b : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
+    for (Factoring f : {Factoring::kRgb, Factoring::kMalzbender, Factoring::kLength, Factoring::kPlane})
+      kinds.push_back({b, f, 3});
+    kinds.push_back({b, Factoring::kRgb, 1});
+  }
+  return kinds;
+}
+
+TEST(Layout, EveryKindHasItsPlanesThreeToAnImage) {
+  for (const GlModelKind& kind : EveryKind()) {
+    SCOPED_TRACE(kind.Name());
+    const Model m = test::GlTestModel(kind, 8, 6, 1);
+    const CompactLayout layout = LayoutFor(m, "m.exr", false, "jpg");
+    const size_t chroma = kind.factoring == Factoring::kRgb ? 0 : 3;
+    EXPECT_EQ(layout.planes.size(), m.FloatsPerPixel() + chroma + 3);  // + the normal.
+    EXPECT_EQ(layout.images.size(), (layout.planes.size() + 2) / 3);
+    EXPECT_EQ(layout.basis_entries.size(), m.FloatsPerPixel());
+    for (const CompactImage& i : layout.images) EXPECT_LE(i.planes.size(), 3u);
+    const nlohmann::json j = CompactJson(layout, {});
+    EXPECT_EQ(j["format"], "ptmkit-compact");
+    EXPECT_EQ(j["format_version"], kCompactFormatVersion);
+    EXPECT_EQ(j["reconstruction"]["linear"]["weights"]["function"], "basis");
+  }
+  const CompactLayout with = LayoutFor(test::GlTestModel({}, 4, 4, 1), "m", true, "jpg");
+  ASSERT_GE(with.coverage_plane, 0);
+  EXPECT_EQ(with.images.back().format, "png") << "coverage travels lossless, alone";
+  EXPECT_EQ(with.images.back().planes, std::vector<int>{with.coverage_plane});
+}
+
+TEST(Layout, LinearLightModelsAreSrgbEncodedForDisplay) {
+  Model m = test::GlTestModel({}, 4, 4, 1);
+  EXPECT_EQ(LayoutFor(m, "m", false, "jpg").display_transfer, "none");
+  m.linear_light = true;
+  EXPECT_EQ(LayoutFor(m, "m", false, "jpg").display_transfer, "srgb");
+  EXPECT_NEAR(DisplayTransfer("srgb", 0.5f), 0.7354f, 1e-4);
+  EXPECT_NEAR(DisplayTransfer("gamma 2.2", 0.5f), std::pow(0.5f, 1 / 2.2f), 1e-6);
+  EXPECT_EQ(DisplayTransfer("none", 1.5f), 1.0f) << "clamped first";
+}
+
+TEST(Layout, ObjectFrameOnly) {
+  Model m = test::GlTestModel({}, 4, 4, 1);
+  m.light_frame = "camera";
+  EXPECT_THROW(LayoutFor(m, "m", false, "jpg"), InputError);
+}
+
+TEST(Dzi, GeometryFollowsDeepZoom) {
+  const DziGeometry g{400, 300, 254, 1};
+  EXPECT_EQ(g.MaxLevel(), 9);  // 2^9 = 512 >= 400.
+  EXPECT_EQ(g.LevelSize(9), cv::Size(400, 300));
+  EXPECT_EQ(g.LevelSize(8), cv::Size(200, 150));
+  EXPECT_EQ(g.LevelSize(0), cv::Size(1, 1));
+  EXPECT_EQ(g.Columns(9), 2);
+  EXPECT_EQ(g.TileRect(9, 0, 0), cv::Rect(0, 0, 255, 255));
+  EXPECT_EQ(g.TileRect(9, 1, 1), cv::Rect(253, 253, 147, 47));
+  const DziGeometry odd{5, 3, 254, 1};
+  EXPECT_EQ(odd.MaxLevel(), 3);
+  EXPECT_EQ(odd.LevelSize(2), cv::Size(3, 2));
+}
+
+TEST(Dzi, HalvingAveragesWhatExists) {
+  cv::Mat m(3, 3, CV_8UC1);
+  const unsigned char v[9] = {0, 10, 100, 20, 30, 200, 7, 9, 50};
+  std::memcpy(m.data, v, 9);
+  const cv::Mat h = HalveImage(m);
+  ASSERT_EQ(h.size(), cv::Size(2, 2));
+  EXPECT_EQ(h.at<unsigned char>(0, 0), 15);   // (0 + 10 + 20 + 30) / 4.
+  EXPECT_EQ(h.at<unsigned char>(0, 1), 150);  // (100 + 200) / 2.
+  EXPECT_EQ(h.at<unsigned char>(1, 0), 8);    // (7 + 9) / 2.
+  EXPECT_EQ(h.at<unsigned char>(1, 1), 50);
+}
+
+// Reads the full-size level of every image back and recombines them as the viewer does.
+cv::Mat ReadBackDefault(const fs::path& site, const CompactLayout& layout, const Eigen::Vector3d& light,
+                        const std::string& ext) {
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(site / "model.json"));
+  CompactLayout read = layout;
+  for (size_t p = 0; p < read.planes.size(); ++p)
+    read.planes[p].scale = j["planes"][p]["scale"], read.planes[p].bias = j["planes"][p]["bias"];
+  const int level = j["tiles"]["levels"].get<int>() - 1;
+  std::vector<cv::Mat> images;
+  for (const CompactImage& image : layout.images) {
+    cv::Mat full(layout.height, layout.width, CV_8UC3);
+    for (int r = 0; r * 254 < layout.height; ++r)
+      for (int c = 0; c * 254 < layout.width; ++c) {
+        const fs::path tile = site / (image.name + "_files") / std::to_string(level) /
+                              (std::to_string(c) + "_" + std::to_string(r) + "." + (image.format == "png" ? "png" : ext));
+        cv::Mat t = cv::imread(tile.string(), cv::IMREAD_COLOR);
+        EXPECT_FALSE(t.empty()) << tile;
+        cv::cvtColor(t, t, cv::COLOR_BGR2RGB);
+        const int x0 = c == 0 ? 0 : 1, y0 = r == 0 ? 0 : 1;  // The overlap.
+        const cv::Rect core(c * 254, r * 254, std::min(254, layout.width - c * 254), std::min(254, layout.height - r * 254));
+        t(cv::Rect(x0, y0, core.width, core.height)).copyTo(full(core));
+      }
+    images.push_back(full);
+  }
+  float w[kMaxTerms];
+  EvalBasis(layout.basis, light, w);
+  cv::Mat out(layout.height, layout.width, CV_32FC3, cv::Scalar::all(0));
+  std::vector<float> values(read.planes.size());
+  for (int y = 0; y < layout.height; ++y)
+    for (int x = 0; x < layout.width; ++x) {
+      for (size_t i = 0; i < images.size(); ++i)
+        for (size_t k = 0; k < read.images[i].planes.size(); ++k)
+          values[read.images[i].planes[k]] = Dequantise(read.planes[read.images[i].planes[k]], images[i].at<cv::Vec3b>(y, x)[k]);
+      EvalCompactDefault(read, values.data(), w, out.ptr<float>(y) + 3 * x);
+    }
+  return out;
+}
+
+TEST(Site, PngTilesRecombineToTheFloatModelWithinTheQuantisationStep) {
+  for (const GlModelKind& kind : {GlModelKind{Basis::kHsh9, Factoring::kRgb, 3},
+                                  GlModelKind{Basis::kPtm, Factoring::kMalzbender, 3},
+                                  GlModelKind{Basis::kHsh4, Factoring::kPlane, 3}}) {
+    SCOPED_TRACE(kind.Name());
+    const Model m = test::GlTestModel(kind, 300, 270, 3);
+    test::TempDir dir;
+    PublishOptions o;
+    o.tile_format = "png";
+    o.quiet = true;
+    const PublishSummary s = PublishModel(m, "m.exr", dir / "site", o);
+    for (const char* f : {"index.html", "ptmkit-gl.js", "ptmkit-viewer.js", "ptmkit-viewer.css", "model.json",
+                          "README.txt", "planes_0.dzi"})
+      EXPECT_TRUE(fs::is_regular_file(dir / "site" / f)) << f;
+    const Eigen::Vector3d light = Eigen::Vector3d(0.3, -0.4, 0.8).normalized();
+    const cv::Mat shown = ReadBackDefault(dir / "site", s.layout, light, "png");
+    float w[kMaxTerms];
+    EvalBasis(m.basis, light, w);
+    // Each plane is off by at most half a step, scale / 510; a colour by the sum of those
+    // times |w| (and for factored models, the chroma's step times |L| on top: bounded by 0.01).
+    double bound = 1e-5;
+    for (const BasisEntry& e : s.layout.basis_entries)
+      if (e.output == 0) bound += std::abs(w[e.term]) * s.layout.planes[e.plane].scale / 510.0;
+    if (kind.factoring != Factoring::kRgb) bound = 2 * bound + 0.01;
+    double worst = 0;
+    for (size_t p = 0; p < m.Pixels(); ++p) {
+      float exact[3];
+      EvalPixel(m, p, w, exact);
+      const float* got = shown.ptr<float>(0) + 3 * p;
+      for (int c = 0; c < 3; ++c) worst = std::max(worst, static_cast<double>(std::abs(got[c] - exact[c])));
+    }
+    EXPECT_LE(worst, bound);
+    EXPECT_GT(s.tiles.fidelity.psnr_db, 40.0);
+  }
+}
+
+TEST(Site, JpegTilesAreMeasuredAndWithinTheViewerBounds) {
+  const Model m = test::GlTestModel({Basis::kHsh9, Factoring::kRgb, 3}, 300, 200, 5, 0.05f);
+  test::TempDir dir;
+  PublishOptions o;
+  o.quiet = true;
+  const PublishSummary s = PublishModel(m, "m.exr", dir / "site", o);
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(dir / "site" / "model.json"));
+  const nlohmann::json& f = j["metadata"]["fidelity"];
+  EXPECT_GT(f["samples"].get<long>(), 0);
+  EXPECT_LE(f["mean_levels"].get<double>(), 2.0);
+  EXPECT_LE(f["p99_levels"].get<double>(), 6.0);
+  EXPECT_EQ(s.tiles.fidelity.samples, f["samples"].get<long>());
+}
+
+TEST(Site, AModelWhosePlanesDoNotFitEightBitsIsRefusedAndNothingWritten) {
+  Model m = test::GlTestModel({Basis::kHsh9, Factoring::kRgb, 3}, 100, 80, 5);
+  m.coeffs[0] = 500.0f;  // One wild coefficient stretches its plane's range 1600-fold.
+  test::TempDir dir;
+  PublishOptions o;
+  o.quiet = true;
+  try {
+    PublishModel(m, "wild.exr", dir / "site", o);
+    FAIL() << "no refusal";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("wild.exr"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("levels off"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / "site"));
+  EXPECT_TRUE(fs::is_empty(dir.path())) << "the temporary folder is gone too";
+}
+
+TEST(Site, CoverageTravelsAsAPlane) {
+  const Model m = test::GlTestModel({Basis::kPtm, Factoring::kRgb, 3}, 64, 48, 2);
+  std::vector<uint8_t> coverage(m.Pixels(), 1);
+  for (int x = 0; x < 20; ++x) coverage[x] = 0;
+  test::TempDir dir;
+  PublishOptions o;
+  o.quiet = true;
+  o.coverage = &coverage;
+  const PublishSummary s = PublishModel(m, "m.exr", dir / "site", o);
+  const cv::Mat tile = cv::imread((dir / "site" / "coverage_files" / "6" / "0_0.png").string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(tile.empty());
+  EXPECT_EQ(tile.at<unsigned char>(0, 0), 0);
+  EXPECT_EQ(tile.at<unsigned char>(0, 25), 255);
+  EXPECT_EQ(tile.at<unsigned char>(10, 0), 255);
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(dir / "site" / "model.json"));
+  EXPECT_EQ(j["coverage_plane"].get<int>(), s.layout.coverage_plane);
+}
+
+}  // namespace
+}  // namespace ptm::publish
