@@ -22,3 +22,9 @@ target_link_libraries(register_tool PRIVATE ptm_register)
 # What fresh memory costs against a scratch file (bench/README.md).
 add_executable(fresh_memory_bench fresh_memory_bench.cpp)
 target_link_libraries(fresh_memory_bench PRIVATE ptm_flags)
+# The published site's first view and relighting rate in headless Chromium (bench/publish_bench.sh);
+# its browser harness lives with the tests (tests/publish).
+if(TARGET ptm_browser_harness)
+  add_executable(publish_view_bench publish_view_bench.cpp)
+  target_link_libraries(publish_view_bench PRIVATE ptm_browser_harness)
+endif()

@@ -13,9 +13,7 @@ namespace ptm::publish {
 namespace {
 
 std::string TwoDigits(int k) {
-  char text[8];
-  std::snprintf(text, sizeof(text), "%02d", k);
-  return text;
+  return std::string(k < 10 ? "0" : "") + std::to_string(k);
 }
 
 // The colour-channel names of the coefficient planes: R G B, Y for grey, L for factored.

@@ -35,7 +35,8 @@ class TempFolder {
   explicit TempFolder(const fs::path& out) : out_(out) {
     const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
     EnsureDirectory(parent);
-    const std::string prefix = "." + out.filename().string() + kTempMarker;
+    std::string prefix(1, '.');  // Built in steps: GCC 12's -Wrestrict misfires on "." + string.
+    prefix.append(out.filename().string()).append(kTempMarker);
     std::error_code ec;
     for (const fs::directory_entry& e : fs::directory_iterator(parent, ec)) {
       const std::string name = e.path().filename().string();

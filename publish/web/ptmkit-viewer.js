@@ -360,7 +360,7 @@
         this.stats.tilesDrawn = wanted.length;
         const waiters = this.idleWaiters.splice(0);
         const info = {tiles: wanted.length, level, bytes: this.stats.bytes, requests: this.stats.requests,
-          ms: performance.now() - this.stats.started};
+          ms: performance.now()};  // From the navigation's start (the page's time origin).
         if (!this.readyDone) { this.readyDone = true; this.resolveReady(info); }
         waiters.forEach((w) => w(info));
       }

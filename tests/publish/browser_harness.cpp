@@ -176,18 +176,31 @@ HttpResponse HttpRequest(int port, const std::string& method, const std::string&
                               "\r\nContent-Type: application/json; charset=utf-8\r\nContent-Length: " +
                               std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n" + body;
   SendAll(s, request);
-  std::string response;
+  // Read until the body is complete (Content-Length, or the last chunk): servers such as
+  // chromedriver may keep the connection open whatever the request asked.
+  std::string response, headers;
+  size_t split = std::string::npos, length = std::string::npos;
+  bool chunked = false;
   char buffer[65536];
-  for (ssize_t n; (n = ::recv(s, buffer, sizeof(buffer), 0)) > 0;) response.append(buffer, static_cast<size_t>(n));
+  for (ssize_t n; (n = ::recv(s, buffer, sizeof(buffer), 0)) > 0;) {
+    response.append(buffer, static_cast<size_t>(n));
+    if (split == std::string::npos && (split = response.find("\r\n\r\n")) != std::string::npos) {
+      headers = response.substr(0, split);
+      for (char& c : headers) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      chunked = headers.find("transfer-encoding: chunked") != std::string::npos;
+      const size_t at = headers.find("content-length:");
+      if (at != std::string::npos) length = std::stoul(headers.substr(at + 15));
+    }
+    if (split == std::string::npos) continue;
+    if (length != std::string::npos && response.size() >= split + 4 + length) break;
+    if (chunked && response.size() >= 5 && response.compare(response.size() - 5, 5, "0\r\n\r\n") == 0) break;
+  }
   ::close(s);
-  const size_t split = response.find("\r\n\r\n");
   if (split == std::string::npos) throw std::runtime_error("no HTTP response from port " + std::to_string(port));
   HttpResponse out;
   out.status = std::atoi(response.c_str() + response.find(' ') + 1);
-  std::string headers = response.substr(0, split);
-  for (char& c : headers) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  out.body = response.substr(split + 4);
-  if (headers.find("transfer-encoding: chunked") != std::string::npos) out.body = DecodeChunked(out.body);
+  out.body = response.substr(split + 4, length);
+  if (chunked) out.body = DecodeChunked(out.body);
   return out;
 }
 
