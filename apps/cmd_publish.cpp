@@ -1,6 +1,7 @@
 // ptm publish MODEL -o DIR [--title T] [--credit C] [--license L]: a static web site (our
 // WebGL2 viewer and a Deep Zoom pyramid of the model's 8-bit planes) that any static file
 // server serves (publish/site.h, docs/rendering.md "Publishing on the web").
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -22,21 +23,25 @@ struct PublishCommandOptions {
 constexpr uint64_t kPublishBytesPerPixel = 64;
 
 void Run(PublishCommandOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
   const Model model = cli::ReadModelWithinMemory(o.model, "publishing", kPublishBytesPerPixel);
+  const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (o.site.title.empty()) o.site.title = std::filesystem::path(o.model).stem().string();
   o.site.quiet = cli::QuietRequested();
   const publish::PublishSummary s = publish::PublishModel(model, o.model, o.output, o.site);
   if (cli::QuietRequested()) return;
   const publish::Fidelity& f = s.tiles.fidelity;
   std::fprintf(stderr,
-               "publish: %s -> %s/ (%dx%d %s, %zu planes in %zu images, %d levels, %ld tiles, %.1f MB) in %s\n"
+               "publish: %s -> %s/ (%dx%d %s, %zu planes in %zu images, %d levels, %ld tiles, %.1f MB) in %s "
+               "(read %s, planes %s, tiles %s)\n"
                "publish: 8-bit planes against the float model (default mode, %ld samples): PSNR %.2f dB, "
                "mean %.2f levels, 99th percentile %.1f, max %.1f\n"
                "publish: serve it, e.g. python3 -m http.server --bind 127.0.0.1 8000 --directory %s, "
                "and open http://127.0.0.1:8000/ (file:// does not work; README.txt)\n",
                o.model.c_str(), o.output.c_str(), model.width, model.height, BasisName(model.basis).c_str(),
                s.layout.planes.size(), s.layout.images.size(), s.levels, s.tiles.tiles, s.site_bytes / 1e6,
-               cli::FormatSeconds(s.seconds).c_str(), f.samples, f.psnr_db, f.mean_levels, f.p99_levels, f.max_levels,
+               cli::FormatSeconds(read_seconds + s.seconds).c_str(), cli::FormatSeconds(read_seconds).c_str(),
+               cli::FormatSeconds(s.seconds_planes).c_str(), cli::FormatSeconds(s.seconds_tiles).c_str(), f.samples, f.psnr_db, f.mean_levels, f.p99_levels, f.max_levels,
                o.output.c_str());
 }
 

@@ -28,20 +28,27 @@ int AddPlane(CompactLayout* layout, const std::string& name, double scale = 1, d
   return static_cast<int>(layout->planes.size()) - 1;
 }
 
-// Planes three to an image in index order; the coverage plane alone, lossless.
+// Coefficient and chroma planes three to an image in index order, in `tile_format`; the
+// normal in an image of its own and the coverage alone, both lossless: the specular mode raises
+// n . h to the exponent (75), which turns JPEG's error of a level or two in the normal into
+// ten or twenty in the image (measured: tests/publish, specular p99 16 levels with JPEG).
 void PackImages(CompactLayout* layout, const std::string& tile_format) {
   std::vector<int> pending;
+  auto flush = [&](const std::string& name, const std::string& format) {
+    if (!pending.empty()) layout->images.push_back({name, format, pending});
+    pending.clear();
+  };
   for (int p = 0; p < layout->CoveredPlanes(); ++p) {
-    if (p == layout->coverage_plane) continue;
+    if (p == layout->coverage_plane || p == layout->normal_planes[0] || p == layout->normal_planes[1] ||
+        p == layout->normal_planes[2])
+      continue;
     pending.push_back(p);
-    if (pending.size() == 3) {
-      layout->images.push_back({"planes_" + std::to_string(layout->images.size()), tile_format, pending});
-      pending.clear();
-    }
+    if (pending.size() == 3) flush("planes_" + std::to_string(layout->images.size()), tile_format);
   }
-  if (!pending.empty())
-    layout->images.push_back({"planes_" + std::to_string(layout->images.size()), tile_format, pending});
-  if (layout->coverage_plane >= 0) layout->images.push_back({"coverage", "png", {layout->coverage_plane}});
+  flush("planes_" + std::to_string(layout->images.size()), tile_format);
+  pending.assign(layout->normal_planes.begin(), layout->normal_planes.end());
+  flush("normals", "png");
+  if (layout->coverage_plane >= 0) pending = {layout->coverage_plane}, flush("coverage", "png");
 }
 
 // The luminance PTM of render/derived.cpp's LuminancePtm as a linear map from the coefficient

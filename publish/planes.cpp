@@ -23,39 +23,105 @@ void PlaneValues(const Model& model, size_t pixel, const Eigen::MatrixXf& hsh_to
   if (layout.coverage_plane >= 0) values[layout.coverage_plane] = coverage[pixel] != 0 ? 1.0f : 0.0f;
 }
 
-int Quantise(const CompactPlane& p, float value) {
-  if (!(p.scale > 0)) return 0;
-  const double q = std::round((value - p.bias) / p.scale * 255.0);
-  return static_cast<int>(std::clamp(q, 0.0, 255.0));
+namespace {
+// value -> byte of one plane: (value - bias) * 255 / scale to the nearest byte, clamped; the
+// division taken out of the pixel loop.
+struct Quantiser {
+  float bias = 0, factor = 0;
+  explicit Quantiser(const CompactPlane& p)
+      : bias(static_cast<float>(p.bias)), factor(p.scale > 0 ? static_cast<float>(255.0 / p.scale) : 0.0f) {}
+  unsigned char operator()(float v) const {
+    return static_cast<unsigned char>(std::clamp(std::nearbyint((v - bias) * factor), 0.0f, 255.0f));
+  }
+};
+}  // namespace
+
+namespace {
+
+// Every coefficient and chroma value of one pixel, in plane order (`ranged` of them).
+void RangedValues(const Model& model, size_t pixel, size_t floats, bool chroma, float* v) {
+  const float* c = model.coeffs.data() + pixel * floats;
+  for (size_t i = 0; i < floats; ++i) v[i] = c[i];
+  for (size_t k = 0; chroma && k < 3; ++k) v[floats + k] = model.chroma[pixel * 3 + k];
 }
 
-void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* layout) {
+// Calls visit(row_begin, row_end, values_of_pixel) over the valid pixels of every `step`-th row
+// and column, rows split over the threads; each thread's state is made by `make` and merged
+// by `merge` under a lock.
+template <typename State, typename Make, typename Visit, typename Merge>
+void ForValidPixels(const Model& model, const uint8_t* coverage, int step, size_t ranged, bool chroma,
+                    const Make& make, const Visit& visit, const Merge& merge) {
+  std::mutex mutex;
+  const size_t floats = model.FloatsPerPixel();
+  cv::parallel_for_(cv::Range(0, (model.height + step - 1) / step), [&](const cv::Range& rows) {
+    State state = make();
+    std::vector<float> v(ranged);
+    for (int r = rows.start * step; r < std::min(model.height, rows.end * step); r += step)
+      for (int x = 0; x < model.width; x += step) {
+        const size_t pixel = static_cast<size_t>(r) * model.width + x;
+        if (coverage && !coverage[pixel]) continue;
+        RangedValues(model, pixel, floats, chroma, v.data());
+        visit(state, v.data());
+      }
+    std::lock_guard<std::mutex> lock(mutex);
+    merge(state);
+  });
+}
+
+}  // namespace
+
+void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* layout, double clip_fraction) {
   const size_t floats = model.FloatsPerPixel();
   const bool chroma = layout->chroma_planes[0] >= 0;
   const size_t ranged = floats + (chroma ? 3 : 0);
-  std::vector<float> lo(ranged, std::numeric_limits<float>::max()), hi(ranged, -std::numeric_limits<float>::max());
-  std::mutex mutex;
-  cv::parallel_for_(cv::Range(0, model.height), [&](const cv::Range& rows) {
-    std::vector<float> l(ranged, std::numeric_limits<float>::max()), h(ranged, -std::numeric_limits<float>::max());
-    for (int r = rows.start; r < rows.end; ++r)
-      for (int x = 0; x < model.width; ++x) {
-        const size_t pixel = static_cast<size_t>(r) * model.width + x;
-        if (coverage && !coverage[pixel]) continue;
-        const float* c = model.coeffs.data() + pixel * floats;
-        for (size_t i = 0; i < floats; ++i) l[i] = std::min(l[i], c[i]), h[i] = std::max(h[i], c[i]);
-        for (size_t k = 0; chroma && k < 3; ++k) {
-          const float v = model.chroma[pixel * 3 + k];
-          l[floats + k] = std::min(l[floats + k], v), h[floats + k] = std::max(h[floats + k], v);
-        }
-      }
-    std::lock_guard<std::mutex> lock(mutex);
-    for (size_t i = 0; i < ranged; ++i) lo[i] = std::min(lo[i], l[i]), hi[i] = std::max(hi[i], h[i]);
-  });
+  using Range = std::pair<std::vector<float>, std::vector<float>>;
+  const float big = std::numeric_limits<float>::max();
+  Range range{std::vector<float>(ranged, big), std::vector<float>(ranged, -big)};
+  // With clipping, every 2nd row: values beyond the range seen are clamped like the clipped ones.
+  ForValidPixels<Range>(
+      model, coverage, clip_fraction > 0 ? 2 : 1, ranged, chroma, [&] { return range; },
+      [&](Range& s, const float* v) {
+        for (size_t i = 0; i < ranged; ++i) s.first[i] = std::min(s.first[i], v[i]), s.second[i] = std::max(s.second[i], v[i]);
+      },
+      [&](const Range& s) {
+        for (size_t i = 0; i < ranged; ++i)
+          range.first[i] = std::min(range.first[i], s.first[i]), range.second[i] = std::max(range.second[i], s.second[i]);
+      });
+  // The range between the clip_fraction and 1 - clip_fraction quantiles, from a histogram of
+  // every 4th pixel in x and y: a few outliers (a fit gone wild at a shadowed or clipped pixel)
+  // no longer coarsen the steps of every other pixel. Those few are clamped.
+  constexpr int kBins = 4096;
+  using Histogram = std::vector<long>;
+  Histogram histogram(ranged * kBins, 0);
+  auto bin = [&](size_t i, float v) {
+    const float lo = range.first[i], hi = range.second[i];
+    return hi > lo ? std::min(kBins - 1, static_cast<int>((v - lo) / (hi - lo) * kBins)) : 0;
+  };
+  ForValidPixels<Histogram>(
+      model, coverage, 4, ranged, chroma, [&] { return Histogram(ranged * kBins, 0); },
+      [&](Histogram& h, const float* v) {
+        for (size_t i = 0; i < ranged; ++i) ++h[i * kBins + bin(i, v[i])];
+      },
+      [&](const Histogram& h) {
+        for (size_t i = 0; i < h.size(); ++i) histogram[i] += h[i];
+      });
   for (size_t i = 0; i < ranged; ++i) {
     const int plane = i < floats ? static_cast<int>(i) : layout->chroma_planes[i - floats];
-    if (lo[i] > hi[i]) lo[i] = hi[i] = 0;  // No valid pixel.
-    layout->planes[plane].bias = lo[i];
-    layout->planes[plane].scale = static_cast<double>(hi[i]) - lo[i];
+    float lo = range.first[i], hi = range.second[i];
+    if (lo > hi) lo = hi = 0;  // No valid pixel.
+    long total = 0;
+    for (int b = 0; b < kBins; ++b) total += histogram[i * kBins + b];
+    const long tail = static_cast<long>(clip_fraction * total);
+    if (hi > lo && tail > 0) {
+      const double width = (static_cast<double>(hi) - lo) / kBins;
+      int b0 = 0, b1 = kBins - 1;
+      for (long seen = 0; b0 < kBins - 1 && (seen += histogram[i * kBins + b0]) <= tail;) ++b0;
+      for (long seen = 0; b1 > b0 && (seen += histogram[i * kBins + b1]) <= tail;) --b1;
+      const float clipped_lo = static_cast<float>(lo + b0 * width), clipped_hi = static_cast<float>(lo + (b1 + 1) * width);
+      lo = std::max(lo, clipped_lo), hi = std::min(hi, clipped_hi);
+    }
+    layout->planes[plane].bias = lo;
+    layout->planes[plane].scale = static_cast<double>(hi) - lo;
   }
 }
 
@@ -64,6 +130,8 @@ std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
   for (const CompactImage& image : layout.images)
     images.emplace_back(model.height, model.width, CV_8UC(image.planes.size() == 1 ? 1 : 3), cv::Scalar::all(0));
   const Eigen::MatrixXf to_ptm = HshToPtmMatrix(model.basis);
+  std::vector<Quantiser> quantisers;
+  for (const CompactPlane& p : layout.planes) quantisers.emplace_back(p);
   cv::parallel_for_(cv::Range(0, model.height), [&](const cv::Range& rows) {
     std::vector<float> values(layout.planes.size());
     for (int r = rows.start; r < rows.end; ++r) {
@@ -75,7 +143,7 @@ std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
           const std::vector<int>& planes = layout.images[i].planes;
           const int channels = images[i].channels();
           for (size_t k = 0; k < planes.size(); ++k)
-            dst[i][x * channels + k] = static_cast<unsigned char>(Quantise(layout.planes[planes[k]], values[planes[k]]));
+            dst[i][x * channels + k] = quantisers[planes[k]](values[planes[k]]);
         }
       }
     }

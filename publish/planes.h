@@ -18,17 +18,18 @@ void PlaneValues(const Model& model, size_t pixel, const Eigen::MatrixXf& hsh_to
                  const uint8_t* coverage, const CompactLayout& layout, float* values);
 
 // Sets each coefficient and chroma plane's scale and bias from its range over the pixels
-// `coverage` marks valid (all when null): bias = min, scale = max - min (0 for a constant).
-void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* layout);
+// `coverage` marks valid (all when null), its `clip_fraction` lowest and highest values left
+// out (clamped when quantised): bias = low end, scale = high - low (0 for a constant plane).
+void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* layout,
+                    double clip_fraction = 1e-4);
 
 // The layout's images at full size, CV_8UC3 (or CV_8UC1 for one plane), planes in R, G, B.
 std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
                                     const CompactLayout& layout);
 
-// byte -> value and value -> byte of one plane.
+// byte -> value of one plane.
 inline float Dequantise(const CompactPlane& p, int byte) {
   return static_cast<float>(byte / 255.0 * p.scale + p.bias);
 }
-int Quantise(const CompactPlane& p, float value);
 
 }  // namespace ptm::publish

@@ -126,15 +126,21 @@ PublishSummary PublishModel(const Model& model, const std::string& source, const
   PublishSummary summary;
   summary.layout = LayoutFor(model, source, coverage != nullptr, options.tile_format);
   CompactLayout& layout = summary.layout;
-  SetPlaneRanges(model, coverage, &layout);
+  SetPlaneRanges(model, coverage, &layout, options.clip_fraction);
   TempFolder temp(out);
   const DziGeometry geometry{model.width, model.height, options.tiles.tile_size, options.tiles.overlap};
   summary.levels = geometry.MaxLevel() + 1;
+  auto since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  };
   {
+    std::vector<cv::Mat> images = QuantiseImages(model, coverage, layout);
+    summary.seconds_planes = since(start);
+    const auto tiles_start = std::chrono::steady_clock::now();
     Progress progress("publish: tiles", geometry.TileCount() * static_cast<long>(layout.images.size()),
                       options.quiet || Progress::Quiet());
-    summary.tiles = WriteTiles(model, coverage, layout, QuantiseImages(model, coverage, layout), temp.path(),
-                               options.tiles, &progress);
+    summary.tiles = WriteTiles(model, coverage, layout, std::move(images), temp.path(), options.tiles, &progress);
+    summary.seconds_tiles = since(tiles_start);
   }
   CheckFidelity(summary.tiles.fidelity, source, options);
   nlohmann::json json = CompactJson(layout, Metadata(options, source, summary.tiles));
@@ -148,7 +154,7 @@ PublishSummary PublishModel(const Model& model, const std::string& source, const
   WriteFileAtomic(temp.path() / "README.txt", SiteReadme(options, layout));
   summary.site_bytes = FolderBytes(temp.path());
   temp.Commit();
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = since(start);
   return summary;
 }
 

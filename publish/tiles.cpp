@@ -1,5 +1,6 @@
 #include "publish/tiles.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <mutex>
@@ -59,6 +60,9 @@ void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout&
   for (size_t i = 0; i < lights.size(); ++i) EvalBasis(model.basis, lights[i], weights[i].data());
   std::vector<float> values(layout.planes.size());
   const int channels = layout.channels;
+  const std::string& transfer = layout.display_transfer;
+  const bool none = transfer == "none";  // The common case without a string compare per sample.
+  auto display = [&](float v) { return none ? std::clamp(v, 0.0f, 1.0f) : DisplayTransfer(transfer, v); };
   for (int y = core.y; y < core.y + core.height; y += step)
     for (int x = core.x; x < core.x + core.width; x += step) {
       const size_t pixel = static_cast<size_t>(y) * model.width + x;
@@ -73,8 +77,7 @@ void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout&
         EvalPixel(model, pixel, weights[l].data(), exact);
         EvalCompactDefault(layout, values.data(), weights[l].data(), shown);
         for (int c = 0; c < channels; ++c)
-          acc->Add(255.0 * std::abs(DisplayTransfer(layout.display_transfer, shown[c]) -
-                                    DisplayTransfer(layout.display_transfer, exact[c])));
+          acc->Add(255.0 * std::abs(display(shown[c]) - display(exact[c])));
       }
     }
 }
@@ -117,6 +120,8 @@ TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const Compac
       for (int t = range.start; t < range.end; ++t) {
         const int col = t % columns, row = t / columns;
         const cv::Rect rect = g.TileRect(level, col, row);
+        // The check reads half the full-size tiles, a checkerboard, once there are more than 8.
+        const bool check = level == g.MaxLevel() && (columns * rows <= 8 || (col + row) % 2 == 0);
         std::vector<cv::Mat> decoded;
         for (size_t i = 0; i < images.size(); ++i) {
           const CompactImage& image = layout.images[i];
@@ -126,10 +131,9 @@ TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const Compac
                          (std::to_string(col) + "_" + std::to_string(row) + "." + image.format),
                      encoded);
           bytes += encoded.size(), ++tiles;
-          if (level == g.MaxLevel())
-            decoded.push_back(image.format == "jpg" ? DecodeJpeg(encoded, tile.channels()) : tile);
+          if (check) decoded.push_back(image.format == "jpg" ? DecodeJpeg(encoded, tile.channels()) : tile);
         }
-        if (level == g.MaxLevel()) {
+        if (check) {
           const cv::Rect core(col * g.tile_size, row * g.tile_size, std::min(g.tile_size, model.width - col * g.tile_size),
                               std::min(g.tile_size, model.height - row * g.tile_size));
           CheckTile(model, coverage, layout, decoded, rect, core, options.sample_step, &acc);

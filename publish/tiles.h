@@ -18,13 +18,14 @@ namespace ptm::publish {
 struct TileOptions {
   int tile_size = 254;   // DZI tile core (256 with the overlap).
   int overlap = 1;       // Pixels shared with each neighbour (bilinear filtering across tiles).
-  int jpeg_quality = 90; // For "jpg" images.
+  int jpeg_quality = 95; // For "jpg" images (90 missed the bounds on a 24 MP fit: docs/rendering.md).
   int png_level = 3;     // zlib level for "png" images.
-  int sample_step = 3;   // The fidelity check takes every sample_step-th pixel in x and y.
+  int sample_step = 4;   // The fidelity check takes every sample_step-th pixel in x and y.
 };
 
 // Default-mode difference of the 8-bit planes against the float model, in display levels
-// (0..255), over sampled valid pixels and kCheckLights lights.
+// (0..255), over sampled valid pixels (every sample_step-th in x and y of every full-size
+// tile, or of a checkerboard of them when there are more than 8) and CheckLights().
 struct Fidelity {
   double mean_levels = 0, p99_levels = 0, max_levels = 0;
   double psnr_db = 0;  // Of the display values (0..1), clamped as ptm render clamps.

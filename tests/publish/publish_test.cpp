@@ -37,7 +37,8 @@ TEST(Layout, EveryKindHasItsPlanesThreeToAnImage) {
     const CompactLayout layout = LayoutFor(m, "m.exr", false, "jpg");
     const size_t chroma = kind.factoring == Factoring::kRgb ? 0 : 3;
     EXPECT_EQ(layout.planes.size(), m.FloatsPerPixel() + chroma + 3);  // + the normal.
-    EXPECT_EQ(layout.images.size(), (layout.planes.size() + 2) / 3);
+    EXPECT_EQ(layout.images.size(), (layout.planes.size() - 3 + 2) / 3 + 1);  // Normals alone.
+    EXPECT_EQ(layout.images.back().name, "normals");
     EXPECT_EQ(layout.basis_entries.size(), m.FloatsPerPixel());
     for (const CompactImage& i : layout.images) EXPECT_LE(i.planes.size(), 3u);
     const nlohmann::json j = CompactJson(layout, {});
@@ -141,6 +142,7 @@ TEST(Site, PngTilesRecombineToTheFloatModelWithinTheQuantisationStep) {
     PublishOptions o;
     o.tile_format = "png";
     o.quiet = true;
+    o.clip_fraction = 0;  // Every value inside its plane's range: the bound holds everywhere.
     const PublishSummary s = PublishModel(m, "m.exr", dir / "site", o);
     for (const char* f : {"index.html", "ptmkit-gl.js", "ptmkit-viewer.js", "ptmkit-viewer.css", "model.json",
                           "README.txt", "planes_0.dzi"})
@@ -196,6 +198,22 @@ TEST(Site, AModelWhosePlanesDoNotFitEightBitsIsRefusedAndNothingWritten) {
   }
   EXPECT_FALSE(fs::exists(dir / "site"));
   EXPECT_TRUE(fs::is_empty(dir.path())) << "the temporary folder is gone too";
+}
+
+// A few wild pixels (a fit gone astray in a shadow) are clipped out of their plane's range
+// instead of coarsening every other pixel's steps.
+TEST(Site, AFewOutliersDoNotCoarsenThePlanes) {
+  Model m = test::GlTestModel({Basis::kHsh9, Factoring::kRgb, 3}, 400, 300, 5, 0.05f);
+  for (int i = 0; i < 3; ++i) m.coeffs[(i * 40000 + 17) * m.FloatsPerPixel() + 4] = 400.0f;
+  test::TempDir dir;
+  PublishOptions o;
+  o.quiet = true;
+  o.tile_format = "png";
+  const PublishSummary clipped = PublishModel(m, "m.exr", dir / "a", o);
+  EXPECT_LT(clipped.layout.planes[4].scale, 1.0) << "the outliers set the range";
+  o.clip_fraction = 0;
+  EXPECT_THROW(PublishModel(m, "m.exr", dir / "b", o), InputError) << "unclipped, 8 bits cannot hold it";
+  EXPECT_LE(clipped.tiles.fidelity.mean_levels, 0.5);
 }
 
 TEST(Site, CoverageTravelsAsAPlane) {
