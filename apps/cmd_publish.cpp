@@ -59,7 +59,10 @@ void AddPublishCommand(CLI::App& app) {
   cmd->add_option("--license", o->site.license, "Licence shown under the view (a URL becomes a link)");
   cmd->add_option("--tile-format", o->site.tile_format, "jpg (small) or png (the 8-bit planes exactly)")
       ->capture_default_str();
-  cmd->add_option("--quality", o->site.tiles.jpeg_quality, "JPEG quality of jpg tiles (1-100)")
+  cmd->add_option("--quality", o->site.tiles.jpeg_quality, "JPEG quality of jpg tiles at full size and half (1-100)")
+      ->check(CLI::Range(1, 100))->capture_default_str();
+  cmd->add_option("--overview-quality", o->site.tiles.overview_quality,
+                  "JPEG quality of the smaller levels (the first, fitted view), at most --quality")
       ->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_flag("--force", o->site.force, "Replace an existing non-empty output folder");
   cli::AddQuietFlag(cmd);

@@ -29,9 +29,10 @@ int AddPlane(CompactLayout* layout, const std::string& name, double scale = 1, d
 }
 
 // Coefficient and chroma planes three to an image in index order, in `tile_format`; the
-// normal in an image of its own and the coverage alone, both lossless: the specular mode raises
-// n . h to the exponent (75), which turns JPEG's error of a level or two in the normal into
-// ten or twenty in the image (measured: tests/publish, specular p99 16 levels with JPEG).
+// normal's high and low bytes in two images of their own and the coverage alone, all
+// lossless: the specular mode raises n . h to the exponent (75), which turns a step of the
+// normal into rings (measured, tests/publish: specular p99 16 levels with JPEG normals, 14 with
+// 8-bit PNG ones).
 void PackImages(CompactLayout* layout, const std::string& tile_format) {
   std::vector<int> pending;
   auto flush = [&](const std::string& name, const std::string& format) {
@@ -39,15 +40,16 @@ void PackImages(CompactLayout* layout, const std::string& tile_format) {
     pending.clear();
   };
   for (int p = 0; p < layout->CoveredPlanes(); ++p) {
-    if (p == layout->coverage_plane || p == layout->normal_planes[0] || p == layout->normal_planes[1] ||
-        p == layout->normal_planes[2])
-      continue;
+    if (p == layout->coverage_plane || layout->planes[p].name.rfind("normal.", 0) == 0) continue;
     pending.push_back(p);
     if (pending.size() == 3) flush("planes_" + std::to_string(layout->images.size()), tile_format);
   }
   flush("planes_" + std::to_string(layout->images.size()), tile_format);
   pending.assign(layout->normal_planes.begin(), layout->normal_planes.end());
   flush("normals", "png");
+  layout->images.back().low_image = static_cast<int>(layout->images.size());
+  for (int p : layout->normal_planes) pending.push_back(layout->planes[p].low);
+  flush("normals_low", "png");
   if (layout->coverage_plane >= 0) pending = {layout->coverage_plane}, flush("coverage", "png");
 }
 
@@ -107,6 +109,11 @@ CompactLayout LayoutFor(const Model& model, const std::string& source, bool with
   AddLuminancePtm(model, &layout);
   // Normals are unit vectors: (n + 1) / 2 in the byte, the same scale for every model.
   for (int c = 0; c < 3; ++c) layout.normal_planes[c] = AddPlane(&layout, std::string("normal.") + "xyz"[c], 2, -1);
+  for (int c = 0; c < 3; ++c) {
+    const int low = AddPlane(&layout, std::string("normal.") + "xyz"[c] + ".low");
+    layout.planes[low].is_low = true;
+    layout.planes[layout.normal_planes[c]].low = low;
+  }
   if (with_coverage) layout.coverage_plane = AddPlane(&layout, "coverage");
   PackImages(&layout, tile_format);
   return layout;
@@ -115,7 +122,11 @@ CompactLayout LayoutFor(const Model& model, const std::string& source, bool with
 nlohmann::json CompactJson(const CompactLayout& layout, const nlohmann::json& metadata) {
   using nlohmann::json;
   json planes = json::array(), images = json::array(), entries = json::array(), lum = json::array();
-  for (const CompactPlane& p : layout.planes) planes.push_back({{"name", p.name}, {"scale", p.scale}, {"bias", p.bias}});
+  for (const CompactPlane& p : layout.planes) {
+    json plane = {{"name", p.name}, {"scale", p.scale}, {"bias", p.bias}};
+    if (p.low >= 0) plane["low"] = p.low;
+    planes.push_back(plane);
+  }
   for (const CompactImage& i : layout.images)
     images.push_back({{"name", i.name}, {"format", i.format}, {"planes", i.planes}});
   for (const BasisEntry& e : layout.basis_entries) entries.push_back({e.plane, e.output, e.term});

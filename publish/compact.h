@@ -11,7 +11,8 @@
 //      that turns model values into display values.
 // The derived modes read each pixel's luminance PTM through a constant linear map from planes
 // (the coefficient planes through render/derived.cpp's 6 x T matrix, or dedicated planes) and
-// its normal from three planes.
+// its normal from three 16-bit planes (each a high and a low byte: specular's exponent turns
+// an 8-bit normal's steps into visible rings).
 #pragma once
 
 #include <Eigen/Core>
@@ -31,14 +32,17 @@ std::string CombineName(Combine combine);  // "direct", "chroma_times_luminance"
 
 struct CompactPlane {
   std::string name;    // "coeff.R.03", "coeff.L.00", "chroma.G", "normal.x", "coverage".
-  double scale = 1.0;  // value = byte / 255 * scale + bias.
-  double bias = 0.0;
+  double scale = 1.0;  // value = byte / 255 * scale + bias, or with a low plane
+  double bias = 0.0;   //   (byte * 256 + low byte) / 65535 * scale + bias.
+  int low = -1;        // The plane holding this one's low byte (16-bit planes), or -1.
+  bool is_low = false; // This plane is another's low byte (its own scale and bias unused).
 };
 
 struct CompactImage {
-  std::string name;         // File stem: "planes_0", "coverage".
+  std::string name;         // File stem: "planes_0", "normals", "coverage".
   std::string format;       // "jpg" or "png".
   std::vector<int> planes;  // Plane indices in its R, G, B (1 to 3; a grey image holds 1).
+  int low_image = -1;       // The image of these planes' low bytes (16-bit planes), or -1.
 };
 
 // Linear stage, function "basis": output `output` gains plane `plane` times basis weight `term`.

@@ -40,27 +40,35 @@ std::string DziDescriptor(const DziGeometry& g, const std::string& format) {
          "\"/>\n</Image>\n";
 }
 
-cv::Mat HalveImage(const cv::Mat& image) {
-  CV_Assert(image.depth() == CV_8U);
+namespace {
+template <typename T>
+void Halve(const cv::Mat& image, cv::Mat* out) {
   const int channels = image.channels();
-  cv::Mat out((image.rows + 1) / 2, (image.cols + 1) / 2, image.type());
-  cv::parallel_for_(cv::Range(0, out.rows), [&](const cv::Range& rows) {
+  cv::parallel_for_(cv::Range(0, out->rows), [&](const cv::Range& rows) {
     for (int r = rows.start; r < rows.end; ++r) {
-      const unsigned char* a = image.ptr<unsigned char>(2 * r);
-      const unsigned char* b = image.ptr<unsigned char>(std::min(2 * r + 1, image.rows - 1));
+      const T* a = image.ptr<T>(2 * r);
+      const T* b = image.ptr<T>(std::min(2 * r + 1, image.rows - 1));
       const int nr = 2 * r + 1 < image.rows ? 2 : 1;
-      unsigned char* dst = out.ptr<unsigned char>(r);
-      for (int c = 0; c < out.cols; ++c) {
+      T* dst = out->ptr<T>(r);
+      for (int c = 0; c < out->cols; ++c) {
         const int x0 = 2 * c, x1 = std::min(2 * c + 1, image.cols - 1);
         const int n = nr * (x1 > x0 ? 2 : 1);
         for (int k = 0; k < channels; ++k) {
           int sum = a[x0 * channels + k] + (x1 > x0 ? a[x1 * channels + k] : 0);
           if (nr == 2) sum += b[x0 * channels + k] + (x1 > x0 ? b[x1 * channels + k] : 0);
-          dst[c * channels + k] = static_cast<unsigned char>((sum + n / 2) / n);
+          dst[c * channels + k] = static_cast<T>((sum + n / 2) / n);
         }
       }
     }
   });
+}
+}  // namespace
+
+cv::Mat HalveImage(const cv::Mat& image) {
+  CV_Assert(image.depth() == CV_8U || image.depth() == CV_16U);
+  cv::Mat out((image.rows + 1) / 2, (image.cols + 1) / 2, image.type());
+  if (image.depth() == CV_8U) Halve<unsigned char>(image, &out);
+  else Halve<uint16_t>(image, &out);
   return out;
 }
 

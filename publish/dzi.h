@@ -25,7 +25,8 @@ struct DziGeometry {
 // The NAME.dzi XML descriptor.
 std::string DziDescriptor(const DziGeometry& geometry, const std::string& format);
 
-// The next level down: each pixel the mean of the (up to) 2x2 pixels above it, rounded.
+// The next level down: each pixel the mean of the (up to) 2x2 pixels above it, rounded
+// (CV_8U or CV_16U).
 cv::Mat HalveImage(const cv::Mat& image);
 
 }  // namespace ptm::publish

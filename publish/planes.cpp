@@ -127,23 +127,40 @@ void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* 
 
 std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage, const CompactLayout& layout) {
   std::vector<cv::Mat> images;
+  std::vector<bool> is_low_image(layout.images.size(), false);
   for (const CompactImage& image : layout.images)
-    images.emplace_back(model.height, model.width, CV_8UC(image.planes.size() == 1 ? 1 : 3), cv::Scalar::all(0));
+    if (image.low_image >= 0) is_low_image[image.low_image] = true;
+  for (size_t i = 0; i < layout.images.size(); ++i) {
+    const int channels = layout.images[i].planes.size() == 1 ? 1 : 3;
+    if (is_low_image[i]) images.emplace_back();  // Its bytes travel in the 16-bit image.
+    else images.emplace_back(model.height, model.width, layout.images[i].low_image >= 0 ? CV_16UC(channels) : CV_8UC(channels),
+                             cv::Scalar::all(0));
+  }
   const Eigen::MatrixXf to_ptm = HshToPtmMatrix(model.basis);
   std::vector<Quantiser> quantisers;
   for (const CompactPlane& p : layout.planes) quantisers.emplace_back(p);
   cv::parallel_for_(cv::Range(0, model.height), [&](const cv::Range& rows) {
     std::vector<float> values(layout.planes.size());
     for (int r = rows.start; r < rows.end; ++r) {
-      std::vector<unsigned char*> dst;
-      for (cv::Mat& m : images) dst.push_back(m.ptr<unsigned char>(r));
       for (int x = 0; x < model.width; ++x) {
         PlaneValues(model, static_cast<size_t>(r) * model.width + x, to_ptm, coverage, layout, values.data());
         for (size_t i = 0; i < images.size(); ++i) {
+          if (images[i].empty()) continue;
           const std::vector<int>& planes = layout.images[i].planes;
           const int channels = images[i].channels();
-          for (size_t k = 0; k < planes.size(); ++k)
-            dst[i][x * channels + k] = quantisers[planes[k]](values[planes[k]]);
+          if (images[i].depth() == CV_16U) {
+            uint16_t* dst = images[i].ptr<uint16_t>(r) + x * channels;
+            for (size_t k = 0; k < planes.size(); ++k) {
+              const CompactPlane& p = layout.planes[planes[k]];
+              const float q = p.scale > 0 ? std::nearbyint((values[planes[k]] - static_cast<float>(p.bias)) *
+                                                           static_cast<float>(65535.0 / p.scale))
+                                          : 0.0f;
+              dst[k] = static_cast<uint16_t>(std::clamp(q, 0.0f, 65535.0f));
+            }
+          } else {
+            unsigned char* dst = images[i].ptr<unsigned char>(r) + x * channels;
+            for (size_t k = 0; k < planes.size(); ++k) dst[k] = quantisers[planes[k]](values[planes[k]]);
+          }
         }
       }
     }

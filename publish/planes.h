@@ -23,7 +23,9 @@ void PlaneValues(const Model& model, size_t pixel, const Eigen::MatrixXf& hsh_to
 void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* layout,
                     double clip_fraction = 1e-4);
 
-// The layout's images at full size, CV_8UC3 (or CV_8UC1 for one plane), planes in R, G, B.
+// The layout's images at full size, CV_8UC3 (or CV_8UC1 for one plane), planes in R, G, B;
+// an image with a low_image is CV_16U (its 16-bit values; WriteTiles splits their bytes) and
+// its low image is left empty.
 std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
                                     const CompactLayout& layout);
 

@@ -82,8 +82,9 @@ void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout&
     }
 }
 
-std::string Encode(const cv::Mat& tile, const std::string& format, const TileOptions& options) {
-  return format == "png" ? EncodePng(tile, options.png_level) : EncodeJpeg(tile, options.jpeg_quality);
+std::string Encode(const cv::Mat& tile, const std::string& format, const TileOptions& options, bool overview) {
+  if (format == "png") return EncodePng(tile, options.png_level);
+  return EncodeJpeg(tile, overview ? std::min(options.jpeg_quality, options.overview_quality) : options.jpeg_quality);
 }
 
 }  // namespace
@@ -122,11 +123,29 @@ TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const Compac
         const cv::Rect rect = g.TileRect(level, col, row);
         // The check reads half the full-size tiles, a checkerboard, once there are more than 8.
         const bool check = level == g.MaxLevel() && (columns * rows <= 8 || (col + row) % 2 == 0);
-        std::vector<cv::Mat> decoded;
+        std::vector<cv::Mat> decoded, tiles_of(images.size());
+        for (size_t i = 0; i < images.size(); ++i) {
+          if (images[i].empty()) continue;
+          if (images[i].depth() != CV_16U) {
+            tiles_of[i] = images[i](rect).clone();
+            continue;
+          }
+          // A 16-bit image: its high bytes here, its low bytes in its low image.
+          const cv::Mat wide = images[i](rect);
+          cv::Mat& high = tiles_of[i];
+          cv::Mat& low = tiles_of[layout.images[i].low_image];
+          high.create(wide.size(), CV_8UC(wide.channels()));
+          low.create(wide.size(), CV_8UC(wide.channels()));
+          for (int y = 0; y < wide.rows; ++y) {
+            const uint16_t* w = wide.ptr<uint16_t>(y);
+            unsigned char *h = high.ptr<unsigned char>(y), *l = low.ptr<unsigned char>(y);
+            for (int k = 0; k < wide.cols * wide.channels(); ++k) h[k] = w[k] >> 8, l[k] = w[k] & 0xff;
+          }
+        }
         for (size_t i = 0; i < images.size(); ++i) {
           const CompactImage& image = layout.images[i];
-          const cv::Mat tile = images[i](rect).clone();
-          const std::string encoded = Encode(tile, image.format, options);
+          const cv::Mat& tile = tiles_of[i];
+          const std::string encoded = Encode(tile, image.format, options, level < g.MaxLevel() - 1);
           WriteBytes(dir / (image.name + "_files") / std::to_string(level) /
                          (std::to_string(col) + "_" + std::to_string(row) + "." + image.format),
                      encoded);
@@ -145,7 +164,8 @@ TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const Compac
       summary.tiles += tiles, summary.bytes += bytes;
     });
     if (level > 0)
-      for (cv::Mat& image : images) image = HalveImage(image);
+      for (cv::Mat& image : images)
+        if (!image.empty()) image = HalveImage(image);
   }
   summary.fidelity = total.Result();
   return summary;

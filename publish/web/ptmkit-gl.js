@@ -96,10 +96,26 @@ void main() {
     return /[.eE]/.test(s) ? s : s + '.0';
   }
 
-  // The value of plane p as a GLSL expression of its texel t<p>.
+  // The value of plane p as a GLSL expression of its texel t<p> (and of its low byte's).
   function planeValue(model, p) {
     const plane = model.planes[p];
+    if (plane.low !== undefined)  // 16 bits: (high * 256 + low) / 65535 of the range.
+      return `((t${p} * 65280.0 + t${plane.low} * 255.0) * ${lit(plane.scale / 65535)} + ${lit(plane.bias)})`;
     return `(t${p} * ${lit(plane.scale)} + ${lit(plane.bias)})`;
+  }
+
+  // The images a mode reads: the derived modes add the normal's (and their low bytes').
+  function imagesFor(model, mode) {
+    const normal = new Set();
+    for (const p of model.derived.normal_planes) {
+      normal.add(p);
+      if (model.planes[p].low !== undefined) normal.add(model.planes[p].low);
+    }
+    const out = [];
+    model.images.forEach((image, i) => {
+      if (mode !== 'default' || !image.planes.every((p) => normal.has(p))) out.push(i);
+    });
+    return out;
   }
 
   function transferCode(transfer) {
@@ -118,7 +134,9 @@ void main() {
     const entries = rec.linear.weights.entries;
     const combine = rec.combine;
     const lines = [];
+    const used = new Set(imagesFor(model, mode));
     model.images.forEach((image, layer) => {
+      if (!used.has(layer)) return;
       lines.push(`  vec4 i${layer} = texture(u_tiles, vec3(v_uv, ${layer}.0));`);
       image.planes.forEach((p, k) => lines.push(`  float t${p} = i${layer}.${'rgb'[k]};`));
     });
@@ -244,23 +262,27 @@ ${chromaDecl}${lines.join('\n')}
     gl.uniform1f(prog.loc.u_exponent, state.exponent);
   }
 
-  // A tile's texture array: one RGBA8 layer per image of the model, filled from ImageBitmaps.
-  function tileTexture(gl, bitmaps) {
+  // Fills layers of a tile's texture array (one RGBA8 layer per image of the model, made on
+  // the first call) from ImageBitmaps: bitmaps[i] goes to layer layers[i].
+  function fillTileTexture(gl, tile, layerCount, layers, bitmaps) {
     const w = bitmaps[0].width, h = bitmaps[0].height;
-    const texture = gl.createTexture();
-    gl.bindTexture(gl.TEXTURE_2D_ARRAY, texture);
-    gl.texStorage3D(gl.TEXTURE_2D_ARRAY, 1, gl.RGBA8, w, h, bitmaps.length);
+    if (!tile.texture) {
+      tile.texture = gl.createTexture();
+      tile.width = w, tile.height = h;
+      gl.bindTexture(gl.TEXTURE_2D_ARRAY, tile.texture);
+      gl.texStorage3D(gl.TEXTURE_2D_ARRAY, 1, gl.RGBA8, w, h, layerCount);
+      for (const [k, v] of [[gl.TEXTURE_MIN_FILTER, gl.LINEAR], [gl.TEXTURE_MAG_FILTER, gl.LINEAR],
+        [gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE], [gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE]])
+        gl.texParameteri(gl.TEXTURE_2D_ARRAY, k, v);
+    }
+    gl.bindTexture(gl.TEXTURE_2D_ARRAY, tile.texture);
     gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
     gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
     gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
-    bitmaps.forEach((b, layer) => {
-      if (b.width !== w || b.height !== h) throw new Error('tile images of different sizes');
-      gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, layer, w, h, 1, gl.RGBA, gl.UNSIGNED_BYTE, b);
+    bitmaps.forEach((b, i) => {
+      if (b.width !== tile.width || b.height !== tile.height) throw new Error('tile images of different sizes');
+      gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, layers[i], w, h, 1, gl.RGBA, gl.UNSIGNED_BYTE, b);
     });
-    for (const [k, v] of [[gl.TEXTURE_MIN_FILTER, gl.LINEAR], [gl.TEXTURE_MAG_FILTER, gl.LINEAR],
-      [gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE], [gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE]])
-      gl.texParameteri(gl.TEXTURE_2D_ARRAY, k, v);
-    return {texture, width: w, height: h};
   }
 
   // Checks model.json before anything is built from it; returns a list of problems.
@@ -279,6 +301,6 @@ ${chromaDecl}${lines.join('\n')}
   }
 
   ptmkit.gl = {basisWeights, weightFunctions, linearUniforms, fragmentShader, buildProgram, setFrameUniforms,
-    tileTexture, checkModel, MODE_CODES};
+    fillTileTexture, imagesFor, checkModel, MODE_CODES};
   ptmkit.weightFunctions = weightFunctions;
 })(window);

@@ -281,27 +281,38 @@
     tile(level, col, row) {
       const key = level + '/' + col + '_' + row;
       let tile = this.tiles.get(key);
-      if (!tile) this.tiles.set(key, tile = {key, level, col, row, status: 'new', used: 0});
+      if (!tile) this.tiles.set(key, tile = {key, level, col, row, loaded: new Set(), pending: new Set(), failed: false, used: 0});
       return tile;
     }
+    // Whether the tile holds every image the mode reads (a failed tile counts as done).
+    done(tile) {
+      return tile.failed || G.imagesFor(this.model, this.state.mode).every((i) => tile.loaded.has(i));
+    }
     request(tile) {
-      if (tile.status !== 'new') return;
-      tile.status = 'queued';
-      this.queue.push(tile);
+      const missing = G.imagesFor(this.model, this.state.mode).filter((i) => !tile.loaded.has(i) && !tile.pending.has(i));
+      if (tile.failed || !missing.length) return;
+      missing.forEach((i) => tile.pending.add(i));
+      this.queue.push({tile, images: missing});
       this.pump();
     }
     pump() {
       while (this.loading < MAX_LOADING && this.queue.length) {
-        const tile = this.queue.shift();
+        const job = this.queue.shift(), tile = job.tile;
         ++this.loading;
-        this.load(tile).then(() => { tile.status = 'ready'; }, (e) => {
-          tile.status = 'failed';
+        this.load(tile, job.images).then(() => job.images.forEach((i) => tile.loaded.add(i)), (e) => {
+          tile.failed = true;
           this.message('A tile did not load (' + tile.key + '): ' + e.message);
-        }).finally(() => { --this.loading; this.pump(); this.redraw(); });
+        }).finally(() => {
+          job.images.forEach((i) => tile.pending.delete(i));
+          --this.loading;
+          this.pump();
+          this.redraw();
+        });
       }
     }
-    async load(tile) {
-      const bitmaps = await Promise.all(this.model.images.map(async (image) => {
+    async load(tile, images) {
+      const bitmaps = await Promise.all(images.map(async (i) => {
+        const image = this.model.images[i];
         const url = `${this.base}${image.name}_files/${tile.level}/${tile.col}_${tile.row}.${image.format}`;
         const response = await fetch(url);
         if (!response.ok) throw new Error(url + ': HTTP ' + response.status);
@@ -310,12 +321,13 @@
         ++this.stats.requests;
         return createImageBitmap(blob, {premultiplyAlpha: 'none', colorSpaceConversion: 'none'});
       }));
-      Object.assign(tile, G.tileTexture(this.gl, bitmaps));
+      if (!this.tiles.has(tile.key)) return;  // Evicted while loading.
+      G.fillTileTexture(this.gl, tile, this.model.images.length, images, bitmaps);
       bitmaps.forEach((b) => b.close && b.close());
       this.evict();
     }
     evict() {
-      const ready = [...this.tiles.values()].filter((t) => t.texture);
+      const ready = [...this.tiles.values()].filter((t) => t.texture && !t.pending.size);
       if (ready.length <= MAX_TILES) return;
       ready.sort((a, b) => a.used - b.used);
       for (const t of ready.slice(0, ready.length - MAX_TILES)) {
@@ -335,12 +347,13 @@
       const level = this.level(), wanted = this.visibleTiles(level);
       const stamp = ++this.stats.frames;
       wanted.forEach((t) => { t.used = stamp; this.request(t); });
-      const complete = wanted.every((t) => t.status === 'ready' || t.status === 'failed');
+      const complete = wanted.every((t) => this.done(t));
+      const drawable = (t) => !t.failed && t.texture && G.imagesFor(this.model, s.mode).every((i) => t.loaded.has(i));
       // Until the level is complete, coarser tiles already loaded stand in (coarse first).
       const layers = [];
       if (!complete)
-        for (let l = 0; l < level; ++l) layers.push(this.visibleTiles(l).filter((t) => t.texture));
-      layers.push(wanted.filter((t) => t.texture));
+        for (let l = 0; l < level; ++l) layers.push(this.visibleTiles(l).filter(drawable));
+      layers.push(wanted.filter(drawable));
       gl.viewport(0, 0, this.canvas.width, this.canvas.height);
       gl.clearColor(0, 0, 0, 0);
       gl.clear(gl.COLOR_BUFFER_BIT);

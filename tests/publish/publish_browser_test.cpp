@@ -6,6 +6,7 @@
 // Skips when chromium or chromedriver is absent (scripts/install-deps.sh installs them).
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -158,10 +159,11 @@ void CheckKind(const Case& k, const std::vector<std::string>& modes) {
   Session session(site);
   const std::string light = "0.35,-0.25";
   for (const std::string& mode : modes) {
-    for (const double zoom : {1.0, 0.5}) {
+    for (const double zoom : {1.0, 0.5, 0.25}) {  // The full size, its half, an overview level.
       if (zoom != 1.0 && mode != "default" && mode != "diffuse-gain") continue;
+      if (zoom == 0.25 && mode != "default") continue;
       SCOPED_TRACE(mode + " at zoom " + std::to_string(zoom));
-      const json ready = session.Open("?light=" + light + "&mode=" + mode + "&zoom=" + (zoom == 1 ? "1" : "0.5"));
+      const json ready = session.Open("?light=" + light + "&mode=" + mode + "&zoom=" + std::to_string(zoom));
       ASSERT_TRUE(ready["ok"].get<bool>()) << ready.dump();
       EXPECT_TRUE(ready["errors"].empty()) << ready.dump();
       const cv::Size size(static_cast<int>(model.width * zoom), static_cast<int>(model.height * zoom));
@@ -170,12 +172,18 @@ void CheckKind(const Case& k, const std::vector<std::string>& modes) {
       if (zoom != 1.0) {
         cv::resize(expected, expected, size, 0, 0, cv::INTER_AREA);
         cv::resize(valid, mask, size, 0, 0, cv::INTER_AREA);
-        mask = mask == 255;  // Only pixels whose four sources are all valid.
+        mask = mask == 255;  // Only pixels whose sources are all valid.
       }
       const Difference d = Compare(shown, expected, mask);
+      if (const char* dump = std::getenv("PTM_PUBLISH_TEST_DUMP")) {  // For a person to look at.
+        std::string stem(dump);
+        stem.append("/").append(k.name).append("_").append(mode).append("_").append(std::to_string(zoom));
+        cv::imwrite(stem + "_browser.png", shown);
+        cv::imwrite(stem + "_render.png", expected);
+      }
       EXPECT_LE(d.mean, kMeanBound);
       EXPECT_LE(d.p99, kP99Bound);
-      std::printf("  %-16s %-13s zoom %.1f: mean %.2f levels, p99 %.1f\n", k.name.c_str(), mode.c_str(), zoom, d.mean, d.p99);
+      std::printf("  %-16s %-13s zoom %.2f: mean %.2f levels, p99 %.1f\n", k.name.c_str(), mode.c_str(), zoom, d.mean, d.p99);
       if (k.coverage && zoom == 1.0) {  // Empty pixels are transparent: the page shows through.
         int wrong = 0;
         for (int y = 0; y < shown.rows; ++y)
@@ -219,7 +227,15 @@ TEST(Viewer, MatchesRenderForEveryModelKindAtTwoZooms) {
       {"hsh9_coverage", hsh9, true},
       {"hsh9_rti", Fit("hsh9.rti", "--basis hsh9")},
   };
-  for (const Case& k : cases) CheckKind(k, k.name == "hsh9_rgb" || k.name == "ptm_lrgb" || k.name == "hsh9_plane" ||
+  const char* only = std::getenv("PTM_PUBLISH_TEST_KINDS");  // e.g. "hsh9_rgb,ptm_lrgb"
+  auto wanted = [&](const std::string& name) {
+    if (!only) return true;
+    std::string list(1, ',');
+    list.append(only).append(1, ',');
+    return list.find(std::string(1, ',').append(name).append(1, ',')) != std::string::npos;
+  };
+  for (const Case& k : cases)
+    if (wanted(k.name)) CheckKind(k, k.name == "hsh9_rgb" || k.name == "ptm_lrgb" || k.name == "hsh9_plane" ||
                                                    k.name == "hsh9_malzbender" || k.name == "hsh9_grey" || k.name == "hsh9_linear"
                                                ? all
                                                : std::vector<std::string>{"default"});

@@ -36,9 +36,12 @@ TEST(Layout, EveryKindHasItsPlanesThreeToAnImage) {
     const Model m = test::GlTestModel(kind, 8, 6, 1);
     const CompactLayout layout = LayoutFor(m, "m.exr", false, "jpg");
     const size_t chroma = kind.factoring == Factoring::kRgb ? 0 : 3;
-    EXPECT_EQ(layout.planes.size(), m.FloatsPerPixel() + chroma + 3);  // + the normal.
-    EXPECT_EQ(layout.images.size(), (layout.planes.size() - 3 + 2) / 3 + 1);  // Normals alone.
-    EXPECT_EQ(layout.images.back().name, "normals");
+    EXPECT_EQ(layout.planes.size(), m.FloatsPerPixel() + chroma + 6);  // + the normal, 16 bits.
+    EXPECT_EQ(layout.images.size(), (m.FloatsPerPixel() + chroma + 2) / 3 + 2);  // Normals alone.
+    const CompactImage& normals = layout.images[layout.images.size() - 2];
+    EXPECT_EQ(normals.name, "normals");
+    EXPECT_EQ(normals.low_image, static_cast<int>(layout.images.size()) - 1);
+    EXPECT_EQ(layout.planes[layout.normal_planes[0]].low, layout.images.back().planes[0]);
     EXPECT_EQ(layout.basis_entries.size(), m.FloatsPerPixel());
     for (const CompactImage& i : layout.images) EXPECT_LE(i.planes.size(), 3u);
     const nlohmann::json j = CompactJson(layout, {});
