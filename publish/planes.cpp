@@ -133,8 +133,8 @@ std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
   for (size_t i = 0; i < layout.images.size(); ++i) {
     const int channels = layout.images[i].planes.size() == 1 ? 1 : 3;
     if (is_low_image[i]) images.emplace_back();  // Its bytes travel in the 16-bit image.
-    else images.emplace_back(model.height, model.width, layout.images[i].low_image >= 0 ? CV_16UC(channels) : CV_8UC(channels),
-                             cv::Scalar::all(0));
+    else  // Every byte is written below: no zero fill (fresh pages are costly enough).
+      images.emplace_back(model.height, model.width, layout.images[i].low_image >= 0 ? CV_16UC(channels) : CV_8UC(channels));
   }
   const Eigen::MatrixXf to_ptm = HshToPtmMatrix(model.basis);
   std::vector<Quantiser> quantisers;
@@ -157,9 +157,11 @@ std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
                                           : 0.0f;
               dst[k] = static_cast<uint16_t>(std::clamp(q, 0.0f, 65535.0f));
             }
+            for (size_t k = planes.size(); k < static_cast<size_t>(channels); ++k) dst[k] = 0;
           } else {
             unsigned char* dst = images[i].ptr<unsigned char>(r) + x * channels;
             for (size_t k = 0; k < planes.size(); ++k) dst[k] = quantisers[planes[k]](values[planes[k]]);
+            for (size_t k = planes.size(); k < static_cast<size_t>(channels); ++k) dst[k] = 0;  // Unused.
           }
         }
       }

@@ -113,6 +113,9 @@ std::string EncodePng(const cv::Mat& tile, int compression_level) {
   }
   png_set_write_fn(png, &bytes, AppendPng, nullptr);
   png_set_compression_level(png, compression_level);
+  // One filter (Up) instead of libpng's trial of all five on every row: the normal's low
+  // bytes are noise that no filter helps, its high bytes and the coverage are smooth.
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
   png_set_IHDR(png, info, tile.cols, tile.rows, 8, tile.channels() == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY,
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);

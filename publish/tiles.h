@@ -20,7 +20,7 @@ struct TileOptions {
   int overlap = 1;       // Pixels shared with each neighbour (bilinear filtering across tiles).
   int jpeg_quality = 95; // For "jpg" images (90 missed the bounds on a 24 MP fit: docs/rendering.md)
   int overview_quality = 90;  // For the levels below the top two (a fitted first view's bytes).
-  int png_level = 3;     // zlib level for "png" images.
+  int png_level = 1;     // zlib level for "png" images (the fastest: see docs/rendering.md).
   int sample_step = 4;   // The fidelity check takes every sample_step-th pixel in x and y.
 };
 
