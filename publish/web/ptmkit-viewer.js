@@ -395,7 +395,7 @@
       if (s.mode === 'diffuse-gain') mode += ' ' + s.gain.toFixed(2);
       if (s.mode === 'specular') mode += ` kd ${s.kd.toFixed(2)} ks ${s.ks.toFixed(2)} exponent ${s.exponent.toFixed(0)}`;
       return `${mode} | light (${l[0].toFixed(3)}, ${l[1].toFixed(3)}, ${l[2].toFixed(3)}) | zoom ${(s.zoom * 100).toFixed(0)}%` +
-        (level < this.maxLevel ? '' : '');
+        ` | level ${level}/${this.maxLevel}`;
     }
     // The light widget of `ptm view` (render/viewer_overlay.cpp): the hemisphere from above in
     // the bottom-left corner, rings at the horizon and at half radius, a cross, the light's dot.
@@ -429,7 +429,7 @@
       e.addEventListener('contextmenu', (ev) => ev.preventDefault());
       e.addEventListener('pointerdown', (ev) => {
         e.focus({preventScroll: true});
-        e.setPointerCapture(ev.pointerId);
+        try { e.setPointerCapture(ev.pointerId); } catch (err) { /* A pointer the page made itself. */ }
         pointers.set(ev.pointerId, at(ev));
         if (pointers.size === 2) drag = {kind: 'pinch', ...this.pinch(pointers)};
         else if (ev.button === 0 && !ev.shiftKey) { drag = {kind: 'light'}; this.lightFromScreen(...at(ev)); }

@@ -264,6 +264,70 @@ TEST(Viewer, BadUrlParametersShowAMessageAndTheModelStillShows) {
   EXPECT_GT(spread[0], 5.0) << "the view is blank";
 }
 
+// Mouse, touch-like pointers, wheel and keys as a person uses them (events dispatched in the
+// page), the URL following the view, the help overlay, and the script embedding.
+TEST(Viewer, InputMovesTheLightZoomsAndTheUrlFollows) {
+  SKIP_WITHOUT_CHROMIUM();
+  const fs::path site = Shared().dir / "site_input";
+  const auto r = test::RunCommand(Ptm("publish " + Fit("hsh4_rgb.exr", "--basis hsh4 --factoring rgb").string() + " -o " +
+                                      site.string() + " --force --quiet"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ofstream(site / "embed.html") << R"(<!DOCTYPE html><html><head><link rel="stylesheet" href="ptmkit-viewer.css">
+<script src="ptmkit-gl.js"></script><script src="ptmkit-viewer.js"></script></head>
+<body><p>A collection record.</p><div id="rti" style="width:320px;height:240px"></div>
+<script>window.embedded = ptmkit.mount(document.getElementById('rti'), {base: ''});</script></body></html>)";
+  Session session(site);
+  ASSERT_TRUE(session.Open("?light=0,0")["ok"].get<bool>());
+  const json after = session.browser().ExecuteAsync(R"(const done = arguments[arguments.length - 1];
+    const v = window.ptmkit.viewer, e = v.element, b = v.canvas.getBoundingClientRect();
+    const at = (x, y) => ({clientX: b.left + x, clientY: b.top + y, pointerId: 1, button: 0, bubbles: true});
+    // Drag from the centre to three quarters of the way to the right edge of the inscribed disc.
+    const r = Math.min(b.width, b.height) / 2;
+    e.dispatchEvent(new PointerEvent('pointerdown', at(b.width / 2, b.height / 2)));
+    e.dispatchEvent(new PointerEvent('pointermove', at(b.width / 2 + 0.75 * r, b.height / 2)));
+    e.dispatchEvent(new PointerEvent('pointerup', at(b.width / 2 + 0.75 * r, b.height / 2)));
+    const light = v.state.light.slice();
+    e.dispatchEvent(new KeyboardEvent('keydown', {key: '3', bubbles: true}));
+    const mode = v.state.mode;
+    e.dispatchEvent(new KeyboardEvent('keydown', {key: 'ArrowUp', bubbles: true}));
+    const zoom0 = v.state.zoom;
+    e.dispatchEvent(new WheelEvent('wheel', {clientX: b.left + 10, clientY: b.top + 10, deltaY: -100, bubbles: true, cancelable: true}));
+    const zoom1 = v.state.zoom, corner = v.screenToModel(10, 10);
+    e.dispatchEvent(new KeyboardEvent('keydown', {key: '?', bubbles: true}));
+    const help = e.querySelector('.ptmkit-help');
+    setTimeout(() => v.whenIdle().then(() => done({light, mode, after: v.state.light, zoom0, zoom1, corner,
+      help: help && !help.hidden, url: location.search})), 400);)");
+  EXPECT_NEAR(after["light"][0].get<double>(), 0.75, 0.01) << after.dump();
+  EXPECT_NEAR(after["light"][1].get<double>(), 0.0, 0.01);
+  EXPECT_NEAR(after["light"][2].get<double>(), std::sqrt(1 - 0.75 * 0.75), 0.01);
+  EXPECT_EQ(after["mode"], "specular");
+  EXPECT_NEAR(after["after"][1].get<double>() - after["light"][1].get<double>(), 0.05, 1e-6) << "arrow up: lv + 0.05";
+  EXPECT_NEAR(after["zoom1"].get<double>() / after["zoom0"].get<double>(), 1.2, 1e-6) << "one wheel notch";
+  EXPECT_TRUE(after["help"].get<bool>()) << "? shows the help";
+  const std::string url = after["url"];
+  EXPECT_NE(url.find("mode=specular"), std::string::npos) << url;
+  double lu = 0, lv = 0;
+  ASSERT_EQ(std::sscanf(url.c_str() + url.find("light=") + 6, "%lf,%lf", &lu, &lv), 2) << url;
+  EXPECT_NEAR(lu, after["after"][0].get<double>(), 6e-4) << url;  // Three decimals.
+  EXPECT_NEAR(lv, after["after"][1].get<double>(), 6e-4) << url;
+  EXPECT_NE(url.find("zoom="), std::string::npos) << url;
+  EXPECT_EQ(url.find("zoom=fit"), std::string::npos) << "zoomed: no longer fitted " << url;
+  EXPECT_NE(url.find("center="), std::string::npos) << url;
+  // The URL it wrote opens the same view.
+  const json again = session.Open(url);
+  ASSERT_TRUE(again["ok"].get<bool>()) << again.dump();
+  EXPECT_TRUE(again["errors"].empty()) << again.dump();
+  EXPECT_NEAR(again["zoom"].get<double>(), after["zoom1"].get<double>(), 1e-3);
+  // Mounted by a script in another page's element.
+  session.browser().Navigate(session.server().Url("embed.html"));
+  const json embedded = session.browser().ExecuteAsync(R"(const done = arguments[arguments.length - 1];
+    window.embedded.ready.then((i) => done({ok: true, tiles: i.tiles, w: window.embedded.canvas.width}),
+      (e) => done({ok: false, error: String(e)}));)");
+  ASSERT_TRUE(embedded["ok"].get<bool>()) << embedded.dump();
+  EXPECT_EQ(embedded["w"].get<int>(), 320);
+  EXPECT_GT(embedded["tiles"].get<int>(), 0);
+}
+
 TEST(Viewer, WithoutWebGl2OrFromFileTheViewerSaysWhy) {
   SKIP_WITHOUT_CHROMIUM();
   const fs::path site = Shared().dir / "site_messages";
