@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package that ptmkit's build, tests, demo and benchmarks need
-# (chromium and chromium-driver: the published site's browser test and benchmark).
+# (chromium and chromium-driver: the published site's browser test and benchmark; jq: the
+# scale benchmarks' scene).
 # Idempotent: packages already present are left alone. Run as root (or with sudo available).
 set -euo pipefail
 
@@ -12,7 +13,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev
   gnuplot-nox xvfb xauth time
-  chromium chromium-driver
+  chromium chromium-driver jq
 )
 
 missing=()

@@ -1,7 +1,7 @@
 // The published site in a real browser: headless Chromium (Debian's chromium and
 // chromium-driver, SwiftShader's WebGL2) opens it from a static server on 127.0.0.1, takes the
 // light and mode from the URL, waits for window.ptmkit.ready and is screenshotted; the
-// screenshot is compared with `ptm render` of the same float model at zoom 1 and 1/2, for
+// screenshot is compared with `ptm render` of the same float model at zoom 1, 1/2 and 1/4, for
 // every model kind. Bad URL parameters, a browser without WebGL2 and file:// show messages.
 // Skips when chromium or chromedriver is absent (scripts/install-deps.sh installs them).
 #include <gtest/gtest.h>
@@ -196,7 +196,7 @@ void CheckKind(const Case& k, const std::vector<std::string>& modes) {
   }
 }
 
-TEST(Viewer, MatchesRenderForEveryModelKindAtTwoZooms) {
+TEST(Viewer, MatchesRenderForEveryModelKindAndZoom) {
   SKIP_WITHOUT_CHROMIUM();
   const std::vector<std::string> all = {"default", "diffuse-gain", "specular", "normals"};
   const fs::path hsh9 = Fit("hsh9_rgb.exr", "--basis hsh9 --factoring rgb");
