@@ -12,9 +12,7 @@
 namespace ptm::publish {
 namespace {
 
-std::string TwoDigits(int k) {
-  return std::string(k < 10 ? "0" : "") + std::to_string(k);
-}
+std::string TwoDigits(int k) { return std::string(k < 10 ? "0" : "") + std::to_string(k); }
 
 // The colour-channel names of the coefficient planes: R G B, Y for grey, L for factored.
 std::vector<std::string> CoefficientPlaneNames(const Model& model) {
@@ -62,16 +60,20 @@ void AddLuminancePtm(const Model& model, CompactLayout* layout) {
     for (int k = 0; k < terms; ++k)
       for (int p = 0; p < planes; ++p)
         if (to_ptm(i, k) != 0.0f)
-          layout->luminance_ptm.push_back({p * terms + k, i, static_cast<double>(to_ptm(i, k)) / planes});
+          layout->luminance_ptm.push_back(
+              {p * terms + k, i, static_cast<double>(to_ptm(i, k)) / planes});
 }
 
 }  // namespace
 
 std::string CombineName(Combine combine) {
   switch (combine) {
-    case Combine::kDirect: return "direct";
-    case Combine::kChromaTimesLuminance: return "chroma_times_luminance";
-    case Combine::kPlane: return "plane";
+    case Combine::kDirect:
+      return "direct";
+    case Combine::kChromaTimesLuminance:
+      return "chroma_times_luminance";
+    case Combine::kPlane:
+      return "plane";
   }
   return "?";
 }
@@ -84,8 +86,8 @@ CompactLayout LayoutFor(const Model& model, const std::string& source, bool with
     throw InputError(source, "light frame '" + model.light_frame +
                                  "': the viewer places lights in the object's frame only");
   if (model.channels != 1 && model.channels != 3)
-    throw InputError(source, "the viewer shows grey or RGB models, not " + std::to_string(model.channels) +
-                                 " channels");
+    throw InputError(source, "the viewer shows grey or RGB models, not " +
+                                 std::to_string(model.channels) + " channels");
   CompactLayout layout;
   layout.width = model.width;
   layout.height = model.height;
@@ -97,18 +99,27 @@ CompactLayout LayoutFor(const Model& model, const std::string& source, bool with
   layout.outputs = static_cast<int>(names.size());
   for (int p = 0; p < layout.outputs; ++p)
     for (int k = 0; k < model.Terms(); ++k)
-      layout.basis_entries.push_back({AddPlane(&layout, "coeff." + names[p] + "." + TwoDigits(k)), p, k});
+      layout.basis_entries.push_back(
+          {AddPlane(&layout, "coeff." + names[p] + "." + TwoDigits(k)), p, k});
   switch (model.factoring) {
-    case Factoring::kRgb: layout.combine = Combine::kDirect; break;
+    case Factoring::kRgb:
+      layout.combine = Combine::kDirect;
+      break;
     case Factoring::kMalzbender:
-    case Factoring::kLength: layout.combine = Combine::kChromaTimesLuminance; break;
-    case Factoring::kPlane: layout.combine = Combine::kPlane; break;
+    case Factoring::kLength:
+      layout.combine = Combine::kChromaTimesLuminance;
+      break;
+    case Factoring::kPlane:
+      layout.combine = Combine::kPlane;
+      break;
   }
   if (model.factoring != Factoring::kRgb)
-    for (int c = 0; c < 3; ++c) layout.chroma_planes[c] = AddPlane(&layout, std::string("chroma.") + "RGB"[c]);
+    for (int c = 0; c < 3; ++c)
+      layout.chroma_planes[c] = AddPlane(&layout, std::string("chroma.") + "RGB"[c]);
   AddLuminancePtm(model, &layout);
   // Normals are unit vectors: (n + 1) / 2 in the byte, the same scale for every model.
-  for (int c = 0; c < 3; ++c) layout.normal_planes[c] = AddPlane(&layout, std::string("normal.") + "xyz"[c], 2, -1);
+  for (int c = 0; c < 3; ++c)
+    layout.normal_planes[c] = AddPlane(&layout, std::string("normal.") + "xyz"[c], 2, -1);
   for (int c = 0; c < 3; ++c) {
     const int low = AddPlane(&layout, std::string("normal.") + "xyz"[c] + ".low");
     layout.planes[low].is_low = true;
@@ -132,27 +143,31 @@ nlohmann::json CompactJson(const CompactLayout& layout, const nlohmann::json& me
   for (const BasisEntry& e : layout.basis_entries) entries.push_back({e.plane, e.output, e.term});
   for (const LinearEntry& e : layout.luminance_ptm) lum.push_back({e.plane, e.output, e.weight});
   json reconstruction = {
-      {"linear", {{"outputs", layout.outputs},
-                  {"weights", {{"function", "basis"}, {"basis", BasisName(layout.basis)}, {"entries", entries}}}}},
+      {"linear",
+       {{"outputs", layout.outputs},
+        {"weights",
+         {{"function", "basis"}, {"basis", BasisName(layout.basis)}, {"entries", entries}}}}},
       {"combine", CombineName(layout.combine)}};
   if (layout.combine != Combine::kDirect) reconstruction["chroma_planes"] = layout.chroma_planes;
-  json out = {{"format", "ptmkit-compact"},
-              {"format_version", kCompactFormatVersion},
-              {"width", layout.width},
-              {"height", layout.height},
-              {"channels", layout.channels},
-              {"value_max", layout.value_max},
-              {"display_transfer", layout.display_transfer},
-              {"planes", planes},
-              {"images", images},
-              {"reconstruction", reconstruction},
-              {"derived", {{"luminance_ptm", {{"entries", lum}}}, {"normal_planes", layout.normal_planes}}},
-              {"coverage_plane", layout.coverage_plane < 0 ? json(nullptr) : json(layout.coverage_plane)},
-              {"metadata", metadata}};
+  json out = {
+      {"format", "ptmkit-compact"},
+      {"format_version", kCompactFormatVersion},
+      {"width", layout.width},
+      {"height", layout.height},
+      {"channels", layout.channels},
+      {"value_max", layout.value_max},
+      {"display_transfer", layout.display_transfer},
+      {"planes", planes},
+      {"images", images},
+      {"reconstruction", reconstruction},
+      {"derived", {{"luminance_ptm", {{"entries", lum}}}, {"normal_planes", layout.normal_planes}}},
+      {"coverage_plane", layout.coverage_plane < 0 ? json(nullptr) : json(layout.coverage_plane)},
+      {"metadata", metadata}};
   return out;
 }
 
-void EvalCompactDefault(const CompactLayout& layout, const float* v, const float* w, float* colour) {
+void EvalCompactDefault(const CompactLayout& layout, const float* v, const float* w,
+                        float* colour) {
   float out[3] = {0, 0, 0};
   for (const BasisEntry& e : layout.basis_entries) out[e.output] += v[e.plane] * w[e.term];
   if (layout.combine == Combine::kDirect) {
@@ -169,7 +184,8 @@ void EvalCompactDefault(const CompactLayout& layout, const float* v, const float
 float DisplayTransfer(const std::string& transfer, float value) {
   const float v = std::clamp(value, 0.0f, 1.0f);
   if (transfer == "srgb") return LinearToSrgb(v);
-  if (transfer.rfind("gamma ", 0) == 0) return std::pow(v, 1.0f / std::strtof(transfer.c_str() + 6, nullptr));
+  if (transfer.rfind("gamma ", 0) == 0)
+    return std::pow(v, 1.0f / std::strtof(transfer.c_str() + 6, nullptr));
   return v;
 }
 

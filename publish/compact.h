@@ -31,11 +31,11 @@ enum class Combine { kDirect, kChromaTimesLuminance, kPlane };
 std::string CombineName(Combine combine);  // "direct", "chroma_times_luminance", "plane".
 
 struct CompactPlane {
-  std::string name;    // "coeff.R.03", "coeff.L.00", "chroma.G", "normal.x", "coverage".
-  double scale = 1.0;  // value = byte / 255 * scale + bias, or with a low plane
-  double bias = 0.0;   //   (byte * 256 + low byte) / 65535 * scale + bias.
-  int low = -1;        // The plane holding this one's low byte (16-bit planes), or -1.
-  bool is_low = false; // This plane is another's low byte (its own scale and bias unused).
+  std::string name;     // "coeff.R.03", "coeff.L.00", "chroma.G", "normal.x", "coverage".
+  double scale = 1.0;   // value = byte / 255 * scale + bias, or with a low plane
+  double bias = 0.0;    //   (byte * 256 + low byte) / 65535 * scale + bias.
+  int low = -1;         // The plane holding this one's low byte (16-bit planes), or -1.
+  bool is_low = false;  // This plane is another's low byte (its own scale and bias unused).
 };
 
 struct CompactImage {
@@ -57,17 +57,17 @@ struct LinearEntry {
 
 struct CompactLayout {
   int width = 0, height = 0;
-  int channels = 3;             // Colour channels shown: 1 (grey) or 3.
-  double value_max = 255;       // The model's full scale (informative: values are 0..1).
+  int channels = 3;                       // Colour channels shown: 1 (grey) or 3.
+  double value_max = 255;                 // The model's full scale (informative: values are 0..1).
   std::string display_transfer = "none";  // "none" | "srgb" | "gamma G".
-  Basis basis = Basis::kPtm;    // The weight function's basis.
-  int outputs = 3;              // Outputs of the linear stage.
+  Basis basis = Basis::kPtm;              // The weight function's basis.
+  int outputs = 3;                        // Outputs of the linear stage.
   std::vector<BasisEntry> basis_entries;  // In the model's summation order.
   Combine combine = Combine::kDirect;
   std::array<int, 3> chroma_planes{-1, -1, -1};  // Factored models.
   std::vector<LinearEntry> luminance_ptm;        // Outputs 0..5: the PTM a0..a5.
   std::array<int, 3> normal_planes{-1, -1, -1};
-  int coverage_plane = -1;      // A plane of 0 (empty) or 1 (valid), or -1: every pixel valid.
+  int coverage_plane = -1;  // A plane of 0 (empty) or 1 (valid), or -1: every pixel valid.
   std::vector<CompactPlane> planes;
   std::vector<CompactImage> images;
   int CoveredPlanes() const { return static_cast<int>(planes.size()); }

@@ -12,15 +12,21 @@ int DziGeometry::MaxLevel() const {
 
 cv::Size DziGeometry::LevelSize(int level) const {
   const long divisor = 1L << (MaxLevel() - level);
-  return {static_cast<int>((width + divisor - 1) / divisor), static_cast<int>((height + divisor - 1) / divisor)};
+  return {static_cast<int>((width + divisor - 1) / divisor),
+          static_cast<int>((height + divisor - 1) / divisor)};
 }
 
-int DziGeometry::Columns(int level) const { return (LevelSize(level).width + tile_size - 1) / tile_size; }
-int DziGeometry::Rows(int level) const { return (LevelSize(level).height + tile_size - 1) / tile_size; }
+int DziGeometry::Columns(int level) const {
+  return (LevelSize(level).width + tile_size - 1) / tile_size;
+}
+int DziGeometry::Rows(int level) const {
+  return (LevelSize(level).height + tile_size - 1) / tile_size;
+}
 
 cv::Rect DziGeometry::TileRect(int level, int col, int row) const {
   const cv::Size size = LevelSize(level);
-  const int x0 = std::max(0, col * tile_size - overlap), y0 = std::max(0, row * tile_size - overlap);
+  const int x0 = std::max(0, col * tile_size - overlap),
+            y0 = std::max(0, row * tile_size - overlap);
   const int x1 = std::min(size.width, (col + 1) * tile_size + overlap);
   const int y1 = std::min(size.height, (row + 1) * tile_size + overlap);
   return {x0, y0, x1 - x0, y1 - y0};
@@ -35,9 +41,9 @@ long DziGeometry::TileCount() const {
 std::string DziDescriptor(const DziGeometry& g, const std::string& format) {
   return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
          "<Image xmlns=\"http://schemas.microsoft.com/deepzoom/2008\" Format=\"" +
-         format + "\" Overlap=\"" + std::to_string(g.overlap) + "\" TileSize=\"" + std::to_string(g.tile_size) +
-         "\">\n  <Size Width=\"" + std::to_string(g.width) + "\" Height=\"" + std::to_string(g.height) +
-         "\"/>\n</Image>\n";
+         format + "\" Overlap=\"" + std::to_string(g.overlap) + "\" TileSize=\"" +
+         std::to_string(g.tile_size) + "\">\n  <Size Width=\"" + std::to_string(g.width) +
+         "\" Height=\"" + std::to_string(g.height) + "\"/>\n</Image>\n";
 }
 
 namespace {
@@ -67,8 +73,10 @@ void Halve(const cv::Mat& image, cv::Mat* out) {
 cv::Mat HalveImage(const cv::Mat& image) {
   CV_Assert(image.depth() == CV_8U || image.depth() == CV_16U);
   cv::Mat out((image.rows + 1) / 2, (image.cols + 1) / 2, image.type());
-  if (image.depth() == CV_8U) Halve<unsigned char>(image, &out);
-  else Halve<uint16_t>(image, &out);
+  if (image.depth() == CV_8U)
+    Halve<unsigned char>(image, &out);
+  else
+    Halve<uint16_t>(image, &out);
   return out;
 }
 

@@ -14,12 +14,12 @@ struct DziGeometry {
   int tile_size = 254;        // Tile core; with the overlap a tile is at most 256 pixels.
   int overlap = 1;
 
-  int MaxLevel() const;                       // ceil(log2(max(width, height))).
-  cv::Size LevelSize(int level) const;        // ceil(size / 2^(MaxLevel - level)).
+  int MaxLevel() const;                 // ceil(log2(max(width, height))).
+  cv::Size LevelSize(int level) const;  // ceil(size / 2^(MaxLevel - level)).
   int Columns(int level) const;
   int Rows(int level) const;
   cv::Rect TileRect(int level, int col, int row) const;  // With the overlap, clipped.
-  long TileCount() const;                     // Tiles of every level.
+  long TileCount() const;                                // Tiles of every level.
 };
 
 // The NAME.dzi XML descriptor.

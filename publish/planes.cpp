@@ -20,7 +20,8 @@ void PlaneValues(const Model& model, size_t pixel, const Eigen::MatrixXf& hsh_to
   LuminancePtm(model, pixel, hsh_to_ptm, a);
   const Eigen::Vector3f n = NormalFromPtm(a);
   for (int k = 0; k < 3; ++k) values[layout.normal_planes[k]] = n[k];
-  if (layout.coverage_plane >= 0) values[layout.coverage_plane] = coverage[pixel] != 0 ? 1.0f : 0.0f;
+  if (layout.coverage_plane >= 0)
+    values[layout.coverage_plane] = coverage[pixel] != 0 ? 1.0f : 0.0f;
 }
 
 namespace {
@@ -29,9 +30,11 @@ namespace {
 struct Quantiser {
   float bias = 0, factor = 0;
   explicit Quantiser(const CompactPlane& p)
-      : bias(static_cast<float>(p.bias)), factor(p.scale > 0 ? static_cast<float>(255.0 / p.scale) : 0.0f) {}
+      : bias(static_cast<float>(p.bias)),
+        factor(p.scale > 0 ? static_cast<float>(255.0 / p.scale) : 0.0f) {}
   unsigned char operator()(float v) const {
-    return static_cast<unsigned char>(std::clamp(std::nearbyint((v - bias) * factor), 0.0f, 255.0f));
+    return static_cast<unsigned char>(
+        std::clamp(std::nearbyint((v - bias) * factor), 0.0f, 255.0f));
   }
 };
 }  // namespace
@@ -49,8 +52,8 @@ void RangedValues(const Model& model, size_t pixel, size_t floats, bool chroma, 
 // and column, rows split over the threads; each thread's state is made by `make` and merged
 // by `merge` under a lock.
 template <typename State, typename Make, typename Visit, typename Merge>
-void ForValidPixels(const Model& model, const uint8_t* coverage, int step, size_t ranged, bool chroma,
-                    const Make& make, const Visit& visit, const Merge& merge) {
+void ForValidPixels(const Model& model, const uint8_t* coverage, int step, size_t ranged,
+                    bool chroma, const Make& make, const Visit& visit, const Merge& merge) {
   std::mutex mutex;
   const size_t floats = model.FloatsPerPixel();
   cv::parallel_for_(cv::Range(0, (model.height + step - 1) / step), [&](const cv::Range& rows) {
@@ -70,7 +73,8 @@ void ForValidPixels(const Model& model, const uint8_t* coverage, int step, size_
 
 }  // namespace
 
-void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* layout, double clip_fraction) {
+void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* layout,
+                    double clip_fraction) {
   const size_t floats = model.FloatsPerPixel();
   const bool chroma = layout->chroma_planes[0] >= 0;
   const size_t ranged = floats + (chroma ? 3 : 0);
@@ -81,11 +85,13 @@ void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* 
   ForValidPixels<Range>(
       model, coverage, clip_fraction > 0 ? 2 : 1, ranged, chroma, [&] { return range; },
       [&](Range& s, const float* v) {
-        for (size_t i = 0; i < ranged; ++i) s.first[i] = std::min(s.first[i], v[i]), s.second[i] = std::max(s.second[i], v[i]);
+        for (size_t i = 0; i < ranged; ++i)
+          s.first[i] = std::min(s.first[i], v[i]), s.second[i] = std::max(s.second[i], v[i]);
       },
       [&](const Range& s) {
         for (size_t i = 0; i < ranged; ++i)
-          range.first[i] = std::min(range.first[i], s.first[i]), range.second[i] = std::max(range.second[i], s.second[i]);
+          range.first[i] = std::min(range.first[i], s.first[i]),
+          range.second[i] = std::max(range.second[i], s.second[i]);
       });
   // The range between the clip_fraction and 1 - clip_fraction quantiles, from a histogram of
   // every 4th pixel in x and y: a few outliers (a fit gone wild at a shadowed or clipped pixel)
@@ -117,7 +123,8 @@ void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* 
       int b0 = 0, b1 = kBins - 1;
       for (long seen = 0; b0 < kBins - 1 && (seen += histogram[i * kBins + b0]) <= tail;) ++b0;
       for (long seen = 0; b1 > b0 && (seen += histogram[i * kBins + b1]) <= tail;) --b1;
-      const float clipped_lo = static_cast<float>(lo + b0 * width), clipped_hi = static_cast<float>(lo + (b1 + 1) * width);
+      const float clipped_lo = static_cast<float>(lo + b0 * width),
+                  clipped_hi = static_cast<float>(lo + (b1 + 1) * width);
       lo = std::max(lo, clipped_lo), hi = std::min(hi, clipped_hi);
     }
     layout->planes[plane].bias = lo;
@@ -125,16 +132,19 @@ void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* 
   }
 }
 
-std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage, const CompactLayout& layout) {
+std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
+                                    const CompactLayout& layout) {
   std::vector<cv::Mat> images;
   std::vector<bool> is_low_image(layout.images.size(), false);
   for (const CompactImage& image : layout.images)
     if (image.low_image >= 0) is_low_image[image.low_image] = true;
   for (size_t i = 0; i < layout.images.size(); ++i) {
     const int channels = layout.images[i].planes.size() == 1 ? 1 : 3;
-    if (is_low_image[i]) images.emplace_back();  // Its bytes travel in the 16-bit image.
+    if (is_low_image[i])
+      images.emplace_back();  // Its bytes travel in the 16-bit image.
     else  // Every byte is written below: no zero fill (fresh pages are costly enough).
-      images.emplace_back(model.height, model.width, layout.images[i].low_image >= 0 ? CV_16UC(channels) : CV_8UC(channels));
+      images.emplace_back(model.height, model.width,
+                          layout.images[i].low_image >= 0 ? CV_16UC(channels) : CV_8UC(channels));
   }
   const Eigen::MatrixXf to_ptm = HshToPtmMatrix(model.basis);
   std::vector<Quantiser> quantisers;
@@ -143,7 +153,8 @@ std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
     std::vector<float> values(layout.planes.size());
     for (int r = rows.start; r < rows.end; ++r) {
       for (int x = 0; x < model.width; ++x) {
-        PlaneValues(model, static_cast<size_t>(r) * model.width + x, to_ptm, coverage, layout, values.data());
+        PlaneValues(model, static_cast<size_t>(r) * model.width + x, to_ptm, coverage, layout,
+                    values.data());
         for (size_t i = 0; i < images.size(); ++i) {
           if (images[i].empty()) continue;
           const std::vector<int>& planes = layout.images[i].planes;
@@ -152,16 +163,19 @@ std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
             uint16_t* dst = images[i].ptr<uint16_t>(r) + x * channels;
             for (size_t k = 0; k < planes.size(); ++k) {
               const CompactPlane& p = layout.planes[planes[k]];
-              const float q = p.scale > 0 ? std::nearbyint((values[planes[k]] - static_cast<float>(p.bias)) *
-                                                           static_cast<float>(65535.0 / p.scale))
-                                          : 0.0f;
+              const float q =
+                  p.scale > 0 ? std::nearbyint((values[planes[k]] - static_cast<float>(p.bias)) *
+                                               static_cast<float>(65535.0 / p.scale))
+                              : 0.0f;
               dst[k] = static_cast<uint16_t>(std::clamp(q, 0.0f, 65535.0f));
             }
             for (size_t k = planes.size(); k < static_cast<size_t>(channels); ++k) dst[k] = 0;
           } else {
             unsigned char* dst = images[i].ptr<unsigned char>(r) + x * channels;
-            for (size_t k = 0; k < planes.size(); ++k) dst[k] = quantisers[planes[k]](values[planes[k]]);
-            for (size_t k = planes.size(); k < static_cast<size_t>(channels); ++k) dst[k] = 0;  // Unused.
+            for (size_t k = 0; k < planes.size(); ++k)
+              dst[k] = quantisers[planes[k]](values[planes[k]]);
+            for (size_t k = planes.size(); k < static_cast<size_t>(channels); ++k)
+              dst[k] = 0;  // Unused.
           }
         }
       }

@@ -92,23 +92,31 @@ std::string Levels(double v) {
 
 void CheckFidelity(const Fidelity& f, const std::string& source, const PublishOptions& options) {
   if (f.mean_levels <= options.max_mean_levels && f.p99_levels <= options.max_p99_levels) return;
-  throw InputError(source, "its 8-bit " + options.tile_format + " planes would show it " + Levels(f.mean_levels) +
-                               " levels off on average and " + Levels(f.p99_levels) +
-                               " at the 99th percentile (bounds " + Levels(options.max_mean_levels) + " and " +
-                               Levels(options.max_p99_levels) + "; PSNR " + Levels(f.psnr_db) +
-                               " dB): a plane's range is too wide for 8 bits" +
-                               (options.tile_format == "jpg" ? "; --tile-format png or a higher --quality may do" : ""));
+  throw InputError(
+      source,
+      "its 8-bit " + options.tile_format + " planes would show it " + Levels(f.mean_levels) +
+          " levels off on average and " + Levels(f.p99_levels) +
+          " at the 99th percentile (bounds " + Levels(options.max_mean_levels) + " and " +
+          Levels(options.max_p99_levels) + "; PSNR " + Levels(f.psnr_db) +
+          " dB): a plane's range is too wide for 8 bits" +
+          (options.tile_format == "jpg" ? "; --tile-format png or a higher --quality may do" : ""));
 }
 
-nlohmann::json Metadata(const PublishOptions& options, const std::string& source, const TileSummary& tiles) {
+nlohmann::json Metadata(const PublishOptions& options, const std::string& source,
+                        const TileSummary& tiles) {
   const Fidelity& f = tiles.fidelity;
   return {{"title", options.title},
           {"credit", options.credit},
           {"license", options.license},
           {"source", fs::path(source).filename().string()},
           {"generator", "ptmkit ptm publish"},
-          {"fidelity", {{"mean_levels", f.mean_levels}, {"p99_levels", f.p99_levels}, {"max_levels", f.max_levels},
-                        {"psnr_db", f.psnr_db}, {"samples", f.samples}, {"mode", "default"}}}};
+          {"fidelity",
+           {{"mean_levels", f.mean_levels},
+            {"p99_levels", f.p99_levels},
+            {"max_levels", f.max_levels},
+            {"psnr_db", f.psnr_db},
+            {"samples", f.samples},
+            {"mode", "default"}}}};
 }
 
 }  // namespace
@@ -121,14 +129,15 @@ PublishSummary PublishModel(const Model& model, const std::string& source, const
   CheckOutputFolder(out, options.force);
   const uint8_t* coverage = options.coverage ? options.coverage->data() : nullptr;
   if (options.coverage && options.coverage->size() != model.Pixels())
-    throw InputError(source, "coverage has " + std::to_string(options.coverage->size()) + " pixels, the model " +
-                                 std::to_string(model.Pixels()));
+    throw InputError(source, "coverage has " + std::to_string(options.coverage->size()) +
+                                 " pixels, the model " + std::to_string(model.Pixels()));
   PublishSummary summary;
   summary.layout = LayoutFor(model, source, coverage != nullptr, options.tile_format);
   CompactLayout& layout = summary.layout;
   SetPlaneRanges(model, coverage, &layout, options.clip_fraction);
   TempFolder temp(out);
-  const DziGeometry geometry{model.width, model.height, options.tiles.tile_size, options.tiles.overlap};
+  const DziGeometry geometry{model.width, model.height, options.tiles.tile_size,
+                             options.tiles.overlap};
   summary.levels = geometry.MaxLevel() + 1;
   auto since = [](std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -137,16 +146,21 @@ PublishSummary PublishModel(const Model& model, const std::string& source, const
     std::vector<cv::Mat> images = QuantiseImages(model, coverage, layout);
     summary.seconds_planes = since(start);
     const auto tiles_start = std::chrono::steady_clock::now();
-    Progress progress("publish: tiles", geometry.TileCount() * static_cast<long>(layout.images.size()),
+    Progress progress("publish: tiles",
+                      geometry.TileCount() * static_cast<long>(layout.images.size()),
                       options.quiet || Progress::Quiet());
-    summary.tiles = WriteTiles(model, coverage, layout, std::move(images), temp.path(), options.tiles, &progress);
+    summary.tiles = WriteTiles(model, coverage, layout, std::move(images), temp.path(),
+                               options.tiles, &progress);
     summary.seconds_tiles = since(tiles_start);
   }
   CheckFidelity(summary.tiles.fidelity, source, options);
   nlohmann::json json = CompactJson(layout, Metadata(options, source, summary.tiles));
-  json["tiles"] = {{"layout", "dzi"}, {"tile_size", geometry.tile_size}, {"overlap", geometry.overlap},
+  json["tiles"] = {{"layout", "dzi"},
+                   {"tile_size", geometry.tile_size},
+                   {"overlap", geometry.overlap},
                    {"levels", summary.levels}};
-  for (nlohmann::json& image : json["images"]) image["dzi"] = image["name"].get<std::string>() + ".dzi";
+  for (nlohmann::json& image : json["images"])
+    image["dzi"] = image["name"].get<std::string>() + ".dzi";
   WriteFileAtomic(temp.path() / "model.json", json.dump(1) + "\n");
   WriteFileAtomic(temp.path() / "index.html", IndexHtml(options));
   for (const char* name : {"ptmkit-gl.js", "ptmkit-viewer.js", "ptmkit-viewer.css"})

@@ -24,23 +24,23 @@ struct PublishOptions {
   std::string license;              // Shown under the view (a URL becomes a link); empty: none.
   std::string tile_format = "jpg";  // "jpg" (small, lossy) or "png" (the 8-bit planes exactly).
   TileOptions tiles;                // Tile size, overlap, JPEG quality.
-  double clip_fraction = 1e-4;      // Of each plane's values left out of its range (SetPlaneRanges).
-  bool force = false;               // Replace an existing non-empty output folder.
-  bool quiet = false;               // No progress on stderr.
+  double clip_fraction = 1e-4;  // Of each plane's values left out of its range (SetPlaneRanges).
+  bool force = false;           // Replace an existing non-empty output folder.
+  bool quiet = false;           // No progress on stderr.
   // Per pixel, 0 where the model has no valid data (shown transparent); null: all valid.
   const std::vector<uint8_t>* coverage = nullptr;
-  double max_mean_levels = 2.0;     // Refuse when the default render's mean difference
-  double max_p99_levels = 6.0;      //   or its 99th percentile exceeds these (Fidelity).
+  double max_mean_levels = 2.0;  // Refuse when the default render's mean difference
+  double max_p99_levels = 6.0;   //   or its 99th percentile exceeds these (Fidelity).
 };
 
 struct PublishSummary {
   CompactLayout layout;
   TileSummary tiles;
   int levels = 0;
-  uint64_t site_bytes = 0;  // Every file written.
-  double seconds = 0;        // All of PublishModel; of which
-  double seconds_planes = 0; //   ranges and quantisation (with the normals),
-  double seconds_tiles = 0;  //   the pyramids, their files and the fidelity check.
+  uint64_t site_bytes = 0;    // Every file written.
+  double seconds = 0;         // All of PublishModel; of which
+  double seconds_planes = 0;  //   ranges and quantisation (with the normals),
+  double seconds_tiles = 0;   //   the pyramids, their files and the fidelity check.
 };
 
 // Writes the site for `model` (read from `source`, named in messages) to `out`. Throws

@@ -57,7 +57,8 @@ std::string EncodeJpeg(const cv::Mat& tile, int quality) {
   info.optimize_coding = FALSE;  // Huffman optimisation: 2-4% smaller, a second pass slower.
   jpeg_start_compress(&info, TRUE);
   while (info.next_scanline < info.image_height) {
-    JSAMPROW row = const_cast<JSAMPROW>(tile.ptr<unsigned char>(static_cast<int>(info.next_scanline)));
+    JSAMPROW row =
+        const_cast<JSAMPROW>(tile.ptr<unsigned char>(static_cast<int>(info.next_scanline)));
     jpeg_write_scanlines(&info, &row, 1);
   }
   jpeg_finish_compress(&info);
@@ -82,7 +83,8 @@ cv::Mat DecodeJpeg(const std::string& bytes, int channels) {
   jpeg_read_header(&info, TRUE);
   info.out_color_space = channels == 3 ? JCS_RGB : JCS_GRAYSCALE;
   jpeg_start_decompress(&info);
-  out.create(static_cast<int>(info.output_height), static_cast<int>(info.output_width), CV_8UC(channels));
+  out.create(static_cast<int>(info.output_height), static_cast<int>(info.output_width),
+             CV_8UC(channels));
   while (info.output_scanline < info.output_height) {
     JSAMPROW row = out.ptr<unsigned char>(static_cast<int>(info.output_scanline));
     jpeg_read_scanlines(&info, &row, 1);
@@ -94,7 +96,8 @@ cv::Mat DecodeJpeg(const std::string& bytes, int channels) {
 
 namespace {
 void AppendPng(png_structp png, png_bytep data, png_size_t length) {
-  static_cast<std::string*>(png_get_io_ptr(png))->append(reinterpret_cast<const char*>(data), length);
+  static_cast<std::string*>(png_get_io_ptr(png))
+      ->append(reinterpret_cast<const char*>(data), length);
 }
 }  // namespace
 
@@ -116,10 +119,12 @@ std::string EncodePng(const cv::Mat& tile, int compression_level) {
   // One filter (Up) instead of libpng's trial of all five on every row: the normal's low
   // bytes are noise that no filter helps, its high bytes and the coverage are smooth.
   png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
-  png_set_IHDR(png, info, tile.cols, tile.rows, 8, tile.channels() == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY,
-               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, tile.cols, tile.rows, 8,
+               tile.channels() == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
-  for (int r = 0; r < tile.rows; ++r) png_write_row(png, const_cast<png_bytep>(tile.ptr<unsigned char>(r)));
+  for (int r = 0; r < tile.rows; ++r)
+    png_write_row(png, const_cast<png_bytep>(tile.ptr<unsigned char>(r)));
   png_write_end(png, info);
   png_destroy_write_struct(&png, &info);
   return bytes;

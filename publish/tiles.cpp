@@ -53,8 +53,8 @@ void WriteBytes(const fs::path& path, const std::string& bytes) {
 
 // Compares the default render of one full-size tile's decoded planes with the float model.
 void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
-               const std::vector<cv::Mat>& decoded, const cv::Rect& rect, const cv::Rect& core, int step,
-               Accumulator* acc) {
+               const std::vector<cv::Mat>& decoded, const cv::Rect& rect, const cv::Rect& core,
+               int step, Accumulator* acc) {
   static const std::vector<Eigen::Vector3d> lights = CheckLights();
   std::vector<std::array<float, kMaxTerms>> weights(lights.size());
   for (size_t i = 0; i < lights.size(); ++i) EvalBasis(model.basis, lights[i], weights[i].data());
@@ -62,15 +62,19 @@ void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout&
   const int channels = layout.channels;
   const std::string& transfer = layout.display_transfer;
   const bool none = transfer == "none";  // The common case without a string compare per sample.
-  auto display = [&](float v) { return none ? std::clamp(v, 0.0f, 1.0f) : DisplayTransfer(transfer, v); };
+  auto display = [&](float v) {
+    return none ? std::clamp(v, 0.0f, 1.0f) : DisplayTransfer(transfer, v);
+  };
   for (int y = core.y; y < core.y + core.height; y += step)
     for (int x = core.x; x < core.x + core.width; x += step) {
       const size_t pixel = static_cast<size_t>(y) * model.width + x;
       if (coverage && !coverage[pixel]) continue;
       for (size_t i = 0; i < decoded.size(); ++i) {
-        const unsigned char* px = decoded[i].ptr<unsigned char>(y - rect.y) + (x - rect.x) * decoded[i].channels();
+        const unsigned char* px =
+            decoded[i].ptr<unsigned char>(y - rect.y) + (x - rect.x) * decoded[i].channels();
         const std::vector<int>& planes = layout.images[i].planes;
-        for (size_t k = 0; k < planes.size(); ++k) values[planes[k]] = Dequantise(layout.planes[planes[k]], px[k]);
+        for (size_t k = 0; k < planes.size(); ++k)
+          values[planes[k]] = Dequantise(layout.planes[planes[k]], px[k]);
       }
       for (size_t l = 0; l < lights.size(); ++l) {
         float exact[3], shown[3];
@@ -82,9 +86,11 @@ void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout&
     }
 }
 
-std::string Encode(const cv::Mat& tile, const std::string& format, const TileOptions& options, bool overview) {
+std::string Encode(const cv::Mat& tile, const std::string& format, const TileOptions& options,
+                   bool overview) {
   if (format == "png") return EncodePng(tile, options.png_level);
-  return EncodeJpeg(tile, overview ? std::min(options.jpeg_quality, options.overview_quality) : options.jpeg_quality);
+  return EncodeJpeg(tile, overview ? std::min(options.jpeg_quality, options.overview_quality)
+                                   : options.jpeg_quality);
 }
 
 }  // namespace
@@ -139,7 +145,8 @@ TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const Compac
           for (int y = 0; y < wide.rows; ++y) {
             const uint16_t* w = wide.ptr<uint16_t>(y);
             unsigned char *h = high.ptr<unsigned char>(y), *l = low.ptr<unsigned char>(y);
-            for (int k = 0; k < wide.cols * wide.channels(); ++k) h[k] = w[k] >> 8, l[k] = w[k] & 0xff;
+            for (int k = 0; k < wide.cols * wide.channels(); ++k)
+              h[k] = w[k] >> 8, l[k] = w[k] & 0xff;
           }
         }
         for (size_t i = 0; i < images.size(); ++i) {
@@ -150,10 +157,12 @@ TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const Compac
                          (std::to_string(col) + "_" + std::to_string(row) + "." + image.format),
                      encoded);
           bytes += encoded.size(), ++tiles;
-          if (check) decoded.push_back(image.format == "jpg" ? DecodeJpeg(encoded, tile.channels()) : tile);
+          if (check)
+            decoded.push_back(image.format == "jpg" ? DecodeJpeg(encoded, tile.channels()) : tile);
         }
         if (check) {
-          const cv::Rect core(col * g.tile_size, row * g.tile_size, std::min(g.tile_size, model.width - col * g.tile_size),
+          const cv::Rect core(col * g.tile_size, row * g.tile_size,
+                              std::min(g.tile_size, model.width - col * g.tile_size),
                               std::min(g.tile_size, model.height - row * g.tile_size));
           CheckTile(model, coverage, layout, decoded, rect, core, options.sample_step, &acc);
         }

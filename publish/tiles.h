@@ -16,12 +16,13 @@
 namespace ptm::publish {
 
 struct TileOptions {
-  int tile_size = 254;   // DZI tile core (256 with the overlap).
-  int overlap = 1;       // Pixels shared with each neighbour (bilinear filtering across tiles).
-  int jpeg_quality = 95; // For "jpg" images (90 missed the bounds on a 24 MP fit: docs/rendering.md)
+  int tile_size = 254;  // DZI tile core (256 with the overlap).
+  int overlap = 1;      // Pixels shared with each neighbour (bilinear filtering across tiles).
+  int jpeg_quality =
+      95;  // For "jpg" images (90 missed the bounds on a 24 MP fit: docs/rendering.md)
   int overview_quality = 90;  // For the levels below the top two (a fitted first view's bytes).
-  int png_level = 1;     // zlib level for "png" images (the fastest: see docs/rendering.md).
-  int sample_step = 4;   // The fidelity check takes every sample_step-th pixel in x and y.
+  int png_level = 1;          // zlib level for "png" images (the fastest: see docs/rendering.md).
+  int sample_step = 4;        // The fidelity check takes every sample_step-th pixel in x and y.
 };
 
 // Default-mode difference of the 8-bit planes against the float model, in display levels

@@ -91,7 +91,7 @@
       this.base = options.base || '';
       this.updateUrl = !!options.updateUrl;
       this.requested = Object.assign({}, options.state || {});
-      this.stats = {bytes: 0, requests: 0, tilesDrawn: 0, frames: 0, started: performance.now()};
+      this.stats = {bytes: 0, requests: 0, tilesDrawn: 0, frames: 0, marks: {start: performance.now()}};
       this.tiles = new Map();
       this.loading = 0;
       this.queue = [];
@@ -166,6 +166,7 @@
       this.initState();
       this.vao = gl.createVertexArray();
       this.program(this.state.mode);  // Shader errors show before any tile is fetched.
+      this.stats.marks.program = performance.now();
       this.installInput();
       new ResizeObserver(() => this.resize()).observe(this.element);
       this.resize();
@@ -299,14 +300,18 @@
       while (this.loading < MAX_LOADING && this.queue.length) {
         const job = this.queue.shift(), tile = job.tile;
         ++this.loading;
-        this.load(tile, job.images).then(() => job.images.forEach((i) => tile.loaded.add(i)), (e) => {
+        this.load(tile, job.images).then(() => {
+          job.images.forEach((i) => tile.loaded.add(i));
+          this.stats.marks.firstTile = this.stats.marks.firstTile || performance.now();
+          this.stats.marks.lastTile = performance.now();
+        }, (e) => {
           tile.failed = true;
           this.message('A tile did not load (' + tile.key + '): ' + e.message);
         }).finally(() => {
           job.images.forEach((i) => tile.pending.delete(i));
           --this.loading;
           this.pump();
-          this.redraw();
+          this.redrawLoaded();
         });
       }
     }
@@ -337,6 +342,13 @@
     }
 
     // ---- drawing -----------------------------------------------------------------------------
+    // After a tile arrives: at once when it completes the view, else at most every 250 ms (a
+    // frame costs software GL a fifth of a second at 1280x800; one per tile slowed the first
+    // view by seconds).
+    redrawLoaded() {
+      if (this.queue.length === 0 && this.loading === 0) { clearTimeout(this.loadTimer); this.loadTimer = null; this.redraw(); return; }
+      if (!this.loadTimer) this.loadTimer = setTimeout(() => { this.loadTimer = null; this.redraw(); }, 250);
+    }
     redraw() {
       if (!this.model || this.frameRequested) return;
       this.frameRequested = true;
@@ -374,7 +386,12 @@
         const waiters = this.idleWaiters.splice(0);
         const info = {tiles: wanted.length, level, bytes: this.stats.bytes, requests: this.stats.requests,
           ms: performance.now()};  // From the navigation's start (the page's time origin).
-        if (!this.readyDone) { this.readyDone = true; this.resolveReady(info); }
+        if (!this.readyDone) {
+          this.readyDone = true;
+          this.stats.marks.ready = performance.now();
+          info.marks = this.stats.marks;
+          this.resolveReady(info);
+        }
         waiters.forEach((w) => w(info));
       }
     }

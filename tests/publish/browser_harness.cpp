@@ -84,7 +84,8 @@ std::string DecodeChunked(const std::string& body) {
 const char kElementKey[] = "element-6066-11e4-a52e-4f735466cecf";
 
 std::string Base64Decode(const std::string& in) {
-  static const std::string chars = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static const std::string chars =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   int value = 0, bits = -8;
   for (char c : in) {
@@ -147,20 +148,21 @@ void StaticServer::Serve(int client) {
   const fs::path file = root_ / path.substr(1);
   std::string body, status = "200 OK";
   std::ifstream in(file, std::ios::binary);
-  if (path.find("..") != std::string::npos || (method != "GET" && method != "HEAD") || !fs::is_regular_file(file) ||
-      !in) {
+  if (path.find("..") != std::string::npos || (method != "GET" && method != "HEAD") ||
+      !fs::is_regular_file(file) || !in) {
     status = "404 Not Found", body = "not found\n";
   } else {
     body.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
   const std::string head = "HTTP/1.1 " + status + "\r\nContent-Type: " + ContentType(file) +
-                           "\r\nContent-Length: " + std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n";
+                           "\r\nContent-Length: " + std::to_string(body.size()) +
+                           "\r\nConnection: close\r\n\r\n";
   if (SendAll(client, head) && method == "GET" && SendAll(client, body)) bytes_ += body.size();
 }
 
 // ---- HTTP client -----------------------------------------------------------------------------
-HttpResponse HttpRequest(int port, const std::string& method, const std::string& path, const std::string& body,
-                         int timeout_s) {
+HttpResponse HttpRequest(int port, const std::string& method, const std::string& path,
+                         const std::string& body, int timeout_s) {
   const int s = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
@@ -172,9 +174,10 @@ HttpResponse HttpRequest(int port, const std::string& method, const std::string&
   }
   timeval timeout{timeout_s, 0};
   ::setsockopt(s, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
-  const std::string request = method + " " + path + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
-                              "\r\nContent-Type: application/json; charset=utf-8\r\nContent-Length: " +
-                              std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n" + body;
+  const std::string request =
+      method + " " + path + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
+      "\r\nContent-Type: application/json; charset=utf-8\r\nContent-Length: " +
+      std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n" + body;
   SendAll(s, request);
   // Read until the body is complete (Content-Length, or the last chunk): servers such as
   // chromedriver may keep the connection open whatever the request asked.
@@ -193,10 +196,13 @@ HttpResponse HttpRequest(int port, const std::string& method, const std::string&
     }
     if (split == std::string::npos) continue;
     if (length != std::string::npos && response.size() >= split + 4 + length) break;
-    if (chunked && response.size() >= 5 && response.compare(response.size() - 5, 5, "0\r\n\r\n") == 0) break;
+    if (chunked && response.size() >= 5 &&
+        response.compare(response.size() - 5, 5, "0\r\n\r\n") == 0)
+      break;
   }
   ::close(s);
-  if (split == std::string::npos) throw std::runtime_error("no HTTP response from port " + std::to_string(port));
+  if (split == std::string::npos)
+    throw std::runtime_error("no HTTP response from port " + std::to_string(port));
   HttpResponse out;
   out.status = std::atoi(response.c_str() + response.find(' ') + 1);
   out.body = response.substr(split + 4, length);
@@ -206,12 +212,15 @@ HttpResponse HttpRequest(int port, const std::string& method, const std::string&
 
 // ---- Browser ---------------------------------------------------------------------------------
 std::string ChromiumPath() { return fs::exists("/usr/bin/chromium") ? "/usr/bin/chromium" : ""; }
-std::string ChromedriverPath() { return fs::exists("/usr/bin/chromedriver") ? "/usr/bin/chromedriver" : ""; }
+std::string ChromedriverPath() {
+  return fs::exists("/usr/bin/chromedriver") ? "/usr/bin/chromedriver" : "";
+}
 
 Browser::Browser(int width, int height, const std::vector<std::string>& extra_args) {
   port_ = FreePort();
   std::random_device random;
-  profile_ = fs::temp_directory_path() / ("ptmkit-chromium-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
+  profile_ = fs::temp_directory_path() /
+             ("ptmkit-chromium-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
   fs::create_directories(profile_);
   const std::string log = (profile_ / "chromedriver.log").string();
   driver_pid_ = ::fork();
@@ -229,20 +238,32 @@ Browser::Browser(int width, int height, const std::vector<std::string>& extra_ar
       if (HttpRequest(port_, "GET", "/status", "", 5).status == 200) break;
     } catch (const std::runtime_error&) {
     }
-    if (std::chrono::steady_clock::now() > deadline) throw std::runtime_error("chromedriver did not start");
+    if (std::chrono::steady_clock::now() > deadline)
+      throw std::runtime_error("chromedriver did not start");
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   // As root, on a machine without a GPU or a network: docs/rendering.md, "Publishing".
-  std::vector<std::string> args = {"--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
-                                   "--no-first-run", "--disable-background-networking",
-                                   "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage",
-                                   "--force-device-scale-factor=1", "--force-color-profile=srgb",
-                                   "--hide-scrollbars", "--user-data-dir=" + (profile_ / "profile").string(),
-                                   "--window-size=" + std::to_string(width) + "," + std::to_string(height)};
+  std::vector<std::string> args = {
+      "--headless=new",
+      "--no-sandbox",
+      "--disable-gpu",
+      "--disable-quic",
+      "--no-first-run",
+      "--disable-background-networking",
+      "--disable-component-update",
+      "--disable-sync",
+      "--disable-dev-shm-usage",
+      "--force-device-scale-factor=1",
+      "--force-color-profile=srgb",
+      "--hide-scrollbars",
+      "--user-data-dir=" + (profile_ / "profile").string(),
+      "--window-size=" + std::to_string(width) + "," + std::to_string(height)};
   args.insert(args.end(), extra_args.begin(), extra_args.end());
   const nlohmann::json caps = {
       {"capabilities",
-       {{"alwaysMatch", {{"browserName", "chrome"}, {"goog:chromeOptions", {{"binary", ChromiumPath()}, {"args", args}}}}}}}};
+       {{"alwaysMatch",
+         {{"browserName", "chrome"},
+          {"goog:chromeOptions", {{"binary", ChromiumPath()}, {"args", args}}}}}}}};
   const nlohmann::json value = Command("POST", "/session", caps);
   session_ = value.at("sessionId").get<std::string>();
   Command("POST", "/session/" + session_ + "/timeouts", {{"script", 120000}, {"pageLoad", 120000}});
@@ -261,10 +282,12 @@ Browser::~Browser() {
   fs::remove_all(profile_, ec);
 }
 
-nlohmann::json Browser::Command(const std::string& method, const std::string& path, const nlohmann::json& body) {
+nlohmann::json Browser::Command(const std::string& method, const std::string& path,
+                                const nlohmann::json& body) {
   const HttpResponse r = HttpRequest(port_, method, path, body.is_null() ? "" : body.dump());
   nlohmann::json reply = nlohmann::json::parse(r.body, nullptr, false);
-  if (reply.is_discarded()) throw std::runtime_error("chromedriver: not JSON: " + r.body.substr(0, 200));
+  if (reply.is_discarded())
+    throw std::runtime_error("chromedriver: not JSON: " + r.body.substr(0, 200));
   const nlohmann::json value = reply.value("value", nlohmann::json());
   if (r.status != 200) {
     const std::string message = value.is_object() ? value.value("message", r.body) : r.body;
@@ -273,27 +296,33 @@ nlohmann::json Browser::Command(const std::string& method, const std::string& pa
   return value;
 }
 
-void Browser::Navigate(const std::string& url) { Command("POST", "/session/" + session_ + "/url", {{"url", url}}); }
+void Browser::Navigate(const std::string& url) {
+  Command("POST", "/session/" + session_ + "/url", {{"url", url}});
+}
 
 nlohmann::json Browser::Execute(const std::string& script) {
-  return Command("POST", "/session/" + session_ + "/execute/sync", {{"script", script}, {"args", nlohmann::json::array()}});
+  return Command("POST", "/session/" + session_ + "/execute/sync",
+                 {{"script", script}, {"args", nlohmann::json::array()}});
 }
 
 nlohmann::json Browser::ExecuteAsync(const std::string& script) {
-  return Command("POST", "/session/" + session_ + "/execute/async", {{"script", script}, {"args", nlohmann::json::array()}});
+  return Command("POST", "/session/" + session_ + "/execute/async",
+                 {{"script", script}, {"args", nlohmann::json::array()}});
 }
 
 cv::Mat Browser::ElementScreenshot(const std::string& css) {
-  const nlohmann::json element =
-      Command("POST", "/session/" + session_ + "/element", {{"using", "css selector"}, {"value", css}});
+  const nlohmann::json element = Command("POST", "/session/" + session_ + "/element",
+                                         {{"using", "css selector"}, {"value", css}});
   const std::string id = element.at(kElementKey).get<std::string>();
-  const std::string png =
-      Base64Decode(Command("GET", "/session/" + session_ + "/element/" + id + "/screenshot", nullptr).get<std::string>());
+  const std::string png = Base64Decode(
+      Command("GET", "/session/" + session_ + "/element/" + id + "/screenshot", nullptr)
+          .get<std::string>());
   return cv::imdecode(std::vector<uchar>(png.begin(), png.end()), cv::IMREAD_COLOR);
 }
 
 cv::Mat Browser::Screenshot() {
-  const std::string png = Base64Decode(Command("GET", "/session/" + session_ + "/screenshot", nullptr).get<std::string>());
+  const std::string png = Base64Decode(
+      Command("GET", "/session/" + session_ + "/screenshot", nullptr).get<std::string>());
   return cv::imdecode(std::vector<uchar>(png.begin(), png.end()), cv::IMREAD_COLOR);
 }
 

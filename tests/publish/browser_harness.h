@@ -66,7 +66,8 @@ class Browser {
   cv::Mat Screenshot();
 
  private:
-  nlohmann::json Command(const std::string& method, const std::string& path, const nlohmann::json& body);
+  nlohmann::json Command(const std::string& method, const std::string& path,
+                         const nlohmann::json& body);
   int driver_pid_ = -1;
   int port_ = 0;
   std::string session_;

@@ -25,8 +25,8 @@ using nlohmann::json;
 constexpr double kMeanBound = 2.0;
 constexpr double kP99Bound = 6.0;
 
-#define SKIP_WITHOUT_CHROMIUM()                                                              \
-  if (test::ChromiumPath().empty() || test::ChromedriverPath().empty())                      \
+#define SKIP_WITHOUT_CHROMIUM()                                         \
+  if (test::ChromiumPath().empty() || test::ChromedriverPath().empty()) \
   GTEST_SKIP() << "chromium or chromedriver not installed (scripts/install-deps.sh installs them)"
 
 std::string Ptm(const std::string& args) { return std::string(PTM_BINARY) + " " + args + " 2>&1"; }
@@ -64,7 +64,8 @@ Fixture& Shared() {
 fs::path Fit(const std::string& name, const std::string& args) {
   const fs::path out = Shared().dir / name;
   if (!fs::exists(out)) {
-    const auto r = test::RunCommand(Ptm("fit " + Shared().capture.string() + " -o " + out.string() + " " + args + " --quiet"));
+    const auto r = test::RunCommand(
+        Ptm("fit " + Shared().capture.string() + " -o " + out.string() + " " + args + " --quiet"));
     EXPECT_EQ(r.code, 0) << r.output;
   }
   return out;
@@ -73,8 +74,8 @@ fs::path Fit(const std::string& name, const std::string& args) {
 // `ptm render` as 8-bit BGR (16-bit renders rounded to 8 bits).
 cv::Mat Render(const fs::path& model, const std::string& light, const std::string& mode) {
   const fs::path png = Shared().dir / "expected.png";
-  const auto r = test::RunCommand(Ptm("render " + model.string() + " --light " + light + " --mode " + mode + " -o " +
-                                      png.string() + " --quiet"));
+  const auto r = test::RunCommand(Ptm("render " + model.string() + " --light " + light +
+                                      " --mode " + mode + " -o " + png.string() + " --quiet"));
   EXPECT_EQ(r.code, 0) << r.output;
   cv::Mat image = cv::imread(png.string(), cv::IMREAD_UNCHANGED), out;
   image.convertTo(out, CV_32F, image.depth() == CV_16U ? 255.0 / 65535.0 : 1.0);
@@ -93,7 +94,8 @@ Difference Compare(const cv::Mat& shown, const cv::Mat& expected, const cv::Mat&
     for (int x = 0; x < shown.cols; ++x) {
       if (!valid.at<unsigned char>(y, x)) continue;
       for (int c = 0; c < 3; ++c)
-        d.push_back(std::abs(shown.at<cv::Vec3b>(y, x)[c] - std::round(expected.at<cv::Vec3f>(y, x)[c])));
+        d.push_back(
+            std::abs(shown.at<cv::Vec3b>(y, x)[c] - std::round(expected.at<cv::Vec3f>(y, x)[c])));
     }
   Difference out;
   if (d.empty()) return out;
@@ -122,7 +124,8 @@ class Session {
     const int x = static_cast<int>(std::lround(ready["origin"][0].get<double>()));
     const int y = static_cast<int>(std::lround(ready["origin"][1].get<double>()));
     EXPECT_TRUE(x >= 0 && y >= 0 && x + size.width <= canvas.cols && y + size.height <= canvas.rows)
-        << "model at " << x << "," << y << " of a " << canvas.cols << "x" << canvas.rows << " canvas";
+        << "model at " << x << "," << y << " of a " << canvas.cols << "x" << canvas.rows
+        << " canvas";
     return canvas(cv::Rect(x, y, size.width, size.height)).clone();
   }
   test::Browser& browser() { return browser_; }
@@ -148,7 +151,8 @@ void CheckKind(const Case& k, const std::vector<std::string>& modes) {
   if (k.coverage) {  // A hand-marked empty disc and the left strip (issue 21's coverage).
     for (int y = 0; y < model.height; ++y)
       for (int x = 0; x < model.width; ++x)
-        if (x < 40 || std::hypot(x - 200, y - 150) < 50) coverage[y * model.width + x] = 0, valid.at<uchar>(y, x) = 0;
+        if (x < 40 || std::hypot(x - 200, y - 150) < 50)
+          coverage[y * model.width + x] = 0, valid.at<uchar>(y, x) = 0;
   }
   publish::PublishOptions o;
   o.quiet = true;
@@ -163,10 +167,12 @@ void CheckKind(const Case& k, const std::vector<std::string>& modes) {
       if (zoom != 1.0 && mode != "default" && mode != "diffuse-gain") continue;
       if (zoom == 0.25 && mode != "default") continue;
       SCOPED_TRACE(mode + " at zoom " + std::to_string(zoom));
-      const json ready = session.Open("?light=" + light + "&mode=" + mode + "&zoom=" + std::to_string(zoom));
+      const json ready =
+          session.Open("?light=" + light + "&mode=" + mode + "&zoom=" + std::to_string(zoom));
       ASSERT_TRUE(ready["ok"].get<bool>()) << ready.dump();
       EXPECT_TRUE(ready["errors"].empty()) << ready.dump();
-      const cv::Size size(static_cast<int>(model.width * zoom), static_cast<int>(model.height * zoom));
+      const cv::Size size(static_cast<int>(model.width * zoom),
+                          static_cast<int>(model.height * zoom));
       const cv::Mat shown = session.Shown(ready, size);
       cv::Mat expected = Render(k.model, light, mode), mask = valid;
       if (zoom != 1.0) {
@@ -177,18 +183,21 @@ void CheckKind(const Case& k, const std::vector<std::string>& modes) {
       const Difference d = Compare(shown, expected, mask);
       if (const char* dump = std::getenv("PTM_PUBLISH_TEST_DUMP")) {  // For a person to look at.
         std::string stem(dump);
-        stem.append("/").append(k.name).append("_").append(mode).append("_").append(std::to_string(zoom));
+        stem.append("/").append(k.name).append("_").append(mode).append("_").append(
+            std::to_string(zoom));
         cv::imwrite(stem + "_browser.png", shown);
         cv::imwrite(stem + "_render.png", expected);
       }
       EXPECT_LE(d.mean, kMeanBound);
       EXPECT_LE(d.p99, kP99Bound);
-      std::printf("  %-16s %-13s zoom %.2f: mean %.2f levels, p99 %.1f\n", k.name.c_str(), mode.c_str(), zoom, d.mean, d.p99);
+      std::printf("  %-16s %-13s zoom %.2f: mean %.2f levels, p99 %.1f\n", k.name.c_str(),
+                  mode.c_str(), zoom, d.mean, d.p99);
       if (k.coverage && zoom == 1.0) {  // Empty pixels are transparent: the page shows through.
         int wrong = 0;
         for (int y = 0; y < shown.rows; ++y)
           for (int x = 0; x < shown.cols; ++x)
-            if (!coverage[y * model.width + x] && cv::norm(shown.at<cv::Vec3b>(y, x), cv::Vec3b(41, 38, 38), cv::NORM_INF) > 1)
+            if (!coverage[y * model.width + x] &&
+                cv::norm(shown.at<cv::Vec3b>(y, x), cv::Vec3b(41, 38, 38), cv::NORM_INF) > 1)
               ++wrong;
         EXPECT_EQ(wrong, 0) << "empty pixels not showing the background";
       }
@@ -210,7 +219,9 @@ TEST(Viewer, MatchesRenderForEveryModelKindAndZoom) {
     const int t = colour.Terms();
     for (size_t p = 0; p < colour.Pixels(); ++p)
       for (int k = 0; k < t; ++k)
-        g.coeffs[p * t + k] = (colour.coeffs[p * 3 * t + k] + colour.coeffs[p * 3 * t + t + k] + colour.coeffs[p * 3 * t + 2 * t + k]) / 3;
+        g.coeffs[p * t + k] = (colour.coeffs[p * 3 * t + k] + colour.coeffs[p * 3 * t + t + k] +
+                               colour.coeffs[p * 3 * t + 2 * t + k]) /
+                              3;
     WriteNativeModel(grey, g);
   }
   const std::vector<Case> cases = {
@@ -235,30 +246,35 @@ TEST(Viewer, MatchesRenderForEveryModelKindAndZoom) {
     return list.find(std::string(1, ',').append(name).append(1, ',')) != std::string::npos;
   };
   for (const Case& k : cases)
-    if (wanted(k.name)) CheckKind(k, k.name == "hsh9_rgb" || k.name == "ptm_lrgb" || k.name == "hsh9_plane" ||
-                                                   k.name == "hsh9_malzbender" || k.name == "hsh9_grey" || k.name == "hsh9_linear"
-                                               ? all
-                                               : std::vector<std::string>{"default"});
+    if (wanted(k.name))
+      CheckKind(k, k.name == "hsh9_rgb" || k.name == "ptm_lrgb" || k.name == "hsh9_plane" ||
+                           k.name == "hsh9_malzbender" || k.name == "hsh9_grey" ||
+                           k.name == "hsh9_linear"
+                       ? all
+                       : std::vector<std::string>{"default"});
 }
 
 TEST(Viewer, BadUrlParametersShowAMessageAndTheModelStillShows) {
   SKIP_WITHOUT_CHROMIUM();
   const fs::path site = Shared().dir / "site_bad_url";
-  const auto r = test::RunCommand(Ptm("publish " + Fit("hsh4_rgb.exr", "--basis hsh4 --factoring rgb").string() + " -o " +
-                                      site.string() + " --force --quiet"));
+  const auto r = test::RunCommand(Ptm("publish " +
+                                      Fit("hsh4_rgb.exr", "--basis hsh4 --factoring rgb").string() +
+                                      " -o " + site.string() + " --force --quiet"));
   ASSERT_EQ(r.code, 0) << r.output;
   Session session(site);
   const json ready = session.Open("?light=2,3&mode=shiny&zoom=abc&colour=red");
   ASSERT_TRUE(ready["ok"].get<bool>()) << ready.dump();
   EXPECT_EQ(ready["errors"].size(), 4u) << ready.dump();
   const json text = session.browser().Execute(
-      "const m = document.querySelector('.ptmkit-message'); return m && m.offsetParent !== null ? m.textContent : null;");
+      "const m = document.querySelector('.ptmkit-message'); return m && m.offsetParent !== null ? "
+      "m.textContent : null;");
   ASSERT_TRUE(text.is_string()) << "no visible message";
   for (const char* part : {"light=2,3", "mode=shiny", "zoom=abc", "colour"})
     EXPECT_NE(text.get<std::string>().find(part), std::string::npos) << text;
   // Not a blank canvas: the model is drawn with the defaults.
-  const cv::Mat shown = session.Shown(ready, cv::Size(static_cast<int>(400 * ready["zoom"].get<double>()) - 1,
-                                                     static_cast<int>(300 * ready["zoom"].get<double>()) - 1));
+  const cv::Mat shown =
+      session.Shown(ready, cv::Size(static_cast<int>(400 * ready["zoom"].get<double>()) - 1,
+                                    static_cast<int>(300 * ready["zoom"].get<double>()) - 1));
   cv::Scalar mean, spread;
   cv::meanStdDev(shown, mean, spread);
   EXPECT_GT(spread[0], 5.0) << "the view is blank";
@@ -269,10 +285,12 @@ TEST(Viewer, BadUrlParametersShowAMessageAndTheModelStillShows) {
 TEST(Viewer, InputMovesTheLightZoomsAndTheUrlFollows) {
   SKIP_WITHOUT_CHROMIUM();
   const fs::path site = Shared().dir / "site_input";
-  const auto r = test::RunCommand(Ptm("publish " + Fit("hsh4_rgb.exr", "--basis hsh4 --factoring rgb").string() + " -o " +
-                                      site.string() + " --force --quiet"));
+  const auto r = test::RunCommand(Ptm("publish " +
+                                      Fit("hsh4_rgb.exr", "--basis hsh4 --factoring rgb").string() +
+                                      " -o " + site.string() + " --force --quiet"));
   ASSERT_EQ(r.code, 0) << r.output;
-  std::ofstream(site / "embed.html") << R"(<!DOCTYPE html><html><head><link rel="stylesheet" href="ptmkit-viewer.css">
+  std::ofstream(site / "embed.html")
+      << R"(<!DOCTYPE html><html><head><link rel="stylesheet" href="ptmkit-viewer.css">
 <script src="ptmkit-gl.js"></script><script src="ptmkit-viewer.js"></script></head>
 <body><p>A collection record.</p><div id="rti" style="width:320px;height:240px"></div>
 <script>window.embedded = ptmkit.mount(document.getElementById('rti'), {base: ''});</script></body></html>)";
@@ -301,8 +319,10 @@ TEST(Viewer, InputMovesTheLightZoomsAndTheUrlFollows) {
   EXPECT_NEAR(after["light"][1].get<double>(), 0.0, 0.01);
   EXPECT_NEAR(after["light"][2].get<double>(), std::sqrt(1 - 0.75 * 0.75), 0.01);
   EXPECT_EQ(after["mode"], "specular");
-  EXPECT_NEAR(after["after"][1].get<double>() - after["light"][1].get<double>(), 0.05, 1e-6) << "arrow up: lv + 0.05";
-  EXPECT_NEAR(after["zoom1"].get<double>() / after["zoom0"].get<double>(), 1.2, 1e-6) << "one wheel notch";
+  EXPECT_NEAR(after["after"][1].get<double>() - after["light"][1].get<double>(), 0.05, 1e-6)
+      << "arrow up: lv + 0.05";
+  EXPECT_NEAR(after["zoom1"].get<double>() / after["zoom0"].get<double>(), 1.2, 1e-6)
+      << "one wheel notch";
   EXPECT_TRUE(after["help"].get<bool>()) << "? shows the help";
   const std::string url = after["url"];
   EXPECT_NE(url.find("mode=specular"), std::string::npos) << url;
@@ -320,7 +340,8 @@ TEST(Viewer, InputMovesTheLightZoomsAndTheUrlFollows) {
   EXPECT_NEAR(again["zoom"].get<double>(), after["zoom1"].get<double>(), 1e-3);
   // Mounted by a script in another page's element.
   session.browser().Navigate(session.server().Url("embed.html"));
-  const json embedded = session.browser().ExecuteAsync(R"(const done = arguments[arguments.length - 1];
+  const json embedded =
+      session.browser().ExecuteAsync(R"(const done = arguments[arguments.length - 1];
     window.embedded.ready.then((i) => done({ok: true, tiles: i.tiles, w: window.embedded.canvas.width}),
       (e) => done({ok: false, error: String(e)}));)");
   ASSERT_TRUE(embedded["ok"].get<bool>()) << embedded.dump();
@@ -331,8 +352,9 @@ TEST(Viewer, InputMovesTheLightZoomsAndTheUrlFollows) {
 TEST(Viewer, WithoutWebGl2OrFromFileTheViewerSaysWhy) {
   SKIP_WITHOUT_CHROMIUM();
   const fs::path site = Shared().dir / "site_messages";
-  const auto r = test::RunCommand(Ptm("publish " + Fit("hsh4_rgb.exr", "--basis hsh4 --factoring rgb").string() + " -o " +
-                                      site.string() + " --force --quiet"));
+  const auto r = test::RunCommand(Ptm("publish " +
+                                      Fit("hsh4_rgb.exr", "--basis hsh4 --factoring rgb").string() +
+                                      " -o " + site.string() + " --force --quiet"));
   ASSERT_EQ(r.code, 0) << r.output;
   const std::string read_message =
       "const m = document.querySelector('.ptmkit-message'); return m ? m.textContent : null;";

@@ -2,7 +2,6 @@
 // existing folder kept unless --force, an interrupted export leaving no site behind, and the
 // pipeline's PUBLISH=yes.
 #include <gtest/gtest.h>
-
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -23,14 +22,17 @@ std::string Ptm(const std::string& args) { return std::string(PTM_BINARY) + " " 
 
 fs::path SmallModel(const test::TempDir& dir, int width = 96, int height = 64) {
   const fs::path path = dir / "m.exr";
-  WriteNativeModel(path, test::GlTestModel({Basis::kHsh9, Factoring::kRgb, 3}, width, height, 4, 0.05f));
+  WriteNativeModel(path,
+                   test::GlTestModel({Basis::kHsh9, Factoring::kRgb, 3}, width, height, 4, 0.05f));
   return path;
 }
 
 TEST(Command, WritesTheSiteWithTitleCreditAndLicence) {
   test::TempDir dir;
-  const auto r = test::RunCommand(Ptm("publish " + SmallModel(dir).string() + " -o " + (dir / "site").string() +
-                                      " --title 'A <b>coin</b>' --credit 'Photo: M. Curie' --license https://creativecommons.org/licenses/by/4.0/"));
+  const auto r = test::RunCommand(Ptm("publish " + SmallModel(dir).string() + " -o " +
+                                      (dir / "site").string() +
+                                      " --title 'A <b>coin</b>' --credit 'Photo: M. Curie' "
+                                      "--license https://creativecommons.org/licenses/by/4.0/"));
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream in(dir / "site" / "index.html");
   const std::string page((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -45,10 +47,12 @@ TEST(Command, WritesTheSiteWithTitleCreditAndLicence) {
 TEST(Command, UnreadableModelIsExitTwoAndWritesNothing) {
   test::TempDir dir;
   std::ofstream(dir / "junk.exr") << "not an exr";
-  auto r = test::RunCommand(Ptm("publish " + (dir / "junk.exr").string() + " -o " + (dir / "site").string()));
+  auto r = test::RunCommand(
+      Ptm("publish " + (dir / "junk.exr").string() + " -o " + (dir / "site").string()));
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("junk.exr"), std::string::npos) << r.output;
-  r = test::RunCommand(Ptm("publish " + (dir / "missing.ptm").string() + " -o " + (dir / "site").string()));
+  r = test::RunCommand(
+      Ptm("publish " + (dir / "missing.ptm").string() + " -o " + (dir / "site").string()));
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_FALSE(fs::exists(dir / "site"));
 }
@@ -58,7 +62,8 @@ TEST(Command, UnsupportedContentIsExitTwoWithTheReasonAndWritesNothing) {
   Model m = test::GlTestModel({Basis::kPtm, Factoring::kRgb, 3}, 80, 60, 4);
   m.coeffs[7] = 1e4f;  // A plane whose range no 8 bits hold.
   WriteNativeModel(dir / "wild.exr", m);
-  const auto r = test::RunCommand(Ptm("publish " + (dir / "wild.exr").string() + " -o " + (dir / "site").string()));
+  const auto r = test::RunCommand(
+      Ptm("publish " + (dir / "wild.exr").string() + " -o " + (dir / "site").string()));
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("wild.exr"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("8 bits"), std::string::npos) << r.output;
@@ -77,13 +82,15 @@ TEST(Command, AnExistingNonEmptyFolderIsKeptUnlessForced) {
   EXPECT_NE(r.output.find("--force"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(dir / "site" / "precious.txt"));
   EXPECT_FALSE(fs::exists(dir / "site" / "index.html"));
-  r = test::RunCommand(Ptm("publish " + model.string() + " -o " + (dir / "site").string() + " --force --quiet"));
+  r = test::RunCommand(
+      Ptm("publish " + model.string() + " -o " + (dir / "site").string() + " --force --quiet"));
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_FALSE(fs::exists(dir / "site" / "precious.txt")) << "replaced whole";
   EXPECT_TRUE(fs::exists(dir / "site" / "index.html"));
   // An empty folder is taken as it is.
   fs::create_directories(dir / "empty");
-  r = test::RunCommand(Ptm("publish " + model.string() + " -o " + (dir / "empty").string() + " --quiet"));
+  r = test::RunCommand(
+      Ptm("publish " + model.string() + " -o " + (dir / "empty").string() + " --quiet"));
   EXPECT_EQ(r.code, 0) << r.output;
 }
 
@@ -95,7 +102,8 @@ TEST(Command, AnInterruptedExportLeavesNoSite) {
   const fs::path site = dir / "site";
   const pid_t pid = ::fork();
   if (pid == 0) {
-    ::execl(PTM_BINARY, PTM_BINARY, "publish", model.c_str(), "-o", site.c_str(), "--quiet", static_cast<char*>(nullptr));
+    ::execl(PTM_BINARY, PTM_BINARY, "publish", model.c_str(), "-o", site.c_str(), "--quiet",
+            static_cast<char*>(nullptr));
     ::_exit(127);
   }
   // Wait until tiles are being written in the temporary folder, then kill it.
@@ -110,7 +118,8 @@ TEST(Command, AnInterruptedExportLeavesNoSite) {
   ASSERT_TRUE(seen) << "the export never started its tiles";
   ASSERT_TRUE(WIFSIGNALED(status)) << "it finished before the kill: make the model larger";
   EXPECT_FALSE(fs::exists(site)) << "a half site is in place";
-  const auto r = test::RunCommand(Ptm("publish " + model.string() + " -o " + site.string() + " --quiet"));
+  const auto r =
+      test::RunCommand(Ptm("publish " + model.string() + " -o " + site.string() + " --quiet"));
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(fs::exists(site / "index.html"));
   EXPECT_FALSE(fs::exists(temp_tiles.parent_path())) << "the dead export's folder is cleared";
@@ -124,11 +133,14 @@ TEST(Pipeline, PublishYesAddsTheSiteToOut) {
     "albedo":{"color":[0.7,0.6,0.5]},
     "lights":{"type":"spiral","count":12,"min_elevation_deg":20,"max_elevation_deg":70}})";
   std::ofstream(dir / "scene.json") << kScene;
-  auto r = test::RunCommand(Ptm("simulate " + (dir / "scene.json").string() + " -o " + (dir / "cap").string() + " --quiet"));
+  auto r = test::RunCommand(Ptm("simulate " + (dir / "scene.json").string() + " -o " +
+                                (dir / "cap").string() + " --quiet"));
   ASSERT_EQ(r.code, 0) << r.output;
-  const std::string make = std::string("make --no-print-directory -f ") + PTM_SOURCE_DIR + "/apps/ptm-pipeline.mk PTM=" +
-                           PTM_BINARY + " CAPTURE=" + (dir / "cap" / "capture.json").string() + " OUT=" +
-                           (dir / "out").string() + " RENDERS=side:az=0/el=30 PUBLISH=yes TITLE='Bump test' 2>&1";
+  const std::string make = std::string("make --no-print-directory -f ") + PTM_SOURCE_DIR +
+                           "/apps/ptm-pipeline.mk PTM=" + PTM_BINARY +
+                           " CAPTURE=" + (dir / "cap" / "capture.json").string() +
+                           " OUT=" + (dir / "out").string() +
+                           " RENDERS=side:az=0/el=30 PUBLISH=yes TITLE='Bump test' 2>&1";
   r = test::RunCommand(make);
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* f : {"site/index.html", "site/model.json", "site/planes_0.dzi", "done"})

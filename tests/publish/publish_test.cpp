@@ -23,7 +23,8 @@ using test::GlModelKind;
 std::vector<GlModelKind> EveryKind() {
   std::vector<GlModelKind> kinds;
   for (Basis b : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
-    for (Factoring f : {Factoring::kRgb, Factoring::kMalzbender, Factoring::kLength, Factoring::kPlane})
+    for (Factoring f :
+         {Factoring::kRgb, Factoring::kMalzbender, Factoring::kLength, Factoring::kPlane})
       kinds.push_back({b, f, 3});
     kinds.push_back({b, Factoring::kRgb, 1});
   }
@@ -98,8 +99,8 @@ TEST(Dzi, HalvingAveragesWhatExists) {
 }
 
 // Reads the full-size level of every image back and recombines them as the viewer does.
-cv::Mat ReadBackDefault(const fs::path& site, const CompactLayout& layout, const Eigen::Vector3d& light,
-                        const std::string& ext) {
+cv::Mat ReadBackDefault(const fs::path& site, const CompactLayout& layout,
+                        const Eigen::Vector3d& light, const std::string& ext) {
   const nlohmann::json j = nlohmann::json::parse(std::ifstream(site / "model.json"));
   CompactLayout read = layout;
   for (size_t p = 0; p < read.planes.size(); ++p)
@@ -111,12 +112,14 @@ cv::Mat ReadBackDefault(const fs::path& site, const CompactLayout& layout, const
     for (int r = 0; r * 254 < layout.height; ++r)
       for (int c = 0; c * 254 < layout.width; ++c) {
         const fs::path tile = site / (image.name + "_files") / std::to_string(level) /
-                              (std::to_string(c) + "_" + std::to_string(r) + "." + (image.format == "png" ? "png" : ext));
+                              (std::to_string(c) + "_" + std::to_string(r) + "." +
+                               (image.format == "png" ? "png" : ext));
         cv::Mat t = cv::imread(tile.string(), cv::IMREAD_COLOR);
         EXPECT_FALSE(t.empty()) << tile;
         cv::cvtColor(t, t, cv::COLOR_BGR2RGB);
         const int x0 = c == 0 ? 0 : 1, y0 = r == 0 ? 0 : 1;  // The overlap.
-        const cv::Rect core(c * 254, r * 254, std::min(254, layout.width - c * 254), std::min(254, layout.height - r * 254));
+        const cv::Rect core(c * 254, r * 254, std::min(254, layout.width - c * 254),
+                            std::min(254, layout.height - r * 254));
         t(cv::Rect(x0, y0, core.width, core.height)).copyTo(full(core));
       }
     images.push_back(full);
@@ -129,7 +132,8 @@ cv::Mat ReadBackDefault(const fs::path& site, const CompactLayout& layout, const
     for (int x = 0; x < layout.width; ++x) {
       for (size_t i = 0; i < images.size(); ++i)
         for (size_t k = 0; k < read.images[i].planes.size(); ++k)
-          values[read.images[i].planes[k]] = Dequantise(read.planes[read.images[i].planes[k]], images[i].at<cv::Vec3b>(y, x)[k]);
+          values[read.images[i].planes[k]] =
+              Dequantise(read.planes[read.images[i].planes[k]], images[i].at<cv::Vec3b>(y, x)[k]);
       EvalCompactDefault(read, values.data(), w, out.ptr<float>(y) + 3 * x);
     }
   return out;
@@ -147,8 +151,8 @@ TEST(Site, PngTilesRecombineToTheFloatModelWithinTheQuantisationStep) {
     o.quiet = true;
     o.clip_fraction = 0;  // Every value inside its plane's range: the bound holds everywhere.
     const PublishSummary s = PublishModel(m, "m.exr", dir / "site", o);
-    for (const char* f : {"index.html", "ptmkit-gl.js", "ptmkit-viewer.js", "ptmkit-viewer.css", "model.json",
-                          "README.txt", "planes_0.dzi"})
+    for (const char* f : {"index.html", "ptmkit-gl.js", "ptmkit-viewer.js", "ptmkit-viewer.css",
+                          "model.json", "README.txt", "planes_0.dzi"})
       EXPECT_TRUE(fs::is_regular_file(dir / "site" / f)) << f;
     const Eigen::Vector3d light = Eigen::Vector3d(0.3, -0.4, 0.8).normalized();
     const cv::Mat shown = ReadBackDefault(dir / "site", s.layout, light, "png");
@@ -165,7 +169,8 @@ TEST(Site, PngTilesRecombineToTheFloatModelWithinTheQuantisationStep) {
       float exact[3];
       EvalPixel(m, p, w, exact);
       const float* got = shown.ptr<float>(0) + 3 * p;
-      for (int c = 0; c < 3; ++c) worst = std::max(worst, static_cast<double>(std::abs(got[c] - exact[c])));
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, static_cast<double>(std::abs(got[c] - exact[c])));
     }
     EXPECT_LE(worst, bound);
     EXPECT_GT(s.tiles.fidelity.psnr_db, 40.0);
@@ -215,7 +220,8 @@ TEST(Site, AFewOutliersDoNotCoarsenThePlanes) {
   const PublishSummary clipped = PublishModel(m, "m.exr", dir / "a", o);
   EXPECT_LT(clipped.layout.planes[4].scale, 1.0) << "the outliers set the range";
   o.clip_fraction = 0;
-  EXPECT_THROW(PublishModel(m, "m.exr", dir / "b", o), InputError) << "unclipped, 8 bits cannot hold it";
+  EXPECT_THROW(PublishModel(m, "m.exr", dir / "b", o), InputError)
+      << "unclipped, 8 bits cannot hold it";
   EXPECT_LE(clipped.tiles.fidelity.mean_levels, 0.5);
 }
 
@@ -228,7 +234,8 @@ TEST(Site, CoverageTravelsAsAPlane) {
   o.quiet = true;
   o.coverage = &coverage;
   const PublishSummary s = PublishModel(m, "m.exr", dir / "site", o);
-  const cv::Mat tile = cv::imread((dir / "site" / "coverage_files" / "6" / "0_0.png").string(), cv::IMREAD_GRAYSCALE);
+  const cv::Mat tile = cv::imread((dir / "site" / "coverage_files" / "6" / "0_0.png").string(),
+                                  cv::IMREAD_GRAYSCALE);
   ASSERT_FALSE(tile.empty());
   EXPECT_EQ(tile.at<unsigned char>(0, 0), 0);
   EXPECT_EQ(tile.at<unsigned char>(0, 25), 255);
