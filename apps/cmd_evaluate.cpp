@@ -8,7 +8,9 @@
 #include "apps/commands.h"
 #include "apps/fit_input.h"
 #include "capture/base/atomic_file.h"
+#include "capture/base/error.h"
 #include "fit/evaluate.h"
+#include "fit/lamps.h"
 #include "model/model_io.h"
 
 namespace ptm {
@@ -20,6 +22,8 @@ struct EvaluateOptions {
   std::string images_dir;  // Where .lp names are found by basename.
   std::string json;        // Optional JSON result file.
   bool fit_gain = false;   // PSNR after the one gain that fits best (the exposure is free).
+  double dome_diameter =
+      0;  // The photographs were lit from a dome of this diameter (image widths), as ptm fit's.
 };
 
 void Run(const EvaluateOptions& o) {
@@ -30,9 +34,20 @@ void Run(const EvaluateOptions& o) {
   if (o.fit_gain) {
     report.pooled_db = ModelPsnrAfterGain(model, input.images, input.lights_in_object, &gain);
   } else {
-    FitLights distant;
-    distant.directions = input.lights_in_object;
-    report = MeasurePsnr(model, input.images, distant);
+    FitLights lights;
+    lights.directions = input.lights_in_object;
+    if (o.dome_diameter > 0) {
+      // The lamps where `ptm fit --dome-diameter` put them: each pixel's direction and falloff.
+      const cv::Size size(model.width, model.height);
+      Eigen::Vector3d from = Eigen::Vector3d::Zero();
+      if (input.spheres.size() == 1)
+        from = PlanePoint(input.spheres[0].x(), input.spheres[0].y(), size);
+      const double radius = o.dome_diameter * size.width / 2;
+      if (from.norm() >= radius)
+        throw UsageError("--dome-diameter: the sphere lies outside a dome that small");
+      PlaceLampsOnDome(radius, from, &lights);
+    }
+    report = MeasurePsnr(model, input.images, lights);
   }
   const double psnr = report.pooled_db;
   const double bytes = static_cast<double>(std::filesystem::file_size(o.model)) / model.Pixels();
@@ -62,8 +77,15 @@ void AddEvaluateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--images", o->images_dir, "Folder where .lp image names are found by basename");
   cmd->add_option("--json", o->json, "Also write the result as JSON");
+  cmd->add_option("--dome-diameter", o->dome_diameter,
+                  "The photographs' lamps on a dome of this diameter (image widths), as `ptm fit "
+                  "--dome-diameter`: "
+                  "each pixel relit with its own direction and falloff")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--fit-gain", o->fit_gain,
-                "PSNR after the one gain that fits the renders best (a power-normalised fit leaves the exposure free)");
+                "PSNR after the one gain that fits the renders best (a power-normalised fit leaves "
+                "the exposure free)")
+      ->excludes("--dome-diameter");
   cli::AddQuietFlag(cmd);
   cmd->callback([o] { Run(*o); });
 }

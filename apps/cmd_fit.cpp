@@ -43,6 +43,8 @@ struct FitCommandOptions {
   double surface_height = 0;         // The surface's height (px) above the positions' plane.
   std::string fit_space = "code";    // code (the photographs' values) | linear (light).
   bool linear = false;               // The same as --fit-space linear.
+  bool no_lamp_check =
+      false;  // Keep near lamps even where distant lights predict the photographs better.
   std::string encoding;              // Overrides what the manifest or the files say: srgb | linear | gamma G.
   FitOptions fit;
 };
@@ -64,14 +66,7 @@ FitLights ResolveLights(const FitInput& input, FitCommandOptions& o, cv::Size si
     Eigen::Vector3d from = Eigen::Vector3d::Zero();
     if (input.spheres.size() == 1) from = PlanePoint(input.spheres[0].x(), input.spheres[0].y(), size);
     if (from.norm() >= radius) throw UsageError("--dome-diameter: the sphere lies outside a dome that small");
-    lights.positions.resize(lights.size());
-    for (size_t i = 0; i < lights.size(); ++i) {
-      if (lights.positions[i]) continue;
-      const Eigen::Vector3d& l = lights.directions[i];
-      const double b = from.dot(l), t = -b + std::sqrt(b * b - from.squaredNorm() + radius * radius);
-      lights.positions[i] = from + t * l;
-      lights.directions[i] = lights.positions[i]->normalized();
-    }
+    PlaceLampsOnDome(radius, from, &lights);
   }
   int without = 0;
   for (const auto& p : lights.positions) without += !p;
@@ -178,6 +173,15 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   j["seconds"] = {{"total", s.seconds_total}, {"basis_selection", s.seconds_select}, {"fit", s.seconds_fit},
                   {"write", write_seconds}};
   if (holdout) j["holdout"] = {{"lights", holdout->held_out}, {"psnr_db", holdout->psnr_db}};
+  if (s.lamp_check.ran)
+    j["lamp_check"] = {
+        {"basis", BasisName(s.lamp_check.basis)},
+        {"near_rms_levels", s.lamp_check.near_rms * 255},
+        {"distant_rms_levels", s.lamp_check.distant_rms * 255},
+        {"pixels", s.lamp_check.samples},
+        {"margin", s.lamp_check.margin},
+        {"what",
+         "leave-one-out error in the photographs' values, near lamps against distant lights"}};
   if (!o.fit.valid_masks.empty())
     j["coverage"] = {
         {"pixels", static_cast<long>(s.width) * s.height},
@@ -241,6 +245,11 @@ void Run(FitCommandOptions& o) {
     depth = CV_MAT_DEPTH(reader->type());
   }
   const FitLights lights = ResolveLights(input, o, size);
+  // What the fit would take without the lamps' positions: the near lamps are checked against it.
+  FitLights distant;
+  distant.directions = input.lights_in_object;
+  distant.power = input.powers;
+  if (lights.Near() && !o.no_lamp_check) o.fit.distant_lights = &distant;
   // The encoding matters to a fit in linear light and to every division by a lamp's falloff or
   // a flash's power; a code-value fit of distant steady lamps is the same whatever it is.
   const bool matters = o.fit.fit_space == FitSpace::kLinear || !lights.UnitIrradiance() ||
@@ -319,6 +328,8 @@ void Run(FitCommandOptions& o) {
                    "order), %ld empty\n",
                    summary.pixels_full, summary.pixels_masked - summary.pixels_empty,
                    summary.pixels_reduced, summary.pixels_empty);
+    if (summary.lamp_check.ran)
+      std::fprintf(stderr, "fit: near lamps checked: %s\n", summary.lamp_check.Describe().c_str());
     if (summary.tile_px > 0)
       std::fprintf(stderr, "fit: near lamps: per-pixel directions and falloff, %d tiles of %d px (direction error <= %.2f deg)\n",
                    summary.tiles, summary.tile_px, summary.tile_error_deg);
@@ -380,6 +391,11 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_option("--dome-diameter", o->dome_diameter,
                   "Lamps without a position sit on a dome of this diameter, in image widths (relight's -3)")
       ->check(CLI::PositiveNumber);
+  cmd->add_flag(
+      "--no-lamp-check", o->no_lamp_check,
+      "Keep near lamps (--dome-diameter, the manifest's positions) even when distant lights "
+      "predict the "
+      "photographs better (by default such lamps are refused, exit 3, with what was measured)");
   cmd->add_option("--threads", o->fit.threads, "Threads (0: all cores)")->capture_default_str();
   cmd->add_flag("!--decode-twice", o->fit.replay_decoded,
                 "With --basis auto, decode the photographs again for the fit instead of replaying the sampling "

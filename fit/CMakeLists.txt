@@ -11,6 +11,7 @@ add_library(ptm_fit
   sample_set.cpp
   mask_bands.cpp
   masked_pixel.cpp
+  lamp_check.cpp
   fitter.cpp
   evaluate.cpp
 )

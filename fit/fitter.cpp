@@ -15,6 +15,7 @@
 #include "capture/valid_mask.h"
 #include "fit/accumulate.h"
 #include "fit/band_stream.h"
+#include "fit/lamp_check.h"
 #include "fit/mask_bands.h"
 #include "fit/masked_pixel.h"
 #include "fit/power.h"
@@ -445,7 +446,8 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
                                             std::to_string(options.power.reference.y) + ") holds no pixel of the image");
   if (options.power.source == PowerSource::kSpheres && options.power.spheres.empty())
     throw InputError("no spheres to estimate the flash power from (give them in the manifest)");
-  const bool sample_first = options.basis == "auto" || estimate_power;
+  const bool check_lamps = options.distant_lights && lights.Near();
+  const bool sample_first = options.basis == "auto" || estimate_power || check_lamps;
   if (sample_first) {
     std::vector<GatherTarget> sets = {{&samples, &decoder}, {&first.region, &light_decoder}};
     for (SampleSet& disc : first.discs) sets.emplace_back(&disc, &light_decoder);
@@ -480,6 +482,13 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
   } else {
     basis = ChooseBasis(options, lights, samples, &summary);
     summary.power = lights.power;
+  }
+  if (check_lamps) {
+    summary.lamp_check = CheckLamps(samples, lights, *options.distant_lights, basis, options);
+    if (summary.lamp_check.Refused())
+      throw NumericalError(
+          "the near lamps do not explain the photographs: " + summary.lamp_check.Describe() +
+          ". Fit without the lamps' positions, or give --no-lamp-check to keep them");
   }
   summary.seconds_select = Since(start);
   // One light matrix for every pixel (with powers, its columns divided by them and its rows

@@ -53,6 +53,9 @@ struct FitOptions {
   int threads = 0;                   // 0: all hardware threads.
   double tile_tolerance_deg = 0.5;  // Near lamps: largest direction error of a tile's shared light matrix.
   PowerOptions power;                // Flash power estimation.
+  // Near lamps are checked against these distant lights (fit/lamp_check.h) and refused
+  // (NumericalError) when they predict the photographs worse; null: not checked.
+  const FitLights* distant_lights = nullptr;
   // Per image, its validity mask (capture/valid_mask.h; "" for none), or empty: every pixel of
   // every photograph is valid. Invalid samples are left out of the fit, the basis choice, the
   // power estimates and the residuals; a pixel that cannot carry the basis is fitted with a
@@ -81,6 +84,19 @@ struct PowerEstimate {
   int iterations = 0;                // Object estimate: refits run.
 };
 
+// Near lamps against distant lights on the sampled pixels (fit/lamp_check.h).
+struct LampCheck {
+  bool ran = false;
+  Basis basis = Basis::kHsh9;
+  double near_rms = 0;     // Leave-one-out RMS error in the photographs' values (normalised).
+  double distant_rms = 0;  // The same with the distant lights.
+  long samples = 0;        // Pixels compared (those every image saw).
+  double margin = 0.02;    // The near lamps are refused above distant_rms * (1 + margin).
+  bool Refused() const { return ran && near_rms > distant_rms * (1 + margin); }
+  std::string Describe()
+      const;  // "held-out error 3.1 levels with the lamps, 2.2 with distant lights".
+};
+
 struct FitSummary {
   Basis basis = Basis::kPtm;
   Factoring factoring = Factoring::kRgb;
@@ -105,6 +121,7 @@ struct FitSummary {
   // With validity masks: pixels every image saw, pixels fitted on fewer samples at the basis'
   // order, at a lower order, and left empty.
   long pixels_full = 0, pixels_masked = 0, pixels_reduced = 0, pixels_empty = 0;
+  LampCheck lamp_check;  // When options.distant_lights was given.
 };
 
 std::string PowerSourceName(PowerSource source);  // "none", "object", "reference", "spheres".

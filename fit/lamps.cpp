@@ -13,6 +13,18 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxTilePx = 1024;  // Tiles larger than this gain nothing (one SVD per 1 MP).
 }  // namespace
 
+void PlaceLampsOnDome(double radius_px, const Eigen::Vector3d& from, FitLights* lights) {
+  lights->positions.resize(lights->size());
+  for (size_t i = 0; i < lights->size(); ++i) {
+    if (lights->positions[i]) continue;
+    const Eigen::Vector3d& l = lights->directions[i];
+    const double b = from.dot(l),
+                 t = -b + std::sqrt(b * b - from.squaredNorm() + radius_px * radius_px);
+    lights->positions[i] = from + t * l;
+    lights->directions[i] = lights->positions[i]->normalized();
+  }
+}
+
 Eigen::Vector3d PlanePoint(double x, double y, cv::Size size, double height) {
   return {x - (size.width - 1) / 2.0, (size.height - 1) / 2.0 - y, height};
 }

@@ -47,6 +47,12 @@ LampSample SeeLamp(const FitLights& lights, size_t i, double x, double y, cv::Si
 // The same from a point in the positions' frame (pixels about the centre point, y up).
 LampSample SeeLampFrom(const FitLights& lights, size_t i, const Eigen::Vector3d& point);
 
+// Gives each light without a position one on a dome of `radius_px` centred on the plane's
+// centre point: where the ray along its direction from `from` (the sphere that measured it,
+// or the centre point) meets the dome; its direction becomes the centre point's. relight's
+// convention (-3 D: radius = D * width / 2). `from` must lie inside the dome.
+void PlaceLampsOnDome(double radius_px, const Eigen::Vector3d& from, FitLights* lights);
+
 // The pixel (x, y) of a `size` image as a point of the positions' frame, at `height` px above
 // the plane (docs/formats.md).
 Eigen::Vector3d PlanePoint(double x, double y, cv::Size size, double height = 0);

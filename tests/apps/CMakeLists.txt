@@ -12,3 +12,6 @@ add_dependencies(near_lamp_cli_test ptm)
 # Issue 21 end to end: encodings, fit spaces, validity masks.
 ptm_add_test(encoding_cli_test SOURCES encoding_cli_test.cpp LIBS ptm_test_support)
 add_dependencies(encoding_cli_test ptm)
+# The real photographs of ../shared/data/real-captures (skipped when absent).
+ptm_add_test(real_captures_test SOURCES real_captures_test.cpp LIBS ptm_test_support)
+add_dependencies(real_captures_test ptm)
