@@ -7,11 +7,13 @@
 #   and peak memory no more than the distant fit's.
 # Every variant is the near_lamp scene (samples/near_lamp.json) with one thing changed; the hard
 # cases (0.75 widths, 30% jitter, one sphere, a grey card, a white card that clips) are rows too.
-# Usage: bench/near_lamp.sh [WORKDIR]   (REPEAT=3: fit timing rounds, medians)
+# Usage: bench/near_lamp.sh [WORKDIR]   (REPEAT=3: fit timing rounds, medians;
+#   SCENE=samples/near_lamp_srgb.json: the same rows on what a camera writes, issue 21)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:-/tmp/ptmkit-bench-near}
 repeat=${REPEAT:-3}
+export SCENE=${SCENE:-samples/near_lamp.json}
 ptm=$PWD/build/bin/ptm
 mkdir -p "$work"
 
@@ -34,7 +36,8 @@ variants=(
 scene() {  # scene FILE EDIT
   python3 - "$1" "$2" <<'EOF'
 import json, sys
-s = json.load(open('samples/near_lamp.json'))
+import os
+s = json.load(open(os.environ['SCENE']))
 def card(v):
     s['albedo']['regions'].append({"shape": "rect", "min_px": [10, 90], "max_px": [60, 140], "color": [v, v, v]})
 exec(sys.argv[2])
