@@ -16,6 +16,8 @@ add_library(ptm_register
   steps.cpp
   register.cpp
   registration_io.cpp
+  valid_masks.cpp
+  static_surround.cpp
   overlays.cpp
   run.cpp
 )

@@ -60,13 +60,13 @@ std::vector<size_t> BandStarts(const std::vector<cv::Point>& pixels) {
   return starts;
 }
 
-// Every active image resampled into the reference frame at the common pixels. Band by band:
+// SamplePixels (relit.h). Band by band:
 // the band of every image is resampled into a small buffer and the band's pixels gathered from
 // those, so nothing is resampled outside the pixels' bounding box, and the samples are written
 // in order (gathering from one whole-frame warp per image would stride through every pixel's
 // row of samples once per image).
-void Sample(const std::vector<RelitImage>& images, const std::vector<size_t>& active,
-            const std::vector<cv::Point>& pixels, SampleMatrix* samples) {
+void SampleImpl(const std::vector<RelitImage>& images, const std::vector<size_t>& active,
+                const std::vector<cv::Point>& pixels, SampleMatrix* samples) {
   const long m = static_cast<long>(active.size());
   SampleMatrix& y = *samples;
   y.resize(static_cast<long>(pixels.size()), m);
@@ -125,7 +125,7 @@ void ScatterPredictions(const SampleMatrix& pred, const UseMatrix& use,
 cv::Mat MedianResidual(const std::vector<RelitImage>& images, const std::vector<size_t>& active,
                        const std::vector<cv::Point>& pixels, cv::Size size, const RelitOptions& o) {
   SampleMatrix y;
-  Sample(images, active, pixels, &y);
+  SampleImpl(images, active, pixels, &y);
   std::vector<Eigen::Vector3d> lights;
   for (size_t i : active) {
     const double angle = RotationDeg(images[i].reference_from_image);
@@ -251,7 +251,7 @@ RelitSummary RefineRelit(std::vector<RelitImage>& images, int reference, const c
     // written twice, to the same values).
     capacity = std::max(capacity, pixels.size());
     pixels.resize(capacity, pixels.back());
-    Sample(images, active, pixels, &y);
+    SampleImpl(images, active, pixels, &y);
     std::vector<Eigen::Vector3d> lights;
     for (size_t i : active) {
       // Free motion of a turntable capture: the turn is the rotation of the transform.
@@ -310,6 +310,11 @@ RelitSummary RefineRelit(std::vector<RelitImage>& images, int reference, const c
   return summary;
 }
 
+void SamplePixels(const std::vector<RelitImage>& images, const std::vector<size_t>& active,
+                  const std::vector<cv::Point>& pixels, SampleMatrix* samples) {
+  SampleImpl(images, active, pixels, samples);
+}
+
 void SampleCommon(const std::vector<RelitImage>& images, const cv::Mat& mask, SampleMatrix* samples,
                   std::vector<Eigen::Vector3d>* lights) {
   std::vector<size_t> active;
@@ -317,7 +322,7 @@ void SampleCommon(const std::vector<RelitImage>& images, const cv::Mat& mask, Sa
     if (images[i].active) active.push_back(i);
   std::vector<cv::Point> pixels;
   cv::findNonZero(CommonFootprint(images, mask), pixels);
-  Sample(images, active, pixels, samples);
+  SampleImpl(images, active, pixels, samples);
   if (!lights) return;
   lights->clear();
   for (size_t i : active)
@@ -382,7 +387,7 @@ std::vector<AngleTrial> TryAngles(const std::vector<RelitImage>& images, size_t 
   if (static_cast<int>(pixels.size()) < kMinCommonPixels) return trials;
   SampleMatrix y, one, pred;
   UseMatrix use;
-  Sample(images, active, pixels, &y);
+  SampleImpl(images, active, pixels, &y);
   std::vector<Eigen::Vector3d> lights;
   for (size_t i : active) {
     const double angle = o.turntable ? images[i].angle_deg : RotationDeg(images[i].reference_from_image);
@@ -398,7 +403,7 @@ std::vector<AngleTrial> TryAngles(const std::vector<RelitImage>& images, size_t 
   for (double angle : angles_deg) {
     std::vector<RelitImage> tried{images[which]};
     tried[0].reference_from_image = TurntableReferenceFromImage(angle, center_px);
-    Sample(tried, {0}, pixels, &one);
+    SampleImpl(tried, {0}, pixels, &one);
     y.col(static_cast<long>(column)) = one.col(0);
     lights[column] = o.turn_lights ? RotateAboutZ(images[which].light, -angle) : images[which].light;
     PredictSamples(y, lights, po, &pred, &use);

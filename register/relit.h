@@ -84,6 +84,11 @@ std::vector<AngleTrial> TryAngles(const std::vector<RelitImage>& images, size_t 
                                   const std::vector<double>& angles_deg, const cv::Mat& mask,
                                   const Eigen::Vector2d& center_px, const RelitOptions& options);
 
+// The images `active` resampled (cubic, zero beyond their frames) into the reference frame at
+// `pixels` (raster order, as cv::findNonZero gives them): one row per pixel, one column per image.
+void SamplePixels(const std::vector<RelitImage>& images, const std::vector<size_t>& active,
+                  const std::vector<cv::Point>& pixels, SampleMatrix* samples);
+
 // The active images sampled at the reference-frame pixels they all cover (and `mask` allows),
 // one row per pixel; `lights`, when given, their lights in the object frame (turned by each
 // transform's rotation).
