@@ -23,6 +23,7 @@ struct RegisterCommandOptions {
   std::string representation = "gradient";
   std::string center;          // "x,y" pixels, or empty.
   std::string mask;            // Reference-frame mask image, or empty.
+  std::string disc;            // "x,y,r" reference pixels, or empty.
   RegisterOptions reg;
 };
 
@@ -34,6 +35,17 @@ Eigen::Vector2d ParseCenter(const std::string& text) {
   if (!(in >> x >> comma >> y) || comma != ',' || !(in >> std::ws).eof())
     throw UsageError("--center '" + text + "': give x,y in pixels (e.g. 199.5,149.5)");
   return {x, y};
+}
+
+reg::Disc ParseDisc(const std::string& text) {
+  std::stringstream in(text);
+  in.imbue(std::locale::classic());
+  double x, y, r;
+  char a, b;
+  if (!(in >> x >> a >> y >> b >> r) || a != ',' || b != ',' || !(in >> std::ws).eof())
+    throw UsageError("--disc '" + text +
+                     "': give x,y,r in reference pixels (e.g. 199.5,149.5,140)");
+  return {{x, y}, r};
 }
 
 int ResolveReference(const std::string& text, const Capture& capture) {
@@ -55,18 +67,25 @@ void PrintSummary(const RegisterCommandOptions& o, const RegisterSummary& s) {
   if (!s.unchecked_note.empty()) std::fprintf(stderr, "register: note: %s\n", s.unchecked_note.c_str());
   if (!s.search_report.empty()) std::fprintf(stderr, "register: %s\n", s.search_report.c_str());
   if (!s.encoding_report.empty()) std::fprintf(stderr, "register: %s\n", s.encoding_report.c_str());
+  std::fprintf(
+      stderr,
+      "register: validity masks (%s/masks): valid %.1f%% of the frame in the least image, %.1f%% "
+      "on average, %.1f%% in every image\n",
+      o.output.c_str(), 100 * s.valid_fraction_min, 100 * s.valid_fraction_mean,
+      100 * s.valid_fraction_common);
   if (s.relit_iterations > 0)
     std::fprintf(stderr, "register: relit refinement: %d iterations, last update %.4f px\n",
                  s.relit_iterations, s.relit_last_update_px);
-  std::fprintf(stderr,
-               "register: read %s, search %s, features %s, ecc %s, turntable %s, relit %s, write %s, "
-               "overlays %s; total %s (%.3f s per image)\n",
-               cli::FormatSeconds(s.seconds_read).c_str(), cli::FormatSeconds(s.seconds_search).c_str(),
-               cli::FormatSeconds(s.seconds_features).c_str(),
-               cli::FormatSeconds(s.seconds_ecc).c_str(), cli::FormatSeconds(s.seconds_turntable).c_str(),
-               cli::FormatSeconds(s.seconds_relit).c_str(), cli::FormatSeconds(s.seconds_write).c_str(),
-               cli::FormatSeconds(s.seconds_overlays).c_str(), cli::FormatSeconds(s.seconds_total).c_str(),
-               s.seconds_total / std::max(1, s.images));
+  std::fprintf(
+      stderr,
+      "register: read %s, search %s, features %s, ecc %s, turntable %s, relit %s, write %s, "
+      "masks %s, overlays %s; total %s (%.3f s per image)\n",
+      cli::FormatSeconds(s.seconds_read).c_str(), cli::FormatSeconds(s.seconds_search).c_str(),
+      cli::FormatSeconds(s.seconds_features).c_str(), cli::FormatSeconds(s.seconds_ecc).c_str(),
+      cli::FormatSeconds(s.seconds_turntable).c_str(), cli::FormatSeconds(s.seconds_relit).c_str(),
+      cli::FormatSeconds(s.seconds_write).c_str(), cli::FormatSeconds(s.seconds_masks).c_str(),
+      cli::FormatSeconds(s.seconds_overlays).c_str(), cli::FormatSeconds(s.seconds_total).c_str(),
+      s.seconds_total / std::max(1, s.images));
 }
 
 void Run(RegisterCommandOptions& o) {
@@ -78,6 +97,7 @@ void Run(RegisterCommandOptions& o) {
   if (!o.center.empty()) r.center_px = ParseCenter(o.center);
   if (r.turntable.fix_center && !r.center_px) throw UsageError("--fix-center needs --center");
   r.mask = o.mask;
+  if (!o.disc.empty()) r.disc = ParseDisc(o.disc);
   r.quiet = cli::QuietRequested();
   r.reference = ResolveReference(o.reference, ReadCapture(o.input));
   r.Check();
@@ -191,7 +211,9 @@ void AddRegisterCommand(CLI::App& app) {
                   "the object frame");
   cmd->add_option("input", o->input, "capture.json")->required()->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", o->output,
-                  "Folder for images/, capture.json, registration.json and overlays/")->required();
+                  "Folder for images/, masks/ (validity masks), capture.json, registration.json "
+                  "and overlays/")
+      ->required();
   cmd->add_option("--reference", o->reference, "Reference image: index or file name")
       ->capture_default_str();
   cmd->add_option("--method", r.methods,
@@ -201,8 +223,12 @@ void AddRegisterCommand(CLI::App& app) {
   AddEccOptions(cmd, o.get());
   AddFeatureOptions(cmd, o.get());
   AddModelOptions(cmd, o.get());
-  cmd->add_option("--input", r.input,
-                  "What the photographs' 8/16-bit values are: auto | linear | srgb (decoded first)")
+  cmd->add_option("--encoding,--input", r.encoding,
+                  "How the photographs' 8/16-bit values encode light: auto | srgb | linear | "
+                  "'gamma G' (decoded to "
+                  "linear light first). auto: the files' tags, else the manifest's, else the "
+                  "Lambertian test after "
+                  "alignment; recorded in the registered capture.json. --input: the older name")
       ->capture_default_str();
   cmd->add_option("--work-size", r.work_size,
                   "Estimate at most this long a side, pixels (0: full size)")->capture_default_str();
@@ -212,8 +238,16 @@ void AddRegisterCommand(CLI::App& app) {
   cmd->add_option("--min-contrast", r.min_contrast,
                   "Images with less texture fail (gradient contrast)")->capture_default_str();
   cmd->add_option("--mask", o->mask, "Mask in the reference frame: non-zero where the object is");
+  cmd->add_option(
+      "--disc", o->disc,
+      "x,y,r: the part of the scene that turns (the turntable's top), a disc in reference pixels; "
+      "outside "
+      "it nothing is the object (estimation and validity masks; no static background is searched)");
   cmd->add_option("--interpolation", r.interpolation,
-                  "Resampling of the written images: cubic | linear | lanczos")->capture_default_str();
+                  "Resampling of the written images: cubic | linear | lanczos (a pixel whose "
+                  "kernel reaches beyond "
+                  "the photograph is invalid in its mask, DIR/masks/)")
+      ->capture_default_str();
   cmd->add_flag("--overlays,!--no-overlays", r.overlays,
                 "Write overlays/ (checkerboards, difference maps, matches, contact sheet); default on");
   cmd->add_option("--keep-decoded", r.keep_decoded_mb,

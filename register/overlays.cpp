@@ -20,6 +20,8 @@ constexpr int kCaption = 22;       // Caption strip height.
 constexpr size_t kReasonChars = 44;  // Of a reason on the contact sheet (0.36 scale fits 240 px).
 const cv::Scalar kGreen(60, 200, 60), kOrange(30, 140, 250), kRed(40, 40, 230),
     kBackground(30, 30, 30);
+const cv::Vec3b kInvalidTint(200, 40, 200);  // Magenta: pixels its validity mask leaves out.
+constexpr double kTintWeight = 0.55;
 
 cv::Scalar StatusColour(RegisterStatus s) {
   // Suspect and failed are both red: neither is in capture.json (suspect unless --keep-flagged).
@@ -57,6 +59,30 @@ cv::Mat Captioned(const cv::Mat& bgr, const std::string& text, const cv::Scalar&
   return out;
 }
 
+// " valid 62%" (magenta: the rest), or nothing without a mask.
+std::string ValidText(const ImageRegistration& im) {
+  if (im.valid_mask.empty()) return "";
+  char text[32];
+  std::snprintf(text, sizeof(text), " valid %.0f%%", 100 * im.valid_fraction);
+  return text;
+}
+
+// The pixels image i's validity mask leaves out, tinted (nothing without a mask).
+void TintInvalid(const RegisterResult& r, size_t i, cv::Mat* bgr) {
+  if (i >= r.valid_working.size() || r.valid_working[i].empty() ||
+      r.valid_working[i].size() != bgr->size())
+    return;
+  const cv::Mat& valid = r.valid_working[i];
+  for (int y = 0; y < bgr->rows; ++y)
+    for (int x = 0; x < bgr->cols; ++x)
+      if (!valid.at<uint8_t>(y, x)) {
+        cv::Vec3b& p = bgr->at<cv::Vec3b>(y, x);
+        for (int c = 0; c < 3; ++c)
+          p[c] =
+              cv::saturate_cast<uint8_t>((1 - kTintWeight) * p[c] + kTintWeight * kInvalidTint[c]);
+      }
+}
+
 std::string Caption(const RegisterResult& r, size_t i) {
   const ImageRegistration& im = r.images[i];
   char text[160];
@@ -67,7 +93,7 @@ std::string Caption(const RegisterResult& r, size_t i) {
   else
     std::snprintf(text, sizeof(text), "#%zu %s score %.3f %s", i,
                   im.path.filename().string().c_str(), im.score, ToString(im.status).c_str());
-  return text;
+  return text + ValidText(im);
 }
 }  // namespace
 
@@ -81,6 +107,7 @@ cv::Mat DrawChecker(const RegisterResult& r, size_t i) {
       if (((x / kTile) + (y / kTile)) % 2) out.at<uint8_t>(y, x) = reg.at<uint8_t>(y, x);
   cv::Mat bgr;
   cv::cvtColor(out, bgr, cv::COLOR_GRAY2BGR);
+  TintInvalid(r, i, &bgr);
   return Captioned(bgr, Caption(r, i), StatusColour(r.images[i].status));
 }
 
@@ -135,7 +162,8 @@ cv::Mat DrawContactSheet(const RegisterResult& r) {
     t.copyTo(cell(cv::Rect(0, 2 * kCaption, t.cols, t.rows)));
     const ImageRegistration& im = r.images[i];
     char line1[96], line2[96];
-    std::snprintf(line1, sizeof(line1), "#%zu %s", i, im.path.filename().string().c_str());
+    std::snprintf(line1, sizeof(line1), "#%zu %s%s", i, im.path.filename().string().c_str(),
+                  ValidText(im).c_str());
     if (im.turntable_deg)
       std::snprintf(line2, sizeof(line2), "%.2f deg  %.3f  %s", *im.turntable_deg, im.score,
                     ToString(im.status).c_str());

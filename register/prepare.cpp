@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "capture/codecs/image_io.h"
-#include "capture/codecs/srgb.h"
 
 namespace ptm::reg {
 namespace {
@@ -64,21 +63,25 @@ bool ParseRepresentation(const std::string& text, Representation* r) {
   return true;
 }
 
-// The sRGB decoding of every code value of `depth` (8 or 16 bits), full scale 1.
-const std::vector<float>& SrgbTable(int depth) {
-  static const auto make = [](int levels) {
-    std::vector<float> t(static_cast<size_t>(levels));
-    for (int v = 0; v < levels; ++v)
-      t[static_cast<size_t>(v)] = SrgbToLinear(static_cast<float>(v / (levels - 1.0)));
-    return t;
-  };
-  static const std::vector<float> eight = make(256), sixteen = make(65536);
+// The decoding of every code value of `depth` (8 or 16 bits), full scale 1; sRGB's tables are
+// made once.
+std::vector<float> MakeTable(int levels, const Encoding& encoding) {
+  std::vector<float> t(static_cast<size_t>(levels));
+  for (int v = 0; v < levels; ++v)
+    t[static_cast<size_t>(v)] = encoding.ToLinear(static_cast<float>(v / (levels - 1.0)));
+  return t;
+}
+
+std::vector<float> DecodeTableOf(int depth, const Encoding& encoding) {
+  const int levels = depth == CV_8U ? 256 : 65536;
+  if (encoding.transfer != Transfer::kSrgb) return MakeTable(levels, encoding);
+  static const std::vector<float> eight = MakeTable(256, Encoding::Srgb()),
+                                  sixteen = MakeTable(65536, Encoding::Srgb());
   return depth == CV_8U ? eight : sixteen;
 }
 
 template <class T>
-void DecodeSrgb(const cv::Mat& in, cv::Mat* out) {
-  const std::vector<float>& table = SrgbTable(in.depth());
+void Decode(const cv::Mat& in, const std::vector<float>& table, cv::Mat* out) {
   out->create(in.size(), CV_MAKETYPE(CV_32F, in.channels()));
   for (int r = 0; r < in.rows; ++r) {
     const T* s = in.ptr<T>(r);
@@ -87,31 +90,39 @@ void DecodeSrgb(const cv::Mat& in, cv::Mat* out) {
   }
 }
 
-cv::Mat DecodeSrgbGrey(const cv::Mat& grey) {
+cv::Mat DecodeGrey(const cv::Mat& grey, const Encoding& encoding) {
   cv::Mat out(grey.size(), CV_32F);
   for (int r = 0; r < grey.rows; ++r) {
     const float* s = grey.ptr<float>(r);
     float* d = out.ptr<float>(r);
-    for (int c = 0; c < grey.cols; ++c) d[c] = SrgbToLinear(std::clamp(s[c], 0.0f, 1.0f));
+    for (int c = 0; c < grey.cols; ++c) d[c] = encoding.ToLinear(std::clamp(s[c], 0.0f, 1.0f));
   }
   return out;
 }
 
-cv::Mat ToWorkingGrey(const cv::Mat& image, double scale, bool decode_srgb) {
-  const bool decode = decode_srgb && (image.depth() == CV_8U || image.depth() == CV_16U);
+cv::Mat ToWorkingGrey(const cv::Mat& image, double scale, const Encoding& encoding) {
+  const bool decode = !encoding.IsLinear() && (image.depth() == CV_8U || image.depth() == CV_16U);
   const double full = 1.0 / FullScale(image.depth());
-  return ConvertAndShrink(image, scale, [full, decode](const cv::Mat& in, cv::Mat* out) {
+  const std::vector<float> table =
+      decode ? DecodeTableOf(image.depth(), encoding) : std::vector<float>();
+  return ConvertAndShrink(image, scale, [full, decode, &table](const cv::Mat& in, cv::Mat* out) {
     cv::Mat grey, linear;
     if (decode) {
       // Per channel, then grey: grey is a weighted sum of linear light.
-      if (in.depth() == CV_8U) DecodeSrgb<uint8_t>(in, &linear);
-      else DecodeSrgb<uint16_t>(in, &linear);
-      if (linear.channels() == 3) cv::cvtColor(linear, *out, cv::COLOR_BGR2GRAY);
-      else *out = linear;
+      if (in.depth() == CV_8U)
+        Decode<uint8_t>(in, table, &linear);
+      else
+        Decode<uint16_t>(in, table, &linear);
+      if (linear.channels() == 3)
+        cv::cvtColor(linear, *out, cv::COLOR_BGR2GRAY);
+      else
+        *out = linear;
       return;
     }
-    if (in.channels() == 3) cv::cvtColor(in, grey, cv::COLOR_BGR2GRAY);
-    else grey = in;
+    if (in.channels() == 3)
+      cv::cvtColor(in, grey, cv::COLOR_BGR2GRAY);
+    else
+      grey = in;
     grey.convertTo(*out, CV_32F, full);
   });
 }

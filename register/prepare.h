@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "capture/encoding.h"
+
 namespace ptm::reg {
 
 // What ECC compares. Intensity is fooled by moving shading and shadows when two images are lit
@@ -17,10 +19,11 @@ std::string ToString(Representation r);
 bool ParseRepresentation(const std::string& text, Representation* r);
 
 // BGR (or grey) photograph of any depth -> CV_32F grey, full scale 1, resized by `scale`
-// (INTER_AREA; 1 leaves the size). `decode_srgb`: 8- and 16-bit values are sRGB-encoded and
-// decoded to linear light first (per channel, before grey and shrinking); float ones are
+// (INTER_AREA; 1 leaves the size). 8- and 16-bit values are decoded from `encoding` to linear
+// light first (per channel, before grey and shrinking; linear: as they are); float ones are
 // linear already.
-cv::Mat ToWorkingGrey(const cv::Mat& image, double scale, bool decode_srgb = false);
+cv::Mat ToWorkingGrey(const cv::Mat& image, double scale,
+                      const Encoding& encoding = Encoding::Linear());
 
 // What keypoints are detected on: for colour photographs two chromaticity channels,
 // (r - b) / (r + g + b) and (2g - r - b) / (r + g + b), which shading and cast shadows leave
@@ -28,10 +31,10 @@ cv::Mat ToWorkingGrey(const cv::Mat& image, double scale, bool decode_srgb = fal
 // their range; pixels too dark for a stable chromaticity are neutral. At the working scale.
 std::vector<cv::Mat> FeatureImages(const cv::Mat& image, double scale);
 
-// A working grey image (CV_32F, sRGB-encoded values) decoded to linear light. Decoding the grey
-// of a shrunk image is not exactly the shrunk grey of the decoded channels, but close: what
-// --input auto uses once it has decided.
-cv::Mat DecodeSrgbGrey(const cv::Mat& grey);
+// A working grey image (CV_32F, code values of `encoding`) decoded to linear light. Decoding the
+// grey of a shrunk image is not exactly the shrunk grey of the decoded channels, but close: what
+// --encoding auto uses once the Lambertian test has decided.
+cv::Mat DecodeGrey(const cv::Mat& grey, const Encoding& encoding);
 
 // The gradient magnitude of log(max(grey, 0.01)) after a Gaussian blur (size, sigma): moving
 // shading scales intensities, which the log turns into an offset the gradient removes.

@@ -4,16 +4,17 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <mutex>
+#include <opencv2/imgproc.hpp>
 
 #include "capture/base/error.h"
 #include "capture/base/progress.h"
 #include "capture/codecs/image_io.h"
+#include "capture/valid_mask.h"
 #include "register/relit.h"
 #include "register/steps.h"
 #include "register/transform.h"
-
-#include <opencv2/imgproc.hpp>
 
 namespace ptm {
 namespace {
@@ -37,6 +38,11 @@ void ReadWorking(reg::Work& w) {
   const double bytes = static_cast<double>(first.total() * first.elemSize()) * static_cast<double>(n);
   const bool keep = bytes <= w.options->keep_decoded_mb * 1048576.0;
   if (keep) w.originals.resize(n);
+  reg::DecideEncodingBeforeReading(w, first.depth());
+  // The images' own validity masks, checked before any work (a capture-wide one read once).
+  w.input_masks.resize(n);
+  const cv::Mat shared =
+      w.capture->valid_mask.empty() ? cv::Mat() : ReadValidMask(w.capture->valid_mask, w.size);
   std::mutex mutex;
   size_t bad_index = n;
   std::string bad;
@@ -55,7 +61,10 @@ void ReadWorking(reg::Work& w) {
           problem = in[i].path.string() + ": depth or channel count differs from the reference " +
                     in[ref].path.filename().string();
         else {
-          w.grey[i] = reg::ToWorkingGrey(image, w.scale, w.options->input == "srgb");
+          w.grey[i] =
+              reg::ToWorkingGrey(image, w.scale, w.greys_decoded ? w.encoding : Encoding::Linear());
+          const CaptureImage& c = in[i];
+          w.input_masks[i] = c.valid_mask.empty() ? shared : ReadValidMask(c.valid_mask, w.size);
           if (keep) w.originals[i] = image;
           if (w.methods.features) w.feature_images[i] = reg::FeatureImages(image, w.scale * w.feature_scale);
         }
@@ -72,9 +81,30 @@ void ReadWorking(reg::Work& w) {
   if (!bad.empty()) throw InputError(bad);
 }
 
+std::string FormatPx(double v) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.1f", v);
+  return text;
+}
+
+// The user's mask and disc at the working scale (255: use).
 cv::Mat WorkingMask(const reg::Work& w) {
   const cv::Size work = w.grey.front().size();
-  if (w.options->mask.empty()) return cv::Mat(work, CV_8U, cv::Scalar(255));
+  cv::Mat use(work, CV_8U, cv::Scalar(255));
+  if (const std::optional<reg::Disc>& disc = w.options->disc) {
+    const Eigen::Vector2d& c = disc->center_px;
+    // A usage error (exit 1), found once the reference's size is known, before anything is written.
+    if (!(c.x() >= 0 && c.y() >= 0 && c.x() <= w.size.width - 1 && c.y() <= w.size.height - 1))
+      throw UsageError(
+          "--disc centre (" + FormatPx(c.x()) + ", " + FormatPx(c.y()) +
+          ") lies outside the reference image " +
+          w.capture->images[static_cast<size_t>(w.reference)].path.filename().string() + " (" +
+          SizeText(w.size) + ")");
+    const reg::Disc scaled{{w.scale * (c.x() + 0.5) - 0.5, w.scale * (c.y() + 0.5) - 0.5},
+                           w.scale * disc->radius_px};
+    use = reg::DiscMask(scaled, work);
+  }
+  if (w.options->mask.empty()) return use;
   const cv::Mat m = ReadImage(w.options->mask);
   if (m.size() != w.size)
     throw InputError(w.options->mask.string(), "mask is " + SizeText(m.size()) +
@@ -83,7 +113,7 @@ cv::Mat WorkingMask(const reg::Work& w) {
   if (m.channels() == 3) cv::cvtColor(m, grey, cv::COLOR_BGR2GRAY);
   else grey = m;
   cv::resize(grey > 0, small, work, 0, 0, cv::INTER_AREA);
-  return small > 127;
+  return (small > 127) & use;
 }
 
 void CheckTextures(reg::Work& w) {
@@ -135,10 +165,19 @@ void Finish(reg::Work& w, RegisterResult* result) {
   sum.relit_iterations = w.relit_iterations;
   sum.relit_last_update_px = w.relit_last_update_px;
   sum.static_fraction = w.static_fraction;
+  if (!w.still.empty())
+    sum.static_fraction_masks = cv::countNonZero(w.still) / static_cast<double>(w.still.total());
+  // The static region for the masks is the masks' cost, not the estimation's.
+  sum.seconds_masks = w.seconds_still;
+  sum.seconds_relit -= w.seconds_still;
   sum.turntable_report = w.turntable_report;
   sum.search_report = w.search_report;
-  sum.input = w.input_used;
+  sum.input = w.encoding.Name();
+  sum.encoding = w.encoding;
   sum.encoding_report = w.encoding_report;
+  sum.warnings = std::move(w.warnings);
+  result->input_masks = std::move(w.input_masks);
+  result->static_region = std::move(w.still);
   result->size = w.size;
   result->images = std::move(w.images);
   result->working = std::move(w.grey);
@@ -193,8 +232,13 @@ void RegisterOptions::Check() const {
   if (interpolation != "linear" && interpolation != "cubic" && interpolation != "lanczos")
     throw UsageError("--interpolation '" + interpolation + "': linear, cubic or lanczos");
   if (threads < 0) throw UsageError("--threads must not be negative");
-  if (input != "linear" && input != "srgb" && input != "auto")
-    throw UsageError("--input '" + input + "': auto, linear or srgb");
+  Encoding parsed;
+  if (encoding != "auto" && !ParseEncoding(encoding, &parsed))
+    throw UsageError("--encoding '" + encoding +
+                     "': auto, srgb, linear or 'gamma G' (G in (0.2, 5])");
+  if (disc && !(std::isfinite(disc->center_px.x()) && std::isfinite(disc->center_px.y()) &&
+                disc->radius_px >= 1 && std::isfinite(disc->radius_px)))
+    throw UsageError("--disc: give x,y,r in reference pixels, r at least 1");
   if (keep_decoded_mb < 0) throw UsageError("--keep-decoded must not be negative");
   if (!(outlier_residuals > 0)) throw UsageError("--outlier-residuals must be positive");
   if (!(max_model_residual_px > 0)) throw UsageError("--max-model-residual must be positive");
@@ -249,6 +293,7 @@ RegisterResult RegisterImages(const Capture& capture, const RegisterOptions& o) 
   for (size_t i = 0; i < n; ++i)
     if (w.Active(i) && !w.has_estimate[i])
       w.Fail(i, w.images[i].notes.empty() ? "no method placed this image" : w.images[i].notes);
+  ChooseEncoding(w);  // After alignment: the Lambertian test needs the images aligned.
   if (w.methods.relit) RunRelit(w);
   else SelfCheck(w, {});  // What can be checked without the relit model's predictions.
   sum.seconds_relit = Since(t);

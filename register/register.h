@@ -29,6 +29,7 @@
 #include "register/features.h"
 #include "register/prepare.h"
 #include "register/turntable_model.h"
+#include "register/valid_masks.h"
 
 namespace ptm {
 
@@ -66,15 +67,21 @@ struct RegisterOptions {
   int relit_steps = 2;               // Gauss-Newton steps per image per relit iteration (more
                                      // measured no better: each iteration re-predicts).
   double outlier_sigmas = 3;         // Relit residuals beyond this many robust sigmas are masked.
-  std::string input = "auto";        // What 8/16-bit values are: linear | srgb (decoded to
-                                     // linear light first: the relit model is in linear light)
-                                     // | auto (whichever the relit model explains better).
+  std::string encoding = "auto";     // How 8/16-bit values encode light: srgb | linear |
+                                     // "gamma G" (decoded to linear light first: the relit
+                                     // model is in linear light), forced; auto: the files'
+                                     // tags, else the manifest's, else the Lambertian test
+                                     // after alignment (capture/encoding_choice.h).
   int work_size = 1024;              // Estimation at most this long a side (0: full size).
   int feature_size = 512;            // Keypoints on images at most this long a side (0: working).
   double min_contrast = 0.01;        // Texture below this: the image fails (prepare.h).
   double max_ecc_jump_px = 20;       // ECC moving corners further from its start: not converged.
   double max_nominal_gap_deg = 3;    // A feature match this far from the nominal angle is wrong.
   std::filesystem::path mask;        // Reference-frame mask (non-zero: the object) or empty.
+  // The part of the scene that turns with the object (the turntable's top), a disc in reference
+  // pixels: outside it nothing is the object. Restricts the estimation (as `mask`; no static
+  // background is searched) and every image's validity mask. Empty: not given.
+  std::optional<reg::Disc> disc;
   std::string interpolation = "cubic";  // Output resampling: linear | cubic | lanczos.
   int keep_decoded_mb = 1024;        // Keep decoded photographs for writing when they fit (else
                                      // decode them twice).
@@ -106,6 +113,10 @@ struct ImageRegistration {
   double mismatch = 0;       // Self-check: 1 - correlation with its final relit prediction.
   double mismatch_ratio = 0;  // ... over the median of the images lit most like it.
   double search_margin = 0;  // Angle search: best score minus the runner-up's (0: no search).
+  // Where it saw the object, in the reference frame (reg::ValidInReference): written by
+  // RunRegister to DIR/masks/ (empty path: none written, a failed image).
+  std::filesystem::path valid_mask;
+  double valid_fraction = 0;  // Share of the reference frame valid in its mask.
   double residual_px = 0;  // RMS disagreement of its evidence with the turntable model.
   std::vector<cv::Point2f> inliers_image_px, inliers_reference_px;  // For overlays (working px).
 };
@@ -118,13 +129,19 @@ struct RegisterSummary {
   double working_scale = 1;
   int relit_iterations = 0;
   double relit_last_update_px = 0;          // Largest corner move of the last relit iteration.
-  double static_fraction = 0;               // Share of the frame found not to turn.
+  double static_fraction = 0;               // Share of the frame found not to turn (estimation).
+  double static_fraction_masks = 0;         // ... at the final transforms, for the validity masks.
   std::string turntable_report;
   std::string search_report;                // The angle search's line (empty: none ran).
-  std::string input = "linear";             // What the relit model saw: linear | srgb.
-  std::string encoding_report;              // How --input auto decided (empty: not asked).
-  double seconds_read = 0, seconds_search = 0, seconds_features = 0, seconds_ecc = 0, seconds_turntable = 0,
-         seconds_relit = 0, seconds_write = 0, seconds_overlays = 0, seconds_total = 0;
+  std::string input = "linear";  // What the relit model decoded from: the encoding's name.
+  Encoding encoding = Encoding::Linear();  // The photographs' encoding as used, with why.
+  std::string encoding_report;             // How it was decided, and what the Lambertian test said.
+  // Validity masks (RunRegister): the share of the reference frame valid in the least and the
+  // mean registered image, and in every image of the registered capture at once.
+  double valid_fraction_min = 0, valid_fraction_mean = 0, valid_fraction_common = 0;
+  double seconds_read = 0, seconds_search = 0, seconds_features = 0, seconds_ecc = 0,
+         seconds_turntable = 0, seconds_relit = 0, seconds_write = 0, seconds_masks = 0,
+         seconds_overlays = 0, seconds_total = 0;
   std::vector<std::string> warnings;
   std::string unchecked_note;               // Said when the self-check could not look at images.
 };
@@ -136,6 +153,13 @@ struct RegisterResult {
   std::vector<cv::Mat> working;            // Working grey images (image frames), for overlays.
   std::vector<cv::Mat> predictions;        // Relit predictions (reference frame) or empty.
   std::vector<cv::Mat> originals;          // Decoded photographs (empty: not kept).
+  // The images' own validity masks (the manifest's; 255 valid, image frame, full size; empty:
+  // every pixel), read and checked before anything else.
+  std::vector<cv::Mat> input_masks;
+  cv::Mat static_region;  // Working scale, reference frame, 255: static (or empty).
+  // Each image's validity mask at the working scale (255: every full pixel in it valid), for the
+  // overlays; empty for failed images and before RunRegister computed them.
+  std::vector<cv::Mat> valid_working;
 };
 
 // Registers the images of `capture` in memory. Throws InputError for unreadable images, images

@@ -47,7 +47,8 @@ json OptionsJson(const RegisterOptions& o) {
   j["feature_size"] = o.feature_size;
   j["relit_fine_iterations"] = o.relit_fine_iterations;
   j["interpolation"] = o.interpolation;
-  j["input"] = o.input;
+  j["encoding"] = o.encoding;
+  if (o.disc) j["disc"] = {o.disc->center_px.x(), o.disc->center_px.y(), o.disc->radius_px};
   j["max_nominal_gap_deg"] = o.max_nominal_gap_deg;
   j["outlier_residuals"] = o.outlier_residuals;
   j["max_model_residual_px"] = o.max_model_residual_px;
@@ -101,10 +102,16 @@ json RegistrationJson(const RegisterResult& result, const Capture& capture,
                   {"relit_iterations", s.relit_iterations},
                   {"relit_last_update_px", s.relit_last_update_px},
                   {"static_fraction", s.static_fraction},
+                  {"static_fraction_masks", s.static_fraction_masks},
                   {"turntable_report", s.turntable_report},
                   {"search_report", s.search_report},
                   {"input", s.input},
+                  {"encoding", s.encoding.Name()},
+                  {"encoding_source", s.encoding.source},
                   {"encoding_report", s.encoding_report},
+                  {"valid_fraction_min", s.valid_fraction_min},
+                  {"valid_fraction_mean", s.valid_fraction_mean},
+                  {"valid_fraction_common", s.valid_fraction_common},
                   {"seconds",
                    {{"read", s.seconds_read},
                     {"search", s.seconds_search},
@@ -113,6 +120,7 @@ json RegistrationJson(const RegisterResult& result, const Capture& capture,
                     {"turntable", s.seconds_turntable},
                     {"relit", s.seconds_relit},
                     {"write", s.seconds_write},
+                    {"masks", s.seconds_masks},
                     {"overlays", s.seconds_overlays},
                     {"total", s.seconds_total}}}};
   json images = json::array();
@@ -135,6 +143,10 @@ json RegistrationJson(const RegisterResult& result, const Capture& capture,
     if (im.mismatch != 0) ji["mismatch"] = im.mismatch;
     if (im.mismatch_ratio != 0) ji["mismatch_ratio"] = im.mismatch_ratio;
     if (im.search_margin != 0) ji["search_margin"] = im.search_margin;
+    if (!im.valid_mask.empty()) {
+      ji["valid_mask"] = RelativeOrAbsolute(im.valid_mask, out_dir);
+      ji["valid_fraction"] = im.valid_fraction;
+    }
     images.push_back(ji);
   }
   j["images"] = images;
@@ -194,6 +206,8 @@ Capture RegisteredCapture(const Capture& capture, const RegisterResult& result,
       continue;
     CaptureImage image = capture.images[i];
     image.path = fs::absolute(out_dir / "images" / capture.images[i].path.filename());
+    // The original's mask is in its own frame: the registered image has its own (RunRegister).
+    image.valid_mask = r.valid_mask;
     if (capture.kind == CaptureKind::kTurntable) {
       image.turntable_deg = r.turntable_deg.value_or(0);
       if (image.light_in_camera)
@@ -206,6 +220,8 @@ Capture RegisteredCapture(const Capture& capture, const RegisterResult& result,
   }
   // Sphere hints are camera-frame positions; the registered images are in the object's frame.
   if (capture.kind == CaptureKind::kTurntable) out.spheres.clear();
+  out.valid_mask.clear();
+  out.encoding = result.summary.encoding;
   out.notes = "registered by ptm register (" + result.summary.methods + ")" +
               (capture.notes.empty() ? "" : "; " + capture.notes);
   return out;

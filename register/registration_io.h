@@ -43,9 +43,12 @@ struct RegistrationFile {
 // "format_version", or a malformed entry.
 RegistrationFile ReadRegistration(const std::filesystem::path& path);
 
-// The registered capture: every image that did not fail (nor is suspect, unless `keep_flagged`), its path out_dir/images/<name>, its
-// light turned into the object frame (turntable: light_in_object = R(-angle) light_in_camera,
-// turntable_deg the estimated angle); manual captures keep their lights.
+// The registered capture: every image that did not fail (nor is suspect, unless `keep_flagged`),
+// its path out_dir/images/<name>, its light turned into the object frame (turntable:
+// light_in_object = R(-angle) light_in_camera, turntable_deg the estimated angle); manual captures
+// keep their lights. Each image's valid_mask is its registered mask (ImageRegistration::valid_mask;
+// none before RunRegister wrote them), the encoding the one registration used
+// (RegisterSummary::encoding, with why).
 Capture RegisteredCapture(const Capture& capture, const RegisterResult& result,
                           const std::filesystem::path& out_dir, bool keep_flagged = false);
 

@@ -1,4 +1,5 @@
 // RunRegister: the stage from a manifest on disk to its output folder.
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <mutex>
@@ -13,6 +14,7 @@
 #include "register/overlays.h"
 #include "register/register.h"
 #include "register/registration_io.h"
+#include "register/valid_masks.h"
 
 namespace ptm {
 namespace fs = std::filesystem;
@@ -39,9 +41,19 @@ void CheckDistinctNames(const Capture& capture, const fs::path& capture_path) {
   }
 }
 
+// The encoding tag a registered image carries: the originals' own, where the format can say it
+// (a heuristic's verdict or an assumption is in capture.json, never laundered into tags).
+std::optional<Encoding> TagFor(const fs::path& target, const Encoding& encoding) {
+  if (encoding.source.rfind("file tags", 0) != 0) return std::nullopt;
+  const std::string ext = LowerExtension(target);
+  if (ext == ".png") return encoding;
+  if ((ext == ".jpg" || ext == ".jpeg") && encoding.transfer == Transfer::kSrgb) return encoding;
+  return std::nullopt;
+}
+
 // Resamples one original onto the reference and writes it under its own name, same depth.
 void WriteRegistered(const ImageRegistration& r, const cv::Mat& decoded, const fs::path& target,
-                     int flags) {
+                     int flags, const Encoding& encoding) {
   const cv::Mat image = decoded.empty() ? ReadImage(r.path) : decoded;
   cv::Mat out;
   const cv::Matx33d& m = r.reference_from_image;
@@ -53,10 +65,12 @@ void WriteRegistered(const ImageRegistration& r, const cv::Mat& decoded, const f
     cv::warpPerspective(image, out, cv::Mat(m), image.size(), flags, cv::BORDER_CONSTANT,
                         cv::Scalar::all(0));
   const std::string ext = LowerExtension(target);
+  ImageWriteOptions options;
+  options.jpeg_quality = kJpegQuality;
+  options.encoding_tag = TagFor(target, encoding);
   if (ext == ".exr") WriteExrImage(target, out, false);
-  else if (ext == ".jpg" || ext == ".jpeg")
-    WriteImageAtomic(target, out, kJpegQuality);
-  else WriteImageAtomic(target, out);
+  else
+    WriteImageAtomic(target, out, options);
 }
 
 void WriteImages(const RegisterResult& result, const fs::path& dir, const RegisterOptions& o) {
@@ -71,8 +85,9 @@ void WriteImages(const RegisterResult& result, const fs::path& dir, const Regist
       const ImageRegistration& im = result.images[static_cast<size_t>(k)];
       try {
         if (im.status != RegisterStatus::kFailed)
-          WriteRegistered(im, result.originals.empty() ? cv::Mat() : result.originals[static_cast<size_t>(k)],
-                          dir / im.path.filename(), flags);
+          WriteRegistered(
+              im, result.originals.empty() ? cv::Mat() : result.originals[static_cast<size_t>(k)],
+              dir / im.path.filename(), flags, result.summary.encoding);
       } catch (const std::exception& e) {
         std::lock_guard lock(mutex);
         if (static_cast<size_t>(k) < bad_index) bad_index = static_cast<size_t>(k), bad = e.what();
@@ -81,6 +96,88 @@ void WriteImages(const RegisterResult& result, const fs::path& dir, const Regist
     }
   });
   if (!bad.empty()) throw InputError(bad);
+}
+// DIR/masks/NAME (NAME.png for images that are not PNGs): one name per image, as in images/.
+fs::path MaskName(const fs::path& image) {
+  const std::string name = image.filename().string();
+  return LowerExtension(image) == ".png" ? name : name + ".png";
+}
+
+bool InCapture(const ImageRegistration& im, bool keep_flagged) {
+  return im.status != RegisterStatus::kFailed &&
+         (im.status != RegisterStatus::kSuspect || keep_flagged);
+}
+
+// Every registered image's validity mask (reg::ValidInReference) into dir, their share of the
+// frame, their common part over the registered capture's images (valid_common.png beside dir),
+// and copies at the working scale for the overlays. An image whose mask leaves nothing valid
+// becomes suspect (the fit refuses such a mask).
+void WriteMasks(RegisterResult& result, const fs::path& dir, const RegisterOptions& o) {
+  EnsureDirectory(dir);
+  const size_t n = result.images.size();
+  const reg::KernelSupport support = reg::SupportOf(o.interpolation);
+  cv::Mat static_full;
+  if (!result.static_region.empty())
+    cv::resize(result.static_region, static_full, result.size, 0, 0, cv::INTER_NEAREST);
+  const cv::Size work = result.working.empty() || result.working.front().empty()
+                            ? result.size
+                            : result.working.front().size();
+  result.valid_working.assign(n, cv::Mat());
+  cv::Mat common(result.size, CV_8U, cv::Scalar(255));
+  std::mutex mutex;
+  Progress progress("register: masks", static_cast<long>(n), o.quiet);
+  cv::parallel_for_(cv::Range(0, static_cast<int>(n)), [&](const cv::Range& r) {
+    for (int k = r.start; k < r.end; ++k) {
+      ImageRegistration& im = result.images[static_cast<size_t>(k)];
+      if (im.status == RegisterStatus::kFailed) continue;
+      const cv::Mat own =
+          result.input_masks.empty() ? cv::Mat() : result.input_masks[static_cast<size_t>(k)];
+      const cv::Mat source =
+          reg::SourceValidity(own, static_full, o.disc, im.reference_from_image, result.size);
+      const cv::Mat valid =
+          reg::ValidInReference(source, result.size, result.size, im.reference_from_image, support);
+      const fs::path path = dir / MaskName(im.path);
+      WriteImageAtomic(path, valid);
+      im.valid_mask = fs::absolute(path);
+      const int count = cv::countNonZero(valid);
+      im.valid_fraction = count / static_cast<double>(valid.total());
+      cv::Mat small = valid;
+      if (work != result.size) {
+        cv::resize(valid, small, work, 0, 0, cv::INTER_AREA);
+        small = small > 250;  // Every full pixel in it valid, near enough for a picture.
+      }
+      result.valid_working[static_cast<size_t>(k)] = small;
+      std::lock_guard lock(mutex);
+      if (count > 0 && InCapture(im, o.keep_flagged)) common &= valid;
+      progress.Advance();
+    }
+  });
+  RegisterSummary& s = result.summary;
+  std::vector<double> fractions;
+  for (ImageRegistration& im : result.images) {
+    if (im.status != RegisterStatus::kFailed && im.valid_fraction == 0) {
+      --(im.status == RegisterStatus::kOk         ? s.ok
+         : im.status == RegisterStatus::kFallback ? s.fallback
+                                                  : s.suspect);
+      ++s.suspect;
+      im.status = RegisterStatus::kSuspect;
+      im.reason += std::string(im.reason.empty() ? "" : "; ") +
+                   "no pixel of it is valid in the reference frame (beyond its frame, static or "
+                   "outside --disc)";
+    }
+    if (InCapture(im, o.keep_flagged)) fractions.push_back(im.valid_fraction);
+  }
+  WriteImageAtomic(dir.parent_path() / "valid_common.png", common);
+  if (!fractions.empty()) {
+    s.valid_fraction_min = *std::min_element(fractions.begin(), fractions.end());
+    double total = 0;
+    for (double f : fractions) total += f;
+    s.valid_fraction_mean = total / static_cast<double>(fractions.size());
+    s.valid_fraction_common = cv::countNonZero(common) / static_cast<double>(common.total());
+  }
+  if (s.valid_fraction_common == 0 && !fractions.empty())
+    s.warnings.push_back("no pixel is valid in every registered image (" +
+                         (dir.parent_path() / "valid_common.png").string() + " is empty)");
 }
 }  // namespace
 
@@ -94,13 +191,18 @@ RegisterSummary RunRegister(const fs::path& capture_path, const fs::path& out_di
   auto t = Clock::now();
   WriteImages(result, out_dir / "images", options);
   result.originals.clear();
+  s.seconds_write = std::chrono::duration<double>(Clock::now() - t).count();
+  t = Clock::now();
+  WriteMasks(result, out_dir / "masks", options);
+  s.seconds_masks += std::chrono::duration<double>(Clock::now() - t).count();
+  t = Clock::now();
   WriteCapture(out_dir / "capture.json",
                RegisteredCapture(capture, result, out_dir, options.keep_flagged));
-  s.seconds_write = std::chrono::duration<double>(Clock::now() - t).count();
+  s.seconds_write += std::chrono::duration<double>(Clock::now() - t).count();
   t = Clock::now();
   if (options.overlays) reg::WriteOverlays(out_dir / "overlays", result, options.quiet);
   s.seconds_overlays = std::chrono::duration<double>(Clock::now() - t).count();
-  s.seconds_total += s.seconds_write + s.seconds_overlays;
+  s.seconds_total += s.seconds_write + s.seconds_masks + s.seconds_overlays;
   for (const ImageRegistration& im : result.images)
     if (im.status == RegisterStatus::kFailed)
       s.warnings.push_back(im.path.filename().string() + " failed: " + im.reason);

@@ -2,16 +2,17 @@
 
 #include <Eigen/LU>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <thread>
 
 #include "capture/base/error.h"
 #include "capture/base/progress.h"
 #include "register/relit.h"
-
-#include <opencv2/imgproc.hpp>
+#include "register/static_surround.h"
 #include "register/transform.h"
 
 namespace ptm::reg {
@@ -340,7 +341,6 @@ void RunRelit(Work& w) {
   ro.solve = o.turntable;
   ro.solve.threads = w.Threads();
   ro.quiet = o.quiet;
-  ChooseEncoding(w, images, ro);
   // Coarse to fine: the whole refinement on each pyramid level, the answer starting the next.
   // No level smaller than kMinLevelPx on its longer side (too little left to align).
   int levels = 1;
@@ -351,6 +351,8 @@ void RunRelit(Work& w) {
   std::vector<cv::Mat> greys = w.grey;
   std::vector<std::vector<cv::Mat>> pyramid(static_cast<size_t>(levels));
   cv::Mat mask = w.mask;
+  const cv::Mat asked =
+      w.mask.clone();  // masks[0] is w.mask itself, and loses the static region below.
   std::vector<cv::Mat> masks{mask};
   pyramid[0] = greys;
   for (int l = 1; l < levels; ++l) {
@@ -361,8 +363,8 @@ void RunRelit(Work& w) {
     masks.push_back(m);
   }
   // A background that does not turn would hold every image still: find it once, on the
-  // coarsest level, and leave it out at every level (unless the user gave a mask).
-  if (ro.turn_lights && o.mask.empty()) {
+  // coarsest level, and leave it out at every level (unless the user gave a mask or a disc).
+  if (ro.turn_lights && o.mask.empty() && !o.disc) {
     const int top = levels - 1;
     const double f = 1.0 / (1 << top);
     std::vector<RelitImage> coarse = images;
@@ -406,6 +408,14 @@ void RunRelit(Work& w) {
   }
   s.center_px = center;
   w.center = s.center_px;
+  // The static surround again for the validity masks, at the working scale and the final
+  // transforms, wherever most images see it.
+  if (ro.turn_lights && o.mask.empty() && !o.disc) {
+    const auto start = std::chrono::steady_clock::now();
+    w.still = StaticRegionSeen(images, asked, ro);
+    w.seconds_still =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
   for (size_t i = 0; i < n; ++i) {
     if (!images[i].active) continue;
     w.transform[i] = images[i].reference_from_image;

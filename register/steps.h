@@ -48,8 +48,14 @@ struct Work {
   std::string turntable_report;
   std::string search_report;                    // The angle search's line.
   bool encoded = false;                         // 8/16-bit photographs (may be sRGB).
-  std::string input_used = "linear";            // linear | srgb: what the relit model saw.
+  Encoding encoding = Encoding::Linear();       // How their values encode light, with why.
+  bool encoding_decided = false;                // Forced, tagged or stated: no test decides.
+  bool greys_decoded = false;                   // `grey` holds linear light decoded with it.
   std::string encoding_report;                  // ChooseEncoding's line.
+  std::vector<std::string> warnings;            // For the summary.
+  std::vector<cv::Mat> input_masks;             // The images' own validity masks (or empty).
+  cv::Mat still;             // Static region for the masks, working scale (or empty).
+  double seconds_still = 0;  // Finding it.
   std::vector<std::vector<double>> candidates_deg;  // Angle search peaks per image, best first.
   int reference = 0;
   int Threads() const;
@@ -69,9 +75,13 @@ void RunRelit(Work& w);
 
 struct RelitImage;
 struct RelitOptions;
-// --input auto: keeps the working greys as they are or decodes them from sRGB, whichever the
-// relit model explains better on a coarse copy (encoding_step.cpp).
-void ChooseEncoding(Work& w, std::vector<RelitImage>& images, const RelitOptions& options);
+// The encoding as far as --encoding, the files' tags and the manifest tell (before the images
+// are read, so they are decoded with it); `depth` the photographs' (encoding_step.cpp).
+void DecideEncodingBeforeReading(Work& w, int depth);
+// After alignment: the Lambertian test on coarse copies at the transforms found so far decides
+// an encoding nothing stated (and the working greys are decoded with it), or checks a stated one
+// (a warning when it contradicts it). Says which in encoding_report (encoding_step.cpp).
+void ChooseEncoding(Work& w);
 // The relit model's choice between the angle search's candidates, for images that match their
 // prediction clearly worse than the others or that the search could hardly tell: each other
 // candidate is tried (TryAngles) and taken when it matches clearly better. Returns how many

@@ -1,12 +1,14 @@
 // Validity masks of registered images (register/valid_masks.h) on known transforms: the
 // interpolation's support at the frame's edge (a pixel just inside and just outside), checked
 // against what cv::warpAffine actually does; an image's own mask resampled with it; the turning
-// disc.
+// disc; and the decoding of a stated gamma (register/prepare.h).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "capture/encoding.h"
+#include "register/prepare.h"
 #include "register/transform.h"
 #include "register/valid_masks.h"
 
@@ -133,6 +135,22 @@ TEST(ValidMasks, OutsideTheTurningDiscNothingIsTheObject) {
       ValidInReference(cv::Mat(), kSize, kSize, cv::Matx33d::eye(), SupportOf("lanczos"));
   EXPECT_EQ(cv::countNonZero(identity), kSize.area())
       << "a pixel taken whole is valid up to the frame's edge";
+}
+
+// A stated gamma decodes with that gamma, not with sRGB (which differ by a tenth near black).
+TEST(ValidMasks, AStatedGammaDecodesWithThatGamma) {
+  cv::Mat image(4, 4, CV_8UC3, cv::Scalar::all(50));
+  const cv::Mat gamma = ToWorkingGrey(image, 1, Encoding::Gamma(2.0));
+  const cv::Mat srgb = ToWorkingGrey(image, 1, Encoding::Srgb());
+  const cv::Mat linear = ToWorkingGrey(image, 1, Encoding::Linear());
+  const double code = 50 / 255.0;
+  EXPECT_NEAR(gamma.at<float>(1, 1), code * code, 1e-6);
+  EXPECT_NEAR(srgb.at<float>(1, 1), std::pow((code + 0.055) / 1.055, 2.4), 1e-6);
+  EXPECT_NEAR(linear.at<float>(1, 1), code, 1e-6);
+  cv::Mat sixteen(4, 4, CV_16UC1, cv::Scalar::all(30000));
+  EXPECT_NEAR(ToWorkingGrey(sixteen, 1, Encoding::Gamma(2.4)).at<float>(2, 2),
+              std::pow(30000 / 65535.0, 2.4), 1e-6);
+  EXPECT_NEAR(DecodeGrey(linear, Encoding::Gamma(2.0)).at<float>(0, 0), code * code, 1e-6);
 }
 
 }  // namespace
