@@ -9,6 +9,7 @@
 #include "apps/fit_input.h"
 #include "capture/base/atomic_file.h"
 #include "capture/base/error.h"
+#include "capture/valid_mask.h"
 #include "fit/evaluate.h"
 #include "fit/lamps.h"
 #include "model/model_io.h"
@@ -22,6 +23,8 @@ struct EvaluateOptions {
   std::string images_dir;  // Where .lp names are found by basename.
   std::string json;        // Optional JSON result file.
   bool fit_gain = false;   // PSNR after the one gain that fits best (the exposure is free).
+  std::string
+      region;  // Only the pixels where this mask is non-zero (e.g. register's valid_common.png).
   double dome_diameter =
       0;  // The photographs were lit from a dome of this diameter (image widths), as ptm fit's.
 };
@@ -47,7 +50,9 @@ void Run(const EvaluateOptions& o) {
         throw UsageError("--dome-diameter: the sphere lies outside a dome that small");
       PlaceLampsOnDome(radius, from, &lights);
     }
-    report = MeasurePsnr(model, input.images, lights);
+    cv::Mat region;
+    if (!o.region.empty()) region = ReadValidMask(o.region, cv::Size(model.width, model.height));
+    report = MeasurePsnr(model, input.images, lights, region);
   }
   const double psnr = report.pooled_db;
   const double bytes = static_cast<double>(std::filesystem::file_size(o.model)) / model.Pixels();
@@ -77,6 +82,10 @@ void AddEvaluateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--images", o->images_dir, "Folder where .lp image names are found by basename");
   cmd->add_option("--json", o->json, "Also write the result as JSON");
+  cmd->add_option(
+      "--mask", o->region,
+      "Measure only where this 8-bit mask of the model's size is non-zero (e.g. the pixels every "
+      "registered image saw: register's masks/valid_common.png)");
   cmd->add_option("--dome-diameter", o->dome_diameter,
                   "The photographs' lamps on a dome of this diameter (image widths), as `ptm fit "
                   "--dome-diameter`: "
@@ -85,7 +94,8 @@ void AddEvaluateCommand(CLI::App& app) {
   cmd->add_flag("--fit-gain", o->fit_gain,
                 "PSNR after the one gain that fits the renders best (a power-normalised fit leaves "
                 "the exposure free)")
-      ->excludes("--dome-diameter");
+      ->excludes("--dome-diameter")
+      ->excludes("--mask");
   cli::AddQuietFlag(cmd);
   cmd->callback([o] { Run(*o); });
 }

@@ -24,8 +24,9 @@ namespace {
 // each pixel's own lamp, times `gain` and clamped as displayed when `displayed`.
 // `visit(rendered, photographed, image index)`.
 template <typename Visit>
-void ForEachRendered(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights,
-                     float gain, bool displayed, Visit visit) {
+void ForEachRendered(const Model& model, const std::vector<std::filesystem::path>& images,
+                     const FitLights& lights, float gain, bool displayed, Visit visit,
+                     const cv::Mat& region = cv::Mat()) {
   std::vector<float> row;
   const cv::Size size(model.width, model.height);
   for (size_t i = 0; i < images.size(); ++i) {
@@ -45,6 +46,7 @@ void ForEachRendered(const Model& model, const std::vector<std::filesystem::path
       decoder.Row(image, r, row.data());
       for (int c = 0; c < image.cols; ++c) {
         if (model.Empty(static_cast<size_t>(r) * model.width + c)) continue;  // Nothing to compare.
+        if (!region.empty() && !region.at<uint8_t>(r, c)) continue;
         float rgb[3];
         float irradiance = power;
         if (!uniform) {
@@ -95,12 +97,19 @@ double ModelPsnrAfterGain(const Model& model, const std::vector<std::filesystem:
   return Psnr(sum, count);
 }
 
-PsnrReport MeasurePsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights) {
+PsnrReport MeasurePsnr(const Model& model, const std::vector<std::filesystem::path>& images,
+                       const FitLights& lights, const cv::Mat& region) {
+  if (!region.empty() &&
+      (region.cols != model.width || region.rows != model.height || region.type() != CV_8UC1))
+    throw InputError("the region mask is not an 8-bit image of the model's size");
   std::vector<double> sum(images.size(), 0.0);
   std::vector<long> count(images.size(), 0);
-  ForEachRendered(model, images, lights, 1.0f, true, [&](float m, float y, size_t i) {
-    sum[i] += (m - y) * static_cast<double>(m - y), ++count[i];
-  });
+  ForEachRendered(
+      model, images, lights, 1.0f, true,
+      [&](float m, float y, size_t i) {
+        sum[i] += (m - y) * static_cast<double>(m - y), ++count[i];
+      },
+      region);
   PsnrReport report;
   double all = 0, mean = 0;
   long n = 0;

@@ -19,8 +19,10 @@ struct PsnrReport {
 };
 
 // The same measurement as ModelPsnr(FitLights) below, with the per-image breakdown. Pixels the
-// model marks empty (coverage 0) are left out.
-PsnrReport MeasurePsnr(const Model& model, const std::vector<std::filesystem::path>& images, const FitLights& lights);
+// model marks empty (coverage 0) are left out, and with `region` (CV_8U, the model's size) the
+// pixels where it is 0.
+PsnrReport MeasurePsnr(const Model& model, const std::vector<std::filesystem::path>& images,
+                       const FitLights& lights, const cv::Mat& region = cv::Mat());
 
 // PSNR (dB, peak = full scale) of the model rendered at `lights` against the images,
 // over all pixels and channels, model values (re-encoded to sRGB for linear-light models) clamped to 0..1 as they would be displayed.

@@ -15,3 +15,6 @@ add_dependencies(encoding_cli_test ptm)
 # The real photographs of ../shared/data/real-captures (skipped when absent).
 ptm_add_test(real_captures_test SOURCES real_captures_test.cpp LIBS ptm_test_support)
 add_dependencies(real_captures_test ptm)
+# register then fit on a turntable capture, against the same scene unturned (about 15 s).
+ptm_add_test(turntable_chain_test SOURCES turntable_chain_test.cpp LIBS ptm_test_support nlohmann_json::nlohmann_json)
+add_dependencies(turntable_chain_test ptm)
