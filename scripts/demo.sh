@@ -8,9 +8,9 @@ cd "$(dirname "$0")/.."
 bash scripts/build.sh ptm
 out=${1:-demo-out}
 ptm=build/bin/ptm
-$ptm simulate samples/demo.json -o "$out/capture"
+$ptm simulate samples/demo_srgb.json -o "$out/capture"
 make --no-print-directory -f apps/ptm-pipeline.mk CAPTURE="$out/capture/capture.json" OUT="$out" PTM="$ptm" \
-  PUBLISH=yes TITLE="ptmkit demo: a simulated relief" CREDIT="Simulated by ptm simulate (samples/demo.json)"
+  PUBLISH=yes TITLE="ptmkit demo: a simulated relief" CREDIT="Simulated by ptm simulate (samples/demo_srgb.json)"
 $ptm fit "$out/capture/capture.json" -o "$out/model_lrgb.ptm" --format lrgb --quiet
 $ptm render "$out/model_lrgb.ptm" --light az=45,el=35 -o "$out/relit/ptm_lrgb.png" --quiet
 $ptm render "$out/model.exr" --light az=30,el=35 --mode specular -o "$out/relit/specular.png" --quiet
