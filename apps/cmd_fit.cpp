@@ -128,9 +128,13 @@ void ApplyFormat(FitCommandOptions& o, PtmFormat* ptm_format) {
   if (o.linear) o.fit_space = "linear";
   if (!ParseFitSpace(o.fit_space, &o.fit.fit_space))
     throw UsageError("--fit-space must be code or linear, not '" + o.fit_space + "'");
-  if (o.fit.fit_space == FitSpace::kLinear && ext != ".exr")
-    throw UsageError("--fit-space linear models are stored natively only (.exr): PTM and RTI viewers treat "
-                     "coefficients as display values");
+  // PTM and RTI viewers take coefficients as display values: a linear-light fit for them is
+  // converted (the per-channel model of its own encoded reconstruction at the capture's
+  // lights), which an LRGB .ptm's one luminance cannot hold.
+  if (o.fit.fit_space == FitSpace::kLinear && ext == ".ptm" && *ptm_format == PtmFormat::kLrgb)
+    throw UsageError(
+        "--fit-space linear for a .ptm needs --format rgb (the conversion to display values is "
+        "per channel)");
   o.fit.refit = !o.no_refit;
   o.fit.chroma_average = !o.no_chroma_average;
   o.fit.solve.fail_if_ill_conditioned = o.fail_ill_conditioned;
@@ -280,7 +284,8 @@ void Run(FitCommandOptions& o) {
   FitSink* sink = &exr_sink;
   if (ext == ".ptm") sink = &ptm_sink;
   if (ext == ".rti") sink = &rti_sink;
-  const bool convert = ext != ".exr" && o.fit.factoring == Factoring::kPlane;
+  const bool convert = ext != ".exr" && (o.fit.factoring == Factoring::kPlane ||
+                                         o.fit.fit_space == FitSpace::kLinear);
   RgbConvertingSink converting(sink, input.lights_in_object);
   FitSummary summary;
   try {
@@ -289,9 +294,16 @@ void Run(FitCommandOptions& o) {
     throw NumericalError(o.input + ": " + e.what());  // Name the capture whose lights fail.
   }
   for (const std::string& w : summary.warnings) std::fprintf(stderr, "fit: warning: %s\n", w.c_str());
-  if (convert && !cli::QuietRequested())
-    std::fprintf(stderr, "fit: plane-factored model converted to a per-channel %s fit for %s\n",
-                 BasisName(summary.basis).c_str(), o.output.c_str());
+  if (convert && !cli::QuietRequested()) {
+    const double rms = converting.conversion()->ResidualRms();
+    std::fprintf(
+        stderr,
+        "fit: %s model converted to a per-channel %s fit of display values for %s: it differs "
+        "from the fitted model by %.2f levels RMS at the capture's lights (%.1f dB)\n",
+        o.fit.fit_space == FitSpace::kLinear ? "linear-light" : "plane-factored",
+        BasisName(summary.basis).c_str(), o.output.c_str(), rms * 255,
+        rms > 0 ? -20 * std::log10(rms) : 99.0);
+  }
   if (ext == ".ptm" && summary.width % 4 != 0)
     std::fprintf(stderr, "fit: warning: width %d is not a multiple of 4, which RTIViewer needs for .ptm files\n",
                  summary.width);
@@ -315,7 +327,16 @@ void Run(FitCommandOptions& o) {
       std::fprintf(stderr, "fit: warning: %s\n", summary.warnings.back().c_str());
     }
   }
-  if (!o.report.empty()) WriteFileAtomic(o.report, ReportJson(summary, o, holdout.get(), write_seconds).dump(2) + "\n");
+  if (!o.report.empty()) {
+    nlohmann::json report = ReportJson(summary, o, holdout.get(), write_seconds);
+    if (convert)
+      report["conversion"] = {
+          {"from", o.fit.fit_space == FitSpace::kLinear ? "linear light" : "plane factoring"},
+          {"to", "per-channel display values"},
+          {"rms_levels", converting.conversion()->ResidualRms() * 255},
+          {"what", "the converted model against the fitted one at the capture's lights"}};
+    WriteFileAtomic(o.report, report.dump(2) + "\n");
+  }
   if (!cli::QuietRequested()) {
     std::fprintf(stderr, "fit: %s: %d images %dx%d, basis %s, factoring %s, condition %.3g, residual rms %.2f levels, %s\n",
                  o.output.c_str(), summary.images, summary.width, summary.height, BasisName(summary.basis).c_str(),

@@ -12,7 +12,7 @@ scenes=(relief specular_clip washed_out)
 declare -A psnr
 row() {  # scene key model
   local scene=$1 key=$2 model=$3
-  psnr[$scene,$key]=$($ptm evaluate "$model" "$work/$scene/truth/heldout.lp" --images "$work/$scene/truth/heldout" | sed -E 's/.*PSNR ([-0-9.]+) dB.*/\1/')
+  psnr[$scene,$key]=$($ptm evaluate "$model" "$work/$scene/truth/heldout.lp" --images "$work/$scene/truth/heldout" | sed -nE '1s/.*PSNR ([-0-9.]+) dB.*/\1/p')
 }
 for s in "${scenes[@]}"; do
   $ptm simulate "samples/$s.json" -o "$work/$s" --quiet

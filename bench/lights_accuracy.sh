@@ -17,7 +17,7 @@ variant() { local name=$1 && shift; $tool variant samples/sphere.json "$work/$na
 lp_error() { $tool compare "$1" "$2"; }
 
 seconds() { sed -nE "s/.*\"$2\": ([0-9.e+-]+),?$/\1/p" "$1" | head -1; }
-psnr() { $ptm evaluate "$1" "$2/truth/heldout.lp" --images "$2/truth/heldout" | sed -E 's/.*PSNR ([-0-9.]+) dB.*/\1/'; }
+psnr() { $ptm evaluate "$1" "$2/truth/heldout.lp" --images "$2/truth/heldout" | sed -nE '1s/.*PSNR ([-0-9.]+) dB.*/\1/p'; }
 
 variant sphere
 variant sphere100 'lights={"type": "spiral", "count": 100, "min_elevation_deg": 15, "max_elevation_deg": 75}'

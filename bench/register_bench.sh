@@ -55,7 +55,7 @@ run() {
   if [ "${PSNR:-1}" = 1 ]; then
     $ptm fit "$work/out/capture.json" -o "$work/out.exr" -q
     psnr=$($ptm evaluate "$work/out.exr" "$sim/truth/heldout.lp" --images "$sim/truth/heldout" |
-           sed -E 's/.*PSNR ([-0-9.]+) dB.*/\1/')
+           sed -nE '1s/.*PSNR ([-0-9.]+) dB.*/\1/p')
   fi
   echo "| $name | $mean | $worst | $psnr | $median | $cpu |"
 }
@@ -67,7 +67,7 @@ aligned_psnr() {  # SIM CENTRE: a fit on images turned back with the true angles
     --fix-center --no-overlays -q
   $ptm fit "$work/aligned/capture.json" -o "$work/aligned.exr" -q
   $ptm evaluate "$work/aligned.exr" "$sim/truth/heldout.lp" --images "$sim/truth/heldout" |
-    sed -E 's/.*PSNR ([-0-9.]+) dB.*/\1/'
+    sed -nE '1s/.*PSNR ([-0-9.]+) dB.*/\1/p'
 }
 
 header() {
@@ -91,7 +91,7 @@ hard() {
   local psnr gap
   $ptm fit "$work/out/capture.json" -o "$work/out.exr" -q
   psnr=$($ptm evaluate "$work/out.exr" "$sim/truth/heldout.lp" --images "$sim/truth/heldout" |
-         sed -E 's/.*PSNR ([-0-9.]+) dB.*/\1/')
+         sed -nE '1s/.*PSNR ([-0-9.]+) dB.*/\1/p')
   gap=$(awk -v a="$aligned" -v b="$psnr" 'BEGIN {printf "%.3f", a - b}')
   echo "| $name | $(field ok) / $(field suspect) / $(field failed) | $(field ok_over_1px) | $(field mean_px) | $(field worst_px) | $psnr ($gap) | $t | $rc |"
 }

@@ -3,6 +3,7 @@
 // given to `ptm capture`, and the bad input around them.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -71,6 +72,48 @@ TEST_F(PixelMeaning, LinearFitsOfSrgbPhotographsRenderAsTheCameraSaw) {
   const Result info = Ptm("info " + Path("linear.exr"));
   EXPECT_NE(info.output.find("fitted in linear light"), std::string::npos) << info.output;
   EXPECT_NE(info.output.find("encoded srgb"), std::string::npos) << info.output;
+}
+
+// A linear-light fit written to .ptm or .rti (whose viewers take coefficients as display
+// values) is converted, per channel, to display values and says what that cost; it was
+// refused before. Its render matches the linear .exr's within twice the conversion's stated
+// RMS plus a level (rounding of two 8-bit PNGs and of the .rti's 8-bit coefficients).
+TEST_F(PixelMeaning, LinearFitsForPtmAndRtiAreConvertedToDisplayValuesAndSaySo) {
+  Simulate("cap", "srgb");
+  ASSERT_EQ(Ptm("fit " + Path("cap/capture.json") + " -o " + Path("linear.exr") +
+                " --fit-space linear -q")
+                .code,
+            0);
+  const Result rti = Ptm("fit " + Path("cap/capture.json") + " -o " + Path("linear.rti") +
+                         " --fit-space linear --report " + Path("rti.json"));
+  ASSERT_EQ(rti.code, 0) << rti.output;
+  EXPECT_NE(rti.output.find("linear-light model converted"), std::string::npos) << rti.output;
+  std::ifstream in(Path("rti.json"));
+  const double rms = nlohmann::json::parse(in).at("conversion").at("rms_levels").get<double>();
+  EXPECT_GT(rms, 0);
+  for (const char* light : {"0.3,0.2,0.93", "-0.6,0.4,0.69"}) {
+    ASSERT_EQ(
+        Ptm("render " + Path("linear.exr") + " --light " + light + " -o " + Path("a.png") + " -q")
+            .code,
+        0);
+    ASSERT_EQ(
+        Ptm("render " + Path("linear.rti") + " --light " + light + " -o " + Path("b.png") + " -q")
+            .code,
+        0);
+    cv::Mat a, b, diff;
+    cv::imread(Path("a.png")).convertTo(a, CV_32F);
+    cv::imread(Path("b.png")).convertTo(b, CV_32F);
+    ASSERT_EQ(a.size(), b.size());
+    cv::multiply(a - b, a - b, diff);
+    EXPECT_LE(std::sqrt(cv::mean(diff)[1]), 2 * rms + 1) << light;
+  }
+  const Result info = Ptm("info " + Path("linear.rti"));
+  EXPECT_EQ(info.output.find("fitted in linear light"), std::string::npos) << info.output;
+  // An LRGB .ptm's one luminance cannot hold a per-channel conversion: refused, naming the fix.
+  const Result lrgb = Ptm("fit " + Path("cap/capture.json") + " -o " + Path("l.ptm") +
+                          " --fit-space linear --format lrgb");
+  EXPECT_EQ(lrgb.code, 1) << lrgb.output;
+  EXPECT_NE(lrgb.output.find("--format rgb"), std::string::npos) << lrgb.output;
 }
 
 // `ptm capture` says what the files' tags say; a manifest that the tags contradict stops the
