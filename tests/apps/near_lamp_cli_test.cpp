@@ -25,9 +25,11 @@ std::string Read(const fs::path& p) {
 
 // The near_lamp sample with `drop` (a line of it) removed, simulated and run through
 // `ptm lights`; returns the folder.
-fs::path SimulateAndFindLights(const fs::path& dir, const std::string& name, const std::vector<std::string>& drop,
-                               std::string* lights_output = nullptr) {
-  std::string scene = Read(fs::path(PTM_SOURCE_DIR) / "samples/near_lamp.json");
+fs::path SimulateAndFindLights(const fs::path& dir, const std::string& name,
+                               const std::vector<std::string>& drop,
+                               std::string* lights_output = nullptr,
+                               const std::string& sample = "samples/near_lamp.json") {
+  std::string scene = Read(fs::path(PTM_SOURCE_DIR) / sample);
   for (const std::string& d : drop) {
     const size_t at = scene.find(d);
     EXPECT_NE(at, std::string::npos) << d;
@@ -56,6 +58,31 @@ double HeldOutPsnr(const fs::path& d, const std::string& fit_options = "") {
 
 const std::string kNear = R"("near_lamp": {"distance_px": 800},)";
 const std::string kFlash = R"("flash": {"power_sigma": 0.1},)";
+
+// Issue 21: the same case on what a camera writes (samples/near_lamp_srgb.json: a highlight
+// shoulder and the sRGB curve). The lamp's falloff and the flash powers divided code values
+// before, and the capture read 25.1 dB against 49.9 for distant lights. The target is 1 dB
+// (bench/near_lamp.sh with SCENE= measures -0.3 dB).
+TEST(NearLampCli, OnSrgbPhotographsTheLampAndFlashAreDividedInLinearLight) {
+  test::TempDir dir;
+  const std::string sample = "samples/near_lamp_srgb.json";
+  // The sample is JSON written by a program: its keys are spaced differently.
+  std::string scene = Read(fs::path(PTM_SOURCE_DIR) / sample);
+  const nlohmann::json parsed = nlohmann::json::parse(scene);
+  ASSERT_TRUE(parsed.contains("near_lamp") && parsed.contains("flash"));
+  nlohmann::json distant_scene = parsed;
+  distant_scene.erase("near_lamp");
+  distant_scene.erase("flash");
+  fs::create_directories(dir.path() / "scenes");
+  std::ofstream(dir.path() / "scenes/distant.json") << distant_scene.dump(1);
+  const fs::path distant = SimulateAndFindLights(dir.path(), "distant", {}, nullptr,
+                                                 (dir.path() / "scenes/distant.json").string());
+  const fs::path near = SimulateAndFindLights(dir.path(), "near", {}, nullptr, sample);
+  const double reference = HeldOutPsnr(distant);
+  EXPECT_GT(HeldOutPsnr(near), reference - 1.0) << "distant " << reference;
+  const nlohmann::json report = nlohmann::json::parse(Read(near / "fit.json"));
+  EXPECT_EQ(report.at("encoding").at("name"), "srgb");
+}
 
 // The issue's target: within 0.5 dB (bench/near_lamp.sh measures the margin; the distant scene
 // fits to 39.2 dB here). Before issue 13 the near capture fitted to 19.6 dB. A capture with
