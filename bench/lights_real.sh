@@ -47,8 +47,8 @@ for s in chrome_ball small_spheres border_spheres; do
   $tool variant "samples/$s.json" "$work/${s}_blur.json" 'blur={"sigma_px": 1}'
 done
 
-echo "| scene | hint | exit | spheres | centre / radius err % | ok / images | suspect | mean / worst deg | ok > 5 deg |"
-echo "|---|---|---|---|---|---|---|---|---|"
+echo "| scene | hint | exit | spheres | centre / radius err % | ok / images | suspect | mean / worst deg | ok > 5 deg | err / sigma |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
 for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_flare chrome_camera chrome_ball small_spheres border_spheres chrome_ball_jpeg small_spheres_jpeg border_spheres_jpeg chrome_ball_blur small_spheres_blur border_spheres_blur chrome_dark}; do
   d=$work/$s
   scene=$work/$s.json
@@ -66,11 +66,11 @@ for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_fl
     $ptm lights "$d/sim/capture.json" -o "$out" --quiet $args 2> "$out.stderr"
     code=$?
     if [ -f "$out/lights.json" ]; then
-      read -r found cpct rpct ok mean worst bad images suspect < <($tool score "$out/lights.json" "$scene" "$d/sim/truth/lights_camera.lp")
-      printf "| %s | %s | %d | %s | %s / %s | %s / %s | %s | %s / %s | %s |\n" "$s" "$mode" "$code" "$found" "$cpct" "$rpct" \
-        "$ok" "$images" "$suspect" "$mean" "$worst" "$bad"
+      read -r found cpct rpct ok mean worst bad images suspect ratio < <($tool score "$out/lights.json" "$scene" "$d/sim/truth/lights_camera.lp")
+      printf "| %s | %s | %d | %s | %s / %s | %s / %s | %s | %s / %s | %s | %s |\n" "$s" "$mode" "$code" "$found" "$cpct" "$rpct" \
+        "$ok" "$images" "$suspect" "$mean" "$worst" "$bad" "$ratio"
     else
-      printf "| %s | %s | %d | %s | - | - | - | - | - |\n" "$s" "$mode" "$code" "$(tail -c 120 "$out.stderr" | tr '\n|' '  ')"
+      printf "| %s | %s | %d | %s | - | - | - | - | - | - |\n" "$s" "$mode" "$code" "$(tail -c 120 "$out.stderr" | tr '\n|' '  ')"
     fi
   done
 done

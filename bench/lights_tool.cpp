@@ -8,7 +8,8 @@
 //   lights_tool score LIGHTS.json SCENE.json TRUTH.lp  one line for bench/lights_real.sh: the
 //     spheres found of the scene's, their worst centre and radius errors (% of the radius),
 //     then over `ok` images: count, mean and worst light error (deg), how many are off by
-//     more than 5 deg; then the images and how many are suspect
+//     more than 5 deg; then the images and how many are suspect; then the mean of each ok
+//     light's error over its stated deviation (uncertainty_deg), "-" when none states one
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
@@ -98,8 +99,8 @@ int Score(char** argv) {
   std::map<std::string, Eigen::Vector3d> truth;
   for (const ptm::LpEntry& e : ptm::ReadLp(std::filesystem::path(argv[4])))
     truth[ptm::LpBasename(e.name)] = e.direction;
-  int ok = 0, bad = 0, suspect = 0, images = 0;
-  double sum = 0, worst = 0;
+  int ok = 0, bad = 0, suspect = 0, images = 0, rated = 0;
+  double sum = 0, worst = 0, ratio = 0;
   for (const nlohmann::json& im : found["images"]) {
     ++images;
     suspect += im["status"] == "suspect";
@@ -111,9 +112,12 @@ int Score(char** argv) {
     const Eigen::Vector3d b = truth.at(name);
     const double angle = std::atan2(a.cross(b).norm(), a.dot(b)) * 180 / std::numbers::pi;
     sum += angle, worst = std::max(worst, angle), ++ok, bad += angle > 5;
+    const nlohmann::json& u = im.value("uncertainty_deg", nlohmann::json(nullptr));
+    if (u.is_number() && u.get<double>() > 0) ratio += angle / u.get<double>(), ++rated;
   }
-  std::printf("%d/%zu %.2f %.2f %d %.3f %.3f %d %d %d\n", matched, scene["spheres"].size(),
-              centre_pct, radius_pct, ok, ok ? sum / ok : 0.0, worst, bad, images, suspect);
+  std::printf("%d/%zu %.2f %.2f %d %.3f %.3f %d %d %d %s\n", matched, scene["spheres"].size(),
+              centre_pct, radius_pct, ok, ok ? sum / ok : 0.0, worst, bad, images, suspect,
+              rated ? std::to_string(ratio / rated).substr(0, 5).c_str() : "-");
   return 0;
 }
 
