@@ -131,6 +131,7 @@ std::filesystem::path WriteSyntheticCapture(const std::filesystem::path& dir,
       capture.spheres.push_back({s.center_px, s.radius_px});
   if (scene.focal_px > 0) capture.focal_length_px = scene.focal_px;
   capture.notes = "synthetic spheres (ptm::lights::WriteSyntheticCapture)";
+  capture.encoding = Encoding::Linear("stated: the synthetic spheres are rendered in linear light");
   WriteCapture(dir / "capture.json", capture);
   return dir / "capture.json";
 }

@@ -195,6 +195,12 @@ Capture MakeCapture(const Scene& scene, const std::vector<ImageJob>& jobs,
     if (s.hint) capture.spheres.push_back({s.center_px, s.radius_px});
   capture.notes = "simulated by ptm simulate from " + scene_path.filename().string() + " (" +
                   scene.Effects() + ")";
+  // What the files hold: linear light, unless the response ends in a power (code = y^gamma).
+  if (scene.response && std::abs(scene.response->gamma - 1) > 1e-9)
+    capture.encoding =
+        Encoding::Gamma(1 / scene.response->gamma, "stated: ptm simulate's response gamma");
+  else
+    capture.encoding = Encoding::Linear("stated: ptm simulate writes linear values");
   return capture;
 }
 
