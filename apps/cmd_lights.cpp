@@ -95,7 +95,8 @@ void PrintSummary(const LightsCommandOptions& o, const LightsResult& r) {
 }
 
 void Run(LightsCommandOptions& o) {
-  for (const std::string& r : o.regions) o.lights.regions.push_back(cli::ParseRegion(r, "--region"));
+  for (const std::string& r : o.regions)
+    o.lights.regions.push_back(cli::ParseRegion(r, "--region"));
   for (const std::string& r : o.spheres) o.lights.spheres.push_back(ParseSphere(r));
   ParseHintTolerance(o.hint_tolerance, &o.lights);
   o.lights.refine = !o.no_refine;
@@ -119,7 +120,12 @@ void AddFindOptions(CLI::App* cmd, LightsCommandOptions* o) {
                   "hints");
   cmd->add_option("--hint-tolerance", o->hint_tolerance,
                   "How rough the hints are: pixels, a percentage of the radius, or both (e.g. "
-                  "5,5%); a hinted sphere moves no further (default: 2,2%)");
+                  "5,5%); a hinted sphere moves no further, and a hint its rim cannot confirm "
+                  "stands with this in its lights' uncertainty (default: 2,2%)");
+  cmd->add_option("--rim-blur", l.rim_blur_px,
+                  "The lens' spread at the sphere's rim (Gaussian sigma, pixels); 0: measured "
+                  "from the images")
+      ->capture_default_str();
   cmd->add_flag("--detect", l.detect, "Find the spheres even when the manifest has hints");
   cmd->add_option(
       "--region", o->regions,

@@ -6,6 +6,8 @@ add_library(ptm_lights
   image_stack.cpp
   detect.cpp
   outline.cpp
+  rim_model.cpp
+  rim_cells.cpp
   highlight.cpp
   refine.cpp
   triangulate.cpp

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <numbers>
 
+#include "lights/refine.h"
+
 namespace ptm::lights {
 namespace {
 
@@ -22,8 +24,6 @@ constexpr double kUnresolvedAreaPx = 2.0;
 // A refined light whose standard deviation (covariance) exceeds this is not determined by its
 // pixels: the promise is no ok light 5 degrees off.
 constexpr double kMaxUncertaintyDeg = 5.0;
-// Least share of an outline's rays inside the image that show the rim (Checks).
-constexpr double kMinRimShare = 0.25;
 // The light error half a pixel may cause before an unresolved highlight's light is not ok.
 constexpr double kMaxQuantisationDeg = 5.0;
 
@@ -80,6 +80,8 @@ double ClampToTrust(const Eigen::Vector3d& start, double trust_px, Eigen::Vector
 
 double MaxOutlineRmsPx(double radius_px) { return std::max(0.5, 0.01 * radius_px); }
 
+double HintSigmaPx(double trust_px) { return trust_px / std::sqrt(3.0); }
+
 void CheckSphere(const SphereWork& work, const CameraModel& camera, const LightsOptions& options,
                  bool refined, SphereFit* fit, std::vector<SphereLight>* lights) {
   if (fit->composite != "hint" && fit->edge_rms_px > MaxOutlineRmsPx(fit->geom.z())) {
@@ -101,14 +103,6 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
         "its rim shows on only %.0f%% of its outline in the image (at least %.0f%%): an arc of "
         "something else, not the sphere's outline",
         100.0 * fit->edge_points / fit->edge_rays, 100 * kMinRimShare);
-  }
-  const double unverified_tilt_deg = 2 * kRimReachPerTrust * fit->trust_px / fit->geom.z() * kDeg;
-  if (fit->composite == "hint" && unverified_tilt_deg > kMaxUnverifiedTiltDeg) {
-    fit->suspect = true;
-    fit->reason = Format(
-        "no rim near the hint to check it by, and a hint this rough (%.1f px) could tilt lights "
-        "by up to %.1f deg: give the circle more precisely (--sphere, --hint-tolerance)",
-        fit->trust_px, unverified_tilt_deg);
   }
   const double refused_tilt_deg = 2 * work.refused_px / fit->geom.z() * kDeg;
   if (!fit->suspect && refused_tilt_deg > kMaxRefusedTiltDeg) {
@@ -143,6 +137,24 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
                              "pixel turns its light by %.1f deg (at most %.1f)",
                              quantisation_deg, kMaxQuantisationDeg));
     if (!refined) {
+      // A hint that stands: its tolerance alone may leave the light undetermined (refined
+      // lights carry it in their deviation, checked below).
+      if (fit->hint_stands) {
+        const Eigen::Matrix3d hint =
+            Eigen::Matrix3d::Identity() * std::pow(HintSigmaPx(fit->trust_px), 2);
+        const double deviation =
+            std::sqrt(GeometryVariance(camera, fit->geom, hint, l.direction)) * kDeg;
+        if (deviation > kMaxUncertaintyDeg)
+          MarkSuspect(&l, Format("the hint's tolerance (%.1f px) alone leaves this light %.1f deg "
+                                 "uncertain (at most %.1f): give the circle more precisely",
+                                 fit->trust_px, deviation, kMaxUncertaintyDeg));
+      }
+      if (blob.hidden)
+        MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) runs into a region saturated in "
+                               "every image (a window's reflection): part of it is hidden, and "
+                               "its centroid is not its centre (the refinement fits its visible "
+                               "part; it is off with --no-refine)",
+                               l.centroid_px.x(), l.centroid_px.y()));
       if (blob.cut)
         MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) is cut by the image border: its "
                                "centroid is not its centre (the refinement fits its visible "
@@ -168,7 +180,7 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
       MarkSuspect(&l, Format("the refinement moved the highlight %.1f px from the blob it was "
                              "fitted to (at most %.1f px), %.1f deg from the closed form",
                              moved, bound, angle));
-    else if (!blob.cut && move_turn > kMaxRefineTurnDeg)
+    else if (!blob.cut && !blob.hidden && move_turn > kMaxRefineTurnDeg)
       MarkSuspect(&l, Format("the refinement's %.1f px move from the blob turned the light %.1f "
                              "deg (at most %.1f deg) on a sphere this small",
                              moved, move_turn, kMaxRefineTurnDeg));

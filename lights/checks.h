@@ -43,9 +43,14 @@ double ClampToTrust(const Eigen::Vector3d& start, double trust_px, Eigen::Vector
 // (1 + sqrt(2)) t.
 inline constexpr double kRimReachPerTrust = 2.4142135623730951;
 
-// A hint whose rim does not show is used as it is; its lights are ok only when the roughness
-// it was given cannot tilt them by more than this (2 (1 + sqrt(2)) t / r radians).
-inline constexpr double kMaxUnverifiedTiltDeg = 5.0;
+// Least share of an outline's bins inside the image that show the rim: on fewer it is an arc
+// of something else (a detected sphere is then suspect), or cannot confirm a hint (which then
+// stands as given).
+inline constexpr double kMinRimShare = 0.25;
+
+// A hint the rim does not confirm stands as given; its tolerance t, read as the bound of a
+// uniform error on each of cx, cy and r, is a standard deviation of t / sqrt(3) on each.
+double HintSigmaPx(double trust_px);
 
 // A rim that lies m px beyond a hint's trust region tilts the normals by up to m / r radians
 // and the lights by twice that: past this many degrees the hint's lights are not trusted.

@@ -1,5 +1,6 @@
 #include "lights/highlight.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -16,6 +17,7 @@ struct Component {
   Eigen::Vector2i peak_px{0, 0};
   int pixels = 0, saturated = 0;
   bool on_edge = false;  // Some pixel lies on an edge of the crop that cuts the disc.
+  bool hidden = false;   // Some pixel touches one where the median itself is saturated.
 };
 
 // The crop's edges beyond which the disc goes on: where the crop was clipped to the image.
@@ -30,7 +32,8 @@ CutEdges EdgesThatCut(cv::Size crop, cv::Point offset, const Eigen::Vector3d& ge
 
 // Per-component sums over the labelled pixels.
 std::vector<Component> Summarise(const cv::Mat& diff, const cv::Mat& grey, const cv::Mat& labels,
-                                 int count, double saturation, const CutEdges& cut) {
+                                 int count, double saturation, const CutEdges& cut,
+                                 const cv::Mat& near_saturated) {
   std::vector<Component> comps(static_cast<size_t>(count));
   for (int r = 0; r < labels.rows; ++r) {
     const int* lab = labels.ptr<int>(r);
@@ -41,6 +44,7 @@ std::vector<Component> Summarise(const cv::Mat& diff, const cv::Mat& grey, const
       if (lab[c] <= 0) continue;
       Component& k = comps[static_cast<size_t>(lab[c])];
       k.on_edge |= row_cut || (cut.left && c == 0) || (cut.right && c == labels.cols - 1);
+      k.hidden |= near_saturated.at<uint8_t>(r, c) != 0;
       k.energy += d[c];
       ++k.pixels;
       if (g[c] >= saturation) ++k.saturated;
@@ -58,6 +62,7 @@ Blob Describe(const Component& k, int label, const cv::Mat& diff, const cv::Mat&
   b.energy = k.energy;
   b.saturated = k.saturated;
   b.cut = k.on_edge;
+  b.hidden = k.hidden;
   b.peak_px = {k.peak_px.x() + offset.x, k.peak_px.y() + offset.y};
   double sw = 0, sx = 0, sy = 0;
   int quarter = 0;
@@ -94,19 +99,21 @@ cv::Mat DiscMask(cv::Size crop, cv::Point offset, const Eigen::Vector3d& geom, d
   return mask;
 }
 
-HighlightObservation FindHighlight(const cv::Mat& grey, const cv::Mat& median, cv::Point offset,
-                                   const Eigen::Vector3d& geom, const HighlightOptions& options) {
+namespace {
+
+// The blobs of `diff` inside `disc` (CV_8U), as FindHighlight describes them.
+HighlightObservation BlobsIn(const cv::Mat& diff, const cv::Mat& grey, const cv::Mat& median,
+                             const cv::Mat& disc, cv::Point offset, const Eigen::Vector3d& geom,
+                             const HighlightOptions& options) {
   HighlightObservation obs;
-  const cv::Mat disc = DiscMask(grey.size(), offset, geom, options.rim_margin_px);
   const int disc_area = cv::countNonZero(disc);
-  if (disc_area == 0) return obs;
-  cv::Mat diff = grey - median;
   std::vector<double> values, levels;
   values.reserve(static_cast<size_t>(disc_area));
   for (int r = 0; r < diff.rows; ++r)
     for (int c = 0; c < diff.cols; ++c)
-      if (disc.at<uint8_t>(r, c))
+      if (disc.at<uint8_t>(r, c) && std::isfinite(diff.at<float>(r, c)))
         values.push_back(diff.at<float>(r, c)), levels.push_back(median.at<float>(r, c));
+  if (values.empty()) return obs;
   obs.noise = RobustSigma(values);
   std::nth_element(levels.begin(), levels.begin() + static_cast<long>(levels.size() / 2),
                    levels.end());
@@ -115,8 +122,12 @@ HighlightObservation FindHighlight(const cv::Mat& grey, const cv::Mat& median, c
   cv::Mat above = (diff >= threshold) & disc;
   cv::Mat labels;
   const int count = cv::connectedComponents(above, labels, 8, CV_32S);
-  const std::vector<Component> comps = Summarise(diff, grey, labels, count, options.saturation,
-                                                 EdgesThatCut(grey.size(), offset, geom));
+  // Where the median itself is saturated (a window's reflection) a highlight cannot show.
+  cv::Mat near_saturated = median >= options.saturation;
+  cv::dilate(near_saturated, near_saturated, cv::Mat());
+  const std::vector<Component> comps =
+      Summarise(diff, grey, labels, count, options.saturation,
+                EdgesThatCut(grey.size(), offset, geom), near_saturated);
   std::vector<Blob> blobs;
   double total_energy = 0;
   for (int label = 1; label < count; ++label) {
@@ -140,6 +151,78 @@ HighlightObservation FindHighlight(const cv::Mat& grey, const cv::Mat& median, c
     obs.ambiguous = obs.second_ratio >= options.ambiguous_ratio;
   }
   return obs;
+}
+
+// A white ball's diffuse shading in `grey` over `disc`: ambient + max(0, n . d) (d the light
+// times the albedo, n the orthographic normal), fitted by iteratively reweighted least squares
+// (Tukey weights at 4.685 robust deviations, so the highlight carries none). Returns the
+// residual grey - shading; `ambient` and `diffuse` get the fit.
+cv::Mat WithoutShading(const cv::Mat& grey, const cv::Mat& disc, cv::Point offset,
+                       const Eigen::Vector3d& geom, double* ambient, Eigen::Vector3d* diffuse) {
+  struct Sample {
+    int r, c;
+    Eigen::Vector3d n;
+    double value;
+  };
+  std::vector<Sample> samples;
+  for (int r = 0; r < grey.rows; ++r)
+    for (int c = 0; c < grey.cols; ++c) {
+      const float v = grey.at<float>(r, c);
+      if (!disc.at<uint8_t>(r, c) || !std::isfinite(v)) continue;
+      const double x = (c + offset.x - geom.x()) / geom.z(),
+                   y = -(r + offset.y - geom.y()) / geom.z();
+      samples.push_back({r, c, {x, y, std::sqrt(std::max(0.0, 1 - x * x - y * y))}, v});
+    }
+  Eigen::Vector4d x(0, 0, 0, 1);  // {ambient, d}: the first solve lights every pixel.
+  std::vector<double> w(samples.size(), 1.0), residual(samples.size());
+  for (int iteration = 0; iteration < 8 && samples.size() >= 8; ++iteration) {
+    Eigen::Matrix4d ata = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d aty = Eigen::Vector4d::Zero();
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const bool lit = iteration == 0 || samples[i].n.dot(x.tail<3>()) > 0;
+      const Eigen::Vector4d a(1, lit * samples[i].n.x(), lit * samples[i].n.y(),
+                              lit * samples[i].n.z());
+      ata += w[i] * a * a.transpose(), aty += w[i] * samples[i].value * a;
+    }
+    x = (ata + 1e-12 * Eigen::Matrix4d::Identity()).ldlt().solve(aty);
+    for (size_t i = 0; i < samples.size(); ++i)
+      residual[i] = samples[i].value - x[0] - std::max(0.0, samples[i].n.dot(x.tail<3>()));
+    const double scale = 4.685 * std::max(1e-6, RobustSigma(residual));
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const double u = residual[i] / scale;
+      w[i] = std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0;
+    }
+  }
+  cv::Mat out(grey.size(), CV_32F, cv::Scalar(0));
+  for (size_t i = 0; i < samples.size(); ++i)
+    out.at<float>(samples[i].r, samples[i].c) = static_cast<float>(residual[i]);
+  *ambient = x[0];
+  *diffuse = x.tail<3>();
+  return out;
+}
+
+}  // namespace
+
+HighlightObservation FindHighlight(const cv::Mat& grey, const cv::Mat& median, cv::Point offset,
+                                   const Eigen::Vector3d& geom, const HighlightOptions& options) {
+  const cv::Mat disc = DiscMask(grey.size(), offset, geom, options.rim_margin_px);
+  if (cv::countNonZero(disc) == 0) return {};
+  const cv::Mat diff = grey - median;
+  const HighlightObservation obs = BlobsIn(diff, grey, median, disc, offset, geom, options);
+  if (obs.found) return obs;
+  // Nothing compact stands out of the change from the median: on a white ball the diffuse
+  // shading changes with the light over the whole disc and hides the highlight (it fills the
+  // noise estimate, and joins the highlight in one plateau). Without the shading, in linear
+  // light, the highlight stands out.
+  double ambient = 0;
+  Eigen::Vector3d diffuse;
+  const cv::Mat rest = WithoutShading(grey, disc, offset, geom, &ambient, &diffuse);
+  HighlightObservation lit = BlobsIn(rest, grey, median, disc, offset, geom, options);
+  if (!lit.found) return obs;
+  lit.shading_removed = true;
+  lit.ambient = ambient;
+  lit.diffuse = diffuse;
+  return lit;
 }
 
 }  // namespace ptm::lights

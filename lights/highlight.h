@@ -5,7 +5,10 @@
 // the connected regions above a noise-aware threshold; a blob whose half-peak area is a large
 // share of the disc is a plateau (a window's reflection, the object shining through a crack,
 // overexposure) and is not taken for the highlight. Of the rest the one with the most energy
-// wins, and a second one with a comparable share makes the result ambiguous.
+// wins, and a second one with a comparable share makes the result ambiguous. When nothing
+// compact stands out (a white ball, whose diffuse shading changes over the whole disc), the
+// blobs are looked for again in the image less its Lambertian shading (ambient +
+// max(0, n . d), fitted robustly), which linear light makes a model of the physics.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,6 +36,8 @@ struct Blob {
   double radius_px = 0;  // Radius of a disc with the area at or above a quarter of the peak.
   bool cut = false;      // Touches an edge of the crop beyond which the disc goes on (the
                          // image border): its centroid is not the highlight's centre.
+  bool hidden = false;   // Touches pixels where the median is saturated (a window's
+                         // reflection): part of it may lie there unseen.
 };
 
 struct HighlightObservation {
@@ -44,6 +49,11 @@ struct HighlightObservation {
   double concentration = 0;  // The winner's share of the energy of every blob and plateau.
   double noise = 0;          // Robust deviation of (image - median) in the disc.
   double background = 0;     // Median image value in the disc.
+  // Found once the diffuse shading was taken away (a white ball's hid it in the change), the
+  // shading being ambient + max(0, n . diffuse):
+  bool shading_removed = false;
+  double ambient = 0;
+  Eigen::Vector3d diffuse{0, 0, 0};
   Blob best;
 };
 

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <thread>
@@ -37,6 +38,83 @@ cv::Mat BrightestChannel(const cv::Mat& image) {
 }
 
 }  // namespace
+
+Encoding LightsEncoding(const Capture& capture, int depth) {
+  if (capture.encoding) return *capture.encoding;
+  if (depth == CV_32F || depth == CV_64F || depth == CV_16F)
+    return Encoding::Linear("assumed: float images hold linear light");
+  return Encoding::Srgb("assumed: 8- and 16-bit photographs are sRGB unless the manifest says");
+}
+
+LinearDecoder::LinearDecoder(const Encoding& encoding, int depth)
+    : encoding_(encoding), depth_(depth) {
+  if (depth == CV_8U || depth == CV_16U)
+    table_ = encoding.DecodeTable(static_cast<int>(FullScale(depth)) + 1);
+}
+
+double LinearDecoder::Linear(double code) const {
+  return encoding_.ToLinear(static_cast<float>(code));
+}
+
+double LinearDecoder::QuantumAtBlack() const {
+  if (table_.empty()) return 0;
+  return table_[1] - table_[0];
+}
+
+void LinearDecoder::Apply(cv::Mat* grey) const {
+  if (encoding_.IsLinear()) return;
+  const double fs = FullScale(depth_);
+  const int last = static_cast<int>(table_.size()) - 1;
+  for (int r = 0; r < grey->rows; ++r) {
+    float* p = grey->ptr<float>(r);
+    for (int c = 0; c < grey->cols; ++c) {
+      if (!std::isfinite(p[c])) continue;
+      if (table_.empty()) {
+        p[c] = encoding_.ToLinear(p[c]);
+      } else {
+        const int code = std::clamp(static_cast<int>(std::lround(p[c] * fs)), 0, last);
+        p[c] = table_[static_cast<size_t>(code)];
+      }
+    }
+  }
+}
+
+ValidMasks::ValidMasks(const Capture& capture, cv::Size size) : size_(size) {
+  for (size_t i = 0; i < capture.images.size(); ++i) paths_.push_back(capture.ValidMaskOf(i));
+}
+
+cv::Mat ValidMasks::Of(size_t i) {
+  const std::filesystem::path& path = paths_.at(i);
+  if (path.empty()) return {};
+  std::lock_guard lock(mutex_);
+  auto it = read_.find(path);
+  if (it != read_.end()) return it->second;
+  cv::Mat mask = ReadImage(path);
+  if (mask.size() != size_)
+    throw InputError(path.string(), "valid mask of size " + std::to_string(mask.cols) + "x" +
+                                        std::to_string(mask.rows) + ", not the images' " +
+                                        std::to_string(size_.width) + "x" +
+                                        std::to_string(size_.height));
+  if (mask.channels() > 1) {
+    std::vector<cv::Mat> planes;
+    cv::split(mask, planes);
+    mask = planes[0];
+  }
+  cv::Mat valid = mask != 0;
+  read_[path] = valid;
+  return valid;
+}
+
+void MaskInvalid(const cv::Mat& mask, const cv::Rect& rect, cv::Mat* grey) {
+  if (mask.empty()) return;
+  const cv::Mat m = mask(rect & cv::Rect(0, 0, mask.cols, mask.rows));
+  for (int r = 0; r < grey->rows && r < m.rows; ++r) {
+    const uint8_t* v = m.ptr<uint8_t>(r);
+    float* p = grey->ptr<float>(r);
+    for (int c = 0; c < grey->cols && c < m.cols; ++c)
+      if (!v[c]) p[c] = std::numeric_limits<float>::quiet_NaN();
+  }
+}
 
 int ThreadCount(int requested) {
   if (requested > 0) return requested;
@@ -122,7 +200,7 @@ void BlockMaxRows(const cv::Mat& image, int k, float to_16u, cv::Mat* out) {
         for (int j = 0; j < k; ++j) sum += acc[static_cast<size_t>((c * k + j) * channels + ch)];
         best = ch == 0 ? sum : std::max(best, sum);
       }
-      dst[c] = cv::saturate_cast<uint16_t>(best * norm);
+      dst[c] = std::min<uint16_t>(kInvalid16 - 1, cv::saturate_cast<uint16_t>(best * norm));
     }
   }
 }
@@ -149,9 +227,21 @@ cv::Mat GreyDownsampled(const cv::Mat& image, double scale) {
   return out;
 }
 
+cv::Mat GreyDownsampled(const cv::Mat& image, double scale, const cv::Mat& mask) {
+  cv::Mat out = GreyDownsampled(image, scale);
+  if (mask.empty()) return out;
+  const int k = DownsampleFactor(scale);
+  for (int r = 0; r < out.rows; ++r)
+    for (int c = 0; c < out.cols; ++c)
+      if (cv::countNonZero(mask(cv::Rect(c * k, r * k, k, k))) < k * k)
+        out.at<uint16_t>(r, c) = kInvalid16;
+  return out;
+}
+
 cv::Mat MedianImage(const std::vector<cv::Mat>& stack) {
   CV_Assert(!stack.empty());
   const cv::Size size = stack[0].size();
+  const bool sentinel = stack[0].depth() == CV_16U;
   cv::Mat out(size, CV_32F);
   cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& rows) {
     std::vector<float> values(stack.size());
@@ -160,9 +250,17 @@ cv::Mat MedianImage(const std::vector<cv::Mat>& stack) {
       for (size_t k = 0; k < stack.size(); ++k) stack[k].row(r).convertTo(row[k], CV_32F);
       float* dst = out.ptr<float>(r);
       for (int c = 0; c < size.width; ++c) {
-        for (size_t k = 0; k < stack.size(); ++k) values[k] = row[k].ptr<float>(0)[c];
-        auto mid = values.begin() + static_cast<long>((values.size() - 1) / 2);
-        std::nth_element(values.begin(), mid, values.end());
+        size_t n = 0;
+        for (size_t k = 0; k < stack.size(); ++k) {
+          const float v = row[k].ptr<float>(0)[c];
+          if (std::isfinite(v) && !(sentinel && v == kInvalid16)) values[n++] = v;
+        }
+        if (n == 0) {
+          dst[c] = std::numeric_limits<float>::quiet_NaN();
+          continue;
+        }
+        auto mid = values.begin() + static_cast<long>((n - 1) / 2);
+        std::nth_element(values.begin(), mid, values.begin() + static_cast<long>(n));
         dst[c] = *mid;
       }
     }
@@ -172,13 +270,19 @@ cv::Mat MedianImage(const std::vector<cv::Mat>& stack) {
 
 cv::Mat MaxImage(const std::vector<cv::Mat>& stack) {
   CV_Assert(!stack.empty());
-  cv::Mat out;
-  stack[0].convertTo(out, CV_32F);
+  const bool sentinel = stack[0].depth() == CV_16U;
+  cv::Mat out(stack[0].size(), CV_32F, cv::Scalar(-HUGE_VALF));
   cv::Mat f;
-  for (size_t k = 1; k < stack.size(); ++k) {
-    stack[k].convertTo(f, CV_32F);
-    out = cv::max(out, f);
+  for (const cv::Mat& image : stack) {
+    image.convertTo(f, CV_32F);
+    for (int r = 0; r < f.rows; ++r) {
+      const float* v = f.ptr<float>(r);
+      float* o = out.ptr<float>(r);
+      for (int c = 0; c < f.cols; ++c)
+        if (std::isfinite(v[c]) && !(sentinel && v[c] == kInvalid16)) o[c] = std::max(o[c], v[c]);
+    }
   }
+  out.setTo(std::numeric_limits<float>::quiet_NaN(), out == -HUGE_VALF);
   return out;
 }
 

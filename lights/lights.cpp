@@ -60,8 +60,8 @@ SphereWork StartAt(const Eigen::Vector3d& geom, bool from_hint, const LightsOpti
 
 // Detection: a downsampled stack of evenly spaced images, Hough candidates, highlight test.
 std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
-                                   int depth, const LightsOptions& o, LightsSummary* summary,
-                                   DetectionView* view) {
+                                   int depth, ValidMasks& masks, const LightsOptions& o,
+                                   LightsSummary* summary, DetectionView* view) {
   const double scale = DetectScale(size, o.min_radius_px);
   // At most kDetectStackBytes of downsampled copies (16-bit): fewer images for huge ones.
   const double per_image = 2.0 * (size.width * scale) * (size.height * scale);
@@ -72,11 +72,12 @@ std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& pat
   std::vector<int> slot(paths.size(), -1);
   for (size_t k = 0; k < which.size(); ++k)
     slot[static_cast<size_t>(which[k])] = static_cast<int>(k);
-  const DecodeTimes t = ForEachImage(paths, which, size, o.threads, "lights: find spheres", o.quiet,
-                                     [&](int i, const cv::Mat& image) {
-                                       stack[static_cast<size_t>(slot[static_cast<size_t>(i)])] =
-                                           GreyDownsampled(image, scale);
-                                     });
+  const DecodeTimes t =
+      ForEachImage(paths, which, size, o.threads, "lights: find spheres", o.quiet,
+                   [&](int i, const cv::Mat& image) {
+                     stack[static_cast<size_t>(slot[static_cast<size_t>(i)])] =
+                         GreyDownsampled(image, scale, masks.Of(static_cast<size_t>(i)));
+                   });
   summary->seconds_decode += t.decode_s;
   summary->seconds_per_image_ms += 1000 * t.process_s / static_cast<double>(which.size());
   const auto t0 = std::chrono::steady_clock::now();
@@ -125,9 +126,11 @@ std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& pat
   return spheres;
 }
 
-// Reads every image once and keeps each sphere's grey crop.
+// Reads every image once and keeps each sphere's grey crop, in linear light, NaN where the
+// image's validity mask says the camera did not see.
 void CropPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
-              const LightsOptions& o, std::vector<SphereWork>* spheres, LightsSummary* summary) {
+              const LinearDecoder& decoder, ValidMasks& masks, const LightsOptions& o,
+              std::vector<SphereWork>* spheres, LightsSummary* summary) {
   for (SphereWork& s : *spheres) {
     const double margin = std::max(8.0, 0.35 * s.start.z());
     const double half = s.start.z() + margin;
@@ -144,15 +147,88 @@ void CropPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
   const DecodeTimes t = ForEachImage(paths, all, size, o.threads, "lights: read images", o.quiet,
                                      [&](int i, const cv::Mat& image) {
-                                       for (SphereWork& s : *spheres)
-                                         s.greys[static_cast<size_t>(i)] = GreyCrop(image, s.crop);
+                                       const cv::Mat mask = masks.Of(static_cast<size_t>(i));
+                                       for (SphereWork& s : *spheres) {
+                                         cv::Mat grey = GreyCrop(image, s.crop);
+                                         decoder.Apply(&grey);
+                                         MaskInvalid(mask, s.crop, &grey);
+                                         s.greys[static_cast<size_t>(i)] = grey;
+                                       }
                                      });
   summary->seconds_decode += t.decode_s;
   summary->seconds_per_image_ms += 1000 * t.process_s / static_cast<double>(paths.size());
 }
 
-void FitOutlines(std::vector<SphereWork>* spheres, int depth, LightsSummary* summary) {
+// The rim model's reach from a start: a hint's trust region (the rim within (1 + sqrt 2) t of
+// it) and a pixel; a detected circle, refitted at the detection scale, is good to a few of
+// its pixels.
+double RimReach(const SphereWork& s, double detect_scale) {
+  if (s.from_hint) return kRimReachPerTrust * s.trust_px + 1;
+  return std::max({4.0, 3 / detect_scale, 0.05 * s.start.z()});
+}
+
+// Why the rim model's circle does not confirm a hint (empty when it does).
+std::string Unconfirmed(const RimModelFit& rim) {
+  char why[200];
+  if (rim.edges.size() < 12 || !rim.converged) {
+    std::snprintf(why, sizeof(why), "the rim shows on %d of its %d bins, too few to fit",
+                  static_cast<int>(rim.edges.size()), rim.bins_inside);
+  } else if (rim.edges.size() < kMinRimShare * rim.bins_inside) {
+    std::snprintf(why, sizeof(why), "the rim shows on only %.0f%% of its outline (at least %.0f%%)",
+                  100.0 * rim.edges.size() / rim.bins_inside, 100 * kMinRimShare);
+  } else if (rim.rms_px > MaxOutlineRmsPx(rim.geom.z())) {
+    std::snprintf(why, sizeof(why), "the rim fits a circle poorly (rms %.2f px)", rim.rms_px);
+  } else {
+    return {};
+  }
+  return why;
+}
+
+// A hinted sphere: the rim confirms the hint (inside its trust region, held at the edge when it
+// wants to leave) or cannot, and then the hint stands as the person gave it.
+void SettleHint(SphereWork& s, size_t k, LightsSummary* summary) {
+  const std::string why = Unconfirmed(s.rim);
+  if (!why.empty()) {
+    s.hint_stands = true;
+    s.outline = OutlineFit{};
+    s.outline.geom = s.start;
+    s.outline.composite = "hint";
+    s.circle_note = "the hint's: " + why + ", so it cannot confirm the hint";
+    summary->warnings.push_back("sphere " + std::to_string(k) + " (hint " + Describe(s.start) +
+                                "): " + why +
+                                "; the hint's circle is used as given, its "
+                                "tolerance (" +
+                                FormatPx(s.trust_px) + ") in each light's uncertainty");
+    return;
+  }
+  const Eigen::Vector3d wanted = s.outline.geom;
+  const double refused = ClampToTrust(s.start, s.trust_px, &s.outline.geom);
+  char note[160];
+  std::snprintf(note, sizeof(note),
+                "the rim's, %.2f px from the hint (its trust region %.1f px): the rim confirms it",
+                (wanted - s.start).cwiseAbs().maxCoeff(), s.trust_px);
+  s.circle_note = note;
+  if (refused > 0) {
+    s.at_trust_edge = true;
+    s.refused_px = refused;
+    std::snprintf(note, sizeof(note),
+                  "the rim's, held at the edge of the hint's trust region (it lies %.1f px "
+                  "beyond it)",
+                  refused);
+    s.circle_note = note;
+    summary->warnings.push_back("sphere " + std::to_string(k) + " (hint " + Describe(s.start) +
+                                "): its outline wanted " + Describe(wanted) + ", " +
+                                FormatPx(refused) + " beyond the hint's trust region of " +
+                                FormatPx(s.trust_px) + "; held at the region's edge");
+  }
+}
+
+// The outline of every sphere: the blurred-disc rim model over all images (rim_model.h).
+void FitOutlines(std::vector<SphereWork>* spheres, const CameraModel& camera,
+                 const Photometry& photometry, double detect_scale, const LightsOptions& o,
+                 LightsSummary* summary) {
   const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::string> lost;
   for (size_t k = 0; k < spheres->size(); ++k) {
     SphereWork& s = (*spheres)[k];
     s.median = MedianImage(s.greys);
@@ -165,49 +241,43 @@ void FitOutlines(std::vector<SphereWork>* spheres, int depth, LightsSummary* sum
           s.greys[0], s.median, cv::MORPH_OPEN,
           cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
     }
-    OutlineOptions oo;
-    oo.min_contrast = RimContrastThreshold(s.median, depth, oo.min_contrast);
-    // A hint is trusted: its rim is looked for only where the trust region can put it (the
-    // centre up to sqrt(2) t away, the radius t: the rim within (1 + sqrt(2)) t), a little
-    // more for the profile's width, and fitted robustly from the hint; a detected circle is
-    // rough, so a wider search.
-    const double reach = kRimReachPerTrust * s.trust_px;
-    oo.search_px = s.from_hint ? reach + 2 : std::max(4.0, 0.25 * s.start.z());
-    if (s.from_hint) oo.anchor_scale_px = reach + 1;
-    try {
-      s.outline = FitOutline({{s.median, s.crop.tl(), "median"}, {s.maximum, s.crop.tl(), "max"}},
-                             s.start, oo);
-    } catch (const InputError& e) {
-      if (!s.from_hint) throw;
-      // A hinted sphere whose rim does not show: trust the hint, hold the geometry.
-      summary->warnings.push_back(std::string(e.what()) + "; using the hint as it is");
-      s.outline = OutlineFit{};
-      s.outline.geom = s.start;
-      s.outline.composite = "hint";
-    }
+    RimModelOptions ro;
+    ro.reach_px = RimReach(s, detect_scale);
+    ro.blur_px = o.rim_blur_px;
+    ro.noise_floor = photometry.quantum / std::sqrt(12.0);
+    std::vector<const cv::Mat*> images;
+    for (const cv::Mat& g : s.greys) images.push_back(&g);
+    s.rim = FitRimModel(images, s.crop.tl(), camera, s.start, ro);
+    s.outline.geom = s.rim.geom;
+    s.outline.edges = s.rim.edges;
+    s.outline.rms_px = s.rim.rms_px;
+    s.outline.contrast = s.rim.contrast;
+    s.outline.rays_inside = s.rim.bins_inside;
+    s.outline.composite = "images";
     if (s.from_hint) {
-      const Eigen::Vector3d wanted = s.outline.geom;
-      const double refused = ClampToTrust(s.start, s.trust_px, &s.outline.geom);
-      if (refused > 0) {
-        s.at_trust_edge = true;
-        s.refused_px = refused;
-        summary->warnings.push_back("sphere " + std::to_string(k) + " (hint " + Describe(s.start) +
-                                    "): its outline wanted " + Describe(wanted) + ", " +
-                                    FormatPx(refused) + " beyond the hint's trust region of " +
-                                    FormatPx(s.trust_px) + "; held at the region's edge");
-      }
+      SettleHint(s, k, summary);
+    } else if (s.rim.edges.size() < 12) {
+      // Detection's circle, but no rim where the images were read: not a sphere to use.
+      lost.push_back("sphere near " + Describe(s.start) + ": its rim shows on only " +
+                     std::to_string(s.rim.edges.size()) +
+                     " bins of its outline (is it there, and does its rim stand out?)");
+      s.start.z() = 0;
+      continue;
     } else {
-      // The refinement of a detected sphere stays about the outline that was measured.
       s.start = s.outline.geom;
+      s.circle_note = "the rim's (no hint)";
     }
     // A sphere's rim fits a circle to a few hundredths of a pixel; far worse means something
     // else (the rim unlit against a dark background, a wrong hint) and lights that are off.
-    if (s.outline.rms_px > kPoorOutlineRmsPx)
+    if (!s.hint_stands && s.outline.rms_px > kPoorOutlineRmsPx)
       summary->warnings.push_back(
           "sphere " + Describe(s.outline.geom) + ": its outline fits poorly (rms " +
           std::to_string(s.outline.rms_px) + " px over " + std::to_string(s.outline.edges.size()) +
           " points); check overlays/");
   }
+  std::erase_if(*spheres, [](const SphereWork& s) { return s.start.z() == 0; });
+  if (spheres->empty()) throw InputError(lost.front());
+  for (const std::string& why : lost) summary->warnings.push_back(why + "; left out");
   summary->seconds_outline = Seconds(t0);
 }
 
@@ -229,8 +299,12 @@ void FindHighlights(std::vector<SphereWork>* spheres, const LightsOptions& o, do
                                                       s.crop.tl(), s.outline.geom, ho);
     });
     std::vector<double> peaks;
-    for (const HighlightObservation& h : s.obs)
+    int shaded = 0, found = 0;  // shaded: found once the shading was taken away.
+    for (const HighlightObservation& h : s.obs) {
       if (h.found && !h.ambiguous) peaks.push_back(h.best.peak);
+      shaded += h.found && h.shading_removed, found += h.found;
+    }
+    s.diffuse = 2 * shaded >= std::max(1, found);
     std::nth_element(peaks.begin(), peaks.begin() + static_cast<long>(peaks.size() / 2),
                      peaks.end());
     s.typical_peak = peaks.empty() ? 0 : peaks[peaks.size() / 2];
@@ -330,6 +404,8 @@ void LightsOptions::Check() const {
       !(hint_tolerance_px > 0 || hint_tolerance_fraction > 0))
     fail("--hint-tolerance must be positive (pixels and/or a percentage of the radius)");
   if (!(min_ok_fraction >= 0 && min_ok_fraction <= 1)) fail("--min-ok-fraction must be in [0, 1]");
+  if (!(rim_blur_px >= 0 && rim_blur_px <= 6))
+    fail("--rim-blur must be in [0, 6] pixels (0: measured from the images)");
   for (const Eigen::Vector3d& s : spheres)
     if (!s.allFinite() || !(s.z() > 0))
       fail("--sphere needs a finite centre and a positive radius");
@@ -369,13 +445,24 @@ LightsResult FindLights(const Capture& full_capture, const LightsOptions& o) {
   result.image_size = first.size();
   result.focal_length_px = capture.focal_length_px.value_or(0);
   LightsSummary& summary = result.summary;
+  const LinearDecoder decoder(LightsEncoding(capture, first.depth()), first.depth());
+  summary.encoding = decoder.encoding().Name() + " (" + decoder.encoding().source + ")";
+  Photometry photometry;
+  photometry.encoding = decoder.encoding();
+  photometry.quantum = decoder.QuantumAtBlack();
+  const double saturation = SaturationLevel(first.depth());
+  photometry.saturation = std::isfinite(saturation) ? decoder.Linear(saturation) : saturation;
+  ValidMasks masks(capture, first.size());
+  CameraModel camera;
+  camera.focal_px = result.focal_length_px;
+  camera.principal_px = Eigen::Vector2d((first.cols - 1) / 2.0, (first.rows - 1) / 2.0);
   std::vector<SphereWork> spheres;
   std::vector<Eigen::Vector3d> hints = o.spheres;  // --sphere replaces the manifest's hints.
   if (hints.empty())
     for (const SphereHint& h : capture.spheres)
       hints.emplace_back(h.center_px.x(), h.center_px.y(), h.radius_px);
   if (hints.empty() || o.detect || !o.regions.empty()) {
-    spheres = DetectPass(paths, first.size(), first.depth(), o, &summary, &result.detection);
+    spheres = DetectPass(paths, first.size(), first.depth(), masks, o, &summary, &result.detection);
   } else {
     for (const Eigen::Vector3d& h : hints) {
       if (!(h.z() >= 2))
@@ -383,9 +470,11 @@ LightsResult FindLights(const Capture& full_capture, const LightsOptions& o) {
       spheres.push_back(StartAt(h, true, o));
     }
   }
-  CropPass(paths, first.size(), o, &spheres, &summary);
-  FitOutlines(&spheres, first.depth(), &summary);
-  FindHighlights(&spheres, o, SaturationLevel(first.depth()), &summary);
+  CropPass(paths, first.size(), decoder, masks, o, &spheres, &summary);
+  const double detect_scale =
+      result.detection.median.empty() ? 1 : DetectScale(first.size(), o.min_radius_px);
+  FitOutlines(&spheres, camera, photometry, detect_scale, o, &summary);
+  FindHighlights(&spheres, o, photometry.saturation, &summary);
   ApplyHandHighlights(capture, &spheres);
   size_t found = 0;
   for (const SphereWork& s : spheres)
@@ -395,15 +484,12 @@ LightsResult FindLights(const Capture& full_capture, const LightsOptions& o) {
     throw InputError("lights: no highlight on the sphere" +
                      std::string(spheres.size() > 1 ? "s" : "") + " in any of the " +
                      std::to_string(paths.size()) + " images");
-  CameraModel camera;
-  camera.focal_px = result.focal_length_px;
-  camera.principal_px = Eigen::Vector2d((first.cols - 1) / 2.0, (first.rows - 1) / 2.0);
   result.images.resize(paths.size());
   for (size_t i = 0; i < paths.size(); ++i) result.images[i].path = paths[i];
   for (SphereWork& s : spheres) {
     for (size_t i = 0; i < paths.size(); ++i)
       s.status.push_back(StatusOf(s.obs[i], s.typical_peak, o));
-    SolveSphere(s, camera, o, first.depth(), &result);
+    SolveSphere(s, camera, o, photometry, &result);
   }
   CombineSpheres(camera, o, &result);
   ApplyHandLights(capture, &result);

@@ -39,8 +39,9 @@ struct LightsOptions {
       spheres;                   // {cx, cy, r} hints (--sphere) used instead of the manifest's.
   double hint_tolerance_px = 2;  // A hint is refined only within max(this, the next) ...
   double hint_tolerance_fraction = 0.02;  // ... or this share of its radius (centre and radius).
-  std::vector<std::string> drop;          // Image file names left out of the stage (--drop).
-  double min_ok_fraction = 0.5;           // Fewer `ok` images than this share: NumericalError.
+  double rim_blur_px = 0;         // The lens' spread (Gaussian sigma, px) at the rim; 0: measured.
+  std::vector<std::string> drop;  // Image file names left out of the stage (--drop).
+  double min_ok_fraction = 0.5;   // Fewer `ok` images than this share: NumericalError.
   bool allow_behind = false;      // Lamps behind the object's plane (z <= 0) are not suspect.
   bool detect = false;            // Find spheres even when the manifest has hints.
   std::vector<cv::Rect> regions;  // Find spheres (hints or not), centres inside these (pixels).
@@ -93,10 +94,15 @@ struct SphereFit {
   Eigen::Vector3d geom_closed{0, 0, 0};  // The closed-form circle fit.
   Eigen::Vector3d geom_sigma{0, 0, 0};   // One standard deviation of each, from the covariance.
   bool from_hint = false;                // The manifest's hint started it (else detection).
+  Eigen::Vector3d hint{0, 0, 0};         // That hint, {cx, cy, r} (from_hint only).
+  Eigen::Vector3d rim{0, 0, 0};          // The circle the rim model found (0 radius: none).
+  bool hint_stands = false;              // The rim did not confirm the hint: its circle is used.
+  std::string circle_note;               // Which circle is used and why.
+  double blur_px = 0;                    // The lens' spread at the rim (measured or stated).
   int edge_points = 0;                   // Outline points used ...
   int edge_rays = 0;                     // ... of this many rays inside the image.
   double edge_rms_px = 0;                // Their RMS distance from the fitted outline.
-  std::string composite = "median";      // The image the outline was found in: median | max.
+  std::string composite = "images";      // What the outline was found in: images | hint.
   cv::Rect crop;                         // The region around it that was read from every image.
   double trust_px = 0;                   // Trust region half-width about the hint or outline.
   bool at_trust_edge = false;            // The outline or refinement wanted to leave it.
@@ -147,6 +153,7 @@ struct LightsSummary {
   std::string refine_report;  // Ceres' termination, iterations, costs.
   double mean_uncertainty_deg = 0, max_uncertainty_deg = 0;      // Over images with a direction.
   double mean_refine_change_deg = 0, max_refine_change_deg = 0;  // Closed form versus refined.
+  std::string encoding;             // How the pixels were read as linear light, and why.
   double seconds_decode = 0;        // Summed over images (decoding only).
   double seconds_per_image_ms = 0;  // Highlight finding per image, excluding decoding.
   double seconds_detect = 0, seconds_outline = 0, seconds_highlights = 0;

@@ -40,13 +40,20 @@ json SpheresJson(const LightsResult& r) {
                         {{"points", s.edge_points},
                          {"rays", s.edge_rays},
                          {"rms_px", s.edge_rms_px},
-                         {"composite", s.composite}}},
+                         {"composite", s.composite},
+                         {"blur_px", s.blur_px}}},
+                       {"circle", s.hint_stands ? "hint" : "rim"},
+                       {"circle_note", s.circle_note},
                        {"crop_px", {s.crop.x, s.crop.y, s.crop.width, s.crop.height}},
                        {"confidence", s.confidence},
                        {"trust_px", s.trust_px},
                        {"at_trust_edge", s.at_trust_edge},
                        {"suspect", s.suspect}});
     if (s.suspect) spheres.back()["reason"] = s.reason;
+    if (s.from_hint)
+      spheres.back()["hint"] = {{"center_px", {s.hint.x(), s.hint.y()}}, {"radius_px", s.hint.z()}};
+    if (s.rim.z() > 0)
+      spheres.back()["rim"] = {{"center_px", {s.rim.x(), s.rim.y()}}, {"radius_px", s.rim.z()}};
   }
   return spheres;
 }
@@ -102,6 +109,7 @@ json SummaryJson(const LightsSummary& s) {
           {"positions", s.positions},
           {"refined", s.refined},
           {"refine_report", s.refine_report},
+          {"encoding", s.encoding},
           {"mean_uncertainty_deg", s.mean_uncertainty_deg},
           {"max_uncertainty_deg", s.max_uncertainty_deg},
           {"mean_refine_change_deg", s.mean_refine_change_deg},
@@ -127,6 +135,7 @@ json OptionsJson(const LightsOptions& o) {
   return {{"spheres", spheres},
           {"hint_tolerance_px", o.hint_tolerance_px},
           {"hint_tolerance_fraction", o.hint_tolerance_fraction},
+          {"rim_blur_px", o.rim_blur_px},
           {"drop", o.drop},
           {"min_ok_fraction", o.min_ok_fraction},
           {"allow_behind", o.allow_behind},

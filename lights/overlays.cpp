@@ -84,7 +84,9 @@ cv::Mat SpherePanel(const LightsResult& r, size_t sphere, size_t image) {
   cv::resize(display, big, cv::Size(), zoom, zoom, cv::INTER_NEAREST);
   cv::cvtColor(big, panel, cv::COLOR_GRAY2BGR);
   const View v{cv::Point2d(fit.crop.x, fit.crop.y), zoom};
-  Circle(panel, v, fit.geom_closed, kBlue, 1);
+  // The hint (magenta) and the rim the images show (blue) beside the circle used (green).
+  if (fit.from_hint) Circle(panel, v, fit.hint, kMagenta, 1);
+  if (fit.rim.z() > 0) Circle(panel, v, fit.rim, kBlue, 1);
   Circle(panel, v, fit.geom, fit.suspect ? kRed : kGreen, 1);
   if (fit.trust_px > 0) {  // The trust region's band of radii, about the fitted centre.
     for (double dr : {-fit.trust_px, fit.trust_px})
@@ -108,18 +110,27 @@ cv::Mat SpherePanel(const LightsResult& r, size_t sphere, size_t image) {
       cv::polylines(panel, diamond, true, cv::Scalar(255, 255, 255), 1, cv::LINE_AA, kShift);
     }
   }
-  // The reason, when the status is not ok, on lines of its own under the caption.
-  std::vector<std::string> reason;
+  // Which circle is used and why, then the reason when the status is not ok, on lines of
+  // their own under the caption.
+  std::vector<std::string> reason, circle;
   const int width = std::max(panel.cols, 300), chars = std::max(20, (width - 8) / 7);
+  const std::string note = "circle: " + fit.circle_note +
+                           (fit.from_hint ? " (hint magenta" : " (") +
+                           (fit.rim.z() > 0 ? (fit.from_hint ? ", rim blue)" : "rim blue)") : ")");
+  for (size_t at = 0; at < note.size(); at += chars)
+    circle.push_back(note.substr(at, static_cast<size_t>(chars)));
   for (size_t at = 0; l.status != LightStatus::kOk && at < l.reason.size(); at += chars)
     reason.push_back(l.reason.substr(at, static_cast<size_t>(chars)));
-  const int top = 22 + 16 * static_cast<int>(reason.size());
+  const int top = 22 + 16 * static_cast<int>(circle.size() + reason.size());
   cv::Mat captioned(panel.rows + top, width, CV_8UC3, cv::Scalar(30, 30, 30));
   panel.copyTo(captioned(cv::Rect(0, top, panel.cols, panel.rows)));
   cv::putText(captioned, Caption(image, l), cv::Point(4, 16), cv::FONT_HERSHEY_SIMPLEX, 0.45,
               StatusColour(l.status), 1, cv::LINE_AA);
+  for (size_t k = 0; k < circle.size(); ++k)
+    cv::putText(captioned, circle[k], cv::Point(4, 32 + 16 * static_cast<int>(k)),
+                cv::FONT_HERSHEY_SIMPLEX, 0.38, cv::Scalar(220, 220, 220), 1, cv::LINE_AA);
   for (size_t k = 0; k < reason.size(); ++k)
-    cv::putText(captioned, reason[k], cv::Point(4, 32 + 16 * static_cast<int>(k)),
+    cv::putText(captioned, reason[k], cv::Point(4, 32 + 16 * static_cast<int>(circle.size() + k)),
                 cv::FONT_HERSHEY_SIMPLEX, 0.38, StatusColour(l.status), 1, cv::LINE_AA);
   return captioned;
 }

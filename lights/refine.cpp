@@ -6,7 +6,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <functional>
+#include <map>
 #include <memory>
 #include <numbers>
 
@@ -31,6 +34,9 @@ struct EdgeCost {
   }
 };
 
+constexpr int kLobe = 6;  // {A, b, log k, d}: d the diffuse shading's light times albedo.
+using LobeVec = Eigen::Matrix<double, kLobe, 1>;
+
 struct HighlightPixelCost {
   const CameraModel* camera;
   double x, y, value;
@@ -46,7 +52,7 @@ struct HighlightPixelCost {
     Vec3<T> l(light[0], light[1], light[2]);
     l /= sqrt(l.squaredNorm());
     const T sharpness = exp(lobe[2]);
-    T sum(0);
+    T sum(0), shading(0);
     Vec3<T> n, v;
     // Orthographic: the view vector, and so the half vector, is the same at every sub-sample.
     const bool fixed_view = !camera->perspective();
@@ -61,9 +67,13 @@ struct HighlightPixelCost {
           h /= sqrt(h.squaredNorm());
         }
         sum += exp(sharpness * (n.dot(h) - T(1)));
+        const T lambert = n.x() * lobe[3] + n.y() * lobe[4] + n.z() * lobe[5];
+        if (lambert > T(0)) shading += lambert;
       }
     }
-    const T model = lobe[1] + lobe[0] * sum / T(samples * samples);
+    // A white ball's diffuse shading, ambient + max(0, n . d), slopes under its highlight (a
+    // constant there moves the lobe toward the lit side); d is 0 on dark and chrome balls.
+    const T model = lobe[1] + (shading + lobe[0] * sum) / T(samples * samples);
     if (saturated)
       residual[0] = model < T(saturation) ? (model - T(saturation)) * *inv_sigma : T(0);
     else
@@ -81,7 +91,8 @@ ceres::LossFunction* MakeLoss(const RefineOptions& o) {
 // Everything the ceres::Problem points into; it must outlive the problem.
 struct State {
   Eigen::Vector3d geom;
-  std::vector<Eigen::Vector3d> lights, lobes;
+  std::vector<Eigen::Vector3d> lights;
+  std::vector<LobeVec> lobes;
   double inv_edge_sigma = 10, inv_pixel_sigma = 100;
   std::vector<std::pair<size_t, HighlightPixelCost>> pixels;  // Image index, copy of the cost.
   std::vector<bool> used;  // Whether image k's blocks are in the problem (it had window pixels).
@@ -119,12 +130,15 @@ void AddHighlight(const RefineProblem& p, size_t k, State& s, ceres::Problem& pr
       if ((Eigen::Vector2d(x, y) - im.centroid_px).norm() > w) continue;
       if ((Eigen::Vector2d(x, y) - p.geom.head<2>()).norm() >= inner) continue;
       const double value = g.at<float>(r, c);
+      if (!std::isfinite(value)) continue;  // Not valid (the image's mask).
+      // Saturated in every image (a window's reflection): it says nothing of the highlight.
+      if (im.median && im.median->at<float>(r, c) >= p.saturation) continue;
       auto* cost = new HighlightPixelCost{
           &p.camera,         x, y, value, value >= p.saturation, p.saturation, o.supersample,
           &s.inv_pixel_sigma};
       s.pixels.emplace_back(k, *cost);
       problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<HighlightPixelCost, 1, 3, 3, 3>(cost), MakeLoss(o),
+          new ceres::AutoDiffCostFunction<HighlightPixelCost, 1, 3, 3, kLobe>(cost), MakeLoss(o),
           s.geom.data(), s.lights[k].data(), s.lobes[k].data());
       s.used[k] = true;
     }
@@ -134,15 +148,21 @@ void AddHighlight(const RefineProblem& p, size_t k, State& s, ceres::Problem& pr
   problem.SetParameterLowerBound(s.lobes[k].data(), 0, 1e-4);
   problem.SetParameterLowerBound(s.lobes[k].data(), 2, std::log(2.0));
   problem.SetParameterUpperBound(s.lobes[k].data(), 2, std::log(1e6));
+  if (!p.diffuse_background)  // The shading held at 0: a constant background.
+    problem.SetManifold(s.lobes[k].data(), new ceres::SubsetManifold(kLobe, {3, 4, 5}));
 }
 
 // The starting lobe: height from the peak (more when clipped), sharpness from the blob's size
 // in normal space (exp(-k theta^2 / 2) = 1/4 at the quarter-peak radius).
-Eigen::Vector3d StartLobe(const RefineProblem& p, const RefineImage& im) {
+LobeVec StartLobe(const RefineProblem& p, const RefineImage& im) {
   const Eigen::Vector3d n = (im.light + Eigen::Vector3d::UnitZ()).normalized();
   const double theta = std::max(1e-3, im.blob_radius_px / (p.geom.z() * std::max(0.2, n.z())));
   const double k = std::clamp(2 * std::log(4.0) / (theta * theta), 4.0, 5e5);
-  return {std::max(1e-3, im.peak * (im.saturated ? 1.5 : 1.0)), im.background, std::log(k)};
+  LobeVec lobe;
+  lobe << std::max(1e-3, im.peak * (im.saturated ? 1.5 : 1.0)), im.background, std::log(k),
+      p.diffuse_background ? (im.diffuse.norm() > 0 ? im.diffuse : Eigen::Vector3d(0, 0, 1e-4))
+                           : Eigen::Vector3d::Zero();
+  return lobe;
 }
 
 // Re-estimates the outline points' deviation robustly from their current residuals.
@@ -179,6 +199,53 @@ ceres::Solver::Options SolverOptions(const RefineOptions& o) {
   return so;
 }
 
+// The light's largest deviation (degrees) from its image's information `info` (light, then
+// lobe) and the sandwich's `meat` (zero: F alone); NaN, and `ok` false, when F does not
+// determine the light.
+double LightDeviation(const Eigen::Vector3d& light,
+                      const Eigen::Matrix<double, 3 + kLobe, 3 + kLobe>& info,
+                      const Eigen::Matrix<double, 3 + kLobe, 3 + kLobe>& meat, bool* ok) {
+  constexpr int n = 2 + kLobe;
+  // The light's two tangent directions (the cost normalises it: along it nothing changes).
+  const Eigen::Vector3d l = light.normalized();
+  const Eigen::Vector3d a = l.unitOrthogonal(), b = l.cross(a);
+  Eigen::Matrix<double, 3 + kLobe, n> basis = Eigen::Matrix<double, 3 + kLobe, n>::Zero();
+  basis.block<3, 1>(0, 0) = a, basis.block<3, 1>(0, 1) = b;
+  basis.block<kLobe, kLobe>(3, 2).setIdentity();
+  const Eigen::Matrix<double, n, n> f = basis.transpose() * info * basis;
+  const double scale = std::max(1e-300, f.diagonal().maxCoeff());
+  // A pseudo-inverse of F: the lobe's undetermined directions carry nothing.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, n, n>> eig(f);
+  Eigen::Matrix<double, n, 1> inverse = Eigen::Matrix<double, n, 1>::Zero();
+  for (int i = 0; i < n; ++i)
+    if (eig.eigenvalues()[i] > 1e-12 * scale) inverse[i] = 1 / eig.eigenvalues()[i];
+  const Eigen::Matrix<double, n, n> pinv =
+      eig.eigenvectors() * inverse.asDiagonal() * eig.eigenvectors().transpose();
+  // The light must be determined: its block of F, less what the lobe explains, positive.
+  const Eigen::Matrix<double, kLobe, kLobe> lobe = f.bottomRightCorner<kLobe, kLobe>();
+  const Eigen::Matrix<double, kLobe, kLobe> lobe_pinv =
+      lobe.completeOrthogonalDecomposition().pseudoInverse();
+  const Eigen::Matrix2d schur = f.topLeftCorner<2, 2>() - f.topRightCorner<2, kLobe>() * lobe_pinv *
+                                                              f.bottomLeftCorner<kLobe, 2>();
+  if (!(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(schur).eigenvalues()[0] > 1e-12 * scale)) {
+    *ok = false;
+    return std::nan("");
+  }
+  double variance =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(schur.inverse()).eigenvalues()[1];
+  const Eigen::Matrix<double, n, n> sandwich = pinv * (basis.transpose() * meat * basis) * pinv;
+  const Eigen::Matrix2d robust = sandwich.topLeftCorner<2, 2>();
+  if (std::getenv("PTM_RIM_DEBUG"))
+    std::fprintf(
+        stderr, "light deviation: information %.5f sandwich %.5f deg\n",
+        std::sqrt(variance) * 57.2958,
+        std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(robust).eigenvalues()[1]) *
+            57.2958);
+  variance =
+      std::max(variance, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(robust).eigenvalues()[1]);
+  return std::sqrt(variance) * 180 / std::numbers::pi;
+}
+
 // Per light: the largest standard deviation its highlight leaves, in degrees. With the geometry
 // held, each image's light and lobe are a problem of their own, so each gets its own
 // information matrix F = sum of w J^T J over its pixels (J from the cost itself in jets, w the
@@ -186,53 +253,57 @@ ceres::Solver::Options SolverOptions(const RefineOptions& o) {
 // pixels do not determine (a chrome ball's clipped lamp says nothing of its height) carries no
 // information about the light either (F is positive semi-definite), so it is dropped by a
 // pseudo-inverse; a light the pixels do not determine gets NaN, for that image only.
-void Covariances(const State& s, const RefineOptions& o, RefineResult* out) {
-  using Jet = ceres::Jet<double, 6>;
+//
+// F assumes the model is right and the pixels' errors independent. Where the lobe does not
+// match (a chrome ball's lamp disc, a blurred or tone-mapped highlight) the residuals are
+// larger and correlated over the blob, and the light is less certain than F says. So the
+// covariance is also estimated by the sandwich F+ M F+, M the sum over blocks of the window
+// (squares of the blob's radius) of each block's score (sum of w r J) times its transpose,
+// scaled by G / (G - p) for G blocks and p parameters; the larger of the two is kept.
+void Covariances(const RefineProblem& p, const State& s, const RefineOptions& o,
+                 RefineResult* out) {
+  using Jet = ceres::Jet<double, 3 + kLobe>;
+  using Vec = Eigen::Matrix<double, 3 + kLobe, 1>;
+  using Mat = Eigen::Matrix<double, 3 + kLobe, 3 + kLobe>;
   const std::unique_ptr<ceres::LossFunction> loss(MakeLoss(o));
-  std::vector<Eigen::Matrix<double, 6, 6>> info(s.lights.size(),
-                                                Eigen::Matrix<double, 6, 6>::Zero());
+  std::vector<Mat> info(s.lights.size(), Mat::Zero());
+  std::vector<std::map<std::pair<int, int>, Vec>> blocks(s.lights.size());
   const Jet geom[3] = {Jet(s.geom[0]), Jet(s.geom[1]), Jet(s.geom[2])};
   for (const auto& [k, cost] : s.pixels) {
-    Jet light[3], lobe[3], residual;
-    for (int i = 0; i < 3; ++i)
-      light[i] = Jet(s.lights[k][i], i), lobe[i] = Jet(s.lobes[k][i], 3 + i);
+    Jet light[3], lobe[kLobe], residual;
+    for (int i = 0; i < 3; ++i) light[i] = Jet(s.lights[k][i], i);
+    for (int i = 0; i < kLobe; ++i)
+      lobe[i] = i < 3 || p.diffuse_background ? Jet(s.lobes[k][i], 3 + i) : Jet(s.lobes[k][i]);
     cost(geom, light, lobe, &residual);
     double rho[3] = {0, 1, 0};
     if (loss) loss->Evaluate(residual.a * residual.a, rho);
     info[k] += rho[1] * residual.v * residual.v.transpose();
+    const double side = std::max(2.0, std::round(p.images[k].blob_radius_px));
+    const std::pair<int, int> block(static_cast<int>(std::floor(cost.x / side)),
+                                    static_cast<int>(std::floor(cost.y / side)));
+    auto [it, fresh] = blocks[k].try_emplace(block, Vec::Zero());
+    it->second += rho[1] * residual.a * residual.v;
   }
   out->uncertainty_deg.assign(s.lights.size(), std::nan(""));
   out->covariance_ok = true;
   for (size_t k = 0; k < s.lights.size(); ++k) {
     if (!s.used[k]) continue;
-    // The light's two tangent directions (the cost normalises it: along it nothing changes).
-    const Eigen::Vector3d l = s.lights[k].normalized();
-    const Eigen::Vector3d a = l.unitOrthogonal(), b = l.cross(a);
-    Eigen::Matrix<double, 6, 5> basis = Eigen::Matrix<double, 6, 5>::Zero();
-    basis.block<3, 1>(0, 0) = a, basis.block<3, 1>(0, 1) = b;
-    basis.block<3, 3>(3, 2).setIdentity();
-    const Eigen::Matrix<double, 5, 5> f = basis.transpose() * info[k] * basis;
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> lobe(f.block<3, 3>(2, 2));
-    const double scale = std::max(1e-300, f.diagonal().maxCoeff());
-    Eigen::Vector3d inverse = Eigen::Vector3d::Zero();
-    for (int i = 0; i < 3; ++i)
-      if (lobe.eigenvalues()[i] > 1e-12 * scale) inverse[i] = 1 / lobe.eigenvalues()[i];
-    const Eigen::Matrix3d lobe_pinv =
-        lobe.eigenvectors() * inverse.asDiagonal() * lobe.eigenvectors().transpose();
-    const Eigen::Matrix2d schur =
-        f.block<2, 2>(0, 0) - f.block<2, 3>(0, 2) * lobe_pinv * f.block<3, 2>(2, 0);
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> light(schur);
-    if (!(light.eigenvalues()[0] > 1e-12 * scale)) {
-      out->covariance_ok = false;
-      continue;
-    }
-    out->uncertainty_deg[k] = std::sqrt(1 / light.eigenvalues()[0]) * 180 / std::numbers::pi;
+    Mat meat = Mat::Zero();
+    for (const auto& [where, score] : blocks[k]) meat += score * score.transpose();
+    const double g = static_cast<double>(blocks[k].size());
+    if (g > kLobe + 4)
+      meat *= g / (g - kLobe - 2);
+    else
+      meat.setZero();  // Too few blocks to say more than F does.
+    const double deg = LightDeviation(s.lights[k], info[k], meat, &out->covariance_ok);
+    out->uncertainty_deg[k] = deg;
   }
 }
 
-// The variance (rad^2, worst axis) the sphere's own uncertainty adds to a light: the light
-// reflected at the same highlight pixel moves with the circle (a 0.02 px rim error on a 150 px
-// ball is 0.015 degrees, ten times what the highlight's pixels leave).
+}  // namespace
+
+// A 0.02 px rim error on a 150 px ball is 0.015 degrees, ten times what the highlight's pixels
+// leave.
 double GeometryVariance(const CameraModel& camera, const Eigen::Vector3d& geom,
                         const Eigen::Matrix3d& geom_covariance, const Eigen::Vector3d& light) {
   const Eigen::Vector2d px = HighlightPixel(camera, geom, light);
@@ -248,15 +319,19 @@ double GeometryVariance(const CameraModel& camera, const Eigen::Vector3d& geom,
   return std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c).eigenvalues().maxCoeff());
 }
 
-// Half the spread of the radii that each half of the rim gives on its own (top, bottom, left,
-// right; a half is used when it holds a quarter of the points). The fit's covariance takes the
-// rim points' errors as independent; an error an arc shares (a chrome ball's reflected floor
-// next to its lower rim under JPEG or blur, a stand, a table edge) is not, moves the circle
-// by up to itself, and shows as halves that disagree: on a JPEG chrome ball the circle was
-// 0.6 px off where the covariance said 0.02. Added to each of cx, cy, r as a deviation.
-double HalvesDisagreement(const RefineProblem& p, const State& s, const RefineOptions& o) {
+namespace {
+
+// The share of the radii's disagreement between the rim's halves (top, bottom, left, right;
+// a half is used when it holds a quarter of the points) that their own noise does not explain,
+// as a deviation (px). The rim's covariance takes its pixels' errors as independent; an error
+// an arc of the rim shares (a stand, a table edge, a reflected edge beside the rim under blur
+// or JPEG) is not, moves the circle by up to itself, and shows as halves that disagree beyond
+// their noise. For four halves of deviation s, E[(range / 2)^2] is about 1.06 s^2.
+double HalvesDisagreement(const RefineProblem& p, State& s, const RefineOptions& o) {
   const Eigen::Vector2d axes[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-  double lo = HUGE_VAL, hi = -HUGE_VAL;
+  ReweightEdges(p, s);  // The points' scatter about the circle, robustly.
+  double lo = HUGE_VAL, hi = -HUGE_VAL, variance = 0;
+  int halves = 0;
   for (const Eigen::Vector2d& axis : axes) {
     Eigen::Vector3d geom = s.geom;
     ceres::Problem problem;
@@ -268,43 +343,32 @@ double HalvesDisagreement(const RefineProblem& p, const State& s, const RefineOp
     ceres::Solver::Summary summary;
     ceres::Solve(SolverOptions(o), &problem, &summary);
     if (!summary.IsSolutionUsable()) continue;
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::SPARSE_QR;
+    ceres::Covariance covariance(co);
+    double c[9];
+    const std::vector<std::pair<const double*, const double*>> block{{geom.data(), geom.data()}};
+    if (!covariance.Compute(block, &problem)) continue;
+    covariance.GetCovarianceBlock(geom.data(), geom.data(), c);
     lo = std::min(lo, geom.z()), hi = std::max(hi, geom.z());
+    variance += c[8], ++halves;
   }
-  return hi >= lo ? (hi - lo) / 2 : 0;
+  if (halves < 2) return 0;
+  const double spread = (hi - lo) / 2, noise = 1.06 * variance / halves;
+  return std::sqrt(std::max(0.0, spread * spread - noise));
 }
 
-// Fits the geometry to the outline points alone (robust loss, reweighted once), inside the
-// trust region; its covariance goes to out->geom_covariance.
-void RimGeometry(const RefineProblem& p, State& s, const RefineOptions& o, RefineResult* out) {
-  ceres::Problem rim;
-  AddEdges(p, s, s.geom.data(), rim, o);
-  rim.SetParameterLowerBound(s.geom.data(), 2, 2.0);
-  if (std::isfinite(p.trust_px)) {
-    // The trust region: a start outside it (cannot happen from FindLights) is moved in.
-    for (int k = 0; k < 3; ++k) {
-      const double lo = std::max(k == 2 ? 2.0 : -HUGE_VAL, p.trust_center[k] - p.trust_px);
-      const double hi = p.trust_center[k] + p.trust_px;
-      s.geom[k] = std::clamp(s.geom[k], lo, hi);
-      rim.SetParameterLowerBound(s.geom.data(), k, lo);
-      rim.SetParameterUpperBound(s.geom.data(), k, hi);
-    }
-  }
-  ceres::Solver::Summary summary;
-  ceres::Solve(SolverOptions(o), &rim, &summary);
-  ReweightEdges(p, s);
-  ceres::Solve(SolverOptions(o), &rim, &summary);
-  if (!summary.IsSolutionUsable())
-    throw NumericalError("lights: the sphere's outline fit failed: " + summary.message);
-  ReweightEdges(p, s);  // The deviation the result reports, at the final geometry.
-  out->iterations += static_cast<int>(summary.iterations.size());
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::SPARSE_QR;
-  co.num_threads = o.threads;
-  ceres::Covariance covariance(co);
-  const std::vector<std::pair<const double*, const double*>> blocks{{s.geom.data(), s.geom.data()}};
-  if (covariance.Compute(blocks, &rim))
-    covariance.GetCovarianceBlock(s.geom.data(), s.geom.data(), out->geom_covariance.data());
+// The circle's covariance: its own fit's (the rim model's, or a standing hint's tolerance) and
+// what the halves of the rim say beyond it, on each of cx, cy and r.
+void RimCovariance(const RefineProblem& p, State& s, const RefineOptions& o, RefineResult* out) {
+  out->geom_covariance = p.geom_covariance;
+  if (p.edges.empty()) return;
   const double shared = HalvesDisagreement(p, s, o);
+  if (std::getenv("PTM_RIM_DEBUG"))
+    std::fprintf(stderr, "rim geometry sigma %.4f %.4f %.4f halves %.4f edge sigma %.4f n %zu\n",
+                 std::sqrt(out->geom_covariance(0, 0)), std::sqrt(out->geom_covariance(1, 1)),
+                 std::sqrt(out->geom_covariance(2, 2)), shared, 1 / s.inv_edge_sigma,
+                 p.edges.size());
   out->geom_covariance += Eigen::Matrix3d::Identity() * shared * shared;
 }
 
@@ -320,13 +384,11 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   s.inv_edge_sigma = 1 / std::max(0.01, p.edge_sigma_px);
   s.inv_pixel_sigma = 1 / std::max(p.pixel_sigma_floor, p.pixel_sigma);
   s.used.assign(p.images.size(), false);
-  const bool geom_free = !p.edges.empty();
   RefineResult out;
   const auto t0 = std::chrono::steady_clock::now();
-  // The geometry from the rim alone first (the outline model, perspective included), inside
-  // the trust region; the lights are then fitted to the highlights with it held. A highlight
-  // model that does not match (a chrome ball's lamp disc, flare) cannot pull the sphere.
-  if (geom_free) RimGeometry(p, s, o, &out);
+  // The geometry is the rim's (rim_model.h), held: a highlight model that does not match (a
+  // chrome ball's lamp disc, flare) cannot pull the sphere.
+  RimCovariance(p, s, o, &out);
   ceres::Problem problem;
   for (size_t k = 0; k < p.images.size(); ++k) AddHighlight(p, k, s, problem, o);
   if (problem.HasParameterBlock(s.geom.data())) problem.SetParameterBlockConstant(s.geom.data());
@@ -351,10 +413,14 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   out.edge_sigma_px = 1 / s.inv_edge_sigma;
   out.pixel_sigma = 1 / s.inv_pixel_sigma;
   const auto t1 = std::chrono::steady_clock::now();
-  Covariances(s, o, &out);
+  Covariances(p, s, o, &out);
   for (size_t k = 0; k < s.lights.size(); ++k) {
     const double deg = 180 / std::numbers::pi;
     const double u = out.uncertainty_deg[k] / deg;
+    if (std::getenv("PTM_RIM_DEBUG") && s.used[k])
+      std::fprintf(
+          stderr, "light %zu: pixels %.4f geometry %.4f deg\n", k, u * deg,
+          std::sqrt(GeometryVariance(p.camera, s.geom, out.geom_covariance, s.lights[k])) * deg);
     if (s.used[k] && std::isfinite(u))
       out.uncertainty_deg[k] =
           std::sqrt(u * u + GeometryVariance(p.camera, s.geom, out.geom_covariance, s.lights[k])) *
@@ -362,13 +428,10 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   }
   out.seconds_covariance = Seconds(t1);
   out.geom = s.geom;
-  if (geom_free && std::isfinite(p.trust_px))
-    for (int k = 0; k < 3; ++k)
-      out.at_trust_edge |= std::abs(s.geom[k] - p.trust_center[k]) >= p.trust_px * (1 - 1e-6);
   out.refined = s.used;
   for (size_t k = 0; k < s.lights.size(); ++k) {
     out.lights.push_back(s.lights[k].normalized());
-    out.lobes.emplace_back(s.lobes[k].x(), s.lobes[k].y(), std::exp(s.lobes[k].z()));
+    out.lobes.emplace_back(s.lobes[k][0], s.lobes[k][1], std::exp(s.lobes[k][2]));
   }
   return out;
 }

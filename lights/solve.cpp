@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numbers>
 
 #include "capture/codecs/image_io.h"
@@ -37,29 +38,34 @@ int Rank(LightStatus s) {
 }
 
 // The refinement problem from the closed form: images with a highlight only.
-RefineProblem BuildProblem(const SphereWork& s, const CameraModel& camera, int depth,
+RefineProblem BuildProblem(const SphereWork& s, const CameraModel& camera, const Photometry& ph,
                            const std::vector<Eigen::Vector3d>& closed, std::vector<size_t>* index) {
   RefineProblem p;
   p.camera = camera;
   p.geom = s.outline.geom;
-  p.trust_center = s.start;
-  p.trust_px = s.trust_px;
   p.edges = s.outline.edges;
   p.edge_sigma_px = std::max(0.02, s.outline.rms_px);
-  p.saturation = SaturationLevel(depth);
-  p.pixel_sigma_floor = depth == CV_32F ? 1e-5 : std::sqrt(1.0 / 12) / FullScale(depth);
+  p.geom_covariance =
+      s.hint_stands
+          ? Eigen::Matrix3d(Eigen::Matrix3d::Identity() * std::pow(HintSigmaPx(s.trust_px), 2))
+          : s.rim.covariance;
+  p.saturation = ph.saturation;
+  p.diffuse_background = s.diffuse;
+  p.pixel_sigma_floor = std::max(1e-6, ph.quantum / std::sqrt(12.0));
   std::vector<double> noise;
   for (size_t i = 0; i < s.obs.size(); ++i) {
     const HighlightObservation& h = s.obs[i];
     if (!h.found || s.by_hand[i]) continue;  // A person's highlight is kept as given.
     RefineImage im;
     im.grey = &s.greys[i];
+    im.median = &s.median;
     im.offset = s.crop.tl();
     im.centroid_px = h.best.centroid_px;
     im.blob_radius_px = h.best.radius_px;
     im.light = closed[i];
     im.peak = h.best.peak;
-    im.background = h.background;
+    im.background = h.shading_removed ? h.ambient : h.background;
+    im.diffuse = h.diffuse;
     im.saturated = h.best.saturated > 0;
     p.images.push_back(im);
     index->push_back(i);
@@ -70,11 +76,11 @@ RefineProblem BuildProblem(const SphereWork& s, const CameraModel& camera, int d
   return p;
 }
 
-void Refine(const SphereWork& s, const CameraModel& camera, const LightsOptions& o, int depth,
-            const std::vector<Eigen::Vector3d>& closed, SphereFit* fit,
+void Refine(const SphereWork& s, const CameraModel& camera, const LightsOptions& o,
+            const Photometry& ph, const std::vector<Eigen::Vector3d>& closed, SphereFit* fit,
             std::vector<SphereLight>* lights, LightsSummary* summary) {
   std::vector<size_t> index;
-  const RefineProblem problem = BuildProblem(s, camera, depth, closed, &index);
+  const RefineProblem problem = BuildProblem(s, camera, ph, closed, &index);
   if (problem.images.empty()) return;
   RefineOptions ro;
   ro.loss = o.loss;
@@ -84,15 +90,6 @@ void Refine(const SphereWork& s, const CameraModel& camera, const LightsOptions&
   ro.threads = ThreadCount(o.threads);
   const RefineResult r = RefineSphere(problem, ro);
   fit->geom = r.geom;
-  if (r.at_trust_edge) {
-    fit->at_trust_edge = true;
-    char line[224];
-    std::snprintf(line, sizeof(line),
-                  "sphere %d: the refinement wanted to leave its trust region (%.1f px about "
-                  "centre (%.1f, %.1f), radius %.1f); it stopped at the edge",
-                  summary->spheres, s.trust_px, s.start.x(), s.start.y(), s.start.z());
-    summary->warnings.push_back(line);
-  }
   for (int k = 0; k < 3; ++k)
     fit->geom_sigma[k] = std::sqrt(std::max(0.0, r.geom_covariance(k, k)));
   for (size_t k = 0; k < index.size(); ++k) {
@@ -120,11 +117,16 @@ void Refine(const SphereWork& s, const CameraModel& camera, const LightsOptions&
 
 }  // namespace
 
-void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOptions& o, int depth,
-                 LightsResult* result) {
+void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOptions& o,
+                 const Photometry& ph, LightsResult* result) {
   SphereFit fit;
   fit.geom = fit.geom_closed = s.outline.geom;
   fit.from_hint = s.from_hint;
+  if (s.from_hint) fit.hint = s.start;
+  if (s.rim.edges.size() >= 12) fit.rim = s.rim.geom;
+  fit.hint_stands = s.hint_stands;
+  fit.circle_note = s.circle_note;
+  fit.blur_px = s.rim.blur_px;
   fit.edge_points = static_cast<int>(s.outline.edges.size());
   fit.edge_rays = s.outline.rays_inside;
   fit.edge_rms_px = s.outline.rms_px;
@@ -152,7 +154,7 @@ void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOpt
     l.direction = l.direction_closed = closed[i];
     l.uncertainty_deg = std::nan("");
   }
-  if (o.refine) Refine(s, camera, o, depth, closed, &fit, &lights, &result->summary);
+  if (o.refine) Refine(s, camera, o, ph, closed, &fit, &lights, &result->summary);
   for (size_t i = 0; i < n; ++i)
     if (lights[i].has_direction)
       lights[i].highlight_px = HighlightPixel(camera, fit.geom, lights[i].direction);

@@ -3,15 +3,25 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 #include "lights/highlight.h"
 #include "lights/lights.h"
 #include "lights/outline.h"
+#include "lights/rim_model.h"
 #include "lights/sphere_model.h"
 
 namespace ptm::lights {
+
+// How the crops' values relate to the files (linear light, full scale 1).
+struct Photometry {
+  double saturation = HUGE_VAL;  // Level at or above which a pixel counts as saturated.
+  double quantum = 0;            // One code step at black, in linear light (the least noise).
+  Encoding encoding;             // What the values were decoded from (LightsEncoding).
+};
 
 struct SphereWork {
   Eigen::Vector3d start{0, 0, 0};  // Hint or detection, {cx, cy, r}.
@@ -24,16 +34,20 @@ struct SphereWork {
   std::vector<cv::Mat> greys;  // Per image: CV_32F grey crop, full scale 1.
   cv::Mat median, maximum;     // Composites of the crops.
   OutlineFit outline;
+  RimModelFit rim;           // What the rim model found (rim_model.h).
+  bool hint_stands = false;  // A hint the rim did not confirm: its circle is used as given.
+  std::string circle_note;   // Which circle is used and why (overlays, lights.json).
   std::vector<HighlightObservation> obs;  // Per image.
   std::vector<LightStatus> status;        // Per image.
   std::vector<bool> by_hand;              // Per image: the highlight came from the manifest.
   double typical_peak = 0;                // Median peak of the clear highlights.
+  bool diffuse = false;  // Most highlights were found in the top-hat: a white ball's shading.
 };
 
 // The closed form and (when asked) the Ceres refinement of one sphere: appends its SphereFit
 // to result->spheres and its SphereLight to every result->images[i].spheres.
 void SolveSphere(const SphereWork& sphere, const CameraModel& camera, const LightsOptions& options,
-                 int depth, LightsResult* result);
+                 const Photometry& photometry, LightsResult* result);
 
 // Per image: the light from the spheres with the best status (weighted by 1 / sigma^2), and
 // with two or more clear spheres a triangulated near-light position.

@@ -173,7 +173,8 @@ TEST(LightsCases, LampBehindPutsTheHighlightNextToTheRim) {
   // sees); the others stay ok.
   const LightsResult flagged = FindFrom(capture);
   for (size_t i = 0; i < dirs.size(); ++i)
-    EXPECT_EQ(flagged.images[i].status, i < 12 ? LightStatus::kSuspect : LightStatus::kOk) << i;
+    EXPECT_EQ(flagged.images[i].status, i < 12 ? LightStatus::kSuspect : LightStatus::kOk)
+        << i << " " << flagged.images[i].reason;
   EXPECT_NE(flagged.images[0].reason.find("points away from the camera"), std::string::npos)
       << flagged.images[0].reason;
   LightsOptions back_lit;

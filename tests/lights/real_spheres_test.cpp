@@ -14,8 +14,8 @@
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
 #include "capture/manifest.h"
-#include "model/model_io.h"
 #include "lights/lights.h"
+#include "model/model_io.h"
 #include "render/cpu_render.h"
 #include "tests/lights/lights_test_util.h"
 
@@ -151,8 +151,8 @@ TEST(LightsRealSpheres, AChromeBallAsJpegSaysHowUncertainItIs) {
 // frame, room and backdrop darker (the rim 2-3 levels up), 12 lights, a 1.3 px blur, JPEG 75.
 // Detection's best circle there is an edge inside the ball (radius 37, its rim on 10% of the
 // rays): before the rim-share check, two of its lights were ok and 21 and 38 degrees off
-// (bench/lights_real.sh, chrome_dark). Whatever is found, no light may be ok and wrong; with the true circle
-// the lights are within 5 degrees (measured 1.6 on average).
+// (bench/lights_real.sh, chrome_dark). Whatever is found, no light may be ok and wrong; with the
+// true circle the lights are within 5 degrees (measured 1.6 on average).
 TEST(LightsRealSpheres, ADarkBlurredJpegChromeBallGivesNoWrongOkLight) {
   test::LightsTempDir dir;
   const nlohmann::json patch = nlohmann::json::parse(R"({
@@ -283,6 +283,8 @@ TEST(LightsRealSpheres, DetectedAmongTheRealTextureOfATablet) {
     cv::imwrite(p.path.string(), bgr);
     photos.images.push_back(p);
   }
+  // The balls' values are the simulator's linear light, written as they are.
+  photos.encoding = Encoding::Linear("stated: the simulator's linear values");
   WriteCapture(dir / "photos" / "capture.json", photos);
   LightsOptions o;
   o.quiet = true;
