@@ -136,25 +136,30 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
       MarkSuspect(&l, Format("the highlight is one or two pixels on a sphere this small: half a "
                              "pixel turns its light by %.1f deg (at most %.1f)",
                              quantisation_deg, kMaxQuantisationDeg));
+    // Part of the highlight lies under a region saturated in every image (a window's
+    // reflection): neither its centroid nor a lobe fitted to its visible part says where its
+    // centre is (the refinement put one 5 degrees off, ok, on a chrome ball).
+    if (blob.hidden)
+      MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) runs into a region saturated in "
+                             "every image (a window's reflection): part of it is hidden, and "
+                             "where its centre lies is not known",
+                             l.centroid_px.x(), l.centroid_px.y()));
+    // A hint that stands is the user's word: its tolerance is in the light's deviation (t /
+    // sqrt 3 on each of cx, cy and r, a uniform error), and only a light that tolerance leaves
+    // undetermined is refused (refined lights carry it in their deviation, checked below). The
+    // worst corner of the trust region is no test: it refused 7 of 12 right lights of an exact
+    // hint on a dark chrome ball (5.0-6.1 deg there, 0.2 deg mean error).
+    if (fit->hint_stands && !refined) {
+      const Eigen::Matrix3d hint =
+          Eigen::Matrix3d::Identity() * std::pow(HintSigmaPx(fit->trust_px), 2);
+      const double deviation =
+          std::sqrt(GeometryVariance(camera, fit->geom, hint, l.direction)) * kDeg;
+      if (deviation > kMaxUncertaintyDeg)
+        MarkSuspect(&l, Format("the hint's tolerance (%.1f px) alone leaves this light %.1f deg "
+                               "uncertain (at most %.1f): give the circle more precisely",
+                               fit->trust_px, deviation, kMaxUncertaintyDeg));
+    }
     if (!refined) {
-      // A hint that stands: its tolerance alone may leave the light undetermined (refined
-      // lights carry it in their deviation, checked below).
-      if (fit->hint_stands) {
-        const Eigen::Matrix3d hint =
-            Eigen::Matrix3d::Identity() * std::pow(HintSigmaPx(fit->trust_px), 2);
-        const double deviation =
-            std::sqrt(GeometryVariance(camera, fit->geom, hint, l.direction)) * kDeg;
-        if (deviation > kMaxUncertaintyDeg)
-          MarkSuspect(&l, Format("the hint's tolerance (%.1f px) alone leaves this light %.1f deg "
-                                 "uncertain (at most %.1f): give the circle more precisely",
-                                 fit->trust_px, deviation, kMaxUncertaintyDeg));
-      }
-      if (blob.hidden)
-        MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) runs into a region saturated in "
-                               "every image (a window's reflection): part of it is hidden, and "
-                               "its centroid is not its centre (the refinement fits its visible "
-                               "part; it is off with --no-refine)",
-                               l.centroid_px.x(), l.centroid_px.y()));
       if (blob.cut)
         MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) is cut by the image border: its "
                                "centroid is not its centre (the refinement fits its visible "
@@ -180,7 +185,7 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
       MarkSuspect(&l, Format("the refinement moved the highlight %.1f px from the blob it was "
                              "fitted to (at most %.1f px), %.1f deg from the closed form",
                              moved, bound, angle));
-    else if (!blob.cut && !blob.hidden && move_turn > kMaxRefineTurnDeg)
+    else if (!blob.cut && move_turn > kMaxRefineTurnDeg)
       MarkSuspect(&l, Format("the refinement's %.1f px move from the blob turned the light %.1f "
                              "deg (at most %.1f deg) on a sphere this small",
                              moved, move_turn, kMaxRefineTurnDeg));

@@ -176,8 +176,12 @@ std::string Unconfirmed(const RimModelFit& rim) {
   } else if (rim.edges.size() < kMinRimShare * rim.bins_inside) {
     std::snprintf(why, sizeof(why), "the rim shows on only %.0f%% of its outline (at least %.0f%%)",
                   100.0 * rim.edges.size() / rim.bins_inside, 100 * kMinRimShare);
-  } else if (rim.rms_px > MaxOutlineRmsPx(rim.geom.z())) {
-    std::snprintf(why, sizeof(why), "the rim fits a circle poorly (rms %.2f px)", rim.rms_px);
+  } else if (rim.rms_px > kPoorOutlineRmsPx) {
+    // A sphere's rim fits a circle to a few hundredths of a pixel; edges that scatter this
+    // much are not one rim (a dark, blurred JPEG chrome ball's reflections: 0.58 px) and
+    // cannot confirm a hint, nor contradict it.
+    std::snprintf(why, sizeof(why), "the edges found fit a circle poorly (rms %.2f px)",
+                  rim.rms_px);
   } else {
     return {};
   }

@@ -6,8 +6,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <functional>
 #include <map>
 #include <memory>
@@ -34,15 +32,39 @@ struct EdgeCost {
   }
 };
 
+// A lens blur (the rim's measured spread) above this is part of the lobe's model (px).
+constexpr double kLensBlurPx = 0.5;
 constexpr int kLobe = 6;  // {A, b, log k, d}: d the diffuse shading's light times albedo.
 using LobeVec = Eigen::Matrix<double, kLobe, 1>;
+
+// Where a pixel's value is sampled, per axis: the pixel's box (s points evenly over it, equal
+// weights) or, under a lens's blur, the box and the blur's Gaussian together as one Gaussian of
+// variance sigma^2 + 1/12 (three Gauss-Hermite points: 0 and +-sqrt(3 v), weights 2/3, 1/6).
+struct Sampling {
+  std::vector<double> offsets, weights;
+};
+
+Sampling MakeSampling(int supersample, double blur_px) {
+  Sampling s;
+  if (blur_px < kLensBlurPx) {
+    for (int i = 0; i < supersample; ++i) {
+      s.offsets.push_back((i + 0.5) / supersample - 0.5);
+      s.weights.push_back(1.0 / supersample);
+    }
+    return s;
+  }
+  const double spread = std::sqrt(3 * (blur_px * blur_px + 1.0 / 12));
+  s.offsets = {-spread, 0, spread};
+  s.weights = {1.0 / 6, 2.0 / 3, 1.0 / 6};
+  return s;
+}
 
 struct HighlightPixelCost {
   const CameraModel* camera;
   double x, y, value;
   bool saturated;
   double saturation;
-  int samples;
+  const Sampling* sampling;
   const double* inv_sigma;
 
   template <typename T>
@@ -58,22 +80,23 @@ struct HighlightPixelCost {
     const bool fixed_view = !camera->perspective();
     Vec3<T> h = l + Vec3<T>(T(0), T(0), T(1));
     h /= sqrt(h.squaredNorm());
-    for (int i = 0; i < samples; ++i) {
-      for (int j = 0; j < samples; ++j) {
-        const T xs(x + (j + 0.5) / samples - 0.5), ys(y + (i + 0.5) / samples - 0.5);
-        SurfaceAt(*camera, geom, xs, ys, &n, &v);
+    const std::vector<double>& at = sampling->offsets;
+    for (size_t i = 0; i < at.size(); ++i) {
+      for (size_t j = 0; j < at.size(); ++j) {
+        const T weight(sampling->weights[i] * sampling->weights[j]);
+        SurfaceAt(*camera, geom, T(x + at[j]), T(y + at[i]), &n, &v);
         if (!fixed_view) {
           h = l + v;
           h /= sqrt(h.squaredNorm());
         }
-        sum += exp(sharpness * (n.dot(h) - T(1)));
+        sum += weight * exp(sharpness * (n.dot(h) - T(1)));
         const T lambert = n.x() * lobe[3] + n.y() * lobe[4] + n.z() * lobe[5];
-        if (lambert > T(0)) shading += lambert;
+        if (lambert > T(0)) shading += weight * lambert;
       }
     }
     // A white ball's diffuse shading, ambient + max(0, n . d), slopes under its highlight (a
     // constant there moves the lobe toward the lit side); d is 0 on dark and chrome balls.
-    const T model = lobe[1] + (shading + lobe[0] * sum) / T(samples * samples);
+    const T model = lobe[1] + shading + lobe[0] * sum;
     if (saturated)
       residual[0] = model < T(saturation) ? (model - T(saturation)) * *inv_sigma : T(0);
     else
@@ -94,6 +117,7 @@ struct State {
   std::vector<Eigen::Vector3d> lights;
   std::vector<LobeVec> lobes;
   double inv_edge_sigma = 10, inv_pixel_sigma = 100;
+  Sampling sampling;
   std::vector<std::pair<size_t, HighlightPixelCost>> pixels;  // Image index, copy of the cost.
   std::vector<bool> used;  // Whether image k's blocks are in the problem (it had window pixels).
 };
@@ -134,7 +158,7 @@ void AddHighlight(const RefineProblem& p, size_t k, State& s, ceres::Problem& pr
       // Saturated in every image (a window's reflection): it says nothing of the highlight.
       if (im.median && im.median->at<float>(r, c) >= p.saturation) continue;
       auto* cost = new HighlightPixelCost{
-          &p.camera,         x, y, value, value >= p.saturation, p.saturation, o.supersample,
+          &p.camera,   x, y, value, value >= p.saturation, p.saturation, &s.sampling,
           &s.inv_pixel_sigma};
       s.pixels.emplace_back(k, *cost);
       problem.AddResidualBlock(
@@ -235,12 +259,6 @@ double LightDeviation(const Eigen::Vector3d& light,
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(schur.inverse()).eigenvalues()[1];
   const Eigen::Matrix<double, n, n> sandwich = pinv * (basis.transpose() * meat * basis) * pinv;
   const Eigen::Matrix2d robust = sandwich.topLeftCorner<2, 2>();
-  if (std::getenv("PTM_RIM_DEBUG"))
-    std::fprintf(
-        stderr, "light deviation: information %.5f sandwich %.5f deg\n",
-        std::sqrt(variance) * 57.2958,
-        std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(robust).eigenvalues()[1]) *
-            57.2958);
   variance =
       std::max(variance, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(robust).eigenvalues()[1]);
   return std::sqrt(variance) * 180 / std::numbers::pi;
@@ -268,6 +286,9 @@ void Covariances(const RefineProblem& p, const State& s, const RefineOptions& o,
   const std::unique_ptr<ceres::LossFunction> loss(MakeLoss(o));
   std::vector<Mat> info(s.lights.size(), Mat::Zero());
   std::vector<std::map<std::pair<int, int>, Vec>> blocks(s.lights.size());
+  // Per image: sum of psi^2 = (w r)^2, of the weights w, and the count (Huber's scale).
+  std::vector<double> psi2(s.lights.size(), 0.0), weights(s.lights.size(), 0.0),
+      count(s.lights.size(), 0.0);
   const Jet geom[3] = {Jet(s.geom[0]), Jet(s.geom[1]), Jet(s.geom[2])};
   for (const auto& [k, cost] : s.pixels) {
     Jet light[3], lobe[kLobe], residual;
@@ -278,6 +299,7 @@ void Covariances(const RefineProblem& p, const State& s, const RefineOptions& o,
     double rho[3] = {0, 1, 0};
     if (loss) loss->Evaluate(residual.a * residual.a, rho);
     info[k] += rho[1] * residual.v * residual.v.transpose();
+    psi2[k] += std::pow(rho[1] * residual.a, 2), weights[k] += rho[1], count[k] += 1;
     const double side = std::max(2.0, std::round(p.images[k].blob_radius_px));
     const std::pair<int, int> block(static_cast<int>(std::floor(cost.x / side)),
                                     static_cast<int>(std::floor(cost.y / side)));
@@ -295,7 +317,13 @@ void Covariances(const RefineProblem& p, const State& s, const RefineOptions& o,
       meat *= g / (g - kLobe - 2);
     else
       meat.setZero();  // Too few blocks to say more than F does.
-    const double deg = LightDeviation(s.lights[k], info[k], meat, &out->covariance_ok);
+    // Residuals larger than the pixels' noise (a lobe that does not match: JPEG's ringing
+    // about a clipped lamp) leave the light as much less certain: the information is divided
+    // by Huber's scale of the residuals, (sum psi^2 / (n - p)) / (sum w / n), when above 1.
+    const double reduced = psi2[k] / std::max(1.0, count[k] - (2 + kLobe)) /
+                           std::max(1e-12, weights[k] / std::max(1.0, count[k]));
+    const double deg = LightDeviation(s.lights[k], info[k] / std::max(1.0, reduced), meat,
+                                      &out->covariance_ok);
     out->uncertainty_deg[k] = deg;
   }
 }
@@ -321,55 +349,112 @@ double GeometryVariance(const CameraModel& camera, const Eigen::Vector3d& geom,
 
 namespace {
 
-// The share of the radii's disagreement between the rim's halves (top, bottom, left, right;
-// a half is used when it holds a quarter of the points) that their own noise does not explain,
-// as a deviation (px). The rim's covariance takes its pixels' errors as independent; an error
-// an arc of the rim shares (a stand, a table edge, a reflected edge beside the rim under blur
-// or JPEG) is not, moves the circle by up to itself, and shows as halves that disagree beyond
-// their noise. For four halves of deviation s, E[(range / 2)^2] is about 1.06 s^2.
-double HalvesDisagreement(const RefineProblem& p, State& s, const RefineOptions& o) {
-  const Eigen::Vector2d axes[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+// The circle fitted to the rim's points that `keep` accepts (Huber, from `start`), and its
+// covariance under the points' own scatter; false when the solve fails.
+bool FitEdges(const RefineProblem& p, const State& s, const RefineOptions& o,
+              const std::function<bool(const Eigen::Vector2d&)>& keep, Eigen::Vector3d* geom,
+              Eigen::Matrix3d* covariance) {
+  ceres::Problem problem;
+  AddEdges(p, s, geom->data(), problem, o, keep);
+  problem.SetParameterLowerBound(geom->data(), 2, 2.0);
+  ceres::Solver::Summary summary;
+  ceres::Solve(SolverOptions(o), &problem, &summary);
+  if (!summary.IsSolutionUsable()) return false;
+  if (!covariance) return true;
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::SPARSE_QR;
+  ceres::Covariance c(co);
+  const std::vector<std::pair<const double*, const double*>> block{{geom->data(), geom->data()}};
+  if (!c.Compute(block, &problem)) return false;
+  c.GetCovarianceBlock(geom->data(), geom->data(), covariance->data());
+  return true;
+}
+
+// What an error that arcs of the rim share says beyond the points' independent scatter: the
+// rim's points in kArcs contiguous arcs (from its widest gap, so an arc of a rim cut by the
+// border stays whole), the circle refitted without each in turn, and the jackknife's
+// covariance of those fits less the covariance the points' scatter alone gives (its positive
+// part). A stand, a table edge, a reflected edge beside the rim or a pattern that bends a
+// partial rim alike moves the circle by up to itself, and the fits without it show it; an
+// error the whole rim shares alike (its profile's model) is not seen.
+Eigen::Matrix3d SharedArcError(const RefineProblem& p, State& s, const RefineOptions& o) {
+  constexpr int kArcs = 8;
+  const size_t n = p.edges.size();
+  if (n < 3 * kArcs) return Eigen::Matrix3d::Zero();
   ReweightEdges(p, s);  // The points' scatter about the circle, robustly.
-  double lo = HUGE_VAL, hi = -HUGE_VAL, variance = 0;
-  int halves = 0;
-  for (const Eigen::Vector2d& axis : axes) {
-    Eigen::Vector3d geom = s.geom;
-    ceres::Problem problem;
-    const size_t kept = AddEdges(p, s, geom.data(), problem, o, [&](const Eigen::Vector2d& e) {
-      return (e - s.geom.head<2>()).dot(axis) > 0;
-    });
-    if (kept < std::max<size_t>(12, p.edges.size() / 4)) continue;
-    problem.SetParameterLowerBound(geom.data(), 2, 2.0);
-    ceres::Solver::Summary summary;
-    ceres::Solve(SolverOptions(o), &problem, &summary);
-    if (!summary.IsSolutionUsable()) continue;
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::SPARSE_QR;
-    ceres::Covariance covariance(co);
-    double c[9];
-    const std::vector<std::pair<const double*, const double*>> block{{geom.data(), geom.data()}};
-    if (!covariance.Compute(block, &problem)) continue;
-    covariance.GetCovarianceBlock(geom.data(), geom.data(), c);
-    lo = std::min(lo, geom.z()), hi = std::max(hi, geom.z());
-    variance += c[8], ++halves;
+  std::vector<std::pair<double, size_t>> by_angle;
+  for (size_t i = 0; i < n; ++i)
+    by_angle.emplace_back(std::atan2(p.edges[i].y() - s.geom.y(), p.edges[i].x() - s.geom.x()), i);
+  std::sort(by_angle.begin(), by_angle.end());
+  size_t first = 0;  // After the widest gap.
+  double widest = by_angle.front().first + 2 * std::numbers::pi - by_angle.back().first;
+  for (size_t i = 1; i < n; ++i)
+    if (by_angle[i].first - by_angle[i - 1].first > widest)
+      widest = by_angle[i].first - by_angle[i - 1].first, first = i;
+  std::vector<int> arc(n);
+  for (size_t j = 0; j < n; ++j)
+    arc[by_angle[(first + j) % n].second] = static_cast<int>(j * kArcs / n);
+  Eigen::Vector3d full = s.geom;
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  if (!FitEdges(p, s, o, nullptr, &full, &scatter)) return Eigen::Matrix3d::Zero();
+  std::vector<Eigen::Vector3d> fits;
+  for (int a = 0; a < kArcs; ++a) {
+    Eigen::Vector3d g = full;
+    const auto keep = [&](const Eigen::Vector2d& e) {
+      const size_t i = static_cast<size_t>(&e - p.edges.data());
+      return arc[i] != a;
+    };
+    if (FitEdges(p, s, o, keep, &g, nullptr)) fits.push_back(g);
   }
-  if (halves < 2) return 0;
-  const double spread = (hi - lo) / 2, noise = 1.06 * variance / halves;
-  return std::sqrt(std::max(0.0, spread * spread - noise));
+  if (fits.size() < kArcs) return Eigen::Matrix3d::Zero();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& g : fits) mean += g / kArcs;
+  Eigen::Matrix3d jack = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& g : fits) jack += (g - mean) * (g - mean).transpose();
+  jack *= (kArcs - 1.0) / kArcs;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> excess(jack - scatter);
+  return excess.eigenvectors() * excess.eigenvalues().cwiseMax(0).asDiagonal() *
+         excess.eigenvectors().transpose();
 }
 
 // The circle's covariance: its own fit's (the rim model's, or a standing hint's tolerance) and
-// what the halves of the rim say beyond it, on each of cx, cy and r.
+// what arcs of the rim say beyond it (SharedArcError).
 void RimCovariance(const RefineProblem& p, State& s, const RefineOptions& o, RefineResult* out) {
   out->geom_covariance = p.geom_covariance;
   if (p.edges.empty()) return;
-  const double shared = HalvesDisagreement(p, s, o);
-  if (std::getenv("PTM_RIM_DEBUG"))
-    std::fprintf(stderr, "rim geometry sigma %.4f %.4f %.4f halves %.4f edge sigma %.4f n %zu\n",
-                 std::sqrt(out->geom_covariance(0, 0)), std::sqrt(out->geom_covariance(1, 1)),
-                 std::sqrt(out->geom_covariance(2, 2)), shared, 1 / s.inv_edge_sigma,
-                 p.edges.size());
-  out->geom_covariance += Eigen::Matrix3d::Identity() * shared * shared;
+  const Eigen::Matrix3d shared = SharedArcError(p, s, o);
+  out->geom_covariance += shared;
+}
+
+// The variance (rad^2, worst axis) a saturated highlight's pixels leave beyond what the fit's
+// information says, when its flank is under a pixel wide (a chrome ball's lamp: a disc of
+// radiance far above full scale). Then only where its boundary's pixels saturate places it:
+// each boundary pixel is in or out, an error uniform over a pixel (variance 1/12), and the
+// centroid of a disc of R px so quantised is off by 1 / sqrt(12 pi R) px on each axis. A
+// broad lobe's flank is sampled by many unsaturated pixels the model fits, and adds nothing.
+double SaturationVariance(const RefineProblem& p, const RefineImage& im,
+                          const Eigen::Vector3d& light, const LobeVec& lobe) {
+  if (im.saturated_px <= 0 || !std::isfinite(p.saturation)) return 0;
+  const double height = lobe[0], k = std::exp(lobe[2]), level = p.saturation - lobe[1];
+  if (!(level > 0) || !(height > level)) return 0;
+  // Normal angles where the lobe falls to the saturation level and to a tenth of it.
+  const double at_saturation = std::sqrt(2 * std::log(height / level) / k);
+  const double at_tenth = std::sqrt(2 * std::log(10 * height / level) / k);
+  if ((at_tenth - at_saturation) * p.geom.z() >= 1) return 0;
+  const double radius = std::max(0.5, std::sqrt(im.saturated_px / std::numbers::pi));
+  const double sigma_px = 1 / std::sqrt(12 * std::numbers::pi * radius);
+  // The light's change per pixel of its highlight, along the worst image axis.
+  const Eigen::Vector2d px = HighlightPixel(p.camera, p.geom, light);
+  Eigen::Matrix<double, 3, 2> jacobian;
+  for (int a = 0; a < 2; ++a) {
+    Eigen::Vector2d step = Eigen::Vector2d::Zero();
+    step[a] = 0.05;
+    jacobian.col(a) = (MirrorDirection(p.camera, p.geom, px + step) -
+                       MirrorDirection(p.camera, p.geom, px - step)) /
+                      0.1;
+  }
+  const Eigen::Matrix3d c = sigma_px * sigma_px * jacobian * jacobian.transpose();
+  return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c).eigenvalues().maxCoeff();
 }
 
 }  // namespace
@@ -384,6 +469,7 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   s.inv_edge_sigma = 1 / std::max(0.01, p.edge_sigma_px);
   s.inv_pixel_sigma = 1 / std::max(p.pixel_sigma_floor, p.pixel_sigma);
   s.used.assign(p.images.size(), false);
+  s.sampling = MakeSampling(o.supersample, p.blur_px);
   RefineResult out;
   const auto t0 = std::chrono::steady_clock::now();
   // The geometry is the rim's (rim_model.h), held: a highlight model that does not match (a
@@ -417,13 +503,10 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   for (size_t k = 0; k < s.lights.size(); ++k) {
     const double deg = 180 / std::numbers::pi;
     const double u = out.uncertainty_deg[k] / deg;
-    if (std::getenv("PTM_RIM_DEBUG") && s.used[k])
-      std::fprintf(
-          stderr, "light %zu: pixels %.4f geometry %.4f deg\n", k, u * deg,
-          std::sqrt(GeometryVariance(p.camera, s.geom, out.geom_covariance, s.lights[k])) * deg);
     if (s.used[k] && std::isfinite(u))
       out.uncertainty_deg[k] =
-          std::sqrt(u * u + GeometryVariance(p.camera, s.geom, out.geom_covariance, s.lights[k])) *
+          std::sqrt(u * u + GeometryVariance(p.camera, s.geom, out.geom_covariance, s.lights[k]) +
+                    SaturationVariance(p, p.images[k], s.lights[k], s.lobes[k])) *
           deg;
   }
   out.seconds_covariance = Seconds(t1);

@@ -41,7 +41,8 @@ struct RefineImage {
   double blob_radius_px = 2;       // Radius of the highlight's quarter-peak area.
   Eigen::Vector3d light{0, 0, 1};  // Closed-form start.
   double peak = 1, background = 0;
-  bool saturated = false;            // Some of the highlight is saturated.
+  bool saturated = false;            // Some of the highlight is saturated ...
+  int saturated_px = 0;              // ... this many of its pixels.
   Eigen::Vector3d diffuse{0, 0, 0};  // The shading's start (diffuse_background).
 };
 
@@ -56,6 +57,7 @@ struct RefineProblem {
   double pixel_sigma_floor = 1e-4;  // Quantisation: the deviation never drops below this.
   double saturation = HUGE_VAL;     // Grey level counted as saturated.
   double rim_margin_px = 1.5;       // Window pixels this close to the outline are left out.
+  double blur_px = 0;               // The lens' spread (the rim's): the lobe is blurred by it.
   // The lobe sits on a white ball's diffuse shading, ambient + max(0, n . d), else on a
   // constant (a dark glossy or chrome ball, where a shading term only trades with the lobe).
   bool diffuse_background = false;

@@ -3,8 +3,6 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include "capture/base/error.h"
 #include "lights/image_stack.h"
@@ -276,14 +274,6 @@ void Count(const std::vector<BinEdge>& edges, const Agreement& a, double min_snr
   fit->contrast = contrasts.empty() ? 0 : contrasts[contrasts.size() / 2];
 }
 
-void Debug(const char* what, const Geometry& geo, const RimModelFit& fit, size_t kept) {
-  if (!std::getenv("PTM_RIM_DEBUG")) return;
-  std::fprintf(stderr,
-               "rim %s: %.3f %.3f %.3f blur %.3f inside %d rim %d kept %zu rms %.3f it %d\n", what,
-               geo.p[0], geo.p[1], geo.p[2], geo.p[3], fit.bins_inside, fit.bins_with_rim, kept,
-               fit.rms_px, fit.iterations);
-}
-
 }  // namespace
 
 RimModelFit FitRimModel(const std::vector<const cv::Mat*>& all_images, cv::Point offset,
@@ -325,7 +315,6 @@ RimModelFit FitRimModel(const std::vector<const cv::Mat*>& all_images, cv::Point
   if (a.points.size() < 12) return fit.geom = start, fit;
   w = rim::UnitWeights(images.size(), bins, 1);
   geo.p.head<3>() = a.circle;
-  Debug("start", geo, fit, a.points.size());
   for (int round = 0; round < kRounds; ++round) {
     fit.iterations += FitGeometry(g, camera, !stated, bins, a.use, w, &geo);
     w = Reweight(g, camera, geo, bins, o.noise_floor);
@@ -334,7 +323,6 @@ RimModelFit FitRimModel(const std::vector<const cv::Mat*>& all_images, cv::Point
     a = AgreeingBins(edges, camera, geo, o.min_snr, kMaxBinScalePx);
     Count(edges, a, o.min_snr, &fit);
     fit.rms_px = a.rms;
-    Debug("round", geo, fit, a.points.size());
     if (a.points.size() < 12) break;
   }
   fit.geom = geo.p.head<3>();

@@ -2,7 +2,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <numbers>
 
 #include "capture/codecs/image_io.h"
@@ -51,6 +50,7 @@ RefineProblem BuildProblem(const SphereWork& s, const CameraModel& camera, const
           : s.rim.covariance;
   p.saturation = ph.saturation;
   p.diffuse_background = s.diffuse;
+  p.blur_px = s.hint_stands ? 0 : s.rim.blur_px;
   p.pixel_sigma_floor = std::max(1e-6, ph.quantum / std::sqrt(12.0));
   std::vector<double> noise;
   for (size_t i = 0; i < s.obs.size(); ++i) {
@@ -67,6 +67,7 @@ RefineProblem BuildProblem(const SphereWork& s, const CameraModel& camera, const
     im.background = h.shading_removed ? h.ambient : h.background;
     im.diffuse = h.diffuse;
     im.saturated = h.best.saturated > 0;
+    im.saturated_px = h.best.saturated;
     p.images.push_back(im);
     index->push_back(i);
     noise.push_back(h.noise);
