@@ -227,6 +227,23 @@ void SettleHint(SphereWork& s, size_t k, LightsSummary* summary) {
   }
 }
 
+// Detection's circles whose rim fits a circle worse than a sphere's rim can (CheckSphere flags
+// them) are left out when another sphere's rim is sound: something round in the scene (a ring
+// in a tablet's relief: rms 0.61 px beside two balls at 0.04), not a ball. When no rim is sound
+// they stay, flagged, so that a person sees why.
+void LeaveOutPoorRims(std::vector<SphereWork>* spheres, LightsSummary* summary) {
+  const auto poor = [](const SphereWork& s) {
+    return !s.from_hint && s.outline.rms_px > MaxOutlineRmsPx(s.outline.geom.z());
+  };
+  if (std::all_of(spheres->begin(), spheres->end(), poor)) return;
+  for (const SphereWork& s : *spheres)
+    if (poor(s))
+      summary->warnings.push_back("sphere near " + Describe(s.outline.geom) +
+                                  ": its rim fits a circle poorly (rms " +
+                                  FormatPx(s.outline.rms_px) + "), not a sphere's; left out");
+  std::erase_if(*spheres, poor);
+}
+
 // The outline of every sphere: the blurred-disc rim model over all images (rim_model.h).
 void FitOutlines(std::vector<SphereWork>* spheres, const CameraModel& camera,
                  const Photometry& photometry, double detect_scale, const LightsOptions& o,
@@ -282,6 +299,7 @@ void FitOutlines(std::vector<SphereWork>* spheres, const CameraModel& camera,
   std::erase_if(*spheres, [](const SphereWork& s) { return s.start.z() == 0; });
   if (spheres->empty()) throw InputError(lost.front());
   for (const std::string& why : lost) summary->warnings.push_back(why + "; left out");
+  LeaveOutPoorRims(spheres, summary);
   summary->seconds_outline = Seconds(t0);
 }
 
