@@ -55,6 +55,23 @@ void MarkSuspect(SphereLight* l, const std::string& reason) {
   l->reason = reason;
 }
 
+// The most that a circle trust_px off the fitted one (in cx, cy and r together) turns the light
+// reflected at the same pixel, degrees: trust_px times the largest singular value of the
+// light's derivative by the circle.
+double HintTiltDeg(const CameraModel& camera, const SphereFit& fit, const SphereLight& l) {
+  const Eigen::Vector2d px = HighlightPixel(camera, fit.geom, l.direction);
+  constexpr double kStep = 0.05;
+  Eigen::Matrix3d jacobian;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d up = fit.geom, down = fit.geom;
+    up[k] += kStep, down[k] -= kStep;
+    jacobian.col(k) =
+        (MirrorDirection(camera, up, px) - MirrorDirection(camera, down, px)) / (2 * kStep);
+  }
+  const double gain = Eigen::JacobiSVD<Eigen::Matrix3d>(jacobian).singularValues()[0];
+  return fit.trust_px * gain * kDeg;
+}
+
 }  // namespace
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -126,8 +143,14 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
                              l.centroid_px.x(), l.centroid_px.y()));
     const Blob& blob = work.obs[i].best;
     const double quantisation_deg = HalfPixelTurnDeg(rho, fit->geom.z());
+    // Unresolved: one or two pixels, or under a lens's blur (the rim's, sigma b) no larger
+    // than the blur makes a point: its quarter-peak disc, radius b sqrt(2 ln 4). A cut one's
+    // centre is not known (a 15 px chrome ball's lamp through a 1 px blur, cut by the border,
+    // was refined 10.4 deg off, ok).
+    const double point_radius = fit->blur_px * std::sqrt(2 * std::log(4.0));
     const bool unresolved =
-        blob.radius_px * blob.radius_px * std::numbers::pi <= kUnresolvedAreaPx + 1e-9;
+        blob.radius_px * blob.radius_px * std::numbers::pi <=
+        kUnresolvedAreaPx + point_radius * point_radius * std::numbers::pi + 1e-9;
     if (unresolved && blob.cut)
       MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) is one or two pixels cut by the image "
                              "border: where its centre lies is not known",
@@ -144,21 +167,19 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
                              "every image (a window's reflection): part of it is hidden, and "
                              "where its centre lies is not known",
                              l.centroid_px.x(), l.centroid_px.y()));
-    // A hint that stands is the user's word: its tolerance is in the light's deviation (t /
-    // sqrt 3 on each of cx, cy and r, a uniform error), and only a light that tolerance leaves
-    // undetermined is refused (refined lights carry it in their deviation, checked below). The
-    // worst corner of the trust region is no test: it refused 7 of 12 right lights of an exact
-    // hint on a dark chrome ball (5.0-6.1 deg there, 0.2 deg mean error).
-    if (fit->hint_stands && !refined) {
-      const Eigen::Matrix3d hint =
-          Eigen::Matrix3d::Identity() * std::pow(HintSigmaPx(fit->trust_px), 2);
-      const double deviation =
-          std::sqrt(GeometryVariance(camera, fit->geom, hint, l.direction)) * kDeg;
-      if (deviation > kMaxUncertaintyDeg)
-        MarkSuspect(&l, Format("the hint's tolerance (%.1f px) alone leaves this light %.1f deg "
-                               "uncertain (at most %.1f): give the circle more precisely",
-                               fit->trust_px, deviation, kMaxUncertaintyDeg));
-    }
+    // A hint that stands is the user's word, its tolerance in the light's deviation (t / sqrt 3
+    // on each of cx, cy and r). A light is refused when a circle t off the hint (in cx, cy and r
+    // together: the RMS offset of the trust region's circles) can turn it by more than 5 deg.
+    // The region's corners (sqrt 3 t) are no test: they refused 7 of 12 right lights of an
+    // exact hint on a dark chrome ball (5.0-6.1 deg there, 0.15 deg mean error); the deviation
+    // alone (at most 5 deg) let a rough hint 6.7 px off, its tolerance 5 px, give 9 ok lights
+    // 6.5 deg off (4 stated).
+    const double hint_tilt = fit->hint_stands ? HintTiltDeg(camera, *fit, l) : 0;
+    if (hint_tilt > kMaxUnverifiedTiltDeg)
+      MarkSuspect(&l, Format("the rim does not confirm the hint, and a circle %.1f px off it (its "
+                             "tolerance) turns this light by up to %.1f deg (at most %.1f): give "
+                             "the circle more precisely (--sphere, --hint-tolerance)",
+                             fit->trust_px, hint_tilt, kMaxUnverifiedTiltDeg));
     if (!refined) {
       if (blob.cut)
         MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) is cut by the image border: its "

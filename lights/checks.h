@@ -52,6 +52,10 @@ inline constexpr double kMinRimShare = 0.25;
 // uniform error on each of cx, cy and r, is a standard deviation of t / sqrt(3) on each.
 double HintSigmaPx(double trust_px);
 
+// A standing hint's light is ok only when no circle its tolerance off (in cx, cy and r
+// together) turns it by more than this.
+inline constexpr double kMaxUnverifiedTiltDeg = 5.0;
+
 // A rim that lies m px beyond a hint's trust region tilts the normals by up to m / r radians
 // and the lights by twice that: past this many degrees the hint's lights are not trusted.
 inline constexpr double kMaxRefusedTiltDeg = 1.0;
