@@ -4,7 +4,8 @@
 # worst, degrees), refined and closed form (--no-refine); the refinement's time; and the PSNR
 # at the held-out lights of a PTM (--basis ptm, native .exr) fitted with the found lights
 # versus one fitted with the true lights. Targets: <= 0.3 deg mean, <= 1 deg worst, within
-# 0.3 dB of the true lights, refinement of 100 images < 1 s, <= 30 ms per 2048^2 image.
+# 0.3 dB of the true lights, refinement of 100 images < 1 s, <= 30 ms per 2048^2 image; the
+# mean of the refined lights' error over their stated deviation between 0.67 and 1.5 (issue 23).
 # Writes a markdown table to stdout. PTM=path/to/ptm overrides build/bin/ptm.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -25,8 +26,8 @@ variant broad_noise 'spheres=[{"center_px": [362, 36], "radius_px": 30, "exponen
 variant big 'image={"width": 2048, "height": 2048}' 'lights={"type": "spiral", "count": 12, "min_elevation_deg": 15, "max_elevation_deg": 75}' \
   'heldout_lights=null' 'spheres=[{"center_px": [1500, 400], "radius_px": 30}]'
 
-echo "| scene | images | refined mean / worst deg | closed form mean / worst deg | refine + covariance s | highlight ms/image (decode) | PSNR found / true lights dB | closed-form lights dB |"
-echo "|---|---|---|---|---|---|---|---|"
+echo "| scene | images | refined mean / worst deg | closed form mean / worst deg | refine + covariance s | highlight ms/image (decode) | PSNR found / true lights dB | closed-form lights dB | err / sigma |"
+echo "|---|---|---|---|---|---|---|---|---|"
 for s in sphere sphere100 broad_noise big; do
   d=$work/$s
   $ptm simulate "$work/$s.json" -o "$d/sim" --quiet > /dev/null
@@ -39,6 +40,7 @@ for s in sphere sphere100 broad_noise big; do
   j=$d/refined/lights.json
   solve=$(seconds "$j" refine); cov=$(seconds "$j" covariance); per=$(seconds "$j" highlight_finding_per_image_ms)
   decode=$(seconds "$j" decode_summed)
+  ratio=$($tool score "$j" "$work/$s.json" "$d/sim/truth/lights_camera.lp" | awk '{ print $NF }')
   fit_cols="- | -"
   if [ -f "$d/sim/truth/heldout.lp" ]; then
     $ptm fit "$d/refined/capture.json" -o "$d/found.exr" --basis ptm --quiet
@@ -46,6 +48,6 @@ for s in sphere sphere100 broad_noise big; do
     $ptm fit "$d/sim/capture.json" -o "$d/true.exr" --basis ptm --quiet
     fit_cols="$(psnr "$d/found.exr" "$d/sim") / $(psnr "$d/true.exr" "$d/sim") | $(psnr "$d/closed.exr" "$d/sim")"
   fi
-  printf "| %s | %d | %s / %s | %s / %s | %.3f + %.3f | %.2f (%.1f) | %s |\n" "$s" "$n" "$rm" "$rw" "$cm" "$cw" \
-    "$solve" "$cov" "$per" "$(awk -v t="$decode" -v n="$n" 'BEGIN { print 1000 * t / n }')" "$fit_cols"
+  printf "| %s | %d | %s / %s | %s / %s | %.3f + %.3f | %.2f (%.1f) | %s | %s |\n" "$s" "$n" "$rm" "$rw" "$cm" "$cw" \
+    "$solve" "$cov" "$per" "$(awk -v t="$decode" -v n="$n" 'BEGIN { print 1000 * t / n }')" "$fit_cols" "$ratio"
 done

@@ -9,7 +9,12 @@
 # lights' mean and worst error against truth/lights_camera.lp, how many `ok` lights are more
 # than 5 degrees off (target: none), and the exit code. Targets: centre and radius within 2%;
 # lights 0.5 / 1.5 deg (radius >= 20 px), 1 / 3 deg below.
-# Writes a markdown table to stdout. PTM=path/to/ptm overrides build/bin/ptm.
+# Then the real chrome ball of ../shared/data/real-captures/chrome-ball (issue 23; skipped when
+# absent; REAL=0 skips it, REAL=only runs it alone): the mask's circle as the hint, rough (the
+# same offsets as above), no hint, and the mask's circle with --no-refine; its reference lights
+# are a measurement good to about 3 degrees. Targets: hinted, all 12 ok within 3.5 / 9.5 deg;
+# no hint, the centre within 3 px and the radius within 3% of the mask's.
+# Writes markdown tables to stdout. PTM=path/to/ptm overrides build/bin/ptm.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 work=${WORK:-/tmp/ptmkit-bench-lights-real}
@@ -47,6 +52,44 @@ for s in chrome_ball small_spheres border_spheres; do
   $tool variant "samples/$s.json" "$work/${s}_blur.json" 'blur={"sigma_px": 1}'
 done
 
+real_chrome() {
+  local src=${SHARED:-../shared}/data/real-captures/chrome-ball d=$work/real_chrome
+  [ -f "$src/reference_lights.txt" ] || { echo "($src absent: the real chrome ball skipped)"; return; }
+  mkdir -p "$d"
+  read -r cx cy r < <($tool mask-circle "$src/mask.png")
+  printf '{"spheres": [{"center_px": [%s, %s], "radius_px": %s}]}\n' "$cx" "$cy" "$r" > "$d/scene.json"
+  awk 'BEGIN { print 12 } { printf "%02d.png %s %s %s\n", NR - 1, $1, $2, $3 }' \
+    "$src/reference_lights.txt" > "$d/reference.lp"
+  $ptm capture "$src"/[0-9][0-9].png -o "$d/capture.json" --quiet || { echo "capture failed" >&2; exit 1; }
+  echo
+  echo "The real chrome ball (mask circle $cx, $cy, $r):"
+  echo
+  echo "| hint | exit | circle used | centre px / radius % off the mask's | ok / images | suspect | mean / worst deg | ok > 5 deg | err / sigma |"
+  echo "|---|---|---|---|---|---|---|---|---|"
+  for mode in exact rough none closed; do
+    case $mode in
+      exact) args="--sphere $cx,$cy,$r" ;;
+      rough) args="--sphere $(awk -v x="$cx" -v y="$cy" -v r="$r" 'BEGIN { printf "%.3f,%.3f,%.3f", x + 3.5355, y - 3.5355, r * 1.05 }') --hint-tolerance 5,5%" ;;
+      none) args="--detect" ;;
+      closed) args="--sphere $cx,$cy,$r --no-refine" ;;
+    esac
+    out=$d/$mode
+    rm -rf "$out"
+    # shellcheck disable=SC2086
+    $ptm lights "$d/capture.json" -o "$out" --quiet $args 2> "$out.stderr"
+    code=$?
+    if [ -f "$out/lights.json" ]; then
+      read -r _ cpct rpct ok mean worst bad images suspect ratio < <($tool score "$out/lights.json" "$d/scene.json" "$d/reference.lp")
+      circle=$($tool circles "$out/lights.json")
+      printf "| %s | %d | %s | %s / %s | %s / %s | %s | %s / %s | %s | %s |\n" "$mode" "$code" "$circle" \
+        "$(awk -v p="$cpct" -v r="$r" 'BEGIN { printf "%.2f", p * r / 100 }')" "$rpct" "$ok" "$images" "$suspect" "$mean" "$worst" "$bad" "$ratio"
+    else
+      printf "| %s | %d | %s | - | - | - | - | - | - |\n" "$mode" "$code" "$(tail -c 120 "$out.stderr" | tr '\n|' '  ')"
+    fi
+  done
+}
+if [ "${REAL:-1}" = only ]; then real_chrome; exit 0; fi
+
 echo "| scene | hint | exit | spheres | centre / radius err % | ok / images | suspect | mean / worst deg | ok > 5 deg | err / sigma |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
 for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_flare chrome_camera chrome_ball small_spheres border_spheres chrome_ball_jpeg small_spheres_jpeg border_spheres_jpeg chrome_ball_blur small_spheres_blur border_spheres_blur chrome_dark}; do
@@ -74,3 +117,4 @@ for s in ${SCENES:-chrome_plain chrome_floor chrome_table chrome_stand chrome_fl
     fi
   done
 done
+[ "${REAL:-1}" = 0 ] || real_chrome

@@ -10,6 +10,10 @@
 //     then over `ok` images: count, mean and worst light error (deg), how many are off by
 //     more than 5 deg; then the images and how many are suspect; then the mean of each ok
 //     light's error over its stated deviation (uncertainty_deg), "-" when none states one
+//   lights_tool circles LIGHTS.json                    each sphere's circle, "(cx, cy, r) which"
+//     (which: the circle used, hint or rim), separated by "; "
+//   lights_tool mask-circle MASK.png                   "cx cy r" of a sphere's mask: its
+//     pixels above half full scale, their centroid and the radius of a disc of their area
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
@@ -17,9 +21,11 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <opencv2/core.hpp>
 #include <string>
 
 #include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "capture/lp.h"
 
 namespace {
@@ -121,6 +127,40 @@ int Score(char** argv) {
   return 0;
 }
 
+int Circles(char** argv) {
+  const nlohmann::json found = ReadJson(argv[2]);
+  std::string line;
+  for (const nlohmann::json& f : found["spheres"]) {
+    const Eigen::Vector3d g = Circle(f);
+    char buffer[120];
+    std::snprintf(buffer, sizeof(buffer), "%s(%.2f, %.2f, %.2f) %s", line.empty() ? "" : "; ",
+                  g.x(), g.y(), g.z(), f.value("circle", std::string("?")).c_str());
+    line += buffer;
+  }
+  std::printf("%s\n", line.c_str());
+  return 0;
+}
+
+int MaskCircle(char** argv) {
+  const cv::Mat mask = ptm::ReadImage(argv[2]);
+  const double half = ptm::FullScale(mask.depth()) / 2;
+  double n = 0, sx = 0, sy = 0;
+  for (int y = 0; y < mask.rows; ++y)
+    for (int x = 0; x < mask.cols; ++x) {
+      double v = 0;
+      if (mask.depth() == CV_8U)
+        v = mask.ptr<uint8_t>(y)[x * mask.channels()];
+      else if (mask.depth() == CV_16U)
+        v = mask.ptr<uint16_t>(y)[x * mask.channels()];
+      else
+        v = mask.ptr<float>(y)[x * mask.channels()];
+      if (v > half) n += 1, sx += x, sy += y;
+    }
+  if (n == 0) throw ptm::InputError(argv[2], "no pixel of the mask is set");
+  std::printf("%.3f %.3f %.3f\n", sx / n, sy / n, std::sqrt(n / std::numbers::pi));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -130,10 +170,13 @@ int main(int argc, char** argv) {
     if (cmd == "compare" && argc == 4) return Compare(argv);
     if (cmd == "hints" && (argc == 3 || argc == 6)) return Hints(argc, argv);
     if (cmd == "score" && argc == 5) return Score(argv);
+    if (cmd == "mask-circle" && argc == 3) return MaskCircle(argv);
+    if (cmd == "circles" && argc == 3) return Circles(argv);
     std::fprintf(
         stderr,
         "usage: lights_tool variant IN.json OUT.json key=JSON... | compare FOUND.lp TRUTH.lp | "
-        "hints SCENE.json [DX DY DR] | score LIGHTS.json SCENE.json TRUTH.lp\n");
+        "hints SCENE.json [DX DY DR] | score LIGHTS.json SCENE.json TRUTH.lp | mask-circle "
+        "MASK.png | circles LIGHTS.json\n");
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lights_tool: %s\n", e.what());
