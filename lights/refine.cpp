@@ -158,7 +158,7 @@ void AddHighlight(const RefineProblem& p, size_t k, State& s, ceres::Problem& pr
       // Saturated in every image (a window's reflection): it says nothing of the highlight.
       if (im.median && im.median->at<float>(r, c) >= p.saturation) continue;
       auto* cost = new HighlightPixelCost{
-          &p.camera,   x, y, value, value >= p.saturation, p.saturation, &s.sampling,
+          &p.camera,         x, y, value, value >= p.saturation, p.saturation, &s.sampling,
           &s.inv_pixel_sigma};
       s.pixels.emplace_back(k, *cost);
       problem.AddResidualBlock(
@@ -322,8 +322,8 @@ void Covariances(const RefineProblem& p, const State& s, const RefineOptions& o,
     // by Huber's scale of the residuals, (sum psi^2 / (n - p)) / (sum w / n), when above 1.
     const double reduced = psi2[k] / std::max(1.0, count[k] - (2 + kLobe)) /
                            std::max(1e-12, weights[k] / std::max(1.0, count[k]));
-    const double deg = LightDeviation(s.lights[k], info[k] / std::max(1.0, reduced), meat,
-                                      &out->covariance_ok);
+    const double deg =
+        LightDeviation(s.lights[k], info[k] / std::max(1.0, reduced), meat, &out->covariance_ok);
     out->uncertainty_deg[k] = deg;
   }
 }
