@@ -9,3 +9,5 @@ add_dependencies(lights_checks_test ptm)
 # Spheres as real photographs show them (samples/chrome_ball, small_spheres, border_spheres).
 ptm_add_test(lights_real_spheres_test SOURCES real_spheres_test.cpp LIBS ptm_lights ptm_render ptm_test_support
              nlohmann_json::nlohmann_json)
+# The real chrome ball of ../shared/data/real-captures (skipped when absent).
+ptm_add_test(lights_real_chrome_test SOURCES real_chrome_test.cpp LIBS ptm_lights ptm_codecs ptm_test_support)
