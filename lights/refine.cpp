@@ -189,6 +189,24 @@ LobeVec StartLobe(const RefineProblem& p, const RefineImage& im) {
   return lobe;
 }
 
+// A highlight whose quarter-peak area is under a pixel's disc does not resolve its lobe's size.
+constexpr double kResolvedBlobPx = 1.0;
+
+// Unresolved highlights (a dim one, a few codes above black: its quarter-peak area one pixel)
+// start from the median sharpness of the sphere's resolved ones, the ball's own material.
+// From their blob alone the lobe starts many times too sharp, and the fit shrinks it to
+// nothing, leaving the light undetermined (a 5% shadow: 84-176 deg off, a NaN deviation).
+void ShareSharpness(const RefineProblem& p, std::vector<LobeVec>* lobes) {
+  std::vector<double> resolved;
+  for (size_t k = 0; k < p.images.size(); ++k)
+    if (p.images[k].blob_radius_px >= kResolvedBlobPx) resolved.push_back((*lobes)[k][2]);
+  if (resolved.empty()) return;
+  const auto mid = resolved.begin() + static_cast<long>(resolved.size() / 2);
+  std::nth_element(resolved.begin(), mid, resolved.end());
+  for (size_t k = 0; k < p.images.size(); ++k)
+    if (p.images[k].blob_radius_px < kResolvedBlobPx) (*lobes)[k][2] = *mid;
+}
+
 // Re-estimates the outline points' deviation robustly from their current residuals.
 void ReweightEdges(const RefineProblem& p, State& s) {
   std::vector<double> e;
@@ -466,6 +484,7 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
     s.lights.push_back(im.light.normalized());
     s.lobes.push_back(StartLobe(p, im));
   }
+  ShareSharpness(p, &s.lobes);
   s.inv_edge_sigma = 1 / std::max(0.01, p.edge_sigma_px);
   s.inv_pixel_sigma = 1 / std::max(p.pixel_sigma_floor, p.pixel_sigma);
   s.used.assign(p.images.size(), false);

@@ -51,6 +51,10 @@ fs::path WriteCapture(const fs::path& dir, const std::vector<SyntheticScene>& sc
   }
   for (const SyntheticSphere& s : scenes[0].spheres)
     capture.spheres.push_back({s.center_px, s.radius_px});
+  // The PNGs hold linear light; untagged 8-bit photographs are read as sRGB (as
+  // WriteSyntheticCapture, this writer states it: read as sRGB, the lobe's toe and tail change
+  // shape and the ordinary lamps come out 0.3-0.7 deg off).
+  capture.encoding = Encoding::Linear("stated: the synthetic spheres are rendered in linear light");
   ptm::WriteCapture(dir / "capture.json", capture);
   return dir / "capture.json";
 }
