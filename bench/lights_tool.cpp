@@ -8,7 +8,12 @@
 //   lights_tool score LIGHTS.json SCENE.json TRUTH.lp  one line for bench/lights_real.sh: the
 //     spheres found of the scene's, their worst centre and radius errors (% of the radius),
 //     then over `ok` images: count, mean and worst light error (deg), how many are off by
-//     more than 5 deg; then the images and how many are suspect
+//     more than 5 deg; then the images and how many are suspect; then the mean of each ok
+//     light's error over its stated deviation (uncertainty_deg), "-" when none states one
+//   lights_tool circles LIGHTS.json                    each sphere's circle, "(cx, cy, r) which"
+//     (which: the circle used, hint or rim), separated by "; "
+//   lights_tool mask-circle MASK.png                   "cx cy r" of a sphere's mask: its
+//     pixels above half full scale, their centroid and the radius of a disc of their area
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
@@ -16,9 +21,11 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <opencv2/core.hpp>
 #include <string>
 
 #include "capture/base/error.h"
+#include "capture/codecs/image_io.h"
 #include "capture/lp.h"
 
 namespace {
@@ -98,8 +105,8 @@ int Score(char** argv) {
   std::map<std::string, Eigen::Vector3d> truth;
   for (const ptm::LpEntry& e : ptm::ReadLp(std::filesystem::path(argv[4])))
     truth[ptm::LpBasename(e.name)] = e.direction;
-  int ok = 0, bad = 0, suspect = 0, images = 0;
-  double sum = 0, worst = 0;
+  int ok = 0, bad = 0, suspect = 0, images = 0, rated = 0;
+  double sum = 0, worst = 0, ratio = 0;
   for (const nlohmann::json& im : found["images"]) {
     ++images;
     suspect += im["status"] == "suspect";
@@ -111,9 +118,46 @@ int Score(char** argv) {
     const Eigen::Vector3d b = truth.at(name);
     const double angle = std::atan2(a.cross(b).norm(), a.dot(b)) * 180 / std::numbers::pi;
     sum += angle, worst = std::max(worst, angle), ++ok, bad += angle > 5;
+    const nlohmann::json& u = im.value("uncertainty_deg", nlohmann::json(nullptr));
+    if (u.is_number() && u.get<double>() > 0) ratio += angle / u.get<double>(), ++rated;
   }
-  std::printf("%d/%zu %.2f %.2f %d %.3f %.3f %d %d %d\n", matched, scene["spheres"].size(),
-              centre_pct, radius_pct, ok, ok ? sum / ok : 0.0, worst, bad, images, suspect);
+  std::printf("%d/%zu %.2f %.2f %d %.3f %.3f %d %d %d %s\n", matched, scene["spheres"].size(),
+              centre_pct, radius_pct, ok, ok ? sum / ok : 0.0, worst, bad, images, suspect,
+              rated ? std::to_string(ratio / rated).substr(0, 5).c_str() : "-");
+  return 0;
+}
+
+int Circles(char** argv) {
+  const nlohmann::json found = ReadJson(argv[2]);
+  std::string line;
+  for (const nlohmann::json& f : found["spheres"]) {
+    const Eigen::Vector3d g = Circle(f);
+    char buffer[120];
+    std::snprintf(buffer, sizeof(buffer), "%s(%.2f, %.2f, %.2f) %s", line.empty() ? "" : "; ",
+                  g.x(), g.y(), g.z(), f.value("circle", std::string("?")).c_str());
+    line += buffer;
+  }
+  std::printf("%s\n", line.c_str());
+  return 0;
+}
+
+int MaskCircle(char** argv) {
+  const cv::Mat mask = ptm::ReadImage(argv[2]);
+  const double half = ptm::FullScale(mask.depth()) / 2;
+  double n = 0, sx = 0, sy = 0;
+  for (int y = 0; y < mask.rows; ++y)
+    for (int x = 0; x < mask.cols; ++x) {
+      double v = 0;
+      if (mask.depth() == CV_8U)
+        v = mask.ptr<uint8_t>(y)[x * mask.channels()];
+      else if (mask.depth() == CV_16U)
+        v = mask.ptr<uint16_t>(y)[x * mask.channels()];
+      else
+        v = mask.ptr<float>(y)[x * mask.channels()];
+      if (v > half) n += 1, sx += x, sy += y;
+    }
+  if (n == 0) throw ptm::InputError(argv[2], "no pixel of the mask is set");
+  std::printf("%.3f %.3f %.3f\n", sx / n, sy / n, std::sqrt(n / std::numbers::pi));
   return 0;
 }
 
@@ -126,10 +170,13 @@ int main(int argc, char** argv) {
     if (cmd == "compare" && argc == 4) return Compare(argv);
     if (cmd == "hints" && (argc == 3 || argc == 6)) return Hints(argc, argv);
     if (cmd == "score" && argc == 5) return Score(argv);
+    if (cmd == "mask-circle" && argc == 3) return MaskCircle(argv);
+    if (cmd == "circles" && argc == 3) return Circles(argv);
     std::fprintf(
         stderr,
         "usage: lights_tool variant IN.json OUT.json key=JSON... | compare FOUND.lp TRUTH.lp | "
-        "hints SCENE.json [DX DY DR] | score LIGHTS.json SCENE.json TRUTH.lp\n");
+        "hints SCENE.json [DX DY DR] | score LIGHTS.json SCENE.json TRUTH.lp | mask-circle "
+        "MASK.png | circles LIGHTS.json\n");
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lights_tool: %s\n", e.what());

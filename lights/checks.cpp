@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <numbers>
 
+#include "lights/refine.h"
+
 namespace ptm::lights {
 namespace {
 
@@ -22,8 +24,6 @@ constexpr double kUnresolvedAreaPx = 2.0;
 // A refined light whose standard deviation (covariance) exceeds this is not determined by its
 // pixels: the promise is no ok light 5 degrees off.
 constexpr double kMaxUncertaintyDeg = 5.0;
-// Least share of an outline's rays inside the image that show the rim (Checks).
-constexpr double kMinRimShare = 0.25;
 // The light error half a pixel may cause before an unresolved highlight's light is not ok.
 constexpr double kMaxQuantisationDeg = 5.0;
 
@@ -55,6 +55,23 @@ void MarkSuspect(SphereLight* l, const std::string& reason) {
   l->reason = reason;
 }
 
+// The most that a circle trust_px off the fitted one (in cx, cy and r together) turns the light
+// reflected at the same pixel, degrees: trust_px times the largest singular value of the
+// light's derivative by the circle.
+double HintTiltDeg(const CameraModel& camera, const SphereFit& fit, const SphereLight& l) {
+  const Eigen::Vector2d px = HighlightPixel(camera, fit.geom, l.direction);
+  constexpr double kStep = 0.05;
+  Eigen::Matrix3d jacobian;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d up = fit.geom, down = fit.geom;
+    up[k] += kStep, down[k] -= kStep;
+    jacobian.col(k) =
+        (MirrorDirection(camera, up, px) - MirrorDirection(camera, down, px)) / (2 * kStep);
+  }
+  const double gain = Eigen::JacobiSVD<Eigen::Matrix3d>(jacobian).singularValues()[0];
+  return fit.trust_px * gain * kDeg;
+}
+
 }  // namespace
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -80,6 +97,8 @@ double ClampToTrust(const Eigen::Vector3d& start, double trust_px, Eigen::Vector
 
 double MaxOutlineRmsPx(double radius_px) { return std::max(0.5, 0.01 * radius_px); }
 
+double HintSigmaPx(double trust_px) { return trust_px / std::sqrt(3.0); }
+
 void CheckSphere(const SphereWork& work, const CameraModel& camera, const LightsOptions& options,
                  bool refined, SphereFit* fit, std::vector<SphereLight>* lights) {
   if (fit->composite != "hint" && fit->edge_rms_px > MaxOutlineRmsPx(fit->geom.z())) {
@@ -101,14 +120,6 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
         "its rim shows on only %.0f%% of its outline in the image (at least %.0f%%): an arc of "
         "something else, not the sphere's outline",
         100.0 * fit->edge_points / fit->edge_rays, 100 * kMinRimShare);
-  }
-  const double unverified_tilt_deg = 2 * kRimReachPerTrust * fit->trust_px / fit->geom.z() * kDeg;
-  if (fit->composite == "hint" && unverified_tilt_deg > kMaxUnverifiedTiltDeg) {
-    fit->suspect = true;
-    fit->reason = Format(
-        "no rim near the hint to check it by, and a hint this rough (%.1f px) could tilt lights "
-        "by up to %.1f deg: give the circle more precisely (--sphere, --hint-tolerance)",
-        fit->trust_px, unverified_tilt_deg);
   }
   const double refused_tilt_deg = 2 * work.refused_px / fit->geom.z() * kDeg;
   if (!fit->suspect && refused_tilt_deg > kMaxRefusedTiltDeg) {
@@ -132,8 +143,14 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
                              l.centroid_px.x(), l.centroid_px.y()));
     const Blob& blob = work.obs[i].best;
     const double quantisation_deg = HalfPixelTurnDeg(rho, fit->geom.z());
+    // Unresolved: one or two pixels, or under a lens's blur (the rim's, sigma b) no larger
+    // than the blur makes a point: its quarter-peak disc, radius b sqrt(2 ln 4). A cut one's
+    // centre is not known (a 15 px chrome ball's lamp through a 1 px blur, cut by the border,
+    // was refined 10.4 deg off, ok).
+    const double point_radius = fit->blur_px * std::sqrt(2 * std::log(4.0));
     const bool unresolved =
-        blob.radius_px * blob.radius_px * std::numbers::pi <= kUnresolvedAreaPx + 1e-9;
+        blob.radius_px * blob.radius_px * std::numbers::pi <=
+        kUnresolvedAreaPx + point_radius * point_radius * std::numbers::pi + 1e-9;
     if (unresolved && blob.cut)
       MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) is one or two pixels cut by the image "
                              "border: where its centre lies is not known",
@@ -142,6 +159,27 @@ void CheckSphere(const SphereWork& work, const CameraModel& camera, const Lights
       MarkSuspect(&l, Format("the highlight is one or two pixels on a sphere this small: half a "
                              "pixel turns its light by %.1f deg (at most %.1f)",
                              quantisation_deg, kMaxQuantisationDeg));
+    // Part of the highlight lies under a region saturated in every image (a window's
+    // reflection): neither its centroid nor a lobe fitted to its visible part says where its
+    // centre is (the refinement put one 5 degrees off, ok, on a chrome ball).
+    if (blob.hidden)
+      MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) runs into a region saturated in "
+                             "every image (a window's reflection): part of it is hidden, and "
+                             "where its centre lies is not known",
+                             l.centroid_px.x(), l.centroid_px.y()));
+    // A hint that stands is the user's word, its tolerance in the light's deviation (t / sqrt 3
+    // on each of cx, cy and r). A light is refused when a circle t off the hint (in cx, cy and r
+    // together: the RMS offset of the trust region's circles) can turn it by more than 5 deg.
+    // The region's corners (sqrt 3 t) are no test: they refused 7 of 12 right lights of an
+    // exact hint on a dark chrome ball (5.0-6.1 deg there, 0.15 deg mean error); the deviation
+    // alone (at most 5 deg) let a rough hint 6.7 px off, its tolerance 5 px, give 9 ok lights
+    // 6.5 deg off (4 stated).
+    const double hint_tilt = fit->hint_stands ? HintTiltDeg(camera, *fit, l) : 0;
+    if (hint_tilt > kMaxUnverifiedTiltDeg)
+      MarkSuspect(&l, Format("the rim does not confirm the hint, and a circle %.1f px off it (its "
+                             "tolerance) turns this light by up to %.1f deg (at most %.1f): give "
+                             "the circle more precisely (--sphere, --hint-tolerance)",
+                             fit->trust_px, hint_tilt, kMaxUnverifiedTiltDeg));
     if (!refined) {
       if (blob.cut)
         MarkSuspect(&l, Format("the highlight at (%.1f, %.1f) is cut by the image border: its "

@@ -107,7 +107,17 @@ std::vector<ImageJob> MakeJobs(const Scene& scene, const sim::LightSet& lights,
   return jobs;
 }
 
-void WriteRender(const ImageJob& job, const cv::Mat& rgb, const sim::OutputSpec& output,
+// How the scene's 8- and 16-bit files encode its linear light: the sRGB curve when the output
+// says so, else a power when the response ends in one (code = y^gamma), else as it is.
+Encoding FilesEncoding(const sim::Scene& scene) {
+  const std::string why = "ptm simulate: the scene's output encoding";
+  if (scene.output.encoding == sim::OutputEncoding::kSrgb) return Encoding::Srgb(why);
+  if (scene.response && std::abs(scene.response->gamma - 1) > 1e-9)
+    return Encoding::Gamma(1 / scene.response->gamma, "ptm simulate: the scene's response gamma");
+  return Encoding::Linear(why);
+}
+
+void WriteRender(const ImageJob& job, const cv::Mat& rgb, const sim::OutputSpec& output, const Encoding& encoding,
                  sim::RenderBuffers* buffers) {
   const cv::Mat& pixels = sim::ToFilePixels(rgb, output, job.format, buffers);
   if (job.format == sim::OutputFormat::kExr) {
@@ -119,7 +129,7 @@ void WriteRender(const ImageJob& job, const cv::Mat& rgb, const sim::OutputSpec&
   ImageWriteOptions write;
   write.jpeg_quality = output.jpeg_quality;
   const bool srgb = output.encoding == sim::OutputEncoding::kSrgb;
-  if (srgb || job.format != sim::OutputFormat::kJpeg) write.encoding_tag = srgb ? Encoding::Srgb() : Encoding::Linear();
+  if (srgb || job.format != sim::OutputFormat::kJpeg) write.encoding_tag = encoding;
   WriteImageAtomic(job.path, pixels, write);
 }
 
@@ -149,7 +159,7 @@ void RunAll(const Scene& scene, const sim::ObjectMaps& maps,
               }
               const ImageJob& job = jobs[t - writers.size()];
               WriteRender(job, sim::RenderImage(scene, maps, job.request, &buffers),
-                          scene.output, &buffers);
+                          scene.output, FilesEncoding(scene), &buffers);
               progress.Advance();
             } catch (const std::exception& e) {
               std::lock_guard lock(mutex);
@@ -200,9 +210,7 @@ Capture MakeCapture(const Scene& scene, const std::vector<ImageJob>& jobs,
   capture.notes = "simulated by ptm simulate from " + scene_path.filename().string() + " (" +
                   scene.Effects() + ")";
   // The simulator knows how it encoded its files, as a camera's tags say it.
-  capture.encoding = scene.output.encoding == sim::OutputEncoding::kSrgb
-                         ? Encoding::Srgb("ptm simulate: the scene's output encoding")
-                         : Encoding::Linear("ptm simulate: the scene's output encoding");
+  capture.encoding = FilesEncoding(scene);
   return capture;
 }
 
