@@ -8,6 +8,9 @@
 #include "apps/cli_util.h"
 #include "apps/commands.h"
 #include "capture/base/error.h"
+#include "capture/base/memory.h"
+#include "capture/codecs/image_io.h"
+#include "model/model_rows.h"
 #include "publish/site.h"
 
 namespace ptm {
@@ -19,31 +22,46 @@ struct PublishCommandOptions {
   publish::PublishOptions site;  // Title, credit, licence, tiles.
 };
 
-// The 8-bit images at full size and their next level (bytes per plane), with room to spare.
+// For a .ptm or .rti, decoded whole: the half-size images and a band, with room to spare.
 constexpr uint64_t kPublishBytesPerPixel = 64;
+// Streamed from a .exr: a quarter of the full size's bytes (up to 16 planes' bytes a pixel, the
+// normal's twice) held at half size, bands of 256 rows beside them.
+constexpr uint64_t kStreamedBytesPerPixel = 16;
+
+// A native .exr streams a band of rows at a time (nothing near its float model's size is
+// held); a .ptm or .rti is decoded whole first, within the machine's memory.
+std::unique_ptr<ModelRows> OpenRows(const std::string& path, Model* held) {
+  if (LowerExtension(path) == ".exr") {
+    std::unique_ptr<ModelRows> rows = OpenModelRows(path);
+    const Model& shape = rows->Shape();
+    CheckMemory(path,
+                "publishing this " + std::to_string(shape.width) + "x" +
+                    std::to_string(shape.height) + " model (its half-size images)",
+                shape.Pixels() * kStreamedBytesPerPixel);
+    return rows;
+  }
+  *held = cli::ReadModelWithinMemory(path, "publishing", kPublishBytesPerPixel);
+  return ModelRowsOf(*held);
+}
 
 void Run(PublishCommandOptions& o) {
   const auto start = std::chrono::steady_clock::now();
-  const Model model = cli::ReadModelWithinMemory(o.model, "publishing", kPublishBytesPerPixel);
+  Model held;
+  const std::unique_ptr<ModelRows> rows = OpenRows(o.model, &held);
+  const Model& model = rows->Shape();
   const double read_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (o.site.title.empty()) o.site.title = std::filesystem::path(o.model).stem().string();
   o.site.quiet = cli::QuietRequested();
   // Pixels no photograph saw (the fit's coverage channel) are published transparent.
-  std::vector<uint8_t> coverage;
-  if (model.has_coverage) {
-    coverage.resize(model.Pixels());
-    for (size_t p = 0; p < coverage.size(); ++p) coverage[p] = model.Empty(p) ? 0 : 1;
-    o.site.coverage = &coverage;
-  }
-  const publish::PublishSummary s = publish::PublishModel(model, o.model, o.output, o.site);
+  const publish::PublishSummary s = publish::PublishModel(*rows, o.model, o.output, o.site);
   if (cli::QuietRequested()) return;
   const publish::Fidelity& f = s.tiles.fidelity;
   std::fprintf(
       stderr,
       "publish: %s -> %s/ (%dx%d %s, %zu planes in %zu images, %d levels, %ld tiles, %.1f MB) in "
       "%s "
-      "(read %s, planes %s, tiles %s)\n"
+      "(open %s, ranges %s, tiles %s: of which reading rows %s, quantising %s)\n"
       "publish: 8-bit planes against the float model (default mode, %ld samples): PSNR %.2f dB, "
       "mean %.2f levels, 99th percentile %.1f, max %.1f\n"
       "publish: serve it, e.g. python3 -m http.server --bind 127.0.0.1 8000 --directory %s, "
@@ -52,7 +70,8 @@ void Run(PublishCommandOptions& o) {
       s.layout.planes.size(), s.layout.images.size(), s.levels, s.tiles.tiles, s.site_bytes / 1e6,
       cli::FormatSeconds(read_seconds + s.seconds).c_str(),
       cli::FormatSeconds(read_seconds).c_str(), cli::FormatSeconds(s.seconds_planes).c_str(),
-      cli::FormatSeconds(s.seconds_tiles).c_str(), f.samples, f.psnr_db, f.mean_levels,
+      cli::FormatSeconds(s.seconds_tiles).c_str(), cli::FormatSeconds(s.tiles.seconds_read).c_str(),
+      cli::FormatSeconds(s.tiles.seconds_quantise).c_str(), f.samples, f.psnr_db, f.mean_levels,
       f.p99_levels, f.max_levels, o.output.c_str());
 }
 

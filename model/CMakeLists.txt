@@ -16,6 +16,7 @@ add_library(ptm_model
   exr_sink.cpp
   convert_sink.cpp
   model_io.cpp
+  model_rows.cpp
   describe.cpp
 )
 target_link_libraries(ptm_model

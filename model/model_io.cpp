@@ -84,6 +84,8 @@ Imf::Header NativeModelHeader(const Model& shape) {
   return header;
 }
 
+std::string NativeCoeffChannel(int plane, int term) { return CoeffChannel(plane, term); }
+
 Imf::FrameBuffer NativeModelRows(const Model& shape, const float* coeffs, const float* chroma,
                                  const float* coverage, int row0, int rows) {
   // Slice::Make anchors the slices at the rows' window without out-of-range pointer arithmetic.

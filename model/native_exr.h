@@ -5,6 +5,8 @@
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 
+#include <string>
+
 #include "model/model.h"
 
 namespace ptm::internal {
@@ -16,6 +18,8 @@ Imf::Header NativeModelHeader(const Model& shape);
 // without) hold those rows only, in Model layout.
 Imf::FrameBuffer NativeModelRows(const Model& shape, const float* coeffs, const float* chroma,
                                  const float* coverage, int row0, int rows);
+// The channel of coefficient `term` of plane `plane` ("coeff.P.TT").
+std::string NativeCoeffChannel(int plane, int term);
 // Gives OpenEXR's line-block thread pool all cores (once).
 void UseAllCores();
 

@@ -71,13 +71,19 @@ void Halve(const cv::Mat& image, cv::Mat* out) {
 }  // namespace
 
 cv::Mat HalveImage(const cv::Mat& image) {
-  CV_Assert(image.depth() == CV_8U || image.depth() == CV_16U);
   cv::Mat out((image.rows + 1) / 2, (image.cols + 1) / 2, image.type());
-  if (image.depth() == CV_8U)
-    Halve<unsigned char>(image, &out);
-  else
-    Halve<uint16_t>(image, &out);
+  HalveImage(image, &out);
   return out;
+}
+
+void HalveImage(const cv::Mat& image, cv::Mat* out) {
+  CV_Assert(image.depth() == CV_8U || image.depth() == CV_16U);
+  CV_Assert(out->type() == image.type() && out->rows == (image.rows + 1) / 2 &&
+            out->cols == (image.cols + 1) / 2);
+  if (image.depth() == CV_8U)
+    Halve<unsigned char>(image, out);
+  else
+    Halve<uint16_t>(image, out);
 }
 
 }  // namespace ptm::publish

@@ -28,5 +28,8 @@ std::string DziDescriptor(const DziGeometry& geometry, const std::string& format
 // The next level down: each pixel the mean of the (up to) 2x2 pixels above it, rounded
 // (CV_8U or CV_16U).
 cv::Mat HalveImage(const cv::Mat& image);
+// The same into `out`, allocated by the caller ((rows + 1) / 2 by (cols + 1) / 2, the type of
+// `image`; a region of a larger image).
+void HalveImage(const cv::Mat& image, cv::Mat* out);
 
 }  // namespace ptm::publish

@@ -48,22 +48,22 @@ void RangedValues(const Model& model, size_t pixel, size_t floats, bool chroma, 
   for (size_t k = 0; chroma && k < 3; ++k) v[floats + k] = model.chroma[pixel * 3 + k];
 }
 
-// Calls visit(row_begin, row_end, values_of_pixel) over the valid pixels of every `step`-th row
-// and column, rows split over the threads; each thread's state is made by `make` and merged
-// by `merge` under a lock.
+// Calls visit(state, values_of_pixel) over the valid pixels of every row of `band` and every
+// `step`-th column, rows split over the threads; each thread's state is made by `make` and
+// merged by `merge` under a lock.
 template <typename State, typename Make, typename Visit, typename Merge>
-void ForValidPixels(const Model& model, const uint8_t* coverage, int step, size_t ranged,
+void ForValidPixels(const Model& band, const uint8_t* coverage, int step, size_t ranged,
                     bool chroma, const Make& make, const Visit& visit, const Merge& merge) {
   std::mutex mutex;
-  const size_t floats = model.FloatsPerPixel();
-  cv::parallel_for_(cv::Range(0, (model.height + step - 1) / step), [&](const cv::Range& rows) {
+  const size_t floats = band.FloatsPerPixel();
+  cv::parallel_for_(cv::Range(0, band.height), [&](const cv::Range& rows) {
     State state = make();
     std::vector<float> v(ranged);
-    for (int r = rows.start * step; r < std::min(model.height, rows.end * step); r += step)
-      for (int x = 0; x < model.width; x += step) {
-        const size_t pixel = static_cast<size_t>(r) * model.width + x;
+    for (int r = rows.start; r < rows.end; ++r)
+      for (int x = 0; x < band.width; x += step) {
+        const size_t pixel = static_cast<size_t>(r) * band.width + x;
         if (coverage && !coverage[pixel]) continue;
-        RangedValues(model, pixel, floats, chroma, v.data());
+        RangedValues(band, pixel, floats, chroma, v.data());
         visit(state, v.data());
       }
     std::lock_guard<std::mutex> lock(mutex);
@@ -71,28 +71,61 @@ void ForValidPixels(const Model& model, const uint8_t* coverage, int step, size_
   });
 }
 
+// Calls each(band, coverage) for every `step`-th row of the model (from row 0), read a band
+// of them at a time into one reused buffer.
+template <typename Each>
+void ForSampledBands(ModelRows& rows, const std::vector<uint8_t>* coverage, int step,
+                     const Each& each) {
+  constexpr int kBandRows = 64;
+  const int height = rows.Shape().height, sampled = (height + step - 1) / step;
+  Model band;
+  std::vector<uint8_t> band_coverage;
+  for (int i = 0; i < sampled; i += kBandRows) {
+    const int n = std::min(kBandRows, sampled - i);
+    rows.Read(i * step, n, step, &band);
+    each(band, BandCoverage(band, coverage, i * step, step, &band_coverage));
+  }
+}
+
 }  // namespace
 
-void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* layout,
+const uint8_t* BandCoverage(const Model& band, const std::vector<uint8_t>* coverage, int row0,
+                            int step, std::vector<uint8_t>* storage) {
+  if (!coverage && !band.has_coverage) return nullptr;
+  storage->resize(band.Pixels());
+  const size_t w = band.width;
+  for (int r = 0; r < band.height; ++r)
+    for (size_t x = 0; x < w; ++x)
+      (*storage)[r * w + x] = coverage ? (*coverage)[(row0 + static_cast<size_t>(r) * step) * w + x]
+                                       : (band.Empty(r * w + x) ? 0 : 1);
+  return storage->data();
+}
+
+void SetPlaneRanges(ModelRows& rows, const std::vector<uint8_t>* coverage, CompactLayout* layout,
                     double clip_fraction) {
+  const Model& model = rows.Shape();
   const size_t floats = model.FloatsPerPixel();
   const bool chroma = layout->chroma_planes[0] >= 0;
   const size_t ranged = floats + (chroma ? 3 : 0);
   using Range = std::pair<std::vector<float>, std::vector<float>>;
   const float big = std::numeric_limits<float>::max();
   Range range{std::vector<float>(ranged, big), std::vector<float>(ranged, -big)};
-  // With clipping, every 2nd row: values beyond the range seen are clamped like the clipped ones.
-  ForValidPixels<Range>(
-      model, coverage, clip_fraction > 0 ? 2 : 1, ranged, chroma, [&] { return range; },
-      [&](Range& s, const float* v) {
-        for (size_t i = 0; i < ranged; ++i)
-          s.first[i] = std::min(s.first[i], v[i]), s.second[i] = std::max(s.second[i], v[i]);
-      },
-      [&](const Range& s) {
-        for (size_t i = 0; i < ranged; ++i)
-          range.first[i] = std::min(range.first[i], s.first[i]),
-          range.second[i] = std::max(range.second[i], s.second[i]);
-      });
+  // With clipping, every 2nd row and column: values beyond the range seen are clamped like the
+  // clipped ones.
+  const int step = clip_fraction > 0 ? 2 : 1;
+  ForSampledBands(rows, coverage, step, [&](const Model& band, const uint8_t* band_coverage) {
+    ForValidPixels<Range>(
+        band, band_coverage, step, ranged, chroma, [&] { return range; },
+        [&](Range& s, const float* v) {
+          for (size_t i = 0; i < ranged; ++i)
+            s.first[i] = std::min(s.first[i], v[i]), s.second[i] = std::max(s.second[i], v[i]);
+        },
+        [&](const Range& s) {
+          for (size_t i = 0; i < ranged; ++i)
+            range.first[i] = std::min(range.first[i], s.first[i]),
+            range.second[i] = std::max(range.second[i], s.second[i]);
+        });
+  });
   // The range between the clip_fraction and 1 - clip_fraction quantiles, from a histogram of
   // every 4th pixel in x and y: a few outliers (a fit gone wild at a shadowed or clipped pixel)
   // no longer coarsen the steps of every other pixel. Those few are clamped.
@@ -103,14 +136,17 @@ void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* 
     const float lo = range.first[i], hi = range.second[i];
     return hi > lo ? std::min(kBins - 1, static_cast<int>((v - lo) / (hi - lo) * kBins)) : 0;
   };
-  ForValidPixels<Histogram>(
-      model, coverage, 4, ranged, chroma, [&] { return Histogram(ranged * kBins, 0); },
-      [&](Histogram& h, const float* v) {
-        for (size_t i = 0; i < ranged; ++i) ++h[i * kBins + bin(i, v[i])];
-      },
-      [&](const Histogram& h) {
-        for (size_t i = 0; i < h.size(); ++i) histogram[i] += h[i];
-      });
+  if (clip_fraction > 0)  // (Without clipping the histogram is not looked at.)
+    ForSampledBands(rows, coverage, 4, [&](const Model& band, const uint8_t* band_coverage) {
+      ForValidPixels<Histogram>(
+          band, band_coverage, 4, ranged, chroma, [&] { return Histogram(ranged * kBins, 0); },
+          [&](Histogram& h, const float* v) {
+            for (size_t i = 0; i < ranged; ++i) ++h[i * kBins + bin(i, v[i])];
+          },
+          [&](const Histogram& h) {
+            for (size_t i = 0; i < h.size(); ++i) histogram[i] += h[i];
+          });
+    });
   for (size_t i = 0; i < ranged; ++i) {
     const int plane = i < floats ? static_cast<int>(i) : layout->chroma_planes[i - floats];
     float lo = range.first[i], hi = range.second[i];
@@ -132,19 +168,20 @@ void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* 
   }
 }
 
-std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
-                                    const CompactLayout& layout) {
-  std::vector<cv::Mat> images;
+void QuantiseImages(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
+                    std::vector<cv::Mat>* images_out) {
+  std::vector<cv::Mat>& images = *images_out;
+  images.resize(layout.images.size());
   std::vector<bool> is_low_image(layout.images.size(), false);
   for (const CompactImage& image : layout.images)
     if (image.low_image >= 0) is_low_image[image.low_image] = true;
   for (size_t i = 0; i < layout.images.size(); ++i) {
     const int channels = layout.images[i].planes.size() == 1 ? 1 : 3;
     if (is_low_image[i])
-      images.emplace_back();  // Its bytes travel in the 16-bit image.
-    else  // Every byte is written below: no zero fill (fresh pages are costly enough).
-      images.emplace_back(model.height, model.width,
-                          layout.images[i].low_image >= 0 ? CV_16UC(channels) : CV_8UC(channels));
+      images[i].release();  // Its bytes travel in the 16-bit image.
+    else  // Every byte is written below: no zero fill; the same size and type is kept as is.
+      images[i].create(model.height, model.width,
+                       layout.images[i].low_image >= 0 ? CV_16UC(channels) : CV_8UC(channels));
   }
   const Eigen::MatrixXf to_ptm = HshToPtmMatrix(model.basis);
   std::vector<Quantiser> quantisers;
@@ -181,7 +218,6 @@ std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
       }
     }
   });
-  return images;
 }
 
 }  // namespace ptm::publish

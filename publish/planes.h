@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "model/model.h"
+#include "model/model_rows.h"
 #include "publish/compact.h"
 
 namespace ptm::publish {
@@ -17,17 +18,25 @@ namespace ptm::publish {
 void PlaneValues(const Model& model, size_t pixel, const Eigen::MatrixXf& hsh_to_ptm,
                  const uint8_t* coverage, const CompactLayout& layout, float* values);
 
-// Sets each coefficient and chroma plane's scale and bias from its range over the pixels
-// `coverage` marks valid (all when null), its `clip_fraction` lowest and highest values left
-// out (clamped when quantised): bias = low end, scale = high - low (0 for a constant plane).
-void SetPlaneRanges(const Model& model, const uint8_t* coverage, CompactLayout* layout,
+// The valid pixels of `band`, which holds the model's rows row0, row0 + step, ...: 1 where
+// `coverage` (full size) says so, else where the band's coverage channel does; null (every
+// pixel valid) without either. Fills and returns `storage`.
+const uint8_t* BandCoverage(const Model& band, const std::vector<uint8_t>* coverage, int row0,
+                            int step, std::vector<uint8_t>* storage);
+
+// Sets each coefficient and chroma plane's scale and bias from its range over the valid pixels
+// (BandCoverage) of every 2nd row and column, its `clip_fraction` lowest and highest values
+// (a histogram of every 4th row and column) left out (clamped when quantised): bias = low end,
+// scale = high - low (0 for a constant plane). Reads the rows it samples, a band at a time.
+void SetPlaneRanges(ModelRows& rows, const std::vector<uint8_t>* coverage, CompactLayout* layout,
                     double clip_fraction = 1e-4);
 
-// The layout's images at full size, CV_8UC3 (or CV_8UC1 for one plane), planes in R, G, B;
-// an image with a low_image is CV_16U (its 16-bit values; WriteTiles splits their bytes) and
-// its low image is left empty.
-std::vector<cv::Mat> QuantiseImages(const Model& model, const uint8_t* coverage,
-                                    const CompactLayout& layout);
+// The layout's images of `model`'s rows (a band) into `images`, CV_8UC3 (or CV_8UC1 for one
+// plane), planes in R, G, B; an image with a low_image is CV_16U (its 16-bit values;
+// WriteTiles splits their bytes) and its low image is left empty. Images of the right size
+// and type are overwritten in place (a band's buffers reused for the next).
+void QuantiseImages(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
+                    std::vector<cv::Mat>* images);
 
 // byte -> value of one plane.
 inline float Dequantise(const CompactPlane& p, int byte) {

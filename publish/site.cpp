@@ -77,6 +77,10 @@ class TempFolder {
   bool committed_ = false;
 };
 
+double Since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
 uint64_t FolderBytes(const fs::path& dir) {
   uint64_t bytes = 0;
   for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir))
@@ -123,35 +127,38 @@ nlohmann::json Metadata(const PublishOptions& options, const std::string& source
 
 PublishSummary PublishModel(const Model& model, const std::string& source, const fs::path& out,
                             const PublishOptions& options) {
+  const std::unique_ptr<ModelRows> rows = ModelRowsOf(model);
+  return PublishModel(*rows, source, out, options);
+}
+
+PublishSummary PublishModel(ModelRows& rows, const std::string& source, const fs::path& out,
+                            const PublishOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   if (options.tile_format != "jpg" && options.tile_format != "png")
     throw UsageError("--tile-format must be jpg or png, not '" + options.tile_format + "'");
   CheckOutputFolder(out, options.force);
-  const uint8_t* coverage = options.coverage ? options.coverage->data() : nullptr;
-  if (options.coverage && options.coverage->size() != model.Pixels())
+  const Model& shape = rows.Shape();
+  if (options.coverage && options.coverage->size() != shape.Pixels())
     throw InputError(source, "coverage has " + std::to_string(options.coverage->size()) +
-                                 " pixels, the model " + std::to_string(model.Pixels()));
+                                 " pixels, the model " + std::to_string(shape.Pixels()));
   PublishSummary summary;
-  summary.layout = LayoutFor(model, source, coverage != nullptr, options.tile_format);
+  summary.layout =
+      LayoutFor(shape, source, options.coverage || shape.has_coverage, options.tile_format);
   CompactLayout& layout = summary.layout;
-  SetPlaneRanges(model, coverage, &layout, options.clip_fraction);
+  SetPlaneRanges(rows, options.coverage, &layout, options.clip_fraction);
+  summary.seconds_planes = Since(start);
   TempFolder temp(out);
-  const DziGeometry geometry{model.width, model.height, options.tiles.tile_size,
+  const DziGeometry geometry{shape.width, shape.height, options.tiles.tile_size,
                              options.tiles.overlap};
   summary.levels = geometry.MaxLevel() + 1;
-  auto since = [](std::chrono::steady_clock::time_point t) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-  };
   {
-    std::vector<cv::Mat> images = QuantiseImages(model, coverage, layout);
-    summary.seconds_planes = since(start);
     const auto tiles_start = std::chrono::steady_clock::now();
     Progress progress("publish: tiles",
                       geometry.TileCount() * static_cast<long>(layout.images.size()),
                       options.quiet || Progress::Quiet());
-    summary.tiles = WriteTiles(model, coverage, layout, std::move(images), temp.path(),
-                               options.tiles, &progress);
-    summary.seconds_tiles = since(tiles_start);
+    summary.tiles =
+        WriteTiles(rows, options.coverage, layout, temp.path(), options.tiles, &progress);
+    summary.seconds_tiles = Since(tiles_start);
   }
   CheckFidelity(summary.tiles.fidelity, source, options);
   nlohmann::json json = CompactJson(layout, Metadata(options, source, summary.tiles));
@@ -168,7 +175,7 @@ PublishSummary PublishModel(const Model& model, const std::string& source, const
   WriteFileAtomic(temp.path() / "README.txt", SiteReadme(options, layout));
   summary.site_bytes = FolderBytes(temp.path());
   temp.Commit();
-  summary.seconds = since(start);
+  summary.seconds = Since(start);
   return summary;
 }
 

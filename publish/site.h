@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "model/model.h"
+#include "model/model_rows.h"
 #include "publish/compact.h"
 #include "publish/tiles.h"
 
@@ -27,7 +28,8 @@ struct PublishOptions {
   double clip_fraction = 1e-4;  // Of each plane's values left out of its range (SetPlaneRanges).
   bool force = false;           // Replace an existing non-empty output folder.
   bool quiet = false;           // No progress on stderr.
-  // Per pixel, 0 where the model has no valid data (shown transparent); null: all valid.
+  // Per pixel, 0 where the model has no valid data (shown transparent); null: the model's
+  // coverage channel where it has one (an empty pixel: coverage 0), else every pixel valid.
   const std::vector<uint8_t>* coverage = nullptr;
   double max_mean_levels = 2.0;  // Refuse when the default render's mean difference
   double max_p99_levels = 6.0;   //   or its 99th percentile exceeds these (Fidelity).
@@ -39,14 +41,20 @@ struct PublishSummary {
   int levels = 0;
   uint64_t site_bytes = 0;    // Every file written.
   double seconds = 0;         // All of PublishModel; of which
-  double seconds_planes = 0;  //   ranges and quantisation (with the normals),
-  double seconds_tiles = 0;   //   the pyramids, their files and the fidelity check.
+  double seconds_planes = 0;  //   the planes' ranges (reading the rows they sample),
+  double seconds_tiles = 0;   //   the pyramids: reading the model's rows, quantising them
+                              //   (tiles.seconds_read, seconds_quantise), tiles, the check.
 };
 
-// Writes the site for `model` (read from `source`, named in messages) to `out`. Throws
-// InputError (exit 2, nothing written) for a model the viewer cannot show (the reason named),
-// a 8-bit form that would show it beyond the bounds above, an existing non-empty `out` without
-// `force`, or a folder that cannot be written.
+// Writes the site for the model that `rows` reads band by band (from `source`, named in
+// messages) to `out`: the rows the planes' ranges sample, then every row once, a tile row at
+// a time; the float model is never held whole. Throws InputError (exit 2, nothing written)
+// for a model the viewer cannot show (the reason named), a 8-bit form that would show it
+// beyond the bounds above, a damaged row, an existing non-empty `out` without `force`, or a
+// folder that cannot be written.
+PublishSummary PublishModel(ModelRows& rows, const std::string& source,
+                            const std::filesystem::path& out, const PublishOptions& options);
+// The same for a model in memory.
 PublishSummary PublishModel(const Model& model, const std::string& source,
                             const std::filesystem::path& out, const PublishOptions& options);
 

@@ -1,6 +1,7 @@
 #include "publish/tiles.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <mutex>
@@ -52,7 +53,8 @@ void WriteBytes(const fs::path& path, const std::string& bytes) {
 }
 
 // Compares the default render of one full-size tile's decoded planes with the float model.
-void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
+// `model` and `coverage` hold the model's rows from `row0` (a band); rects are in the model.
+void CheckTile(const Model& model, const uint8_t* coverage, int row0, const CompactLayout& layout,
                const std::vector<cv::Mat>& decoded, const cv::Rect& rect, const cv::Rect& core,
                int step, Accumulator* acc) {
   static const std::vector<Eigen::Vector3d> lights = CheckLights();
@@ -67,7 +69,7 @@ void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout&
   };
   for (int y = core.y; y < core.y + core.height; y += step)
     for (int x = core.x; x < core.x + core.width; x += step) {
-      const size_t pixel = static_cast<size_t>(y) * model.width + x;
+      const size_t pixel = static_cast<size_t>(y - row0) * model.width + x;
       if (coverage && !coverage[pixel]) continue;
       for (size_t i = 0; i < decoded.size(); ++i) {
         const unsigned char* px =
@@ -106,54 +108,39 @@ std::vector<Eigen::Vector3d> CheckLights() {
   return lights;
 }
 
-TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
-                       std::vector<cv::Mat> images, const fs::path& dir, const TileOptions& options,
-                       Progress* progress) {
-  DziGeometry g{model.width, model.height, options.tile_size, options.overlap};
-  TileSummary summary;
-  Accumulator total;
-  std::mutex mutex;
-  for (const CompactImage& image : layout.images) {
-    WriteFileAtomic(dir / (image.name + ".dzi"), DziDescriptor(g, image.format));
-    for (int level = 0; level <= g.MaxLevel(); ++level)
-      EnsureDirectory(dir / (image.name + "_files") / std::to_string(level));
-  }
-  for (int level = g.MaxLevel(); level >= 0; --level) {
-    const int columns = g.Columns(level), rows = g.Rows(level);
-    cv::parallel_for_(cv::Range(0, columns * rows), [&](const cv::Range& range) {
+namespace {
+
+// Writes tiles, level by level or a band of rows at a time, and gathers what WriteTiles returns.
+class TileWriter {
+ public:
+  TileWriter(const DziGeometry& g, const CompactLayout& layout, const fs::path& dir,
+             const TileOptions& options, Progress* progress)
+      : g_(g), layout_(layout), dir_(dir), options_(options), progress_(progress) {}
+
+  // The tiles of `level` in tile rows [row_begin, row_end), cut from `images`, which hold the
+  // level's pixel rows from `image_row0`. At the full size, `band` holds the float model's
+  // rows from `image_row0` (with `coverage`) and the checked tiles are compared with it.
+  void WriteRows(int level, int row_begin, int row_end, const std::vector<cv::Mat>& images,
+                 int image_row0, const Model* band, const uint8_t* coverage) {
+    const int columns = g_.Columns(level), rows = g_.Rows(level);
+    const int count = columns * (row_end - row_begin);
+    cv::parallel_for_(cv::Range(0, count), [&](const cv::Range& range) {
       Accumulator acc;
       long tiles = 0;
       uint64_t bytes = 0;
       for (int t = range.start; t < range.end; ++t) {
-        const int col = t % columns, row = t / columns;
-        const cv::Rect rect = g.TileRect(level, col, row);
+        const int col = t % columns, row = row_begin + t / columns;
+        const cv::Rect rect = g_.TileRect(level, col, row);
+        const cv::Rect local = rect - cv::Point(0, image_row0);
         // The check reads half the full-size tiles, a checkerboard, once there are more than 8.
-        const bool check = level == g.MaxLevel() && (columns * rows <= 8 || (col + row) % 2 == 0);
-        std::vector<cv::Mat> decoded, tiles_of(images.size());
+        const bool check = level == g_.MaxLevel() && (columns * rows <= 8 || (col + row) % 2 == 0);
+        std::vector<cv::Mat> decoded, tiles_of = CutTiles(images, local);
         for (size_t i = 0; i < images.size(); ++i) {
-          if (images[i].empty()) continue;
-          if (images[i].depth() != CV_16U) {
-            tiles_of[i] = images[i](rect).clone();
-            continue;
-          }
-          // A 16-bit image: its high bytes here, its low bytes in its low image.
-          const cv::Mat wide = images[i](rect);
-          cv::Mat& high = tiles_of[i];
-          cv::Mat& low = tiles_of[layout.images[i].low_image];
-          high.create(wide.size(), CV_8UC(wide.channels()));
-          low.create(wide.size(), CV_8UC(wide.channels()));
-          for (int y = 0; y < wide.rows; ++y) {
-            const uint16_t* w = wide.ptr<uint16_t>(y);
-            unsigned char *h = high.ptr<unsigned char>(y), *l = low.ptr<unsigned char>(y);
-            for (int k = 0; k < wide.cols * wide.channels(); ++k)
-              h[k] = w[k] >> 8, l[k] = w[k] & 0xff;
-          }
-        }
-        for (size_t i = 0; i < images.size(); ++i) {
-          const CompactImage& image = layout.images[i];
+          const CompactImage& image = layout_.images[i];
           const cv::Mat& tile = tiles_of[i];
-          const std::string encoded = Encode(tile, image.format, options, level < g.MaxLevel() - 1);
-          WriteBytes(dir / (image.name + "_files") / std::to_string(level) /
+          const std::string encoded =
+              Encode(tile, image.format, options_, level < g_.MaxLevel() - 1);
+          WriteBytes(dir_ / (image.name + "_files") / std::to_string(level) /
                          (std::to_string(col) + "_" + std::to_string(row) + "." + image.format),
                      encoded);
           bytes += encoded.size(), ++tiles;
@@ -161,22 +148,115 @@ TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const Compac
             decoded.push_back(image.format == "jpg" ? DecodeJpeg(encoded, tile.channels()) : tile);
         }
         if (check) {
-          const cv::Rect core(col * g.tile_size, row * g.tile_size,
-                              std::min(g.tile_size, model.width - col * g.tile_size),
-                              std::min(g.tile_size, model.height - row * g.tile_size));
-          CheckTile(model, coverage, layout, decoded, rect, core, options.sample_step, &acc);
+          const cv::Rect core(col * g_.tile_size, row * g_.tile_size,
+                              std::min(g_.tile_size, g_.width - col * g_.tile_size),
+                              std::min(g_.tile_size, g_.height - row * g_.tile_size));
+          CheckTile(*band, coverage, image_row0, layout_, decoded, rect, core, options_.sample_step,
+                    &acc);
         }
-        if (progress) progress->Advance(static_cast<long>(images.size()));
+        if (progress_) progress_->Advance(static_cast<long>(images.size()));
       }
-      std::lock_guard<std::mutex> lock(mutex);
-      total.Merge(acc);
-      summary.tiles += tiles, summary.bytes += bytes;
+      std::lock_guard<std::mutex> lock(mutex_);
+      total_.Merge(acc);
+      summary_.tiles += tiles, summary_.bytes += bytes;
     });
+  }
+
+  TileSummary Finish() {
+    summary_.fidelity = total_.Result();
+    return summary_;
+  }
+
+ private:
+  // Each image's tile at `rect` (8-bit; a 16-bit image's high bytes here, its low bytes at
+  // its low image).
+  std::vector<cv::Mat> CutTiles(const std::vector<cv::Mat>& images, const cv::Rect& rect) const {
+    std::vector<cv::Mat> tiles_of(images.size());
+    for (size_t i = 0; i < images.size(); ++i) {
+      if (images[i].empty()) continue;
+      if (images[i].depth() != CV_16U) {
+        tiles_of[i] = images[i](rect).clone();
+        continue;
+      }
+      const cv::Mat wide = images[i](rect);
+      cv::Mat& high = tiles_of[i];
+      cv::Mat& low = tiles_of[layout_.images[i].low_image];
+      high.create(wide.size(), CV_8UC(wide.channels()));
+      low.create(wide.size(), CV_8UC(wide.channels()));
+      for (int y = 0; y < wide.rows; ++y) {
+        const uint16_t* w = wide.ptr<uint16_t>(y);
+        unsigned char *h = high.ptr<unsigned char>(y), *l = low.ptr<unsigned char>(y);
+        for (int k = 0; k < wide.cols * wide.channels(); ++k) h[k] = w[k] >> 8, l[k] = w[k] & 0xff;
+      }
+    }
+    return tiles_of;
+  }
+
+  const DziGeometry& g_;
+  const CompactLayout& layout_;
+  const fs::path& dir_;
+  const TileOptions& options_;
+  Progress* progress_;
+  std::mutex mutex_;
+  Accumulator total_;
+  TileSummary summary_;
+};
+
+double Since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace
+
+TileSummary WriteTiles(ModelRows& rows, const std::vector<uint8_t>* coverage,
+                       const CompactLayout& layout, const fs::path& dir, const TileOptions& options,
+                       Progress* progress) {
+  const Model& shape = rows.Shape();
+  const DziGeometry g{shape.width, shape.height, options.tile_size, options.overlap};
+  if (g.tile_size < 2 || g.tile_size % 2 != 0 || g.overlap < 0 || g.overlap >= g.tile_size)
+    throw UsageError("tile size must be even (bands are halved two rows at a time), overlap less");
+  for (const CompactImage& image : layout.images) {
+    WriteFileAtomic(dir / (image.name + ".dzi"), DziDescriptor(g, image.format));
+    for (int level = 0; level <= g.MaxLevel(); ++level)
+      EnsureDirectory(dir / (image.name + "_files") / std::to_string(level));
+  }
+  TileWriter writer(g, layout, dir, options, progress);
+  const int top = g.MaxLevel();
+  // The full size a tile row at a time: its float rows (with the overlap) read into one band,
+  // quantised into one set of images, tiled and checked, and its own rows halved into the
+  // next level, which is the largest image held whole (a quarter of the full size's bytes).
+  std::vector<cv::Mat> half(layout.images.size()), band_images;
+  Model band;
+  std::vector<uint8_t> band_coverage;
+  double read_s = 0, quantise_s = 0;
+  for (int row = 0; row < g.Rows(top); ++row) {
+    const cv::Rect rect = g.TileRect(top, 0, row);
+    auto t0 = std::chrono::steady_clock::now();
+    rows.Read(rect.y, rect.height, 1, &band);
+    read_s += Since(t0);
+    t0 = std::chrono::steady_clock::now();
+    const uint8_t* valid = BandCoverage(band, coverage, rect.y, 1, &band_coverage);
+    QuantiseImages(band, valid, layout, &band_images);
+    quantise_s += Since(t0);
+    writer.WriteRows(top, row, row + 1, band_images, rect.y, &band, valid);
+    if (top == 0) continue;
+    const int y0 = row * g.tile_size, y1 = std::min(g.height, y0 + g.tile_size);
+    for (size_t i = 0; i < band_images.size(); ++i) {
+      if (band_images[i].empty()) continue;
+      if (half[i].empty()) half[i].create(g.LevelSize(top - 1), band_images[i].type());
+      cv::Mat out = half[i].rowRange(y0 / 2, (y1 + 1) / 2);
+      HalveImage(band_images[i].rowRange(y0 - rect.y, y1 - rect.y), &out);
+    }
+  }
+  band = Model(), band_images.clear();
+  for (int level = top - 1; level >= 0; --level) {
+    writer.WriteRows(level, 0, g.Rows(level), half, 0, nullptr, nullptr);
     if (level > 0)
-      for (cv::Mat& image : images)
+      for (cv::Mat& image : half)
         if (!image.empty()) image = HalveImage(image);
   }
-  summary.fidelity = total.Result();
+  TileSummary summary = writer.Finish();
+  summary.seconds_read = read_s, summary.seconds_quantise = quantise_s;
   return summary;
 }
 

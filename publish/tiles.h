@@ -10,6 +10,7 @@
 
 #include "capture/base/progress.h"
 #include "model/model.h"
+#include "model/model_rows.h"
 #include "publish/compact.h"
 #include "publish/dzi.h"
 
@@ -38,15 +39,20 @@ struct TileSummary {
   long tiles = 0;
   uint64_t bytes = 0;
   Fidelity fidelity;
+  double seconds_read = 0;      // Of the full size's float rows (the model file),
+  double seconds_quantise = 0;  //   their quantisation and normals; the rest is tiles.
 };
 
 // The lights the check renders at: overhead, and four around the hemisphere.
 std::vector<Eigen::Vector3d> CheckLights();
 
-// `images` (QuantiseImages) are consumed level by level. Writes NAME.dzi and NAME_files/ for
-// every image under `dir`. Throws InputError naming a file that cannot be written.
-TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
-                       std::vector<cv::Mat> images, const std::filesystem::path& dir,
+// Writes NAME.dzi and NAME_files/ for every image of `layout` (its ranges set) under `dir`:
+// the full size a row of tiles at a time from a band of the model's rows (read, quantised,
+// tiled, checked, halved), then the smaller levels from the half size. `coverage`: as
+// BandCoverage. Throws InputError naming a file that cannot be read or written, UsageError
+// for an odd tile size.
+TileSummary WriteTiles(ModelRows& rows, const std::vector<uint8_t>* coverage,
+                       const CompactLayout& layout, const std::filesystem::path& dir,
                        const TileOptions& options, Progress* progress);
 
 }  // namespace ptm::publish

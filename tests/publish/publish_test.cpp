@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "capture/base/error.h"
+#include "model/model_io.h"
+#include "model/model_rows.h"
 #include "publish/compact.h"
 #include "publish/dzi.h"
 #include "publish/planes.h"
@@ -242,6 +245,111 @@ TEST(Site, CoverageTravelsAsAPlane) {
   EXPECT_EQ(tile.at<unsigned char>(10, 0), 255);
   const nlohmann::json j = nlohmann::json::parse(std::ifstream(dir / "site" / "model.json"));
   EXPECT_EQ(j["coverage_plane"].get<int>(), s.layout.coverage_plane);
+}
+
+}  // namespace
+}  // namespace ptm::publish
+
+namespace ptm::publish {
+namespace {
+
+// Every file of two sites, byte for byte, but model.json's fidelity (sums in threads' order).
+void ExpectSameTiles(const fs::path& a, const fs::path& b) {
+  long files = 0;
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(a)) {
+    if (!e.is_regular_file() || e.path().filename() == "model.json") continue;
+    const fs::path other = b / fs::relative(e.path(), a);
+    std::ifstream fa(e.path(), std::ios::binary), fb(other, std::ios::binary);
+    const std::string sa((std::istreambuf_iterator<char>(fa)), {}),
+        sb((std::istreambuf_iterator<char>(fb)), {});
+    EXPECT_EQ(sa, sb) << other;
+    ++files;
+  }
+  EXPECT_GT(files, 20);
+}
+
+// A model with a coverage channel whose empty pixels cross the bands' seams.
+Model CoveredModel(int width, int height) {
+  Model m = test::GlTestModel({Basis::kHsh9, Factoring::kMalzbender, 3}, width, height, 7, 0.03f);
+  m.has_coverage = true;
+  m.coverage.assign(m.Pixels(), 1.0f);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x)
+      if (std::hypot(x - 100, y - 254) < 30) m.coverage[static_cast<size_t>(y) * width + x] = 0;
+  return m;
+}
+
+TEST(Streaming, AnExrStreamedBandByBandGivesTheSiteOfTheModelInMemory) {
+  const Model m = CoveredModel(310, 561);  // Three tile rows at full size, the last one odd.
+  test::TempDir dir;
+  WriteNativeModel(dir / "m.exr", m);
+  PublishOptions o;
+  o.quiet = true;
+  const PublishSummary held = PublishModel(m, "m.exr", dir / "held", o);
+  const std::unique_ptr<ModelRows> rows = OpenModelRows(dir / "m.exr");
+  const PublishSummary streamed = PublishModel(*rows, "m.exr", dir / "streamed", o);
+  EXPECT_GE(held.layout.coverage_plane, 0) << "the coverage channel is published";
+  ExpectSameTiles(dir / "held", dir / "streamed");
+  EXPECT_EQ(held.tiles.fidelity.samples, streamed.tiles.fidelity.samples);
+  EXPECT_NEAR(held.tiles.fidelity.mean_levels, streamed.tiles.fidelity.mean_levels, 1e-9);
+  // The sampled rows the ranges read: rows 5, 8, 11 of the file as of the model.
+  Model band;
+  rows->Read(5, 3, 3, &band);
+  ASSERT_EQ(band.height, 3);
+  for (int r = 0; r < 3; ++r)
+    for (int x = 0; x < m.width; x += 37) {
+      const size_t p = static_cast<size_t>(5 + 3 * r) * m.width + x, q = r * m.width + x;
+      EXPECT_EQ(band.coeffs[q * m.FloatsPerPixel() + 4], m.coeffs[p * m.FloatsPerPixel() + 4]);
+      EXPECT_EQ(band.chroma[q * 3 + 2], m.chroma[p * 3 + 2]);
+      EXPECT_EQ(band.coverage[q], m.coverage[p]);
+    }
+}
+
+// The half size is made band by band from the full size's rows: across the bands' seams it
+// must be the full size halved whole (PNG tiles: the 8-bit planes exactly).
+TEST(Streaming, TheHalfSizeIsTheFullSizeHalvedAcrossBands) {
+  const Model m = CoveredModel(300, 521);
+  test::TempDir dir;
+  PublishOptions o;
+  o.quiet = true;
+  o.tile_format = "png";
+  PublishModel(m, "m.exr", dir / "site", o);
+  const DziGeometry g{m.width, m.height, 254, 1};
+  auto level_image = [&](int level) {  // planes_0 at `level`, from its tiles' cores.
+    const cv::Size size = g.LevelSize(level);
+    cv::Mat full(size, CV_8UC3);
+    for (int r = 0; r < g.Rows(level); ++r)
+      for (int c = 0; c < g.Columns(level); ++c) {
+        const cv::Mat t = cv::imread((dir / "site" / "planes_0_files" / std::to_string(level) /
+                                      (std::to_string(c) + "_" + std::to_string(r) + ".png"))
+                                         .string(),
+                                     cv::IMREAD_COLOR);
+        const cv::Rect core(c * 254, r * 254, std::min(254, size.width - c * 254),
+                            std::min(254, size.height - r * 254));
+        t(cv::Rect(c == 0 ? 0 : 1, r == 0 ? 0 : 1, core.width, core.height)).copyTo(full(core));
+      }
+    return full;
+  };
+  const cv::Mat top = level_image(g.MaxLevel()), half = level_image(g.MaxLevel() - 1);
+  EXPECT_EQ(cv::norm(HalveImage(top), half, cv::NORM_INF), 0.0);
+}
+
+TEST(Streaming, ADamagedRowBeyondTheFirstBandsIsRefusedAndNothingWritten) {
+  Model m = CoveredModel(64, 600);
+  m.coeffs[(static_cast<size_t>(517) * m.width + 9) * m.FloatsPerPixel() + 2] =
+      std::numeric_limits<float>::quiet_NaN();  // An odd row: only the full pass reads it.
+  test::TempDir dir;
+  WriteNativeModel(dir / "m.exr", m);
+  const std::unique_ptr<ModelRows> rows = OpenModelRows(dir / "m.exr");
+  PublishOptions o;
+  o.quiet = true;
+  try {
+    PublishModel(*rows, (dir / "m.exr").string(), dir / "site", o);
+    FAIL() << "no refusal";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("non-finite"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / "site"));
 }
 
 }  // namespace
