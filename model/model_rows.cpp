@@ -5,8 +5,10 @@
 #include <ImfInputFile.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
@@ -86,12 +88,15 @@ class ExrRows : public ModelRows {
       for (const char* name : {"chroma.R", "chroma.G", "chroma.B"})
         if (!channels.findChannel(name))
           throw InputError(path_, std::string("model lacks the channel ") + name);
+    PlanRawRows();
   }
   const Model& Shape() const override { return shape_; }
   void Read(int row0, int rows, int step, Model* band) override {
     ShapeBand(shape_, rows, band);
     try {
-      if (step == 1) {
+      if (!raw_.empty()) {
+        for (int r = 0; r < rows; ++r) ReadRawRow(row0 + r * step, *band, r);
+      } else if (step == 1) {
         ReadRows(row0, rows, *band, 0);
       } else {
         for (int r = 0; r < rows; ++r) ReadRows(row0 + r * step, 1, *band, r);
@@ -139,9 +144,66 @@ class ExrRows : public ModelRows {
     file_->readPixels(window.min.y, window.max.y);
   }
 
+  // Where each of the file's channels goes (in the file's order) when its rows can be read
+  // raw: an uncompressed file of 32-bit float channels on a little-endian machine, as ptm fit
+  // writes them. OpenEXR's own copy assembles each float from its bytes (Xdr), a third of a
+  // 24 MP publish's CPU time; raw rows are plain floats, channel after channel.
+  struct RawChannel {
+    int kind = -1;  // 0 coefficient, 1 chroma, 2 coverage, -1 not read.
+    int index = 0;  // Its place in the pixel's coefficients or chroma.
+  };
+  void PlanRawRows() {
+    const Imf::Header& h = file_->header();
+    if (std::endian::native != std::endian::little || h.compression() != Imf::NO_COMPRESSION)
+      return;
+    std::vector<RawChannel> plan;
+    for (auto c = h.channels().begin(); c != h.channels().end(); ++c) {
+      if (c.channel().type != Imf::FLOAT || c.channel().xSampling != 1 ||
+          c.channel().ySampling != 1)
+        return;
+      RawChannel raw;
+      const std::string name = c.name();
+      for (int p = 0; p < shape_.CoeffPlanes(); ++p)
+        for (int k = 0; k < shape_.Terms(); ++k)
+          if (name == internal::NativeCoeffChannel(p, k)) raw = {0, p * shape_.Terms() + k};
+      for (int k = 0; k < 3 && shape_.factoring != Factoring::kRgb; ++k)
+        if (name == std::string("chroma.") + "RGB"[k]) raw = {1, k};
+      if (name == "coverage" && shape_.has_coverage) raw = {2, 0};
+      plan.push_back(raw);
+    }
+    row_bytes_ = static_cast<int>(plan.size() * shape_.width * sizeof(float));
+    raw_ = std::move(plan);
+    row_.resize(row_bytes_);
+  }
+  // File row `row` (from the data window's top) into the band's row `at`.
+  void ReadRawRow(int row, Model& band, int at) {
+    int size = row_bytes_;
+    file_->rawPixelDataToBuffer(file_->header().dataWindow().min.y + row, row_.data(), size);
+    if (size != row_bytes_)
+      throw InputError(path_, "row " + std::to_string(row) + " holds " + std::to_string(size) +
+                                  " bytes, not " + std::to_string(row_bytes_));
+    const size_t w = band.width, floats = band.FloatsPerPixel();
+    for (size_t i = 0; i < raw_.size(); ++i) {
+      const char* src = row_.data() + i * w * sizeof(float);
+      float* dst = nullptr;
+      size_t stride = 1;
+      if (raw_[i].kind == 0)
+        dst = band.coeffs.data() + at * w * floats + raw_[i].index, stride = floats;
+      else if (raw_[i].kind == 1)
+        dst = band.chroma.data() + at * w * 3 + raw_[i].index, stride = 3;
+      else if (raw_[i].kind == 2)
+        dst = band.coverage.data() + at * w;
+      if (!dst) continue;
+      for (size_t x = 0; x < w; ++x) std::memcpy(dst + x * stride, src + x * sizeof(float), 4);
+    }
+  }
+
   std::string path_;
   Model shape_;
   std::unique_ptr<Imf::InputFile> file_;
+  std::vector<RawChannel> raw_;  // Empty: rows through OpenEXR's frame buffers.
+  int row_bytes_ = 0;
+  std::vector<char> row_;
 };
 
 }  // namespace

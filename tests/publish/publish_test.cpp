@@ -1,6 +1,7 @@
 // The compact form and its tiles, without a browser: the layout of every model kind, the Deep
 // Zoom geometry, and the site's level-0 tiles read back and recombined as model.json says
 // (the viewer's formulas, EvalCompactDefault) against the float model.
+#include <ImfOutputFile.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -11,6 +12,7 @@
 #include "capture/base/error.h"
 #include "model/model_io.h"
 #include "model/model_rows.h"
+#include "model/native_exr.h"
 #include "publish/compact.h"
 #include "publish/dzi.h"
 #include "publish/planes.h"
@@ -285,13 +287,26 @@ TEST(Streaming, AnExrStreamedBandByBandGivesTheSiteOfTheModelInMemory) {
   WriteNativeModel(dir / "m.exr", m);
   PublishOptions o;
   o.quiet = true;
+  {  // The same model ZIP-compressed: its rows through OpenEXR's frame buffers, not raw.
+    Imf::Header header = internal::NativeModelHeader(m);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    Imf::OutputFile out((dir / "zip.exr").c_str(), header);
+    out.setFrameBuffer(internal::NativeModelRows(m, m.coeffs.data(), m.chroma.data(),
+                                                 m.coverage.data(), 0, m.height));
+    out.writePixels(m.height);
+  }
   const PublishSummary held = PublishModel(m, "m.exr", dir / "held", o);
-  const std::unique_ptr<ModelRows> rows = OpenModelRows(dir / "m.exr");
-  const PublishSummary streamed = PublishModel(*rows, "m.exr", dir / "streamed", o);
   EXPECT_GE(held.layout.coverage_plane, 0) << "the coverage channel is published";
-  ExpectSameTiles(dir / "held", dir / "streamed");
-  EXPECT_EQ(held.tiles.fidelity.samples, streamed.tiles.fidelity.samples);
-  EXPECT_NEAR(held.tiles.fidelity.mean_levels, streamed.tiles.fidelity.mean_levels, 1e-9);
+  for (const char* file : {"m.exr", "zip.exr"}) {
+    SCOPED_TRACE(file);
+    const std::unique_ptr<ModelRows> rows = OpenModelRows(dir / file);
+    const PublishSummary streamed = PublishModel(*rows, file, dir / "streamed", o);
+    ExpectSameTiles(dir / "held", dir / "streamed");
+    EXPECT_EQ(held.tiles.fidelity.samples, streamed.tiles.fidelity.samples);
+    EXPECT_NEAR(held.tiles.fidelity.mean_levels, streamed.tiles.fidelity.mean_levels, 1e-9);
+    fs::remove_all(dir / "streamed");
+  }
+  const std::unique_ptr<ModelRows> rows = OpenModelRows(dir / "m.exr");
   // The sampled rows the ranges read: rows 5, 8, 11 of the file as of the model.
   Model band;
   rows->Read(5, 3, 3, &band);
