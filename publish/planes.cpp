@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <mutex>
 
@@ -78,12 +79,18 @@ void ForSampledBands(ModelRows& rows, const std::vector<uint8_t>* coverage, int 
                      const Each& each) {
   constexpr int kBandRows = 64;
   const int height = rows.Shape().height, sampled = (height + step - 1) / step;
-  Model band;
+  Model bands[2];  // The next band is read while this one is looked at.
+  auto read = [&](int i) {
+    rows.Read(i * step, std::min(kBandRows, sampled - i), step, &bands[i / kBandRows % 2]);
+  };
   std::vector<uint8_t> band_coverage;
+  if (sampled > 0) read(0);
   for (int i = 0; i < sampled; i += kBandRows) {
-    const int n = std::min(kBandRows, sampled - i);
-    rows.Read(i * step, n, step, &band);
+    std::future<void> next;  // (Its destructor waits for it, should `each` throw.)
+    if (i + kBandRows < sampled) next = std::async(std::launch::async, read, i + kBandRows);
+    const Model& band = bands[i / kBandRows % 2];
     each(band, BandCoverage(band, coverage, i * step, step, &band_coverage));
+    if (next.valid()) next.get();
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <jpeglib.h>
 #include <png.h>
+#include <zlib.h>
 
 #include <csetjmp>
 #include <cstdio>
@@ -101,7 +102,7 @@ void AppendPng(png_structp png, png_bytep data, png_size_t length) {
 }
 }  // namespace
 
-std::string EncodePng(const cv::Mat& tile, int compression_level) {
+std::string EncodePng(const cv::Mat& tile, int compression_level, bool runs) {
   CV_Assert(tile.depth() == CV_8U && (tile.channels() == 1 || tile.channels() == 3));
   std::string bytes;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
@@ -116,6 +117,7 @@ std::string EncodePng(const cv::Mat& tile, int compression_level) {
   }
   png_set_write_fn(png, &bytes, AppendPng, nullptr);
   png_set_compression_level(png, compression_level);
+  if (runs) png_set_compression_strategy(png, Z_RLE);
   // One filter (Up) instead of libpng's trial of all five on every row: the normal's low
   // bytes are noise that no filter helps, its high bytes and the coverage are smooth.
   png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);

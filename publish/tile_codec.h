@@ -11,7 +11,9 @@ namespace ptm::publish {
 
 // `tile`: CV_8UC1 or CV_8UC3 (R, G, B order, not OpenCV's BGR). Throws InputError on failure.
 std::string EncodeJpeg(const cv::Mat& tile, int quality);
-std::string EncodePng(const cv::Mat& tile, int compression_level);
+// `runs`: zlib's run-length strategy (no string matching) instead of its default; level 0
+// stores the rows (what noise, such as a 16-bit plane's low bytes, compresses to anyway).
+std::string EncodePng(const cv::Mat& tile, int compression_level, bool runs = false);
 // Decodes what EncodeJpeg wrote (R, G, B order); `channels` 1 or 3. Throws InputError.
 cv::Mat DecodeJpeg(const std::string& bytes, int channels);
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <future>
 #include <mutex>
 
 #include "capture/base/atomic_file.h"
@@ -88,9 +89,29 @@ void CheckTile(const Model& model, const uint8_t* coverage, int row0, const Comp
     }
 }
 
+// How a PNG image's tiles are compressed (docs/rendering.md, measured on the 24 MP model's
+// normals): a 16-bit plane's low bytes are noise, stored (zlib level 1 found nothing to take
+// out of them, at 45 times the time); its high bytes and the coverage are smooth or flat,
+// run-length coded after the Up filter (65% of their bytes against level 1's 71%, in half the
+// time); coefficient planes at `png_level`.
+struct PngCoding {
+  int level = 1;
+  bool runs = false;
+};
+std::vector<PngCoding> PngCodings(const CompactLayout& layout, const TileOptions& options) {
+  std::vector<PngCoding> codings(layout.images.size(), {options.png_level, false});
+  for (size_t i = 0; i < layout.images.size(); ++i) {
+    const CompactImage& image = layout.images[i];
+    const bool coverage = image.planes.size() == 1 && image.planes[0] == layout.coverage_plane;
+    if (image.low_image >= 0 || coverage) codings[i].runs = true;
+    if (image.low_image >= 0) codings[image.low_image] = {0, false};
+  }
+  return codings;
+}
+
 std::string Encode(const cv::Mat& tile, const std::string& format, const TileOptions& options,
-                   bool overview) {
-  if (format == "png") return EncodePng(tile, options.png_level);
+                   const PngCoding& png, bool overview) {
+  if (format == "png") return EncodePng(tile, png.level, png.runs);
   return EncodeJpeg(tile, overview ? std::min(options.jpeg_quality, options.overview_quality)
                                    : options.jpeg_quality);
 }
@@ -115,7 +136,12 @@ class TileWriter {
  public:
   TileWriter(const DziGeometry& g, const CompactLayout& layout, const fs::path& dir,
              const TileOptions& options, Progress* progress)
-      : g_(g), layout_(layout), dir_(dir), options_(options), progress_(progress) {}
+      : g_(g),
+        layout_(layout),
+        dir_(dir),
+        options_(options),
+        png_(PngCodings(layout, options)),
+        progress_(progress) {}
 
   // The tiles of `level` in tile rows [row_begin, row_end), cut from `images`, which hold the
   // level's pixel rows from `image_row0`. At the full size, `band` holds the float model's
@@ -139,7 +165,7 @@ class TileWriter {
           const CompactImage& image = layout_.images[i];
           const cv::Mat& tile = tiles_of[i];
           const std::string encoded =
-              Encode(tile, image.format, options_, level < g_.MaxLevel() - 1);
+              Encode(tile, image.format, options_, png_[i], level < g_.MaxLevel() - 1);
           WriteBytes(dir_ / (image.name + "_files") / std::to_string(level) /
                          (std::to_string(col) + "_" + std::to_string(row) + "." + image.format),
                      encoded);
@@ -196,6 +222,7 @@ class TileWriter {
   const CompactLayout& layout_;
   const fs::path& dir_;
   const TileOptions& options_;
+  const std::vector<PngCoding> png_;
   Progress* progress_;
   std::mutex mutex_;
   Accumulator total_;
@@ -222,33 +249,42 @@ TileSummary WriteTiles(ModelRows& rows, const std::vector<uint8_t>* coverage,
   }
   TileWriter writer(g, layout, dir, options, progress);
   const int top = g.MaxLevel();
-  // The full size a tile row at a time: its float rows (with the overlap) read into one band,
+  // The full size a tile row at a time: its float rows (with the overlap) read into a band,
   // quantised into one set of images, tiled and checked, and its own rows halved into the
   // next level, which is the largest image held whole (a quarter of the full size's bytes).
-  std::vector<cv::Mat> half(layout.images.size()), band_images;
-  Model band;
+  // Two bands: the next one is read while this one's tiles are written (on the calling
+  // thread alone: OpenCV runs a parallel_for_ serially while another one is running).
+  Model bands[2];
   std::vector<uint8_t> band_coverage;
+  std::vector<cv::Mat> images, half(layout.images.size());
   double read_s = 0, quantise_s = 0;
-  for (int row = 0; row < g.Rows(top); ++row) {
+  auto read = [&](int row) {
+    const auto t0 = std::chrono::steady_clock::now();
     const cv::Rect rect = g.TileRect(top, 0, row);
-    auto t0 = std::chrono::steady_clock::now();
-    rows.Read(rect.y, rect.height, 1, &band);
+    rows.Read(rect.y, rect.height, 1, &bands[row % 2]);
     read_s += Since(t0);
-    t0 = std::chrono::steady_clock::now();
-    const uint8_t* valid = BandCoverage(band, coverage, rect.y, 1, &band_coverage);
-    QuantiseImages(band, valid, layout, &band_images);
+  };
+  read(0);
+  for (int row = 0; row < g.Rows(top); ++row) {
+    const Model& band = bands[row % 2];
+    const int band_y = g.TileRect(top, 0, row).y;
+    const auto t0 = std::chrono::steady_clock::now();
+    const uint8_t* valid = BandCoverage(band, coverage, band_y, 1, &band_coverage);
+    QuantiseImages(band, valid, layout, &images);
     quantise_s += Since(t0);
-    writer.WriteRows(top, row, row + 1, band_images, rect.y, &band, valid);
-    if (top == 0) continue;
+    std::future<void> next;  // (Its destructor waits for it, should the tiles throw.)
+    if (row + 1 < g.Rows(top)) next = std::async(std::launch::async, read, row + 1);
+    writer.WriteRows(top, row, row + 1, images, band_y, &band, valid);
     const int y0 = row * g.tile_size, y1 = std::min(g.height, y0 + g.tile_size);
-    for (size_t i = 0; i < band_images.size(); ++i) {
-      if (band_images[i].empty()) continue;
-      if (half[i].empty()) half[i].create(g.LevelSize(top - 1), band_images[i].type());
+    for (size_t i = 0; i < images.size() && top > 0; ++i) {
+      if (images[i].empty()) continue;
+      if (half[i].empty()) half[i].create(g.LevelSize(top - 1), images[i].type());
       cv::Mat out = half[i].rowRange(y0 / 2, (y1 + 1) / 2);
-      HalveImage(band_images[i].rowRange(y0 - rect.y, y1 - rect.y), &out);
+      HalveImage(images[i].rowRange(y0 - band_y, y1 - band_y), &out);
     }
+    if (next.valid()) next.get();
   }
-  band = Model(), band_images.clear();
+  bands[0] = Model(), bands[1] = Model(), images.clear();
   for (int level = top - 1; level >= 0; --level) {
     writer.WriteRows(level, 0, g.Rows(level), half, 0, nullptr, nullptr);
     if (level > 0)
