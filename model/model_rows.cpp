@@ -104,6 +104,7 @@ class ExrRows : public ModelRows {
     } catch (const std::exception& e) {
       throw InputError(path_, std::string("cannot read native model: ") + e.what());
     }
+    if (!raw_.empty()) return;  // (Raw rows are checked as they are copied.)
     // Non-finite coefficients would poison every render; a damaged file is rejected.
     for (float v : band->coeffs)
       if (!std::isfinite(v)) throw InputError(path_, "model holds non-finite coefficients");
@@ -172,19 +173,19 @@ class ExrRows : public ModelRows {
       plan.push_back(raw);
     }
     row_bytes_ = static_cast<int>(plan.size() * shape_.width * sizeof(float));
+    row_.resize(plan.size() * shape_.width);
     raw_ = std::move(plan);
-    row_.resize(row_bytes_);
   }
   // File row `row` (from the data window's top) into the band's row `at`.
   void ReadRawRow(int row, Model& band, int at) {
     int size = row_bytes_;
-    file_->rawPixelDataToBuffer(file_->header().dataWindow().min.y + row, row_.data(), size);
+    file_->rawPixelDataToBuffer(file_->header().dataWindow().min.y + row,
+                                reinterpret_cast<char*>(row_.data()), size);
     if (size != row_bytes_)
       throw InputError(path_, "row " + std::to_string(row) + " holds " + std::to_string(size) +
                                   " bytes, not " + std::to_string(row_bytes_));
     const size_t w = band.width, floats = band.FloatsPerPixel();
     for (size_t i = 0; i < raw_.size(); ++i) {
-      const char* src = row_.data() + i * w * sizeof(float);
       float* dst = nullptr;
       size_t stride = 1;
       if (raw_[i].kind == 0)
@@ -194,7 +195,15 @@ class ExrRows : public ModelRows {
       else if (raw_[i].kind == 2)
         dst = band.coverage.data() + at * w;
       if (!dst) continue;
-      for (size_t x = 0; x < w; ++x) std::memcpy(dst + x * stride, src + x * sizeof(float), 4);
+      const float* values = row_.data() + i * w;
+      bool finite = true;
+      for (size_t x = 0; x < w; ++x)
+        finite &= raw_[i].kind == 2 ? values[x] >= 0 && values[x] <= 1 : std::isfinite(values[x]);
+      if (!finite)
+        throw InputError(path_, raw_[i].kind == 0   ? "model holds non-finite coefficients"
+                                : raw_[i].kind == 1 ? "model holds non-finite chroma"
+                                                    : "model holds a coverage outside 0..1");
+      for (size_t x = 0; x < w; ++x) dst[x * stride] = values[x];
     }
   }
 
@@ -203,7 +212,7 @@ class ExrRows : public ModelRows {
   std::unique_ptr<Imf::InputFile> file_;
   std::vector<RawChannel> raw_;  // Empty: rows through OpenEXR's frame buffers.
   int row_bytes_ = 0;
-  std::vector<char> row_;
+  std::vector<float> row_;  // One raw row, channel after channel.
 };
 
 }  // namespace

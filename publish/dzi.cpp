@@ -56,7 +56,15 @@ void Halve(const cv::Mat& image, cv::Mat* out) {
       const T* b = image.ptr<T>(std::min(2 * r + 1, image.rows - 1));
       const int nr = 2 * r + 1 < image.rows ? 2 : 1;
       T* dst = out->ptr<T>(r);
-      for (int c = 0; c < out->cols; ++c) {
+      int c = 0;
+      if (nr == 2)  // Whole 2x2 blocks (all but an odd last column), without the edge's tests.
+        for (; c < image.cols / 2; ++c)
+          for (int k = 0; k < channels; ++k) {
+            const int i = 2 * c * channels + k;
+            dst[c * channels + k] =
+                static_cast<T>((a[i] + a[i + channels] + b[i] + b[i + channels] + 2) / 4);
+          }
+      for (; c < out->cols; ++c) {
         const int x0 = 2 * c, x1 = std::min(2 * c + 1, image.cols - 1);
         const int n = nr * (x1 > x0 ? 2 : 1);
         for (int k = 0; k < channels; ++k) {

@@ -26,21 +26,6 @@ void PlaneValues(const Model& model, size_t pixel, const Eigen::MatrixXf& hsh_to
 }
 
 namespace {
-// value -> byte of one plane: (value - bias) * 255 / scale to the nearest byte, clamped; the
-// division taken out of the pixel loop.
-struct Quantiser {
-  float bias = 0, factor = 0;
-  explicit Quantiser(const CompactPlane& p)
-      : bias(static_cast<float>(p.bias)),
-        factor(p.scale > 0 ? static_cast<float>(255.0 / p.scale) : 0.0f) {}
-  unsigned char operator()(float v) const {
-    return static_cast<unsigned char>(
-        std::clamp(std::nearbyint((v - bias) * factor), 0.0f, 255.0f));
-  }
-};
-}  // namespace
-
-namespace {
 
 // Every coefficient and chroma value of one pixel, in plane order (`ranged` of them).
 void RangedValues(const Model& model, size_t pixel, size_t floats, bool chroma, float* v) {
@@ -190,36 +175,51 @@ void QuantiseImages(const Model& model, const uint8_t* coverage, const CompactLa
       images[i].create(model.height, model.width,
                        layout.images[i].low_image >= 0 ? CV_16UC(channels) : CV_8UC(channels));
   }
+  // Per image: its planes' quantisers (8 bits, or 16 with 65535 steps), taken out of the loop.
+  struct Target {
+    int image = 0, channels = 1, planes = 0;
+    bool wide = false;
+    int plane[3] = {0, 0, 0};
+    float bias[3] = {0, 0, 0}, factor[3] = {0, 0, 0};
+  };
+  std::vector<Target> targets;
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (images[i].empty()) continue;
+    Target t;
+    t.image = static_cast<int>(i), t.channels = images[i].channels();
+    t.wide = images[i].depth() == CV_16U;
+    t.planes = static_cast<int>(layout.images[i].planes.size());
+    for (int k = 0; k < t.planes; ++k) {
+      const CompactPlane& p = layout.planes[layout.images[i].planes[k]];
+      t.plane[k] = layout.images[i].planes[k];
+      t.bias[k] = static_cast<float>(p.bias);
+      t.factor[k] = p.scale > 0 ? static_cast<float>((t.wide ? 65535.0 : 255.0) / p.scale) : 0.0f;
+    }
+    targets.push_back(t);
+  }
   const Eigen::MatrixXf to_ptm = HshToPtmMatrix(model.basis);
-  std::vector<Quantiser> quantisers;
-  for (const CompactPlane& p : layout.planes) quantisers.emplace_back(p);
   cv::parallel_for_(cv::Range(0, model.height), [&](const cv::Range& rows) {
     std::vector<float> values(layout.planes.size());
+    std::vector<unsigned char*> dst(targets.size());
     for (int r = rows.start; r < rows.end; ++r) {
+      for (size_t j = 0; j < targets.size(); ++j) dst[j] = images[targets[j].image].ptr(r);
       for (int x = 0; x < model.width; ++x) {
         PlaneValues(model, static_cast<size_t>(r) * model.width + x, to_ptm, coverage, layout,
                     values.data());
-        for (size_t i = 0; i < images.size(); ++i) {
-          if (images[i].empty()) continue;
-          const std::vector<int>& planes = layout.images[i].planes;
-          const int channels = images[i].channels();
-          if (images[i].depth() == CV_16U) {
-            uint16_t* dst = images[i].ptr<uint16_t>(r) + x * channels;
-            for (size_t k = 0; k < planes.size(); ++k) {
-              const CompactPlane& p = layout.planes[planes[k]];
-              const float q =
-                  p.scale > 0 ? std::nearbyint((values[planes[k]] - static_cast<float>(p.bias)) *
-                                               static_cast<float>(65535.0 / p.scale))
-                              : 0.0f;
-              dst[k] = static_cast<uint16_t>(std::clamp(q, 0.0f, 65535.0f));
-            }
-            for (size_t k = planes.size(); k < static_cast<size_t>(channels); ++k) dst[k] = 0;
+        for (size_t j = 0; j < targets.size(); ++j) {
+          const Target& t = targets[j];
+          if (t.wide) {
+            uint16_t* out = reinterpret_cast<uint16_t*>(dst[j]) + x * t.channels;
+            for (int k = 0; k < t.planes; ++k)
+              out[k] = static_cast<uint16_t>(std::clamp(
+                  std::nearbyint((values[t.plane[k]] - t.bias[k]) * t.factor[k]), 0.0f, 65535.0f));
+            for (int k = t.planes; k < t.channels; ++k) out[k] = 0;
           } else {
-            unsigned char* dst = images[i].ptr<unsigned char>(r) + x * channels;
-            for (size_t k = 0; k < planes.size(); ++k)
-              dst[k] = quantisers[planes[k]](values[planes[k]]);
-            for (size_t k = planes.size(); k < static_cast<size_t>(channels); ++k)
-              dst[k] = 0;  // Unused.
+            unsigned char* out = dst[j] + x * t.channels;
+            for (int k = 0; k < t.planes; ++k)
+              out[k] = static_cast<unsigned char>(std::clamp(
+                  std::nearbyint((values[t.plane[k]] - t.bias[k]) * t.factor[k]), 0.0f, 255.0f));
+            for (int k = t.planes; k < t.channels; ++k) out[k] = 0;  // Unused.
           }
         }
       }

@@ -81,13 +81,6 @@ double Since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-uint64_t FolderBytes(const fs::path& dir) {
-  uint64_t bytes = 0;
-  for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) bytes += e.file_size();
-  return bytes;
-}
-
 std::string Levels(double v) {
   char text[32];
   std::snprintf(text, sizeof(text), "%.2f", v);
@@ -168,12 +161,19 @@ PublishSummary PublishModel(ModelRows& rows, const std::string& source, const fs
                    {"levels", summary.levels}};
   for (nlohmann::json& image : json["images"])
     image["dzi"] = image["name"].get<std::string>() + ".dzi";
-  WriteFileAtomic(temp.path() / "model.json", json.dump(1) + "\n");
-  WriteFileAtomic(temp.path() / "index.html", IndexHtml(options));
+  // The site's bytes counted as written (walking its thousands of files took a second).
+  summary.site_bytes = summary.tiles.bytes;
+  for (const CompactImage& image : layout.images)
+    summary.site_bytes += DziDescriptor(geometry, image.format).size();
+  auto write = [&](const std::string& name, std::string_view text) {
+    WriteFileAtomic(temp.path() / name, text);
+    summary.site_bytes += text.size();
+  };
+  write("model.json", json.dump(1) + "\n");
+  write("index.html", IndexHtml(options));
   for (const char* name : {"ptmkit-gl.js", "ptmkit-viewer.js", "ptmkit-viewer.css"})
-    WriteFileAtomic(temp.path() / name, WebAssetText(name));
-  WriteFileAtomic(temp.path() / "README.txt", SiteReadme(options, layout));
-  summary.site_bytes = FolderBytes(temp.path());
+    write(name, WebAssetText(name));
+  write("README.txt", SiteReadme(options, layout));
   temp.Commit();
   summary.seconds = Since(start);
   return summary;

@@ -302,6 +302,10 @@ TEST(Streaming, AnExrStreamedBandByBandGivesTheSiteOfTheModelInMemory) {
     const std::unique_ptr<ModelRows> rows = OpenModelRows(dir / file);
     const PublishSummary streamed = PublishModel(*rows, file, dir / "streamed", o);
     ExpectSameTiles(dir / "held", dir / "streamed");
+    uint64_t bytes = 0;  // What the summary counts as written is what the folder holds.
+    for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir / "streamed"))
+      if (e.is_regular_file()) bytes += e.file_size();
+    EXPECT_EQ(streamed.site_bytes, bytes);
     EXPECT_EQ(held.tiles.fidelity.samples, streamed.tiles.fidelity.samples);
     EXPECT_NEAR(held.tiles.fidelity.mean_levels, streamed.tiles.fidelity.mean_levels, 1e-9);
     fs::remove_all(dir / "streamed");
