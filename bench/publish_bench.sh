@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The web site of a camera-size model (issue 24): bench/scale_fit.sh's capture (big_jpeg's
 # scene at 6000x4000, 40 JPEG q95 lights) fitted to HSH-9 as .exr and as .rti, then
-#   ptm publish model.exr -o site                 (REPEAT rounds; median wall, peak RSS)
+#   ptm publish model.exr -o site                 (REPEAT rounds, a new folder each; median
+#                                                  wall and CPU, peak RSS)
 #   site size against model.rti                   (target <= 1.5x)
 #   build/bin/publish_view_bench site             (first view in headless Chromium from a
 #                                                  127.0.0.1 server: < 3 s, < 15 MB fetched;
@@ -23,17 +24,22 @@ if [ ! -f "$work/model.exr" ]; then
 fi
 walls=""
 rss=""
+cpus=""
 for i in $(seq "$repeat"); do
+  # Into a new folder each round (removing the last round's 650 MB of tiles is not publishing;
+  # with --force into an existing site it adds 2-3 s, more while the disk is busy).
+  rm -rf "$work/site"
   cat "$work/model.exr" > /dev/null  # The model in the page cache, as for every round.
-  /usr/bin/time -f "%e %M" -o "$work/time.txt" $ptm publish "$work/model.exr" -o "$work/site" --force \
+  /usr/bin/time -f "%e %M %U %S" -o "$work/time.txt" $ptm publish "$work/model.exr" -o "$work/site" \
     --title "bench: 6000x4000 HSH-9" 2> "$work/publish.log"
-  read -r w m < "$work/time.txt"
-  walls+="$w "; rss+="$m "
+  read -r w m u s < "$work/time.txt"
+  walls+="$w "; rss+="$m "; cpus+="$(awk -v u="$u" -v s="$s" 'BEGIN {print u + s}') "
 done
 median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 # shellcheck disable=SC2086
-printf 'publish: %.2f s wall (median of %d: %s), %.0f MiB peak (target <= 15 s)\n' "$(median $walls)" "$repeat" \
-  "$walls" "$(awk -v k="$(median $rss)" 'BEGIN {print k / 1024}')"
+printf 'publish: %.2f s wall (median of %d: %s), %.2f s CPU (user + system, median of %s), %.0f MiB peak (target <= 15 s wall)\n' \
+  "$(median $walls)" "$repeat" "$walls" "$(median $cpus)" "$cpus" "$(awk -v k="$(median $rss)" 'BEGIN {print k / 1024}')"
+echo "load average after the rounds: $(cut -d' ' -f1 /proc/loadavg) (2 cores)"
 grep -E "PSNR|->" "$work/publish.log" | sed 's/^/  /'
 site=$(du -sb "$work/site" | cut -f1)
 rti=$(stat -c %s "$work/model.rti")
