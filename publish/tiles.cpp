@@ -233,6 +233,47 @@ double Since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+// The full size a tile row at a time: its float rows (with the overlap) read into a band,
+// quantised into one set of images, tiled and checked, and its own rows halved into the next
+// level, which is returned: the largest image held whole (a quarter of the full size's bytes).
+// Two bands: the next one is read while this one's tiles are written (quantisation stays on
+// the calling thread: OpenCV runs a parallel_for_ serially while another one is running).
+std::vector<cv::Mat> WriteFullSize(ModelRows& rows, const std::vector<uint8_t>* coverage,
+                                   const CompactLayout& layout, const DziGeometry& g,
+                                   TileWriter* writer, TileSummary* times) {
+  const int top = g.MaxLevel();
+  Model bands[2];
+  std::vector<uint8_t> band_coverage;
+  std::vector<cv::Mat> images, half(layout.images.size());
+  auto read = [&](int row) {  // (One read at a time: only it adds to seconds_read.)
+    const auto t0 = std::chrono::steady_clock::now();
+    const cv::Rect rect = g.TileRect(top, 0, row);
+    rows.Read(rect.y, rect.height, 1, &bands[row % 2]);
+    times->seconds_read += Since(t0);
+  };
+  read(0);
+  for (int row = 0; row < g.Rows(top); ++row) {
+    const Model& band = bands[row % 2];
+    const int band_y = g.TileRect(top, 0, row).y;
+    const auto t0 = std::chrono::steady_clock::now();
+    const uint8_t* valid = BandCoverage(band, coverage, band_y, 1, &band_coverage);
+    QuantiseImages(band, valid, layout, &images);
+    times->seconds_quantise += Since(t0);
+    std::future<void> next;  // (Its destructor waits for it, should the tiles throw.)
+    if (row + 1 < g.Rows(top)) next = std::async(std::launch::async, read, row + 1);
+    writer->WriteRows(top, row, row + 1, images, band_y, &band, valid);
+    const int y0 = row * g.tile_size, y1 = std::min(g.height, y0 + g.tile_size);
+    for (size_t i = 0; i < images.size() && top > 0; ++i) {
+      if (images[i].empty()) continue;
+      if (half[i].empty()) half[i].create(g.LevelSize(top - 1), images[i].type());
+      cv::Mat out = half[i].rowRange(y0 / 2, (y1 + 1) / 2);
+      HalveImage(images[i].rowRange(y0 - band_y, y1 - band_y), &out);
+    }
+    if (next.valid()) next.get();
+  }
+  return half;
+}
+
 }  // namespace
 
 TileSummary WriteTiles(ModelRows& rows, const std::vector<uint8_t>* coverage,
@@ -248,51 +289,16 @@ TileSummary WriteTiles(ModelRows& rows, const std::vector<uint8_t>* coverage,
       EnsureDirectory(dir / (image.name + "_files") / std::to_string(level));
   }
   TileWriter writer(g, layout, dir, options, progress);
-  const int top = g.MaxLevel();
-  // The full size a tile row at a time: its float rows (with the overlap) read into a band,
-  // quantised into one set of images, tiled and checked, and its own rows halved into the
-  // next level, which is the largest image held whole (a quarter of the full size's bytes).
-  // Two bands: the next one is read while this one's tiles are written (on the calling
-  // thread alone: OpenCV runs a parallel_for_ serially while another one is running).
-  Model bands[2];
-  std::vector<uint8_t> band_coverage;
-  std::vector<cv::Mat> images, half(layout.images.size());
-  double read_s = 0, quantise_s = 0;
-  auto read = [&](int row) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const cv::Rect rect = g.TileRect(top, 0, row);
-    rows.Read(rect.y, rect.height, 1, &bands[row % 2]);
-    read_s += Since(t0);
-  };
-  read(0);
-  for (int row = 0; row < g.Rows(top); ++row) {
-    const Model& band = bands[row % 2];
-    const int band_y = g.TileRect(top, 0, row).y;
-    const auto t0 = std::chrono::steady_clock::now();
-    const uint8_t* valid = BandCoverage(band, coverage, band_y, 1, &band_coverage);
-    QuantiseImages(band, valid, layout, &images);
-    quantise_s += Since(t0);
-    std::future<void> next;  // (Its destructor waits for it, should the tiles throw.)
-    if (row + 1 < g.Rows(top)) next = std::async(std::launch::async, read, row + 1);
-    writer.WriteRows(top, row, row + 1, images, band_y, &band, valid);
-    const int y0 = row * g.tile_size, y1 = std::min(g.height, y0 + g.tile_size);
-    for (size_t i = 0; i < images.size() && top > 0; ++i) {
-      if (images[i].empty()) continue;
-      if (half[i].empty()) half[i].create(g.LevelSize(top - 1), images[i].type());
-      cv::Mat out = half[i].rowRange(y0 / 2, (y1 + 1) / 2);
-      HalveImage(images[i].rowRange(y0 - band_y, y1 - band_y), &out);
-    }
-    if (next.valid()) next.get();
-  }
-  bands[0] = Model(), bands[1] = Model(), images.clear();
-  for (int level = top - 1; level >= 0; --level) {
+  TileSummary times;
+  std::vector<cv::Mat> half = WriteFullSize(rows, coverage, layout, g, &writer, &times);
+  for (int level = g.MaxLevel() - 1; level >= 0; --level) {
     writer.WriteRows(level, 0, g.Rows(level), half, 0, nullptr, nullptr);
     if (level > 0)
       for (cv::Mat& image : half)
         if (!image.empty()) image = HalveImage(image);
   }
   TileSummary summary = writer.Finish();
-  summary.seconds_read = read_s, summary.seconds_quantise = quantise_s;
+  summary.seconds_read = times.seconds_read, summary.seconds_quantise = times.seconds_quantise;
   return summary;
 }
 
