@@ -1,8 +1,10 @@
 #include "publish/tiles.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <fstream>
+#include <future>
 #include <mutex>
 
 #include "capture/base/atomic_file.h"
@@ -52,7 +54,8 @@ void WriteBytes(const fs::path& path, const std::string& bytes) {
 }
 
 // Compares the default render of one full-size tile's decoded planes with the float model.
-void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
+// `model` and `coverage` hold the model's rows from `row0` (a band); rects are in the model.
+void CheckTile(const Model& model, const uint8_t* coverage, int row0, const CompactLayout& layout,
                const std::vector<cv::Mat>& decoded, const cv::Rect& rect, const cv::Rect& core,
                int step, Accumulator* acc) {
   static const std::vector<Eigen::Vector3d> lights = CheckLights();
@@ -67,7 +70,7 @@ void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout&
   };
   for (int y = core.y; y < core.y + core.height; y += step)
     for (int x = core.x; x < core.x + core.width; x += step) {
-      const size_t pixel = static_cast<size_t>(y) * model.width + x;
+      const size_t pixel = static_cast<size_t>(y - row0) * model.width + x;
       if (coverage && !coverage[pixel]) continue;
       for (size_t i = 0; i < decoded.size(); ++i) {
         const unsigned char* px =
@@ -86,9 +89,29 @@ void CheckTile(const Model& model, const uint8_t* coverage, const CompactLayout&
     }
 }
 
+// How a PNG image's tiles are compressed (docs/rendering.md, measured on the 24 MP model's
+// normals): a 16-bit plane's low bytes are noise, stored (zlib level 1 found nothing to take
+// out of them, at 45 times the time); its high bytes and the coverage are smooth or flat,
+// run-length coded after the Up filter (65% of their bytes against level 1's 71%, in half the
+// time); coefficient planes at `png_level`.
+struct PngCoding {
+  int level = 1;
+  bool runs = false;
+};
+std::vector<PngCoding> PngCodings(const CompactLayout& layout, const TileOptions& options) {
+  std::vector<PngCoding> codings(layout.images.size(), {options.png_level, false});
+  for (size_t i = 0; i < layout.images.size(); ++i) {
+    const CompactImage& image = layout.images[i];
+    const bool coverage = image.planes.size() == 1 && image.planes[0] == layout.coverage_plane;
+    if (image.low_image >= 0 || coverage) codings[i].runs = true;
+    if (image.low_image >= 0) codings[image.low_image] = {0, false};
+  }
+  return codings;
+}
+
 std::string Encode(const cv::Mat& tile, const std::string& format, const TileOptions& options,
-                   bool overview) {
-  if (format == "png") return EncodePng(tile, options.png_level);
+                   const PngCoding& png, bool overview) {
+  if (format == "png") return EncodePng(tile, png.level, png.runs);
   return EncodeJpeg(tile, overview ? std::min(options.jpeg_quality, options.overview_quality)
                                    : options.jpeg_quality);
 }
@@ -106,54 +129,44 @@ std::vector<Eigen::Vector3d> CheckLights() {
   return lights;
 }
 
-TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const CompactLayout& layout,
-                       std::vector<cv::Mat> images, const fs::path& dir, const TileOptions& options,
-                       Progress* progress) {
-  DziGeometry g{model.width, model.height, options.tile_size, options.overlap};
-  TileSummary summary;
-  Accumulator total;
-  std::mutex mutex;
-  for (const CompactImage& image : layout.images) {
-    WriteFileAtomic(dir / (image.name + ".dzi"), DziDescriptor(g, image.format));
-    for (int level = 0; level <= g.MaxLevel(); ++level)
-      EnsureDirectory(dir / (image.name + "_files") / std::to_string(level));
-  }
-  for (int level = g.MaxLevel(); level >= 0; --level) {
-    const int columns = g.Columns(level), rows = g.Rows(level);
-    cv::parallel_for_(cv::Range(0, columns * rows), [&](const cv::Range& range) {
+namespace {
+
+// Writes tiles, level by level or a band of rows at a time, and gathers what WriteTiles returns.
+class TileWriter {
+ public:
+  TileWriter(const DziGeometry& g, const CompactLayout& layout, const fs::path& dir,
+             const TileOptions& options, Progress* progress)
+      : g_(g),
+        layout_(layout),
+        dir_(dir),
+        options_(options),
+        png_(PngCodings(layout, options)),
+        progress_(progress) {}
+
+  // The tiles of `level` in tile rows [row_begin, row_end), cut from `images`, which hold the
+  // level's pixel rows from `image_row0`. At the full size, `band` holds the float model's
+  // rows from `image_row0` (with `coverage`) and the checked tiles are compared with it.
+  void WriteRows(int level, int row_begin, int row_end, const std::vector<cv::Mat>& images,
+                 int image_row0, const Model* band, const uint8_t* coverage) {
+    const int columns = g_.Columns(level), rows = g_.Rows(level);
+    const int count = columns * (row_end - row_begin);
+    cv::parallel_for_(cv::Range(0, count), [&](const cv::Range& range) {
       Accumulator acc;
       long tiles = 0;
       uint64_t bytes = 0;
       for (int t = range.start; t < range.end; ++t) {
-        const int col = t % columns, row = t / columns;
-        const cv::Rect rect = g.TileRect(level, col, row);
+        const int col = t % columns, row = row_begin + t / columns;
+        const cv::Rect rect = g_.TileRect(level, col, row);
+        const cv::Rect local = rect - cv::Point(0, image_row0);
         // The check reads half the full-size tiles, a checkerboard, once there are more than 8.
-        const bool check = level == g.MaxLevel() && (columns * rows <= 8 || (col + row) % 2 == 0);
-        std::vector<cv::Mat> decoded, tiles_of(images.size());
+        const bool check = level == g_.MaxLevel() && (columns * rows <= 8 || (col + row) % 2 == 0);
+        std::vector<cv::Mat> decoded, tiles_of = CutTiles(images, local);
         for (size_t i = 0; i < images.size(); ++i) {
-          if (images[i].empty()) continue;
-          if (images[i].depth() != CV_16U) {
-            tiles_of[i] = images[i](rect).clone();
-            continue;
-          }
-          // A 16-bit image: its high bytes here, its low bytes in its low image.
-          const cv::Mat wide = images[i](rect);
-          cv::Mat& high = tiles_of[i];
-          cv::Mat& low = tiles_of[layout.images[i].low_image];
-          high.create(wide.size(), CV_8UC(wide.channels()));
-          low.create(wide.size(), CV_8UC(wide.channels()));
-          for (int y = 0; y < wide.rows; ++y) {
-            const uint16_t* w = wide.ptr<uint16_t>(y);
-            unsigned char *h = high.ptr<unsigned char>(y), *l = low.ptr<unsigned char>(y);
-            for (int k = 0; k < wide.cols * wide.channels(); ++k)
-              h[k] = w[k] >> 8, l[k] = w[k] & 0xff;
-          }
-        }
-        for (size_t i = 0; i < images.size(); ++i) {
-          const CompactImage& image = layout.images[i];
+          const CompactImage& image = layout_.images[i];
           const cv::Mat& tile = tiles_of[i];
-          const std::string encoded = Encode(tile, image.format, options, level < g.MaxLevel() - 1);
-          WriteBytes(dir / (image.name + "_files") / std::to_string(level) /
+          const std::string encoded =
+              Encode(tile, image.format, options_, png_[i], level < g_.MaxLevel() - 1);
+          WriteBytes(dir_ / (image.name + "_files") / std::to_string(level) /
                          (std::to_string(col) + "_" + std::to_string(row) + "." + image.format),
                      encoded);
           bytes += encoded.size(), ++tiles;
@@ -161,22 +174,131 @@ TileSummary WriteTiles(const Model& model, const uint8_t* coverage, const Compac
             decoded.push_back(image.format == "jpg" ? DecodeJpeg(encoded, tile.channels()) : tile);
         }
         if (check) {
-          const cv::Rect core(col * g.tile_size, row * g.tile_size,
-                              std::min(g.tile_size, model.width - col * g.tile_size),
-                              std::min(g.tile_size, model.height - row * g.tile_size));
-          CheckTile(model, coverage, layout, decoded, rect, core, options.sample_step, &acc);
+          const cv::Rect core(col * g_.tile_size, row * g_.tile_size,
+                              std::min(g_.tile_size, g_.width - col * g_.tile_size),
+                              std::min(g_.tile_size, g_.height - row * g_.tile_size));
+          CheckTile(*band, coverage, image_row0, layout_, decoded, rect, core, options_.sample_step,
+                    &acc);
         }
-        if (progress) progress->Advance(static_cast<long>(images.size()));
+        if (progress_) progress_->Advance(static_cast<long>(images.size()));
       }
-      std::lock_guard<std::mutex> lock(mutex);
-      total.Merge(acc);
-      summary.tiles += tiles, summary.bytes += bytes;
+      std::lock_guard<std::mutex> lock(mutex_);
+      total_.Merge(acc);
+      summary_.tiles += tiles, summary_.bytes += bytes;
     });
+  }
+
+  TileSummary Finish() {
+    summary_.fidelity = total_.Result();
+    return summary_;
+  }
+
+ private:
+  // Each image's tile at `rect` (8-bit; a 16-bit image's high bytes here, its low bytes at
+  // its low image).
+  std::vector<cv::Mat> CutTiles(const std::vector<cv::Mat>& images, const cv::Rect& rect) const {
+    std::vector<cv::Mat> tiles_of(images.size());
+    for (size_t i = 0; i < images.size(); ++i) {
+      if (images[i].empty()) continue;
+      if (images[i].depth() != CV_16U) {
+        tiles_of[i] = images[i](rect).clone();
+        continue;
+      }
+      const cv::Mat wide = images[i](rect);
+      cv::Mat& high = tiles_of[i];
+      cv::Mat& low = tiles_of[layout_.images[i].low_image];
+      high.create(wide.size(), CV_8UC(wide.channels()));
+      low.create(wide.size(), CV_8UC(wide.channels()));
+      for (int y = 0; y < wide.rows; ++y) {
+        const uint16_t* w = wide.ptr<uint16_t>(y);
+        unsigned char *h = high.ptr<unsigned char>(y), *l = low.ptr<unsigned char>(y);
+        for (int k = 0; k < wide.cols * wide.channels(); ++k) h[k] = w[k] >> 8, l[k] = w[k] & 0xff;
+      }
+    }
+    return tiles_of;
+  }
+
+  const DziGeometry& g_;
+  const CompactLayout& layout_;
+  const fs::path& dir_;
+  const TileOptions& options_;
+  const std::vector<PngCoding> png_;
+  Progress* progress_;
+  std::mutex mutex_;
+  Accumulator total_;
+  TileSummary summary_;
+};
+
+double Since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// The full size a tile row at a time: its float rows (with the overlap) read into a band,
+// quantised into one set of images, tiled and checked, and its own rows halved into the next
+// level, which is returned: the largest image held whole (a quarter of the full size's bytes).
+// Two bands: the next one is read while this one's tiles are written (quantisation stays on
+// the calling thread: OpenCV runs a parallel_for_ serially while another one is running).
+std::vector<cv::Mat> WriteFullSize(ModelRows& rows, const std::vector<uint8_t>* coverage,
+                                   const CompactLayout& layout, const DziGeometry& g,
+                                   TileWriter* writer, TileSummary* times) {
+  const int top = g.MaxLevel();
+  Model bands[2];
+  std::vector<uint8_t> band_coverage;
+  std::vector<cv::Mat> images, half(layout.images.size());
+  auto read = [&](int row) {  // (One read at a time: only it adds to seconds_read.)
+    const auto t0 = std::chrono::steady_clock::now();
+    const cv::Rect rect = g.TileRect(top, 0, row);
+    rows.Read(rect.y, rect.height, 1, &bands[row % 2]);
+    times->seconds_read += Since(t0);
+  };
+  read(0);
+  for (int row = 0; row < g.Rows(top); ++row) {
+    const Model& band = bands[row % 2];
+    const int band_y = g.TileRect(top, 0, row).y;
+    const auto t0 = std::chrono::steady_clock::now();
+    const uint8_t* valid = BandCoverage(band, coverage, band_y, 1, &band_coverage);
+    QuantiseImages(band, valid, layout, &images);
+    times->seconds_quantise += Since(t0);
+    std::future<void> next;  // (Its destructor waits for it, should the tiles throw.)
+    if (row + 1 < g.Rows(top)) next = std::async(std::launch::async, read, row + 1);
+    writer->WriteRows(top, row, row + 1, images, band_y, &band, valid);
+    const int y0 = row * g.tile_size, y1 = std::min(g.height, y0 + g.tile_size);
+    for (size_t i = 0; i < images.size() && top > 0; ++i) {
+      if (images[i].empty()) continue;
+      if (half[i].empty()) half[i].create(g.LevelSize(top - 1), images[i].type());
+      cv::Mat out = half[i].rowRange(y0 / 2, (y1 + 1) / 2);
+      HalveImage(images[i].rowRange(y0 - band_y, y1 - band_y), &out);
+    }
+    if (next.valid()) next.get();
+  }
+  return half;
+}
+
+}  // namespace
+
+TileSummary WriteTiles(ModelRows& rows, const std::vector<uint8_t>* coverage,
+                       const CompactLayout& layout, const fs::path& dir, const TileOptions& options,
+                       Progress* progress) {
+  const Model& shape = rows.Shape();
+  const DziGeometry g{shape.width, shape.height, options.tile_size, options.overlap};
+  if (g.tile_size < 2 || g.tile_size % 2 != 0 || g.overlap < 0 || g.overlap >= g.tile_size)
+    throw UsageError("tile size must be even (bands are halved two rows at a time), overlap less");
+  for (const CompactImage& image : layout.images) {
+    WriteFileAtomic(dir / (image.name + ".dzi"), DziDescriptor(g, image.format));
+    for (int level = 0; level <= g.MaxLevel(); ++level)
+      EnsureDirectory(dir / (image.name + "_files") / std::to_string(level));
+  }
+  TileWriter writer(g, layout, dir, options, progress);
+  TileSummary times;
+  std::vector<cv::Mat> half = WriteFullSize(rows, coverage, layout, g, &writer, &times);
+  for (int level = g.MaxLevel() - 1; level >= 0; --level) {
+    writer.WriteRows(level, 0, g.Rows(level), half, 0, nullptr, nullptr);
     if (level > 0)
-      for (cv::Mat& image : images)
+      for (cv::Mat& image : half)
         if (!image.empty()) image = HalveImage(image);
   }
-  summary.fidelity = total.Result();
+  TileSummary summary = writer.Finish();
+  summary.seconds_read = times.seconds_read, summary.seconds_quantise = times.seconds_quantise;
   return summary;
 }
 
