@@ -106,7 +106,7 @@ Model ReadModelWithinMemory(const std::string& path, const std::string& command,
   const uint64_t needed =
       std::max(ModelReadBytes(shape, path), floats * sizeof(float) + shape.Pixels() * extra_bytes_per_pixel);
   CheckMemory(path, command + " of this " + std::to_string(shape.width) + "x" + std::to_string(shape.height) + " " +
-                        BasisName(shape.basis) + " " + FactoringName(shape.factoring) + " model (" +
+                        shape.KindName() + " " + FactoringName(shape.factoring) + " model (" +
                         MiB(floats * sizeof(float)) + " of coefficients)",
               needed);
   return ReadModel(path);

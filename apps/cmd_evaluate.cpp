@@ -66,7 +66,7 @@ void Run(const EvaluateOptions& o) {
                      {"mean_psnr_db", report.per_image_db.empty() ? nlohmann::json(nullptr) : nlohmann::json(report.mean_db)},
                      {"per_light_psnr_db", report.per_image_db},
                      {"images", input.images.size()}, {"file_bytes_per_pixel", bytes},
-                     {"basis", BasisName(model.basis)}, {"factoring", FactoringName(model.factoring)},
+                     {"basis", model.KindName()}, {"factoring", FactoringName(model.factoring)},
                      {"gain", gain}, {"gain_fitted", o.fit_gain}};
     WriteFileAtomic(o.json, j.dump(2) + "\n");
   }

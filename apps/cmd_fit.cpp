@@ -32,6 +32,7 @@ struct FitCommandOptions {
   std::string format = "rgb";        // .ptm layout: rgb (measures best, docs/accuracy.md) | lrgb (half the size).
   std::string factoring;             // Empty: the format's default.
   bool no_refit = false;             // Use each sample's own factored luminance.
+  bool no_learned = false;           // auto chooses among the polynomial bases only.
   bool no_chroma_average = false;    // Chroma of the mean colour instead of the mean chroma.
   std::string report;                // fit.json path.
   int holdout = 0;                   // Leave-k-out check for the report.
@@ -105,8 +106,13 @@ void ApplyFormat(FitCommandOptions& o, PtmFormat* ptm_format) {
   if (o.format != "lrgb" && o.format != "rgb") throw UsageError("--format must be lrgb or rgb");
   *ptm_format = o.format == "rgb" ? PtmFormat::kRgb : PtmFormat::kLrgb;
   Basis named_basis;
-  if (o.fit.basis != "auto" && !ParseBasis(o.fit.basis, &named_basis))
-    throw UsageError("--basis must be auto, ptm, hsh4, hsh9 or hsh16, not '" + o.fit.basis + "'");
+  const bool learned = o.fit.basis == "rbf";
+  if (o.fit.basis != "auto" && !learned && !ParseBasis(o.fit.basis, &named_basis))
+    throw UsageError("--basis must be auto, ptm, hsh4, hsh9, hsh16 or rbf, not '" + o.fit.basis + "'");
+  o.fit.allow_learned = ext == ".exr" && !o.no_learned;  // rbf only where the file can hold it.
+  if (learned && ext != ".exr")
+    throw UsageError("-o " + o.output + ": a learned model (--basis " + o.fit.basis +
+                     ") is stored natively only (.exr); .ptm and .rti hold the PTM and HSH bases");
   std::string factoring = o.factoring;
   if (factoring.empty()) factoring = ext == ".ptm" && o.format == "lrgb" ? "malzbender" : "rgb";
   if (!ParseFactoring(factoring, &o.fit.factoring))
@@ -145,7 +151,13 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   j["format_version"] = 1;
   j["input"] = o.input;
   j["output"] = o.output;
-  j["basis"] = BasisName(s.basis);
+  j["basis"] = s.Kind();
+  if (!s.kind.empty())
+    j["learned"] = {{"kind", s.kind}, {"planes", s.learned_planes}, {"sigma_rad", s.learned_sigma},
+                    {"ridge", s.learned_ridge}, {"cv_psnr_db", s.learned_cv_psnr},
+                    {"explained_variance", s.learned_explained},
+                    {"what", "PCA of the RGB responses; mean and eigen-responses interpolated by a Gaussian "
+                             "RBF of the light angle with an HSH-4 trend; sigma and ridge by stratified folds"}};
   j["factoring"] = FactoringName(s.factoring);
   j["refit"] = o.fit.refit;
   j["chroma_average"] = o.fit.chroma_average;
@@ -168,6 +180,14 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
     scores.push_back({{"basis", BasisName(b.basis)}, {"eligible", b.eligible}, {"loo_rmse", b.loo_rmse},
                       {"condition_number", b.condition}, {"reason", b.reason}});
   j["basis_selection"] = scores;
+  if (!s.kind_scores.empty()) {
+    json kinds = json::array();
+    for (const auto& [kind, psnr] : s.kind_scores) kinds.push_back({{"kind", kind}, {"folded_psnr_db", psnr}});
+    j["kind_selection"] = {{"scores", kinds}, {"chosen", s.Kind()},
+                           {"what", "mean held-out PSNR over stratified folds of the lights (hull layers, then "
+                                    "azimuth), on the sampled pixels; the learned kind is chosen when it scores "
+                                    "best, else the polynomial basis_selection's choice"}};
+  }
   j["warnings"] = s.warnings;
   j["nonfinite_samples"] = s.nonfinite_samples;
   j["seconds"] = {{"total", s.seconds_total}, {"basis_selection", s.seconds_select}, {"fit", s.seconds_fit},
@@ -303,7 +323,10 @@ void Run(FitCommandOptions& o) {
   // (An .exr's scanlines are written during the fit; this is only the closing of the file.)
   const double write_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   std::unique_ptr<HoldoutResult> holdout;
-  if (o.holdout > 0) {
+  if (o.holdout > 0 && !summary.kind.empty()) {
+    summary.warnings.push_back("leave-" + std::to_string(o.holdout) + "-out check skipped: not yet for learned models");
+    std::fprintf(stderr, "fit: warning: %s\n", summary.warnings.back().c_str());
+  } else if (o.holdout > 0) {
     // A check, not the product: when the lights left cannot carry the basis, the model stands
     // and the report says why there is no held-out PSNR.
     try {
@@ -318,9 +341,18 @@ void Run(FitCommandOptions& o) {
   if (!o.report.empty()) WriteFileAtomic(o.report, ReportJson(summary, o, holdout.get(), write_seconds).dump(2) + "\n");
   if (!cli::QuietRequested()) {
     std::fprintf(stderr, "fit: %s: %d images %dx%d, basis %s, factoring %s, condition %.3g, residual rms %.2f levels, %s\n",
-                 o.output.c_str(), summary.images, summary.width, summary.height, BasisName(summary.basis).c_str(),
+                 o.output.c_str(), summary.images, summary.width, summary.height, summary.Kind().c_str(),
                  FactoringName(summary.factoring).c_str(), summary.solve.condition, summary.residual_rms * 255,
                  cli::FormatSeconds(summary.seconds_total).c_str());
+    if (!summary.kind_scores.empty()) {
+      std::string line;
+      char part[64];
+      for (const auto& [kind, psnr] : summary.kind_scores) {
+        std::snprintf(part, sizeof(part), " %s %.2f dB", kind.c_str(), psnr);
+        line += part;
+      }
+      std::fprintf(stderr, "fit: kinds by folded held-out PSNR:%s\n", line.c_str());
+    }
     if (!o.fit.valid_masks.empty())
       std::fprintf(stderr,
                    "fit: validity masks: %ld pixels seen by every image, %ld by fewer (%ld of them "
@@ -352,11 +384,14 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_option("input", o->input, "capture.json, or an .lp light-position file")->required();
   cmd->add_option("-o,--output", o->output, "Model: .exr (native, any basis/factoring), .ptm or .rti (HSH)")->required();
   cmd->add_option("--images", o->images_dir, "Folder where .lp image names are found by basename");
-  cmd->add_option("--basis", o->fit.basis, "auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16")->capture_default_str();
+  cmd->add_option("--basis", o->fit.basis, "auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16 | rbf (learned, .exr only)")
+      ->capture_default_str();
+  cmd->add_option("--planes", o->fit.planes, "Learned kinds: PCA coefficients per pixel (K)")->capture_default_str();
   cmd->add_option("--factoring", o->factoring,
                   "rgb | malzbender | length | plane (default: malzbender for LRGB .ptm, else rgb)");
   cmd->add_option("--format", o->format, ".ptm layout: rgb (per channel, most accurate) | lrgb (half the size)")
       ->capture_default_str();
+  cmd->add_flag("--no-learned", o->no_learned, "--basis auto chooses among the polynomial bases only (not rbf)");
   cmd->add_flag("--no-refit", o->no_refit, "Fit each sample's own factored luminance (skip the report's refit)");
   cmd->add_flag("--no-chroma-average", o->no_chroma_average, "Chroma of the mean colour, not the mean of per-image chroma");
   cmd->add_option("--fit-space", o->fit_space,

@@ -13,6 +13,8 @@ add_library(ptm_fit
   masked_pixel.cpp
   lamp_check.cpp
   fitter.cpp
+  learned_fit.cpp
+  learned_pass.cpp
   evaluate.cpp
 )
 target_link_libraries(ptm_fit

@@ -34,8 +34,8 @@ void ForEachRendered(const Model& model, const std::vector<std::filesystem::path
     if (image.cols != model.width || image.rows != model.height)
       throw InputError(images[i].string(), "size differs from the model");
     SampleDecoder decoder(image.depth());
-    float w[kMaxTerms];
-    EvalBasis(model.basis, lights.directions[i], w);
+    float w[kMaxLightWeights];
+    EvalLightWeights(model, lights.directions[i], w);
     const bool uniform = lights.positions.empty() || !lights.positions[i];
     const Encoding& e = model.encoding;
     const bool proportional = model.linear_light || e.IsLinear();
@@ -51,7 +51,7 @@ void ForEachRendered(const Model& model, const std::vector<std::filesystem::path
         float irradiance = power;
         if (!uniform) {
           const LampSample lamp = SeeLamp(lights, i, c, r, size);
-          EvalBasis(model.basis, lamp.direction, w);
+          EvalLightWeights(model, lamp.direction, w);
           irradiance = static_cast<float>(lamp.irradiance);
         }
         EvalPixel(model, static_cast<size_t>(r) * model.width + c, w, rgb);

@@ -15,6 +15,8 @@
 #include "capture/valid_mask.h"
 #include "fit/accumulate.h"
 #include "fit/band_stream.h"
+#include "fit/gather_samples.h"
+#include "fit/learned_fit.h"
 #include "fit/lamp_check.h"
 #include "fit/mask_bands.h"
 #include "fit/masked_pixel.h"
@@ -36,13 +38,14 @@ double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 // band's accumulators stay in cache.
 constexpr int kBandRows = 16;
 
+}  // namespace
+
 // Gathers the samples image by image, one decoder per thread at a time, recording the decoded
 // bands so that the fit's passes replay them instead of decoding the photographs a second time
 // (BandStream::RecordImage). Without a scratch file (none can be made, or the disk fills) the
 // fit decodes them again, with a warning.
 // Each set gathers through its own decoder (the grid in the fit space, the power estimates'
 // regions in linear light).
-using GatherTarget = std::pair<SampleSet*, const SampleDecoder*>;
 void GatherSamples(const FitOptions& options, BandStream& stream, const std::vector<GatherTarget>& sets,
                    const std::string& label, FitSummary* summary) {
   const char* again = "; the fit decodes the photographs again";
@@ -83,6 +86,8 @@ void GatherSamples(const FitOptions& options, BandStream& stream, const std::vec
   if (record && !stream.FinishRecording(&reason))
     summary->warnings.push_back("the decoded capture could not be kept (" + reason + ")" + again);
 }
+
+namespace {
 
 // What a pass does with each band's accumulators: begin(row0, rows) before the band's rows are
 // accumulated (from this thread), row(r) once band row r's are complete (worker threads, any
@@ -403,6 +408,7 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
   for (const fs::path& p : paths) names.push_back(p.string());
   given.Check(names);
   if (options.threads > 0) cv::setNumThreads(options.threads);
+  if (options.basis == "rbf") return FitLearnedToSink(paths, given, options, sink);
   FitSummary summary;
   // The first image's header fixes the size and type every image must have.
   cv::Size size;
@@ -480,6 +486,14 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
     summary.seconds_power = scratch.seconds_power;
     summary.power_note = scratch.power_note;
   } else {
+    LearnedFit learned;
+    if (options.basis == "auto" && options.allow_learned && !check_lamps &&
+        ChooseLearned(options, lights, samples, cn, &summary, &learned)) {
+      summary.seconds_select = Since(start);
+      FitLearnedFromSamples(stream, samples, learned, lights, options, sink, &summary);
+      summary.seconds_total = Since(start);
+      return summary;
+    }
     basis = ChooseBasis(options, lights, samples, &summary);
     summary.power = lights.power;
   }

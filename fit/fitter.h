@@ -36,7 +36,9 @@ struct PowerOptions {
 };
 
 struct FitOptions {
-  std::string basis = "auto";        // auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16.
+  std::string basis = "auto";        // auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16 | rbf (learned).
+  int planes = 27;                   // The learned kinds' K: PCA coefficients per pixel.
+  bool allow_learned = false;        // auto may choose a learned kind (the output can hold one: .exr).
   Factoring factoring = Factoring::kRgb;  // rgb | malzbender | length | plane.
   bool chroma_average = true;        // Chroma = mean of per-image chroma (the report); else the chroma of the mean colour.
   bool refit = true;                 // Refit each sample's luminance against the averaged chroma (the report).
@@ -122,6 +124,16 @@ struct FitSummary {
   // order, at a lower order, and left empty.
   long pixels_full = 0, pixels_masked = 0, pixels_reduced = 0, pixels_empty = 0;
   LampCheck lamp_check;  // When options.distant_lights was given.
+  // A learned kind ("rbf"; empty for the polynomial bases, named by `basis`): its planes, the
+  // interpolator's cross-validated width and ridge, their folded held-out PSNR (dB) on the
+  // samples, and the share of the samples' variance the planes hold.
+  std::string kind;
+  int learned_planes = 0;
+  double learned_sigma = 0, learned_ridge = 0, learned_cv_psnr = 0, learned_explained = 0;
+  std::string Kind() const { return kind.empty() ? BasisName(basis) : kind; }
+  // auto among every kind: each candidate's mean held-out PSNR (dB) over the stratified folds
+  // of the lights, on the samples; empty when the learned kind was not a candidate.
+  std::vector<std::pair<std::string, double>> kind_scores;
 };
 
 std::string PowerSourceName(PowerSource source);  // "none", "object", "reference", "spheres".

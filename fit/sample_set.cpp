@@ -210,11 +210,12 @@ void ResidualStatistics(const Model& model, const SampleSet& samples, const FitL
   // set of its tile (as the fit's, merged into at most 1024: exact directions would cost a
   // trigonometric basis per sample, and every tile's set tens of MB for a close lamp).
   const std::vector<SampleGroup> groups = GroupSamples(samples, lights, tolerance_deg, 1024);
-  std::vector<float> weights_of(groups.size() * n * kMaxTerms);
+  const size_t stride = model.Learned() ? kMaxLightWeights : kMaxTerms;  // Floats of one light's weights.
+  std::vector<float> weights_of(groups.size() * n * stride);
   std::vector<int> group_of(samples.pixels.size());
   for (size_t g = 0; g < groups.size(); ++g) {
     for (int i = 0; i < n; ++i)
-      EvalBasis(model.basis, groups[g].directions[i], weights_of.data() + (g * n + i) * kMaxTerms);
+      EvalLightWeights(model, groups[g].directions[i], weights_of.data() + (g * n + i) * stride);
     for (size_t s : groups[g].samples) group_of[s] = static_cast<int>(g);
   }
   const size_t per_sample = static_cast<size_t>(n) * cn;
@@ -228,10 +229,10 @@ void ResidualStatistics(const Model& model, const SampleSet& samples, const FitL
     for (int s = range.start; s < range.end; ++s) {
       if (divide) CorrectedSample(samples, lights, s, true, space, divided.data());
       const float* corrected = divide ? divided.data() : samples.Values(s);
-      const float* weights = weights_of.data() + static_cast<size_t>(group_of[s]) * n * kMaxTerms;
+      const float* weights = weights_of.data() + static_cast<size_t>(group_of[s]) * n * stride;
       for (int i = 0; i < n; ++i) {
         float rgb[3];
-        EvalPixel(model, at[s], weights + i * kMaxTerms, rgb);
+        EvalPixel(model, at[s], weights + i * stride, rgb);
         for (int c = 0; c < cn; ++c) {
           const size_t j = s * per_sample + static_cast<size_t>(i) * cn + c;
           const float v = corrected[static_cast<size_t>(i) * cn + c];

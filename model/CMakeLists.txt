@@ -3,6 +3,7 @@
 # the renderers (render/) both stand on it; it knows nothing of fitting photographs.
 add_library(ptm_model
   basis.cpp
+  learned.cpp
   model.cpp
   factoring.cpp
   light_solve.cpp

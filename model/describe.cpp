@@ -38,11 +38,16 @@ std::string DescribeModel(const fs::path& path) {
   // what the renderers check before reading (cli::ReadModelWithinMemory).
   const Model m = ReadModel(path);
   std::ostringstream out;
-  out << path.string() << ": model " << m.width << "x" << m.height << ", basis " << BasisName(m.basis) << " ("
+  out << path.string() << ": model " << m.width << "x" << m.height << ", basis " << m.KindName() << " ("
       << m.Terms() << " terms), factoring " << FactoringName(m.factoring) << ", " << m.channels
       << " channel(s), value_max " << m.value_max << ", lights in " << m.light_frame << " frame"
       << "\n  fitted in " << (m.linear_light ? "linear light (renders re-encode it)" : "the photographs' code values")
       << "; photographs encoded " << m.encoding.Name() << " (" << EscapeForMessage(m.encoding.source) << ")";
+  if (m.learned)
+    out << "\n  learned: " << m.learned->planes << " PCA planes over " << m.learned->Lights()
+        << " training lights, interpolated by a Gaussian RBF of the light angle (sigma " << m.learned->sigma
+        << " rad, ridge " << m.learned->ridge << ") with an HSH-4 trend, lights pulled back to "
+        << m.learned->hull_limit_rad << " rad outside their hull";
   if (m.has_coverage) {
     size_t empty = 0, partial = 0;
     for (float c : m.coverage) empty += c <= 0, partial += c > 0 && c < 1;

@@ -39,11 +39,30 @@ void Model::Validate(const std::string& source) const {
   if (coverage.size() != (has_coverage ? Pixels() : 0))
     throw InputError(source, "coverage size does not match the model size");
   if (!(value_max > 0)) throw InputError(source, "value_max must be positive");
+  if (learned) {
+    if (factoring != Factoring::kRgb || channels != 3)
+      throw InputError(source, "a learned model must be rgb with 3 channels");
+    learned->Validate(source);
+  }
+}
+
+void EvalLightWeights(const Model& model, const Eigen::Vector3d& light, float* w) {
+  if (model.learned) return model.learned->LightWeights(light, w);
+  EvalBasis(model.basis, light, w);
 }
 
 void EvalPixel(const Model& model, size_t pixel, const float* w, float* rgb) {
   const int terms = model.Terms();
   const float* a = model.coeffs.data() + pixel * model.FloatsPerPixel();
+  if (model.learned) {  // I_c = w_c0 + sum_k w_ck c_k.
+    for (int c = 0; c < 3; ++c) {
+      const float* wc = w + c * (terms + 1);
+      float s = wc[0];
+      for (int k = 0; k < terms; ++k) s += wc[k + 1] * a[k];
+      rgb[c] = s;
+    }
+    return;
+  }
   auto dot = [&](const float* c) {
     float s = 0;
     for (int k = 0; k < terms; ++k) s += c[k] * w[k];

@@ -12,12 +12,14 @@
 // Grey models (channels == 1) use the rgb factoring with one plane.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "capture/encoding.h"
 #include "model/basis.h"
 #include "model/large_buffer.h"
+#include "model/learned.h"
 
 namespace ptm {
 
@@ -51,8 +53,16 @@ struct Model {
   bool has_coverage = false;
   FloatBuffer coverage;  // [row * width + col], when has_coverage.
 
-  int Terms() const { return BasisTerms(basis); }
-  int CoeffPlanes() const { return factoring == Factoring::kRgb ? channels : 1; }
+  // A learned kind (model/learned.h): its tables, shared by copies of the model; null for the
+  // polynomial bases. Its pixels hold `planes` coefficients in one plane (rgb factoring, 3
+  // channels), and `basis` is unused.
+  std::shared_ptr<const LearnedTables> learned;
+
+  bool Learned() const { return learned != nullptr; }
+  // "ptm", "hsh4", "hsh9", "hsh16" or the learned kind ("rbf").
+  std::string KindName() const { return learned ? learned->kind : BasisName(basis); }
+  int Terms() const { return learned ? learned->planes : BasisTerms(basis); }
+  int CoeffPlanes() const { return learned || factoring != Factoring::kRgb ? 1 : channels; }
   size_t Pixels() const { return static_cast<size_t>(width) * height; }
   size_t FloatsPerPixel() const { return static_cast<size_t>(CoeffPlanes()) * Terms(); }
   const float* CoeffsAt(int row, int col) const {
@@ -68,7 +78,10 @@ struct Model {
   void Validate(const std::string& source) const;
 };
 
-// Colour of one pixel (RGB, normalised) under basis weights `w` (BasisTerms entries).
+// The weights of one light for every pixel of the model: its basis' terms, or a learned kind's
+// 3 x (K + 1) (up to kMaxLightWeights floats).
+void EvalLightWeights(const Model& model, const Eigen::Vector3d& light, float* w);
+// Colour of one pixel (RGB, normalised) under the weights `w` of EvalLightWeights.
 void EvalPixel(const Model& model, size_t pixel, const float* w, float* rgb);
 
 }  // namespace ptm

@@ -2,6 +2,7 @@
 
 #include <ImfChannelList.h>
 #include <ImfDoubleAttribute.h>
+#include <ImfFloatVectorAttribute.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
@@ -43,6 +44,49 @@ const A* Attribute(const Imf::Header& h, const char* name, const std::string& sr
   if (!a) throw InputError(src, std::string("native model lacks the attribute '") + name + "'");
   return a;
 }
+
+// A learned kind's tables (model/learned.h) as attributes ptmkit.learned.*.
+void InsertLearned(const LearnedTables& t, Imf::Header* h) {
+  h->insert("ptmkit.learned.planes", Imf::IntAttribute(t.planes));
+  h->insert("ptmkit.learned.kernel", Imf::StringAttribute("gaussian-angle"));
+  h->insert("ptmkit.learned.trend", Imf::StringAttribute("hsh4"));
+  h->insert("ptmkit.learned.sigma", Imf::DoubleAttribute(t.sigma));
+  h->insert("ptmkit.learned.ridge", Imf::DoubleAttribute(t.ridge));
+  h->insert("ptmkit.learned.hull_limit_rad", Imf::DoubleAttribute(t.hull_limit_rad));
+  std::vector<float> lights;
+  for (const Eigen::Vector3d& l : t.lights)
+    for (int j = 0; j < 3; ++j) lights.push_back(static_cast<float>(l[j]));
+  h->insert("ptmkit.learned.lights", Imf::FloatVectorAttribute(lights));
+  h->insert("ptmkit.learned.interp", Imf::FloatVectorAttribute(t.interp));
+  h->insert("ptmkit.learned.mean", Imf::FloatVectorAttribute(t.mean));
+  h->insert("ptmkit.learned.basis", Imf::FloatVectorAttribute(t.basis));
+  h->insert("ptmkit.learned.luminance_ptm", Imf::FloatVectorAttribute(t.luminance_ptm));
+}
+
+std::shared_ptr<const LearnedTables> ReadLearned(const Imf::Header& h, const std::string& kind, const std::string& src) {
+  auto t = std::make_shared<LearnedTables>();
+  t->kind = kind;
+  t->planes = Attribute<Imf::IntAttribute>(h, "ptmkit.learned.planes", src)->value();
+  if (Attribute<Imf::StringAttribute>(h, "ptmkit.learned.kernel", src)->value() != "gaussian-angle" ||
+      Attribute<Imf::StringAttribute>(h, "ptmkit.learned.trend", src)->value() != "hsh4")
+    throw InputError(src, "learned model tables: unknown kernel or trend");
+  t->sigma = Attribute<Imf::DoubleAttribute>(h, "ptmkit.learned.sigma", src)->value();
+  t->ridge = Attribute<Imf::DoubleAttribute>(h, "ptmkit.learned.ridge", src)->value();
+  t->hull_limit_rad = Attribute<Imf::DoubleAttribute>(h, "ptmkit.learned.hull_limit_rad", src)->value();
+  const std::vector<float>& lights = Attribute<Imf::FloatVectorAttribute>(h, "ptmkit.learned.lights", src)->value();
+  if (lights.size() % 3 != 0) throw InputError(src, "learned model tables: light list is not of 3-vectors");
+  for (size_t i = 0; i + 2 < lights.size(); i += 3) {
+    const Eigen::Vector3d l(lights[i], lights[i + 1], lights[i + 2]);
+    t->lights.push_back(l.allFinite() && std::abs(l.norm() - 1) < 1e-3 ? l.normalized() : l);
+  }
+  t->interp = Attribute<Imf::FloatVectorAttribute>(h, "ptmkit.learned.interp", src)->value();
+  t->mean = Attribute<Imf::FloatVectorAttribute>(h, "ptmkit.learned.mean", src)->value();
+  t->basis = Attribute<Imf::FloatVectorAttribute>(h, "ptmkit.learned.basis", src)->value();
+  t->luminance_ptm = Attribute<Imf::FloatVectorAttribute>(h, "ptmkit.learned.luminance_ptm", src)->value();
+  t->Validate(src);
+  t->Prepare();
+  return t;
+}
 }  // namespace
 
 namespace internal {
@@ -68,7 +112,8 @@ Imf::Header NativeModelHeader(const Model& shape) {
   header.lineOrder() = Imf::INCREASING_Y;
   header.insert("ptmkit.format", Imf::StringAttribute(kModelFormat));
   header.insert("ptmkit.format_version", Imf::IntAttribute(kModelFormatVersion));
-  header.insert("ptmkit.basis", Imf::StringAttribute(BasisName(shape.basis)));
+  header.insert("ptmkit.basis", Imf::StringAttribute(shape.KindName()));
+  if (shape.learned) InsertLearned(*shape.learned, &header);
   header.insert("ptmkit.factoring", Imf::StringAttribute(FactoringName(shape.factoring)));
   header.insert("ptmkit.channels", Imf::IntAttribute(shape.channels));
   header.insert("ptmkit.value_max", Imf::DoubleAttribute(shape.value_max));
@@ -137,8 +182,11 @@ Model NativeShape(const Imf::Header& h, const fs::path& path) {
   if (version < 1 || version > kModelFormatVersion)
     throw InputError(src, "model format_version " + std::to_string(version) +
                               " is not supported (this ptm reads 1.." + std::to_string(kModelFormatVersion) + ")");
-  if (!ParseBasis(Attribute<Imf::StringAttribute>(h, "ptmkit.basis", src)->value(), &model.basis))
-    throw InputError(src, "unknown basis in the model attributes");
+  const std::string kind = Attribute<Imf::StringAttribute>(h, "ptmkit.basis", src)->value();
+  if (kind == "rbf")
+    model.learned = ReadLearned(h, kind, src);
+  else if (!ParseBasis(kind, &model.basis))
+    throw InputError(src, "unknown basis '" + EscapeForMessage(kind) + "' in the model attributes");
   if (!ParseFactoring(Attribute<Imf::StringAttribute>(h, "ptmkit.factoring", src)->value(), &model.factoring))
     throw InputError(src, "unknown factoring in the model attributes");
   model.channels = Attribute<Imf::IntAttribute>(h, "ptmkit.channels", src)->value();
@@ -164,6 +212,8 @@ Model NativeShape(const Imf::Header& h, const fs::path& path) {
   model.height = static_cast<int>(ht);
   if (model.factoring != Factoring::kRgb && model.channels != 3)
     throw InputError(src, "a factored model must have 3 channels");
+  if (model.learned && (model.factoring != Factoring::kRgb || model.channels != 3))
+    throw InputError(src, "a learned model must be rgb with 3 channels");
   const double floats = static_cast<double>(model.Pixels()) *
                         (model.FloatsPerPixel() + (model.factoring == Factoring::kRgb ? 0 : 3));
   if (floats * sizeof(float) > kMaxExrExpansion * static_cast<double>(fs::file_size(path)))
@@ -274,6 +324,9 @@ Model ReadModel(const fs::path& path) {
 void WriteModel(const fs::path& path, const Model& model, const ModelWriteOptions& options) {
   const std::string ext = LowerExtension(path);
   if (ext == ".exr") return WriteNativeModel(path, model);
+  if (model.Learned())
+    throw UsageError(path.string() + ": a learned model (" + model.KindName() +
+                     ") is stored natively only (.exr); .ptm and .rti hold the PTM and HSH bases");
   if (ext == ".ptm") return WritePtm(path, model, options.ptm_format);
   if (ext == ".rti") return WriteRti(path, model);
   throw UsageError(path.string() + ": unknown model extension (use .exr, .ptm or .rti)");

@@ -124,6 +124,8 @@ nlohmann::json Metadata(const PublishOptions& options, const std::string& source
 PublishSummary PublishModel(const Model& model, const std::string& source, const fs::path& out,
                             const PublishOptions& options) {
   const auto start = std::chrono::steady_clock::now();
+  if (model.Learned())
+    throw UsageError(source + ": ptm publish takes the polynomial bases only, this model is " + model.KindName());
   if (options.tile_format != "jpg" && options.tile_format != "png")
     throw UsageError("--tile-format must be jpg or png, not '" + options.tile_format + "'");
   CheckOutputFolder(out, options.force);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "capture/base/error.h"
 #include "capture/codecs/srgb.h"
 #include "render/derived.h"
 
@@ -38,8 +39,8 @@ void RenderModel(const Model& model, const RenderOptions& options, cv::Mat* out_
   out_mat->create(model.height, model.width, CV_32FC(derived ? 3 : out_channels));
   cv::Mat& out = *out_mat;
   Eigen::Vector3d light = options.light_in_object.normalized();
-  float w[kMaxTerms];
-  EvalBasis(model.basis, light, w);
+  float w[kMaxLightWeights];  // Once per light: the same for every pixel.
+  EvalLightWeights(model, light, w);
   if (options.threads > 0) cv::setNumThreads(options.threads);
   cv::parallel_for_(cv::Range(0, model.height), [&](const cv::Range& rows) {
     for (int r = rows.start; r < rows.end; ++r) {

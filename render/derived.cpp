@@ -38,6 +38,8 @@ Eigen::MatrixXf HshToPtmMatrix(Basis basis) {
 void LuminancePtm(const Model& model, size_t pixel, const Eigen::MatrixXf& hsh_to_ptm, float* a) {
   const int terms = model.Terms();
   const float* c = model.coeffs.data() + pixel * model.FloatsPerPixel();
+  // A learned kind: its stored map from the coefficients to the luminance PTM fit at its lights.
+  if (model.learned) return model.learned->LuminancePtm(c, a);
   float lum[kMaxTerms];
   const int planes = model.CoeffPlanes();
   for (int k = 0; k < terms; ++k) {
@@ -101,8 +103,8 @@ void RenderDerivedRow(const Model& model, const RenderOptions& options, const Ei
   static thread_local Eigen::MatrixXf cached = HshToPtmMatrix(Basis::kPtm);
   if (cached_basis != model.basis) cached = HshToPtmMatrix(model.basis), cached_basis = model.basis;
   const Eigen::MatrixXf& to_ptm = cached;
-  float w[kMaxTerms], wp[6];
-  EvalBasis(model.basis, light, w);
+  float w[kMaxLightWeights], wp[6];
+  EvalLightWeights(model, light, w);
   EvalBasis(Basis::kPtm, light, wp);
   const Eigen::Vector3f h = (light.cast<float>() + Eigen::Vector3f(0, 0, 1)).normalized();
   const bool lum_model = model.factoring == Factoring::kMalzbender || model.factoring == Factoring::kLength;

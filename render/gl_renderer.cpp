@@ -118,15 +118,15 @@ void GlRenderer::Draw(const RenderOptions& options, const GlPlacement& placement
     s.derived = gl::UploadDerived(model, s.per_texture);
   // The light's weights in double then float, exactly as RenderModel and RenderDerivedRow.
   const Eigen::Vector3d light = options.light_in_object.normalized();
-  float w[kMaxTerms], wp[6];
-  EvalBasis(model.basis, light, w);
+  float w[kMaxLightWeights], wp[6];
+  EvalLightWeights(model, light, w);
   EvalBasis(Basis::kPtm, light, wp);
   const Eigen::Vector3f half = (light.cast<float>() + Eigen::Vector3f(0, 0, 1)).normalized();
   const Program& p = s.ProgramFor(options.mode, srgb_encode);
   glUseProgram(p.id);
   glUniform4f(p.place, placement.scale_x, placement.scale_y, placement.offset_x,
               placement.offset_y);
-  glUniform1fv(p.w, model.Terms(), w);
+  glUniform1fv(p.w, model.Learned() ? model.learned->Weights() : model.Terms(), w);
   glUniform1fv(p.wp, 6, wp);
   glUniform3f(p.half, half.x(), half.y(), half.z());
   glUniform1f(p.gain, static_cast<float>(options.diffuse_gain));

@@ -29,7 +29,7 @@ void main() {
 // generated samplers and fetches (FetchCoefficients, FetchDerived), then the body.
 constexpr const char* kFragmentHead = R"(
 uniform ivec2 u_texels;            // Model width, height.
-uniform float u_w[TERMS];          // Basis weights of the light (EvalBasis on the CPU).
+uniform float u_w[WEIGHTS];        // Weights of the light (EvalLightWeights on the CPU).
 uniform float u_wp[6];             // PTM weights of the light (derived modes).
 uniform vec3 u_half;               // normalize(light + (0, 0, 1)) (specular).
 uniform float u_gain;              // Diffuse gain g.
@@ -59,7 +59,16 @@ vec3 Chroma() {
 }
 
 vec3 Colour() {  // EvalPixel; a grey model's value repeated in g and b.
-#if FACTORING == 0 && CHANNELS == 1
+#if LEARNED == 1  // C_c = w_c0 + sum_k w_c(k+1) c_k, the same weights for every pixel.
+  vec3 rgb;
+  for (int ch = 0; ch < 3; ++ch) {
+    int b = ch * (TERMS + 1);
+    float s = u_w[b];
+    for (int k = 0; k < TERMS; ++k) s += u_w[b + 1 + k] * c[k];
+    rgb[ch] = s;
+  }
+  return rgb;
+#elif FACTORING == 0 && CHANNELS == 1
   return vec3(Plane(0));
 #elif FACTORING == 0
   return vec3(Plane(0), Plane(TERMS), Plane(2 * TERMS));
@@ -229,6 +238,8 @@ std::string ModelVertexShader() { return kVertexShader; }
 std::string ModelFragmentShader(const Model& model, int per_texture, RenderMode mode, bool srgb) {
   std::string s = "#version 330 core\n";
   s += "#define TERMS " + std::to_string(model.Terms()) + "\n";
+  s += "#define LEARNED " + std::string(model.Learned() ? "1" : "0") + "\n";
+  s += "#define WEIGHTS " + std::to_string(model.Learned() ? model.learned->Weights() : model.Terms()) + "\n";
   s += "#define PLANES " + std::to_string(model.CoeffPlanes()) + "\n";
   s += "#define CHANNELS " + std::to_string(model.channels) + "\n";
   s += "#define FACTORING " + std::to_string(FactoringCode(model.factoring)) + "\n";

@@ -145,7 +145,8 @@ LayerStack UploadCoefficients(const Model& model, int per_texture) {
   const bool factored = model.factoring != Factoring::kRgb;
   LayerStack stack = CreateStack(model.width, model.height, layers, per_texture);
   UploadBands(stack, model.width, model.height, [&](const cv::Range& rows, const Band& band) {
-    float packed[4 * 13] = {};  // PackedFloats <= 3 * 16 + 1 = 49 floats, 13 layers.
+    // PackedFloats <= max(3 * 16 + 1, kMaxLearnedPlanes + 1) = 65 floats, 17 layers.
+    float packed[4 * 17] = {};
     for (int r = rows.start; r < rows.end; ++r)
       for (int col = 0; col < model.width; ++col) {
         const size_t pixel = static_cast<size_t>(r) * model.width + col;

@@ -65,7 +65,9 @@ TEST(RealCaptures, ADomeTheImagesContradictIsRefusedWithWhatWasMeasured) {
   SplitLp(dir / "dirs.lp", tmp.path());
   const std::string fit =
       "fit " + (tmp.path() / "train.lp").string() + " --images " + dir.string() + " -q -o ";
-  ASSERT_EQ(Ptm(fit + (tmp.path() / "distant.exr").string()).code, 0);
+  // Like with like: the near-lamp fits are polynomial (the learned kind takes distant lights
+  // only), so the distant baseline is auto among the polynomial bases.
+  ASSERT_EQ(Ptm(fit + (tmp.path() / "distant.exr").string() + " --no-learned").code, 0);
   const double distant =
       MeanHeldOutPsnr(tmp.path() / "distant.exr", tmp.path() / "heldout.lp", dir);
   for (const char* diameter : {"1", "2", "4", "16"}) {

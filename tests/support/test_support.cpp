@@ -105,8 +105,8 @@ std::vector<fs::path> WriteModelImages(const fs::path& dir, const Model& model, 
                                        const std::string& extension) {
   return WriteImages(dir, model.width, model.height, lights,
                      [&](int r, int c, const Eigen::Vector3d& light, float* rgb) {
-                       float w[kMaxTerms];
-                       EvalBasis(model.basis, light, w);
+                       float w[kMaxLightWeights];
+                       EvalLightWeights(model, light, w);
                        EvalPixel(model, static_cast<size_t>(r) * model.width + c, w, rgb);
                      }, extension);
 }
@@ -114,9 +114,9 @@ std::vector<fs::path> WriteModelImages(const fs::path& dir, const Model& model, 
 double MaxRenderDifference(const Model& a, const Model& b, const std::vector<Eigen::Vector3d>& lights) {
   double worst = 0;
   for (const Eigen::Vector3d& light : lights) {
-    float wa[kMaxTerms], wb[kMaxTerms];
-    EvalBasis(a.basis, light, wa);
-    EvalBasis(b.basis, light, wb);
+    float wa[kMaxLightWeights], wb[kMaxLightWeights];
+    EvalLightWeights(a, light, wa);
+    EvalLightWeights(b, light, wb);
     for (size_t p = 0; p < a.Pixels(); ++p) {
       float ca[3], cb[3];
       EvalPixel(a, p, wa, ca);

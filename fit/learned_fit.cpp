@@ -1,0 +1,281 @@
+#include "fit/learned_fit.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <opencv2/core.hpp>
+
+#include "capture/base/error.h"
+#include "capture/base/progress.h"
+#include "capture/codecs/row_reader.h"
+#include "fit/gather_samples.h"
+#include "model/fit_sink.h"
+
+namespace ptm {
+namespace fs = std::filesystem;
+
+namespace {
+// The interpolator's grids (docs/accuracy.md, "Learned kinds"): widths of the Gaussian of the
+// angle (rad) and ridges on its unit diagonal; the cross-validation picks one of each.
+constexpr double kSigmas[] = {0.15, 0.2, 0.25, 0.3, 0.4, 0.5};
+constexpr double kRidges[] = {0.01, 0.03, 0.1, 0.3, 1.0};
+constexpr int kMaxFolds = 8;
+
+double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+}
+
+// Indices (into `points`) of the vertices of the convex hull of points[idx], collinear ones left
+// out; all of idx when the points have no area.
+std::vector<int> HullVertices(const std::vector<Eigen::Vector2d>& points, std::vector<int> idx) {
+  std::sort(idx.begin(), idx.end(), [&](int a, int b) {
+    return points[a].x() < points[b].x() ||
+           (points[a].x() == points[b].x() && points[a].y() < points[b].y());
+  });
+  std::vector<int> hull(2 * idx.size());
+  size_t k = 0;
+  for (size_t i = 0; i < idx.size(); ++i) {
+    while (k >= 2 && Cross(points[hull[k - 2]], points[hull[k - 1]], points[idx[i]]) <= 0) --k;
+    hull[k++] = idx[i];
+  }
+  for (size_t i = idx.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && Cross(points[hull[k - 2]], points[hull[k - 1]], points[idx[i - 1]]) <= 0) --k;
+    hull[k++] = idx[i - 1];
+  }
+  hull.resize(k > 0 ? k - 1 : 0);
+  return hull.size() < 3 ? idx : hull;
+}
+
+std::vector<Eigen::Vector3d> Pick(const std::vector<Eigen::Vector3d>& all,
+                                  const std::vector<int>& idx) {
+  std::vector<Eigen::Vector3d> out;
+  for (int i : idx) out.push_back(all[i]);
+  return out;
+}
+}  // namespace
+
+std::vector<int> StratifiedFolds(const std::vector<Eigen::Vector3d>& lights, int folds) {
+  const int n = static_cast<int>(lights.size());
+  std::vector<Eigen::Vector2d> xy;
+  for (const Eigen::Vector3d& l : lights) xy.emplace_back(l.x(), l.y());
+  std::vector<int> layer(n, -1), rest(n);
+  std::iota(rest.begin(), rest.end(), 0);
+  for (int k = 0; !rest.empty(); ++k) {
+    const std::vector<int> v = rest.size() < 4 ? rest : HullVertices(xy, rest);
+    for (int i : v) layer[i] = k;
+    std::vector<int> left;
+    for (int i : rest)
+      if (layer[i] < 0) left.push_back(i);
+    rest = left;
+  }
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    if (layer[a] != layer[b]) return layer[a] < layer[b];
+    return std::atan2(xy[a].y(), xy[a].x()) < std::atan2(xy[b].y(), xy[b].x());
+  });
+  std::vector<int> fold(n);
+  for (int r = 0; r < n; ++r) fold[order[r]] = r % folds;
+  return fold;
+}
+
+Eigen::MatrixXf RbfFoldWeights(const std::vector<Eigen::Vector3d>& train,
+                               const std::vector<Eigen::Vector3d>& test, double sigma,
+                               double ridge) {
+  const Eigen::MatrixXd a = SaddleSolve(train, sigma, ridge);
+  const std::vector<Eigen::Vector2d> hull = EquidistantHull(train);
+  Eigen::MatrixXf w(test.size(), train.size());
+  for (size_t j = 0; j < test.size(); ++j)
+    w.row(j) =
+        (LightFeatures(train, HullLimit(hull, test[j], kLearnedHullLimitRad), sigma).transpose() *
+         a)
+            .cast<float>();
+  return w;
+}
+
+namespace {
+// The complete samples as a lights x (samples * 3) matrix.
+Eigen::MatrixXf SampleMatrix(const SampleSet& samples) {
+  std::vector<size_t> complete;
+  for (size_t s = 0; s < samples.pixels.size(); ++s)
+    if (samples.Complete(s)) complete.push_back(s);
+  const int n = samples.lights, cn = samples.channels;
+  Eigen::MatrixXf y(n, complete.size() * cn);
+  for (size_t j = 0; j < complete.size(); ++j) {
+    const float* v = samples.Values(complete[j]);
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < cn; ++c) y(i, j * cn + c) = v[i * cn + c];
+  }
+  return y;
+}
+
+// Per-light held-out PSNR of each weight function, fold by fold.
+std::vector<std::vector<double>> FoldedPsnrs(const Eigen::MatrixXf& y,
+                                             const std::vector<Eigen::Vector3d>& lights,
+                                             const std::vector<int>& folds,
+                                             const std::vector<FoldWeights>& fns) {
+  const int n = static_cast<int>(lights.size()),
+            f = *std::max_element(folds.begin(), folds.end()) + 1;
+  std::vector<std::vector<double>> psnr(fns.size(), std::vector<double>(n, 0));
+  for (int k = 0; k < f; ++k) {
+    std::vector<int> train, test;
+    for (int i = 0; i < n; ++i) (folds[i] == k ? test : train).push_back(i);
+    if (test.empty()) continue;
+    Eigen::MatrixXf ytrain(train.size(), y.cols());
+    for (size_t i = 0; i < train.size(); ++i) ytrain.row(i) = y.row(train[i]);
+    const std::vector<Eigen::Vector3d> ltrain = Pick(lights, train), ltest = Pick(lights, test);
+    cv::parallel_for_(cv::Range(0, static_cast<int>(fns.size())), [&](const cv::Range& range) {
+      for (int g = range.start; g < range.end; ++g) {
+        const Eigen::MatrixXf pred = (fns[g](ltrain, ltest) * ytrain).cwiseMax(0.0f).cwiseMin(1.0f);
+        for (size_t j = 0; j < test.size(); ++j) {
+          const double mse =
+              (pred.row(j) - y.row(test[j])).squaredNorm() / std::max<Eigen::Index>(1, y.cols());
+          psnr[g][test[j]] = 10 * std::log10(1 / std::max(mse, 1e-12));
+        }
+      }
+    });
+  }
+  return psnr;
+}
+
+double Mean(const std::vector<double>& v) {
+  return std::accumulate(v.begin(), v.end(), 0.0) / std::max<size_t>(1, v.size());
+}
+}  // namespace
+
+double FoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
+                  const std::vector<int>& folds, const FoldWeights& weights) {
+  return Mean(FoldedPsnrs(SampleMatrix(samples), lights, folds, {weights})[0]);
+}
+
+double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
+                            const std::vector<int>& folds, Basis basis) {
+  const int t = BasisTerms(basis);
+  auto matrix = [t, basis](const std::vector<Eigen::Vector3d>& l) {
+    Eigen::MatrixXd b(l.size(), t);
+    for (size_t i = 0; i < l.size(); ++i) {
+      double w[kMaxTerms];
+      EvalBasis(basis, l[i], w);
+      for (int k = 0; k < t; ++k) b(i, k) = w[k];
+    }
+    return b;
+  };
+  return FoldedPsnr(
+      samples, lights, folds,
+      [&](const std::vector<Eigen::Vector3d>& train, const std::vector<Eigen::Vector3d>& test) {
+        const Eigen::MatrixXd pinv =
+            matrix(train).completeOrthogonalDecomposition().pseudoInverse();
+        const Eigen::MatrixXd w = matrix(test) * pinv;
+        return Eigen::MatrixXf(w.cast<float>());
+      });
+}
+
+bool ChooseLearned(const FitOptions& options, const FitLights& lights, const SampleSet& samples,
+                   int channels, FitSummary* summary, LearnedFit* chosen) {
+  std::string why;
+  if (!LearnedEligible(lights, options, channels, &why)) return false;
+  const int n = static_cast<int>(lights.size());
+  *chosen = FitLearnedTables(samples, lights.directions, options.planes);
+  summary->kind_scores.emplace_back(chosen->tables->kind, chosen->cv_psnr);
+  const std::vector<int> folds = StratifiedFolds(lights.directions, std::min(kMaxFolds, n));
+  bool best = true;
+  for (Basis b : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
+    if (n - (n + kMaxFolds - 1) / kMaxFolds < BasisTerms(b) + options.min_extra_lights) continue;
+    const double psnr = PolynomialFoldedPsnr(samples, lights.directions, folds, b);
+    summary->kind_scores.emplace_back(BasisName(b), psnr);
+    best &= chosen->cv_psnr > psnr;
+  }
+  return best;
+}
+
+LearnedFit FitLearnedTables(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
+                            int planes) {
+  const int n = static_cast<int>(lights.size());
+  if (n < kMinLearnedLights)
+    throw InputError(std::to_string(n) + " lights are too few for a learned model (at least " +
+                     std::to_string(kMinLearnedLights) + ")");
+  if (samples.channels != 3)
+    throw InputError("a learned model needs colour photographs (3 channels)");
+  const Eigen::MatrixXf y = SampleMatrix(samples);
+  const Eigen::Index ns = y.cols() / 3;
+  if (ns < 16)
+    throw InputError("too few sampled pixels for a learned model (" + std::to_string(ns) + ")");
+  // (sigma, ridge) by the stratified folds; ties go to the smaller sigma, then ridge.
+  const std::vector<int> folds = StratifiedFolds(lights, std::min(kMaxFolds, n));
+  std::vector<FoldWeights> fns;
+  std::vector<std::pair<double, double>> grid;
+  for (double s : kSigmas)
+    for (double r : kRidges) {
+      grid.emplace_back(s, r);
+      fns.push_back([s, r](const auto& train, const auto& test) {
+        return RbfFoldWeights(train, test, s, r);
+      });
+    }
+  const std::vector<std::vector<double>> psnr = FoldedPsnrs(y, lights, folds, fns);
+  LearnedFit fit;
+  auto tables = std::make_shared<LearnedTables>();
+  fit.cv_psnr = -1e300;
+  for (size_t g = 0; g < grid.size(); ++g)
+    if (Mean(psnr[g]) > fit.cv_psnr)
+      fit.cv_psnr = Mean(psnr[g]), tables->sigma = grid[g].first, tables->ridge = grid[g].second;
+  // The PCA of the responses y_p = [R(l_1..l_N), G(..), B(..)], in double.
+  Eigen::MatrixXd ys(ns, 3 * n);
+  for (Eigen::Index p = 0; p < ns; ++p)
+    for (int c = 0; c < 3; ++c)
+      for (int i = 0; i < n; ++i) ys(p, c * n + i) = y(i, p * 3 + c);
+  const Eigen::VectorXd mu = ys.colwise().mean().transpose();
+  ys.rowwise() -= mu.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(ys.transpose() * ys /
+                                                           static_cast<double>(ns));
+  const Eigen::VectorXd values = eig.eigenvalues().reverse();
+  int rank = 0;
+  while (rank < values.size() && values[rank] > 1e-12 * std::max(values[0], 1e-300)) ++rank;
+  const int k = std::max(1, std::min({planes, 3 * n, rank, kMaxLearnedPlanes}));
+  Eigen::MatrixXd e = eig.eigenvectors().rowwise().reverse().leftCols(k);
+  for (int j = 0; j < k; ++j) {
+    Eigen::Index at;
+    e.col(j).cwiseAbs().maxCoeff(&at);
+    if (e(at, j) < 0) e.col(j) *= -1;
+  }
+  fit.eigen_values.assign(values.data(), values.data() + k);
+  fit.explained = values.head(k).sum() / std::max(values.sum(), 1e-300);
+  // Lambda_c = A [mu_c | E_c]; the luminance PTM map pinv(B_ptm) [mean_c mu_c | mean_c E_c].
+  tables->planes = k;
+  tables->lights = lights;
+  const Eigen::MatrixXd a = SaddleSolve(lights, tables->sigma, tables->ridge);
+  const int f = n + kLearnedTrendTerms;
+  tables->interp.resize(static_cast<size_t>(3) * f * (k + 1));
+  Eigen::MatrixXd lum = Eigen::MatrixXd::Zero(n, k + 1);
+  for (int c = 0; c < 3; ++c) {
+    Eigen::MatrixXd v(n, k + 1);
+    v.col(0) = mu.segment(c * n, n);
+    v.rightCols(k) = e.middleRows(c * n, n);
+    lum += v / 3.0;
+    const Eigen::MatrixXd lam = a * v;
+    for (int j = 0; j < f; ++j)
+      for (int q = 0; q <= k; ++q)
+        tables->interp[(static_cast<size_t>(c) * f + j) * (k + 1) + q] =
+            static_cast<float>(lam(j, q));
+  }
+  Eigen::MatrixXd bptm(n, 6);
+  for (int i = 0; i < n; ++i) {
+    double w[kMaxTerms];
+    EvalBasis(Basis::kPtm, lights[i], w);
+    for (int t = 0; t < 6; ++t) bptm(i, t) = w[t];
+  }
+  const Eigen::MatrixXd lptm = bptm.completeOrthogonalDecomposition().pseudoInverse() * lum;
+  for (int t = 0; t < 6; ++t)
+    for (int q = 0; q <= k; ++q) tables->luminance_ptm.push_back(static_cast<float>(lptm(t, q)));
+  for (int i = 0; i < 3 * n; ++i) tables->mean.push_back(static_cast<float>(mu[i]));
+  for (int i = 0; i < 3 * n; ++i)
+    for (int q = 0; q < k; ++q) tables->basis.push_back(static_cast<float>(e(i, q)));
+  tables->Prepare();
+  fit.tables = tables;
+  return fit;
+}
+
+}  // namespace ptm

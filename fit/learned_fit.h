@@ -1,0 +1,75 @@
+// Fitting the learned kinds (model/learned.h, docs/accuracy.md "Learned kinds"): on the sampled
+// pixels, (sigma, ridge) of the light interpolator by stratified cross-validation over the
+// lights, the PCA of the RGB-concatenated responses, then one streaming pass projecting every
+// pixel onto the K eigen-responses.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "fit/band_stream.h"
+#include "fit/fitter.h"
+#include "fit/sample_set.h"
+#include "model/learned.h"
+
+namespace ptm {
+
+inline constexpr int kMinLearnedLights =
+    8;  // Folds of at least 7 training lights for the 4-term trend.
+
+// Fold of each light (F = min(8, N)): ordered by convex-hull layer of (x, y) (outermost first,
+// the last fewer than 4 one layer), then azimuth, dealt round robin, so every fold holds outer
+// (extrapolated when held out) and grazing lights.
+std::vector<int> StratifiedFolds(const std::vector<Eigen::Vector3d>& lights, int folds);
+
+// Mean held-out PSNR (dB, peak 1) over every light held out once in its fold, of predictions
+// made by `weights(train, test)` (test x train light weights), on the complete samples;
+// predictions clipped to 0..1 as displayed.
+using FoldWeights = std::function<Eigen::MatrixXf(const std::vector<Eigen::Vector3d>& train,
+                                                  const std::vector<Eigen::Vector3d>& test)>;
+double FoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
+                  const std::vector<int>& folds, const FoldWeights& weights);
+// The rbf interpolator's weights (the hull limit from the training lights).
+Eigen::MatrixXf RbfFoldWeights(const std::vector<Eigen::Vector3d>& train,
+                               const std::vector<Eigen::Vector3d>& test, double sigma,
+                               double ridge);
+
+struct LearnedFit {
+  std::shared_ptr<LearnedTables> tables;
+  double cv_psnr = 0;                // The chosen (sigma, ridge)'s folded PSNR.
+  std::vector<double> eigen_values;  // Of the K planes kept.
+  double explained = 0;              // Share of the sample's variance the K planes hold.
+};
+// Cross-validation, PCA and tables from the complete samples (code values of 3 channels).
+// Throws InputError when there are too few lights or complete samples.
+LearnedFit FitLearnedTables(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
+                            int planes);
+
+// Whether the capture and options allow a learned kind (colour, enough distant lights at equal
+// power, rgb, no masks); else why not.
+bool LearnedEligible(const FitLights& lights, const FitOptions& options, int channels,
+                     std::string* why);
+// The coefficient pass and the summary's learned fields, from the first pass's samples (the
+// stream replays it); seconds_select and seconds_total are the caller's.
+void FitLearnedFromSamples(BandStream& stream, const SampleSet& samples, const LearnedFit& fit,
+                           const FitLights& lights, const FitOptions& options, FitSink* sink,
+                           FitSummary* summary);
+// Folded PSNR of a per-channel least-squares fit with the basis (dB), on the same folds.
+double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
+                            const std::vector<int>& folds, Basis basis);
+
+// auto among every kind: the learned kind's and the polynomial bases' folded PSNRs on the same
+// samples and folds (into summary->kind_scores); true, with the learned tables in `chosen`,
+// when the learned kind scores best. False when it is not eligible or loses (the polynomial
+// choice is then ChooseBasis's, as without it).
+bool ChooseLearned(const FitOptions& options, const FitLights& lights, const SampleSet& samples,
+                   int channels, FitSummary* summary, LearnedFit* chosen);
+
+// The whole fit of a learned kind (FitToSink dispatches here for --basis rbf).
+FitSummary FitLearnedToSink(const std::vector<std::filesystem::path>& images,
+                            const FitLights& lights, const FitOptions& options, FitSink* sink);
+
+}  // namespace ptm

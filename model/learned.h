@@ -1,0 +1,66 @@
+// Learned model kinds (issue 22): each pixel holds K coefficients of a PCA of the capture's
+// responses over its lights (RGB concatenated, code values), and the mean and eigen-responses
+// are interpolated over light direction by a Gaussian RBF of the angle between lights with an
+// HSH-4 trend (a joint saddle system), pulled back to dmax outside the lights' hull. For one
+// light every pixel shares the per-channel weights w_c (K + 1 each): I_c = w_c0 + sum_k w_ck c_k.
+// docs/formats.md "Learned kinds" gives the stored tables.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace ptm {
+
+inline constexpr int kMaxLearnedPlanes = 64;
+// Floats of the weights any model kind's light needs (EvalLightWeights): the basis' terms, or
+// 3 x (K + 1) for a learned kind.
+inline constexpr int kMaxLightWeights = 3 * (kMaxLearnedPlanes + 1);
+inline constexpr double kLearnedHullLimitRad =
+    0.2;                                      // Lights pulled back to this far outside the hull.
+inline constexpr int kLearnedTrendTerms = 4;  // HSH-4 trend.
+
+struct LearnedTables {
+  std::string kind = "rbf";
+  int planes = 0;                   // K.
+  double sigma = 0.3, ridge = 0.1;  // Gaussian width (rad) and the kernel matrix's ridge.
+  double hull_limit_rad = kLearnedHullLimitRad;
+  std::vector<Eigen::Vector3d> lights;  // The N training lights (unit, object frame).
+  // interp[(c * (N + 4) + j) * (K + 1) + k]: Lambda_c, the interpolation coefficients of the
+  // mean (k = 0) and eigen-response k - 1 of channel c at feature j.
+  std::vector<float> interp;
+  std::vector<float> mean;           // 3N: the mean response, channel-major.
+  std::vector<float> basis;          // 3N x K, row-major: the eigen-responses (for conversion).
+  std::vector<float> luminance_ptm;  // 6 x (K + 1): [1; c] to the luminance PTM (derived modes).
+  std::vector<Eigen::Vector2d>
+      hull;  // Convex polygon of the lights' equidistant projections (derived).
+
+  int Lights() const { return static_cast<int>(lights.size()); }
+  int Weights() const { return 3 * (planes + 1); }
+  // Recomputes `hull` from the lights; call after setting them.
+  void Prepare();
+  // Throws InputError naming `source` when the tables' sizes or values are inconsistent.
+  void Validate(const std::string& source) const;
+  // The per-channel weights of one light, w[c * (K + 1) + k], in code values / full scale.
+  void LightWeights(const Eigen::Vector3d& light, float* w) const;
+  // The luminance PTM of a pixel's coefficients (6 terms, PTM basis order).
+  void LuminancePtm(const float* coeffs, float* ptm6) const;
+};
+
+// The interpolator's building blocks, shared by the fit's cross-validation.
+double AngleKernel(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double sigma);
+// The (N + 4) x N map from samples at the lights to the interpolant's coefficients: the
+// block of [[G + ridge I, H], [H^T, 0]]^-1 that multiplies [v; 0].
+Eigen::MatrixXd SaddleSolve(const std::vector<Eigen::Vector3d>& lights, double sigma, double ridge);
+// phi(l) = [g(l, l_1..l_N), h_0..h_3(l)] of a light (already hull-limited).
+Eigen::VectorXd LightFeatures(const std::vector<Eigen::Vector3d>& lights, const Eigen::Vector3d& l,
+                              double sigma);
+// Convex polygon (counter-clockwise) of the lights' azimuthal-equidistant projections; empty
+// when degenerate (fewer than 3 lights or no area).
+std::vector<Eigen::Vector2d> EquidistantHull(const std::vector<Eigen::Vector3d>& lights);
+// `light` pulled back along the line to its nearest hull point to `dmax` outside the hull, when
+// it lies farther out; else unchanged.
+Eigen::Vector3d HullLimit(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector3d& light,
+                          double dmax);
+
+}  // namespace ptm

@@ -1,0 +1,284 @@
+// The learned kind `rbf` (model/learned.h, fit/learned_fit.h): reconstruction of a simulated
+// shiny scene at its training lights and at held-out lights (re-rendered intensities against
+// the scene's own renders), the hull limit, the stratified folds, the native file's round trip
+// and its refusal of damaged tables.
+#include "fit/learned_fit.h"
+
+#include <ImathBox.h>
+#include <ImfChannelList.h>
+#include <ImfFloatVectorAttribute.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
+#include <ImfOutputFile.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "capture/base/error.h"
+#include "fit/evaluate.h"
+#include "model/exr_sink.h"
+#include "model/model_io.h"
+#include "render/cpu_render.h"
+#include "tests/support/test_support.h"
+
+namespace ptm {
+namespace {
+using test::TempDir;
+
+constexpr int kWidth = 48, kHeight = 40;
+
+// A shiny relief: per-pixel normal (a sum of bumps) and albedo, Lambertian plus a Blinn-Phong
+// highlight (exponent 40) that moves across the surface with the light, in code values.
+void ShinyScene(int row, int col, const Eigen::Vector3d& light, float* rgb) {
+  const double x = (col - kWidth / 2.0) / kWidth, y = (row - kHeight / 2.0) / kHeight;
+  const Eigen::Vector3d n =
+      Eigen::Vector3d(0.6 * std::sin(7 * x) * std::cos(5 * y), 0.5 * std::cos(6 * y + 2 * x), 1)
+          .normalized();
+  const Eigen::Vector3d albedo(0.45 + 0.25 * std::sin(9 * x), 0.4 + 0.2 * std::cos(8 * y), 0.35);
+  const Eigen::Vector3d h = (light + Eigen::Vector3d(0, 0, 1)).normalized();
+  const double diffuse = std::max(0.0, n.dot(light)),
+               spec = 0.35 * std::pow(std::max(0.0, n.dot(h)), 40);
+  for (int c = 0; c < 3; ++c)
+    rgb[c] = static_cast<float>(std::min(1.0, albedo[c] * diffuse + spec));
+}
+
+struct Split {
+  std::vector<Eigen::Vector3d> train, test;
+};
+Split Lights() {  // 56 lights, every 8th held out (the real captures' protocol).
+  Split s;
+  const auto all = test::HemisphereLights(56, 12, 88);
+  for (size_t i = 0; i < all.size(); ++i) (i % 8 == 3 ? s.test : s.train).push_back(all[i]);
+  return s;
+}
+
+FitOptions Options(const std::string& basis) {
+  FitOptions o;
+  o.basis = basis;
+  o.quiet = true;
+  o.encoding = Encoding::Srgb("test");  // Code values, the default fit space.
+  return o;
+}
+
+class LearnedFitTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    split_ = Lights();
+    train_ = test::WriteImages(dir_ / "train", kWidth, kHeight, split_.train, ShinyScene, ".png");
+    test_ = test::WriteImages(dir_ / "test", kWidth, kHeight, split_.test, ShinyScene, ".png");
+  }
+  TempDir dir_;
+  Split split_;
+  std::vector<std::filesystem::path> train_, test_;
+};
+
+// 8-bit photographs of a shiny scene. Measured: 46.7 dB at the training lights (the ridge
+// smooths them), 34.9 dB at held-out lights against 29.0 for HSH-16. The bounds leave ~3 dB for
+// other compilers' rounding and catch a broken interpolator or projection (which read < 25 dB);
+// the kind must beat HSH-16 at lights it never saw by 3 dB: a highlight that moves between the
+// lights is the reason for the kind.
+TEST_F(LearnedFitTest, ReconstructsTrainingAndHeldOutLights) {
+  Model rbf, hsh16;
+  const FitSummary s = FitModel(train_, split_.train, Options("rbf"), &rbf);
+  FitModel(train_, split_.train, Options("hsh16"), &hsh16);
+  ASSERT_TRUE(rbf.Learned());
+  EXPECT_EQ(s.kind, "rbf");
+  EXPECT_EQ(rbf.Terms(), 27);
+  EXPECT_EQ(rbf.FloatsPerPixel(), 27u);
+  const double at_training = ModelPsnr(rbf, train_, split_.train);
+  const double held_out = ModelPsnr(rbf, test_, split_.test),
+               hsh_held_out = ModelPsnr(hsh16, test_, split_.test);
+  std::printf(
+      "rbf: training %.2f dB, held out %.2f dB (cv %.2f, sigma %.2f ridge %g); hsh16 held out %.2f "
+      "dB\n",
+      at_training, held_out, s.learned_cv_psnr, s.learned_sigma, s.learned_ridge, hsh_held_out);
+  EXPECT_GT(at_training, 40.0);
+  EXPECT_GT(held_out, 32.0);
+  EXPECT_GT(held_out, hsh_held_out + 3.0) << "hsh16 " << hsh_held_out;
+  // The fit's own residual at its lights agrees with the re-rendered PSNR: rms under 2 levels.
+  EXPECT_LT(s.residual_rms * 255, 2.0);
+}
+
+// auto among every kind: on the shiny scene the learned kind scores best on the stratified
+// folds and is chosen, with every candidate's score reported; without allow_learned (a .ptm or
+// .rti output) the choice stays polynomial.
+TEST_F(LearnedFitTest, AutoChoosesAmongEveryKind) {
+  FitOptions o = Options("auto");
+  o.allow_learned = true;
+  Model chosen;
+  const FitSummary s = FitModel(train_, split_.train, o, &chosen);
+  EXPECT_EQ(s.Kind(), "rbf");
+  ASSERT_EQ(s.kind_scores.size(), 5u);
+  EXPECT_EQ(s.kind_scores[0].first, "rbf");
+  for (size_t i = 1; i < s.kind_scores.size(); ++i)
+    EXPECT_GT(s.kind_scores[0].second, s.kind_scores[i].second);
+  EXPECT_GT(ModelPsnr(chosen, test_, split_.test), 32.0);  // As --basis rbf above.
+  o.allow_learned = false;
+  const FitSummary p = FitModel(train_, split_.train, o, &chosen);
+  EXPECT_TRUE(p.kind.empty());
+  EXPECT_FALSE(chosen.Learned());
+}
+
+// Lights far outside the capture's hull are pulled back to 0.2 rad outside it: renders there
+// stay in range instead of following the trend's extrapolation.
+TEST_F(LearnedFitTest, LightsOutsideTheHullAreLimited) {
+  Model rbf;
+  FitModel(train_, split_.train, Options("rbf"), &rbf);
+  const std::vector<Eigen::Vector2d>& hull = rbf.learned->hull;
+  ASSERT_GE(hull.size(), 3u);
+  const Eigen::Vector3d grazing = Eigen::Vector3d(1, 0.2, 0.01).normalized();
+  const Eigen::Vector3d limited = HullLimit(hull, grazing, kLearnedHullLimitRad);
+  EXPECT_GT(limited.z(), grazing.z());  // Moved toward the lights.
+  EXPECT_NEAR(limited.norm(), 1.0, 1e-9);
+  const Eigen::Vector3d overhead(0, 0, 1);
+  EXPECT_EQ(HullLimit(hull, overhead, kLearnedHullLimitRad), overhead);  // Inside: unchanged.
+  RenderOptions ro;
+  ro.light_in_object = grazing;
+  const cv::Mat out = RenderModel(rbf, ro);
+  double lo, hi;
+  cv::minMaxLoc(out.reshape(1), &lo, &hi);
+  EXPECT_GT(lo, -0.25);
+  EXPECT_LT(hi, 1.25);
+}
+
+// Every fold gets its share of the outermost lights (those extrapolated when held out).
+TEST(StratifiedFolds, SpreadOuterLightsOverFolds) {
+  const auto lights = test::HemisphereLights(48, 10, 85);
+  const std::vector<int> folds = StratifiedFolds(lights, 8);
+  std::vector<int> size(8, 0), outer(8, 0);
+  for (size_t i = 0; i < lights.size(); ++i) {
+    ++size[folds[i]];
+    outer[folds[i]] += lights[i].z() < std::sin(25 * M_PI / 180);
+  }
+  for (int f = 0; f < 8; ++f) {
+    EXPECT_EQ(size[f], 6);
+    EXPECT_GE(outer[f], 1) << "fold " << f;
+  }
+}
+
+// The native file holds the learned tables: read back, every render equals the fitted model's.
+TEST_F(LearnedFitTest, NativeRoundTripRendersTheSame) {
+  Model fitted;
+  FitModel(train_, split_.train, Options("rbf"), &fitted);
+  const auto path = dir_ / "rbf.exr";
+  {
+    ExrSink sink(path);
+    FitToSink(train_, split_.train, Options("rbf"), &sink);
+    sink.Finish();
+  }
+  const Model read = ReadModel(path);
+  ASSERT_TRUE(read.Learned());
+  EXPECT_EQ(read.learned->planes, fitted.learned->planes);
+  EXPECT_EQ(read.learned->sigma, fitted.learned->sigma);
+  // Lights are stored as float: weights agree to float rounding of the features.
+  EXPECT_LT(test::MaxRenderDifference(fitted, read, split_.test), 1e-4);
+  EXPECT_EQ(ReadModelShape(path).KindName(), "rbf");
+}
+
+// A learned model goes to .exr only; .ptm and .rti are refused as usage errors.
+TEST_F(LearnedFitTest, PolynomialFormatsAreRefused) {
+  Model fitted;
+  FitModel(train_, split_.train, Options("rbf"), &fitted);
+  EXPECT_THROW(WriteModel(dir_ / "x.ptm", fitted, {}), UsageError);
+  EXPECT_THROW(WriteModel(dir_ / "x.rti", fitted, {}), UsageError);
+}
+
+// Derived modes read the luminance PTM the tables map each pixel to (the least-squares PTM of
+// the model's channel-mean reconstruction at the training lights): its normals agree with a
+// PTM fit's of the same photographs (median under 1 degree; the research measured 0.06-0.08 on
+// the real captures), and gain and specular renders are finite.
+TEST_F(LearnedFitTest, DerivedModesFollowALuminancePtm) {
+  Model rbf, ptm;
+  FitModel(train_, split_.train, Options("rbf"), &rbf);
+  FitModel(train_, split_.train, Options("ptm"), &ptm);
+  RenderOptions ro;
+  ro.mode = RenderMode::kNormals;
+  const cv::Mat a = RenderModel(rbf, ro), b = RenderModel(ptm, ro);
+  std::vector<double> angles;
+  for (int r = 0; r < a.rows; ++r)
+    for (int c = 0; c < a.cols; ++c) {
+      const cv::Vec3f u = a.at<cv::Vec3f>(r, c) * 2 - cv::Vec3f(1, 1, 1),
+                      v = b.at<cv::Vec3f>(r, c) * 2 - cv::Vec3f(1, 1, 1);
+      angles.push_back(std::acos(std::clamp(static_cast<double>(u.dot(v)), -1.0, 1.0)) * 180 /
+                       M_PI);
+    }
+  std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());
+  EXPECT_LT(angles[angles.size() / 2], 1.0);
+  for (RenderMode mode : {RenderMode::kDiffuseGain, RenderMode::kSpecular}) {
+    ro.mode = mode;
+    ro.light_in_object = Eigen::Vector3d(0.3, 0.2, 0.9);
+    EXPECT_TRUE(cv::checkRange(RenderModel(rbf, ro))) << RenderModeName(mode);
+  }
+}
+
+// Rewrites a native model with one learned attribute changed.
+void Damage(const std::filesystem::path& from, const std::filesystem::path& to,
+            const std::function<void(Imf::Header*)>& change) {
+  Imf::InputFile in(from.c_str());
+  Imf::Header h = in.header();
+  change(&h);
+  const Imath::Box2i dw = h.dataWindow();
+  const int w = dw.max.x - dw.min.x + 1, ht = dw.max.y - dw.min.y + 1;
+  Imf::FrameBuffer fb;
+  std::vector<std::vector<float>> planes;
+  for (auto it = h.channels().begin(); it != h.channels().end(); ++it)
+    planes.emplace_back(static_cast<size_t>(w) * ht);
+  int i = 0;
+  for (auto it = h.channels().begin(); it != h.channels().end(); ++it, ++i)
+    fb.insert(it.name(), Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(planes[i].data()),
+                                    sizeof(float), sizeof(float) * w));
+  in.setFrameBuffer(fb);
+  in.readPixels(dw.min.y, dw.max.y);
+  Imf::OutputFile out(to.c_str(), h);
+  out.setFrameBuffer(fb);
+  out.writePixels(ht);
+}
+
+TEST_F(LearnedFitTest, DamagedTablesAreRefusedNamingTheFile) {
+  const auto good = dir_ / "good.exr";
+  {
+    ExrSink sink(good);
+    FitToSink(train_, split_.train, Options("rbf"), &sink);
+    sink.Finish();
+  }
+  const std::vector<std::pair<std::string, std::function<void(Imf::Header*)>>> damages = {
+      {"truncated interpolation table",
+       [](Imf::Header* h) {
+         auto& v = h->typedAttribute<Imf::FloatVectorAttribute>("ptmkit.learned.interp").value();
+         v.resize(v.size() - 1);
+       }},
+      {"non-finite mean",
+       [](Imf::Header* h) {
+         h->typedAttribute<Imf::FloatVectorAttribute>("ptmkit.learned.mean").value()[2] = NAN;
+       }},
+      {"plane count beyond the channels",
+       [](Imf::Header* h) {
+         h->typedAttribute<Imf::IntAttribute>("ptmkit.learned.planes").value() = 40;
+       }},
+      {"plane count zero",
+       [](Imf::Header* h) {
+         h->typedAttribute<Imf::IntAttribute>("ptmkit.learned.planes").value() = 0;
+       }},
+      {"missing luminance map", [](Imf::Header* h) { h->erase("ptmkit.learned.luminance_ptm"); }},
+      {"lights not unit",
+       [](Imf::Header* h) {
+         h->typedAttribute<Imf::FloatVectorAttribute>("ptmkit.learned.lights").value()[0] = 3;
+       }},
+  };
+  for (const auto& [what, change] : damages) {
+    const auto bad = dir_ / ("bad " + what + ".exr");
+    Damage(good, bad, change);
+    try {
+      ReadModel(bad);
+      ADD_FAILURE() << what << ": read without complaint";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos)
+          << what << ": " << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ptm
