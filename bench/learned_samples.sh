@@ -19,7 +19,7 @@ for s in $scenes; do
   for fit in "auto:" "nolearned:--no-learned" "rbf:--basis rbf"; do
     name=${fit%%:*}
     # shellcheck disable=SC2086
-    $ptm fit "$cap" -o "$work/$s/$name.exr" --quiet --report "$work/$s/$name.json" ${fit#*:}
+    $ptm fit "$cap" -o "$work/$s/$name.exr" --quiet --report "$work/$s/$name.json" ${fit#*:} || { line="$line refused |"; continue; }
     db[$name]=$($ptm evaluate "$work/$s/$name.exr" "$work/$s/truth/heldout.lp" --images "$work/$s/truth/heldout" |
       sed -nE 's/.*PSNR ([-0-9.]+) dB.*/\1/p' | head -1)
     kind=$(sed -nE 's/^  "basis": "([a-z0-9]+)".*/\1/p' "$work/$s/$name.json" | head -1)

@@ -488,7 +488,8 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
   } else {
     LearnedFit learned;
     if (options.basis == "auto" && options.allow_learned && !check_lamps &&
-        ChooseLearned(options, lights, samples, cn, &summary, &learned)) {
+        ChooseLearned(options, lights, samples, cn, options.censor_clipped && depth != CV_32F,
+                      &summary, &learned)) {
       summary.seconds_select = Since(start);
       FitLearnedFromSamples(stream, samples, learned, lights, options, sink, &summary);
       summary.seconds_total = Since(start);

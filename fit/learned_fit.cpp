@@ -153,29 +153,50 @@ double FoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& 
 }
 
 double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
-                            const std::vector<int>& folds, Basis basis) {
-  const int t = BasisTerms(basis);
+                            const std::vector<int>& folds, Basis basis, int censor_iterations) {
+  const int t = BasisTerms(basis), n = static_cast<int>(lights.size());
   auto matrix = [t, basis](const std::vector<Eigen::Vector3d>& l) {
-    Eigen::MatrixXd b(l.size(), t);
+    Eigen::MatrixXf b(l.size(), t);
     for (size_t i = 0; i < l.size(); ++i) {
       double w[kMaxTerms];
       EvalBasis(basis, l[i], w);
-      for (int k = 0; k < t; ++k) b(i, k) = w[k];
+      for (int k = 0; k < t; ++k) b(i, k) = static_cast<float>(w[k]);
     }
     return b;
   };
-  return FoldedPsnr(
-      samples, lights, folds,
-      [&](const std::vector<Eigen::Vector3d>& train, const std::vector<Eigen::Vector3d>& test) {
-        const Eigen::MatrixXd pinv =
-            matrix(train).completeOrthogonalDecomposition().pseudoInverse();
-        const Eigen::MatrixXd w = matrix(test) * pinv;
-        return Eigen::MatrixXf(w.cast<float>());
-      });
+  const Eigen::MatrixXf y = SampleMatrix(samples);
+  const int f = *std::max_element(folds.begin(), folds.end()) + 1;
+  std::vector<double> psnr(n, 0);
+  for (int k = 0; k < f; ++k) {
+    std::vector<int> train, test;
+    for (int i = 0; i < n; ++i) (folds[i] == k ? test : train).push_back(i);
+    if (test.empty()) continue;
+    Eigen::MatrixXf ytrain(train.size(), y.cols());
+    for (size_t i = 0; i < train.size(); ++i) ytrain.row(i) = y.row(train[i]);
+    const Eigen::MatrixXf b = matrix(Pick(lights, train));
+    const Eigen::MatrixXf pinv =
+        b.cast<double>().completeOrthogonalDecomposition().pseudoInverse().cast<float>();
+    Eigen::MatrixXf a = pinv * ytrain;
+    // As the fit censors: a sample at full scale says "at least", so where the fit predicts
+    // more it takes the prediction (EM, the fit's iterations; fit/accumulate.h).
+    for (int it = 0; it < censor_iterations; ++it) {
+      const Eigen::MatrixXf predicted = b * a;
+      const Eigen::MatrixXf censored =
+          (ytrain.array() >= 1.0f).select(ytrain.cwiseMax(predicted), ytrain);
+      a = pinv * censored;
+    }
+    const Eigen::MatrixXf pred = (matrix(Pick(lights, test)) * a).cwiseMax(0.0f).cwiseMin(1.0f);
+    for (size_t j = 0; j < test.size(); ++j) {
+      const double mse =
+          (pred.row(j) - y.row(test[j])).squaredNorm() / std::max<Eigen::Index>(1, y.cols());
+      psnr[test[j]] = 10 * std::log10(1 / std::max(mse, 1e-12));
+    }
+  }
+  return Mean(psnr);
 }
 
 bool ChooseLearned(const FitOptions& options, const FitLights& lights, const SampleSet& samples,
-                   int channels, FitSummary* summary, LearnedFit* chosen) {
+                   int channels, bool censor, FitSummary* summary, LearnedFit* chosen) {
   std::string why;
   if (!LearnedEligible(lights, options, channels, &why)) return false;
   const int n = static_cast<int>(lights.size());
@@ -185,7 +206,8 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
   bool best = true;
   for (Basis b : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
     if (n - (n + kMaxFolds - 1) / kMaxFolds < BasisTerms(b) + options.min_extra_lights) continue;
-    const double psnr = PolynomialFoldedPsnr(samples, lights.directions, folds, b);
+    const double psnr = PolynomialFoldedPsnr(samples, lights.directions, folds, b,
+                                             censor ? options.censor_iterations : 0);
     summary->kind_scores.emplace_back(BasisName(b), psnr);
     best &= chosen->cv_psnr > psnr;
   }

@@ -57,16 +57,17 @@ bool LearnedEligible(const FitLights& lights, const FitOptions& options, int cha
 void FitLearnedFromSamples(BandStream& stream, const SampleSet& samples, const LearnedFit& fit,
                            const FitLights& lights, const FitOptions& options, FitSink* sink,
                            FitSummary* summary);
-// Folded PSNR of a per-channel least-squares fit with the basis (dB), on the same folds.
+// Folded PSNR of a per-channel least-squares fit with the basis (dB), on the same folds, with
+// samples at full scale censored as the fit censors them (censor_iterations > 0).
 double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
-                            const std::vector<int>& folds, Basis basis);
+                            const std::vector<int>& folds, Basis basis, int censor_iterations);
 
 // auto among every kind: the learned kind's and the polynomial bases' folded PSNRs on the same
-// samples and folds (into summary->kind_scores); true, with the learned tables in `chosen`,
-// when the learned kind scores best. False when it is not eligible or loses (the polynomial
-// choice is then ChooseBasis's, as without it).
+// samples and folds (into summary->kind_scores; the polynomial fits censored when `censor`); true,
+// with the learned tables in `chosen`, when the learned kind scores best. False when it is not
+// eligible or loses (the polynomial choice is then ChooseBasis's, as without it).
 bool ChooseLearned(const FitOptions& options, const FitLights& lights, const SampleSet& samples,
-                   int channels, FitSummary* summary, LearnedFit* chosen);
+                   int channels, bool censor, FitSummary* summary, LearnedFit* chosen);
 
 // The whole fit of a learned kind (FitToSink dispatches here for --basis rbf).
 FitSummary FitLearnedToSink(const std::vector<std::filesystem::path>& images,

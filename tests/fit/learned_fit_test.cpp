@@ -143,6 +143,33 @@ TEST_F(LearnedFitTest, LightsOutsideTheHullAreLimited) {
   EXPECT_LT(hi, 1.25);
 }
 
+// auto's polynomial candidates are scored as they are fitted: samples clipped at full scale are
+// censored. Photographs of an HSH-9 response that clips: the censored folds predict the
+// held-out lights better than a plain least-squares fit through the clipped values (measured
+// 50.3 against 37.2 dB; the bound is 1 dB) (the specular_clip scene, where this keeps auto at
+// HSH-16: bench/learned_samples.sh).
+TEST(PolynomialFoldedPsnr, CensorsClippedSamplesAsTheFitDoes) {
+  const auto lights = test::HemisphereLights(40, 15, 85);
+  SampleSet samples;
+  samples.Choose(20, 20, 400, 3, static_cast<int>(lights.size()));
+  for (size_t s = 0; s < samples.pixels.size(); ++s)
+    for (size_t i = 0; i < lights.size(); ++i) {
+      double w[kMaxTerms];
+      EvalBasis(Basis::kHsh9, lights[i], w);
+      for (int c = 0; c < 3; ++c) {
+        double v = 0.5;
+        for (int k = 1; k < 9; ++k) v += 0.25 * std::sin(1.7 * k + 0.3 * s + c) * w[k];
+        samples.values[(s * lights.size() + i) * 3 + c] =
+            static_cast<float>(std::min(1.0, 1.2 * v));
+      }
+    }
+  const std::vector<int> folds = StratifiedFolds(lights, 8);
+  const double plain = PolynomialFoldedPsnr(samples, lights, folds, Basis::kHsh9, 0);
+  const double censored = PolynomialFoldedPsnr(samples, lights, folds, Basis::kHsh9, 3);
+  std::printf("hsh9 folded: censored %.2f dB, plain %.2f dB\n", censored, plain);
+  EXPECT_GT(censored, plain + 1.0) << "plain " << plain;
+}
+
 // Every fold gets its share of the outermost lights (those extrapolated when held out).
 TEST(StratifiedFolds, SpreadOuterLightsOverFolds) {
   const auto lights = test::HemisphereLights(48, 10, 85);
