@@ -25,6 +25,9 @@ PTM_FORMAT ?= rgb
 RENDERS ?= left:az=180/el=35 right:az=0/el=35 top:az=90/el=60 raking:az=45/el=12
 # PUBLISH=yes: OUT/site/ (ptm publish of model.exr), with the page's title, credit and licence.
 PUBLISH ?= no
+# The web site's compact form holds the polynomial kinds only (issue 22's learned kinds are
+# not tiled yet): with PUBLISH=yes the native model is chosen among those.
+publish_fit_arg = $(if $(filter yes,$(PUBLISH)),--no-learned)
 TITLE ?=
 CREDIT ?=
 LICENSE ?=
@@ -79,7 +82,7 @@ endif
 
 $(2)/model.exr: $$($(2)/.fit_input_done)
 	@mkdir -p $(2)
-	$$(PTM) fit $$($(2)/.fit_input) -o $$@ --report $(2)/fit.json --holdout 4 $$(FIT_ARGS) $$(threads_arg) $$(QUIET)
+	$$(PTM) fit $$($(2)/.fit_input) -o $$@ --report $(2)/fit.json --holdout 4 $$(publish_fit_arg) $$(FIT_ARGS) $$(threads_arg) $$(QUIET)
 
 $(2)/model.ptm: $$($(2)/.fit_input_done)
 	@mkdir -p $(2)

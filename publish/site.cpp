@@ -127,10 +127,13 @@ PublishSummary PublishModel(const Model& model, const std::string& source, const
 PublishSummary PublishModel(ModelRows& rows, const std::string& source, const fs::path& out,
                             const PublishOptions& options) {
   const auto start = std::chrono::steady_clock::now();
+  const Model& shape = rows.Shape();
+  if (shape.Learned())
+    throw UsageError(source + ": ptm publish takes the polynomial bases only, this model is " + shape.KindName() +
+                     " (fit with --no-learned, or a --basis of ptm, hsh4, hsh9 or hsh16)");
   if (options.tile_format != "jpg" && options.tile_format != "png")
     throw UsageError("--tile-format must be jpg or png, not '" + options.tile_format + "'");
   CheckOutputFolder(out, options.force);
-  const Model& shape = rows.Shape();
   if (options.coverage && options.coverage->size() != shape.Pixels())
     throw InputError(source, "coverage has " + std::to_string(options.coverage->size()) +
                                  " pixels, the model " + std::to_string(shape.Pixels()));
