@@ -187,10 +187,15 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   if (!s.kind_scores.empty()) {
     json kinds = json::array();
     for (const auto& [kind, psnr] : s.kind_scores) kinds.push_back({{"kind", kind}, {"folded_psnr_db", psnr}});
-    j["kind_selection"] = {{"scores", kinds}, {"chosen", s.Kind()},
-                           {"what", "mean held-out PSNR over stratified folds of the lights (hull layers, then "
-                                    "azimuth), on the sampled pixels; the learned kind is chosen when it scores "
-                                    "best, else the polynomial basis_selection's choice"}};
+    j["kind_selection"] = {
+        {"scores", kinds},
+        {"chosen", s.Kind()},
+        {"learned_folds_won", s.learned_folds_won},
+        {"folds", s.learned_folds},
+        {"what",
+         "mean held-out PSNR over stratified folds of the lights (hull layers, then "
+         "azimuth), on the sampled pixels; the learned kind is chosen when it scores "
+         "best, else the polynomial basis_selection's choice"}};
   }
   j["warnings"] = s.warnings;
   j["nonfinite_samples"] = s.nonfinite_samples;
@@ -372,7 +377,10 @@ void Run(FitCommandOptions& o) {
         std::snprintf(part, sizeof(part), " %s %.2f dB", kind.c_str(), psnr);
         line += part;
       }
-      std::fprintf(stderr, "fit: kinds by folded held-out PSNR:%s\n", line.c_str());
+      std::fprintf(
+          stderr,
+          "fit: kinds by folded held-out PSNR:%s (the learned kind best in %d of %d folds)\n",
+          line.c_str(), summary.learned_folds_won, summary.learned_folds);
     }
     if (!o.fit.valid_masks.empty())
       std::fprintf(stderr,

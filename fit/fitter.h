@@ -134,6 +134,8 @@ struct FitSummary {
   // auto among every kind: each candidate's mean held-out PSNR (dB) over the stratified folds
   // of the lights, on the samples; empty when the learned kind was not a candidate.
   std::vector<std::pair<std::string, double>> kind_scores;
+  // The learned kind against the best polynomial, fold by fold: folds scored and folds it won.
+  int learned_folds = 0, learned_folds_won = 0;
 };
 
 std::string PowerSourceName(PowerSource source);  // "none", "object", "reference", "spheres".

@@ -153,7 +153,8 @@ double FoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& 
 }
 
 double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
-                            const std::vector<int>& folds, Basis basis, int censor_iterations) {
+                            const std::vector<int>& folds, Basis basis, int censor_iterations,
+                            std::vector<double>* per_light) {
   const int t = BasisTerms(basis), n = static_cast<int>(lights.size());
   auto matrix = [t, basis](const std::vector<Eigen::Vector3d>& l) {
     Eigen::MatrixXf b(l.size(), t);
@@ -192,6 +193,7 @@ double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::V
       psnr[test[j]] = 10 * std::log10(1 / std::max(mse, 1e-12));
     }
   }
+  if (per_light) *per_light = psnr;
   return Mean(psnr);
 }
 
@@ -204,13 +206,32 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
   summary->kind_scores.emplace_back(chosen->tables->kind, chosen->cv_psnr);
   const std::vector<int> folds = StratifiedFolds(lights.directions, std::min(kMaxFolds, n));
   bool best = true;
+  // Per fold, the mean over its lights of each kind: how often the learned kind wins.
+  const int f = *std::max_element(folds.begin(), folds.end()) + 1;
+  auto fold_means = [&](const std::vector<double>& per_light) {
+    std::vector<double> sum(f, 0), count(f, 0);
+    for (int i = 0; i < n && i < static_cast<int>(per_light.size()); ++i)
+      sum[folds[i]] += per_light[i], ++count[folds[i]];
+    for (int k = 0; k < f; ++k) sum[k] = count[k] ? sum[k] / count[k] : -1e300;
+    return sum;
+  };
+  const std::vector<double> learned = fold_means(chosen->cv_per_light);
+  std::vector<double> best_polynomial(f, -1e300);
   for (Basis b : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
     if (n - (n + kMaxFolds - 1) / kMaxFolds < BasisTerms(b) + options.min_extra_lights) continue;
+    std::vector<double> per_light;
     const double psnr = PolynomialFoldedPsnr(samples, lights.directions, folds, b,
-                                             censor ? options.censor_iterations : 0);
+                                             censor ? options.censor_iterations : 0, &per_light);
     summary->kind_scores.emplace_back(BasisName(b), psnr);
     best &= chosen->cv_psnr > psnr;
+    const std::vector<double> means = fold_means(per_light);
+    for (int k = 0; k < f; ++k) best_polynomial[k] = std::max(best_polynomial[k], means[k]);
   }
+  summary->learned_folds = 0;
+  summary->learned_folds_won = 0;
+  for (int k = 0; k < f; ++k)
+    if (learned[k] > -1e300)
+      ++summary->learned_folds, summary->learned_folds_won += learned[k] > best_polynomial[k];
   return best;
 }
 
@@ -243,7 +264,8 @@ LearnedFit FitLearnedTables(const SampleSet& samples, const std::vector<Eigen::V
   fit.cv_psnr = -1e300;
   for (size_t g = 0; g < grid.size(); ++g)
     if (Mean(psnr[g]) > fit.cv_psnr)
-      fit.cv_psnr = Mean(psnr[g]), tables->sigma = grid[g].first, tables->ridge = grid[g].second;
+      fit.cv_psnr = Mean(psnr[g]), fit.cv_per_light = psnr[g], tables->sigma = grid[g].first,
+      tables->ridge = grid[g].second;
   // The PCA of the responses y_p = [R(l_1..l_N), G(..), B(..)], in double.
   Eigen::MatrixXd ys(ns, 3 * n);
   for (Eigen::Index p = 0; p < ns; ++p)

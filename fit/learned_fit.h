@@ -40,6 +40,7 @@ Eigen::MatrixXf RbfFoldWeights(const std::vector<Eigen::Vector3d>& train,
 struct LearnedFit {
   std::shared_ptr<LearnedTables> tables;
   double cv_psnr = 0;                // The chosen (sigma, ridge)'s folded PSNR.
+  std::vector<double> cv_per_light;  // Its held-out PSNR at each light (in its fold).
   std::vector<double> eigen_values;  // Of the K planes kept.
   double explained = 0;              // Share of the sample's variance the K planes hold.
 };
@@ -60,7 +61,8 @@ void FitLearnedFromSamples(BandStream& stream, const SampleSet& samples, const L
 // Folded PSNR of a per-channel least-squares fit with the basis (dB), on the same folds, with
 // samples at full scale censored as the fit censors them (censor_iterations > 0).
 double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
-                            const std::vector<int>& folds, Basis basis, int censor_iterations);
+                            const std::vector<int>& folds, Basis basis, int censor_iterations,
+                            std::vector<double>* per_light = nullptr);
 
 // auto among every kind: the learned kind's and the polynomial bases' folded PSNRs on the same
 // samples and folds (into summary->kind_scores; the polynomial fits censored when `censor`); true,
