@@ -113,6 +113,25 @@ Eigen::MatrixXf SampleMatrix(const SampleSet& samples) {
   return y;
 }
 
+// Fold k of `folds`: its held-out lights, the rest, and the rest's rows of y.
+struct FoldSplit {
+  std::vector<int> train, test;
+  Eigen::MatrixXf ytrain;
+};
+FoldSplit SplitFold(const Eigen::MatrixXf& y, const std::vector<int>& folds, int k) {
+  FoldSplit split;
+  for (int i = 0; i < static_cast<int>(folds.size()); ++i) (folds[i] == k ? split.test : split.train).push_back(i);
+  split.ytrain.resize(static_cast<Eigen::Index>(split.train.size()), y.cols());
+  for (size_t i = 0; i < split.train.size(); ++i) split.ytrain.row(i) = y.row(split.train[i]);
+  return split;
+}
+
+// PSNR of a predicted row of every sample against the held-out one.
+double RowPsnr(const Eigen::MatrixXf& predicted, Eigen::Index row, const Eigen::MatrixXf& y, int light) {
+  const double mse = (predicted.row(row) - y.row(light)).squaredNorm() / std::max<Eigen::Index>(1, y.cols());
+  return 10 * std::log10(1 / std::max(mse, 1e-12));
+}
+
 // Per-light held-out PSNR of each weight function, fold by fold.
 std::vector<std::vector<double>> FoldedPsnrs(const Eigen::MatrixXf& y,
                                              const std::vector<Eigen::Vector3d>& lights,
@@ -122,20 +141,14 @@ std::vector<std::vector<double>> FoldedPsnrs(const Eigen::MatrixXf& y,
             f = *std::max_element(folds.begin(), folds.end()) + 1;
   std::vector<std::vector<double>> psnr(fns.size(), std::vector<double>(n, 0));
   for (int k = 0; k < f; ++k) {
-    std::vector<int> train, test;
-    for (int i = 0; i < n; ++i) (folds[i] == k ? test : train).push_back(i);
-    if (test.empty()) continue;
-    Eigen::MatrixXf ytrain(train.size(), y.cols());
-    for (size_t i = 0; i < train.size(); ++i) ytrain.row(i) = y.row(train[i]);
-    const std::vector<Eigen::Vector3d> ltrain = Pick(lights, train), ltest = Pick(lights, test);
+    const FoldSplit split = SplitFold(y, folds, k);
+    if (split.test.empty()) continue;
+    const std::vector<Eigen::Vector3d> ltrain = Pick(lights, split.train), ltest = Pick(lights, split.test);
     cv::parallel_for_(cv::Range(0, static_cast<int>(fns.size())), [&](const cv::Range& range) {
       for (int g = range.start; g < range.end; ++g) {
-        const Eigen::MatrixXf pred = (fns[g](ltrain, ltest) * ytrain).cwiseMax(0.0f).cwiseMin(1.0f);
-        for (size_t j = 0; j < test.size(); ++j) {
-          const double mse =
-              (pred.row(j) - y.row(test[j])).squaredNorm() / std::max<Eigen::Index>(1, y.cols());
-          psnr[g][test[j]] = 10 * std::log10(1 / std::max(mse, 1e-12));
-        }
+        const Eigen::MatrixXf pred = (fns[g](ltrain, ltest) * split.ytrain).cwiseMax(0.0f).cwiseMin(1.0f);
+        for (size_t j = 0; j < split.test.size(); ++j)
+          psnr[g][split.test[j]] = RowPsnr(pred, static_cast<Eigen::Index>(j), y, split.test[j]);
       }
     });
   }
@@ -169,12 +182,11 @@ double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::V
   const int f = *std::max_element(folds.begin(), folds.end()) + 1;
   std::vector<double> psnr(n, 0);
   for (int k = 0; k < f; ++k) {
-    std::vector<int> train, test;
-    for (int i = 0; i < n; ++i) (folds[i] == k ? test : train).push_back(i);
+    const FoldSplit split = SplitFold(y, folds, k);
+    const std::vector<int>& test = split.test;
+    const Eigen::MatrixXf& ytrain = split.ytrain;
     if (test.empty()) continue;
-    Eigen::MatrixXf ytrain(train.size(), y.cols());
-    for (size_t i = 0; i < train.size(); ++i) ytrain.row(i) = y.row(train[i]);
-    const Eigen::MatrixXf b = matrix(Pick(lights, train));
+    const Eigen::MatrixXf b = matrix(Pick(lights, split.train));
     const Eigen::MatrixXf pinv =
         b.cast<double>().completeOrthogonalDecomposition().pseudoInverse().cast<float>();
     Eigen::MatrixXf a = pinv * ytrain;
@@ -188,9 +200,7 @@ double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::V
     }
     const Eigen::MatrixXf pred = (matrix(Pick(lights, test)) * a).cwiseMax(0.0f).cwiseMin(1.0f);
     for (size_t j = 0; j < test.size(); ++j) {
-      const double mse =
-          (pred.row(j) - y.row(test[j])).squaredNorm() / std::max<Eigen::Index>(1, y.cols());
-      psnr[test[j]] = 10 * std::log10(1 / std::max(mse, 1e-12));
+      psnr[test[j]] = RowPsnr(pred, static_cast<Eigen::Index>(j), y, test[j]);
     }
   }
   if (per_light) *per_light = psnr;
