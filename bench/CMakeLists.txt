@@ -28,3 +28,6 @@ if(TARGET ptm_browser_harness)
   add_executable(publish_view_bench publish_view_bench.cpp)
   target_link_libraries(publish_view_bench PRIVATE ptm_browser_harness)
 endif()
+# The viewer's frame times on a 24 MP learned model (needs an X display: xvfb-run -a).
+add_executable(viewer_bench viewer_bench.cpp)
+target_link_libraries(viewer_bench PRIVATE ptm_viewer)

@@ -45,29 +45,39 @@ fi
 cp "$work/capture/truth/lights_camera.lp" "$work/capture/images/lights.lp"
 if [ "${GENERATE_ONLY:-0}" = 1 ]; then exit 0; fi
 echo "capture: $(ls "$work"/capture/images/*.jpg | wc -l) JPEGs, $(du -sm --apparent-size "$work"/capture/images | cut -f1) MB"
-declare -A wall rss select last
-ratio_rti=(); ratio_exr=()
+kinds=(ptm)
+for k in ${KINDS:-rti exr rbf}; do [ "$k" = ptm ] || kinds+=("$k"); done
+declare -A wall rss select last ratio
 for i in $(seq "$repeat"); do
-  for ext in ptm rti exr; do
+  for kind in "${kinds[@]}"; do
+    case $kind in
+      rbf) out=$work/model_rbf.exr; extra=(--basis rbf) ;;
+      *) out=$work/model.$kind; extra=() ;;
+    esac
     /usr/bin/time -f "%e %M" -o "$work/time.txt" $ptm fit "$work/capture/images/lights.lp" \
-      -o "$work/model.$ext" --report "$work/fit_$ext.json" --quiet
+      -o "$out" "${extra[@]}" --report "$work/fit_$kind.json" --quiet
     read -r w m < "$work/time.txt"
-    wall[$ext]+="$w "; rss[$ext]+="$m "
-    select[$ext]+="$(jq '.seconds.basis_selection' "$work/fit_$ext.json") "
-    rm -f "$work/model.$ext"
-    last[$ext]=$w
+    wall[$kind]+="$w "; rss[$kind]+="$m "
+    select[$kind]+="$(jq '.seconds.basis_selection' "$work/fit_$kind.json") "
+    rm -f "$out"
+    last[$kind]=$w
   done
-  ratio_rti+=("$(awk -v a="${last[rti]}" -v b="${last[ptm]}" 'BEGIN {print a / b}')")
-  ratio_exr+=("$(awk -v a="${last[exr]}" -v b="${last[ptm]}" 'BEGIN {print a / b}')")
+  for kind in "${kinds[@]}"; do
+    [ "$kind" != ptm ] || continue
+    ratio[$kind]+="$(awk -v a="${last[$kind]}" -v b="${last[ptm]}" 'BEGIN {print a / b}') "
+  done
 done
 median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
-for ext in ptm rti exr; do
+for kind in "${kinds[@]}"; do
   # shellcheck disable=SC2086
-  printf '%s: %.2f s wall, %.0f MiB peak, basis selection %.2f s (basis %s; medians of %d)\n' "$ext" \
-    "$(median ${wall[$ext]})" "$(awk -v k="$(median ${rss[$ext]})" 'BEGIN {print k / 1024}')" \
-    "$(median ${select[$ext]})" "$(jq -r '.basis' "$work/fit_$ext.json")" "$repeat"
+  printf '%s: %.2f s wall, %.0f MiB peak, basis selection %.2f s (kind %s; medians of %d)\n' "$kind" \
+    "$(median ${wall[$kind]})" "$(awk -v k="$(median ${rss[$kind]})" 'BEGIN {print k / 1024}')" \
+    "$(median ${select[$kind]})" "$(jq -r '.learned.kind // .basis' "$work/fit_$kind.json")" "$repeat"
 done
-printf '.rti / .ptm wall, median of the rounds: %.2fx (target <= 3x); rounds: %s\n' "$(median "${ratio_rti[@]}")" "${ratio_rti[*]}"
-printf '.exr / .ptm wall, median of the rounds: %.2fx (target <= 3x); rounds: %s\n' "$(median "${ratio_exr[@]}")" "${ratio_exr[*]}"
-echo "peak targets: .rti and .exr <= 512 MiB; load average at the end: $(cut -d' ' -f1 /proc/loadavg) (2 cores)"
+for kind in "${kinds[@]}"; do
+  [ "$kind" != ptm ] || continue
+  # shellcheck disable=SC2086
+  printf '%s / .ptm wall, median of the rounds: %.2fx (target <= 3x); rounds: %s\n' "$kind" "$(median ${ratio[$kind]})" "${ratio[$kind]}"
+done
+echo "peak targets: <= 512 MiB each; load average at the end: $(cut -d' ' -f1 /proc/loadavg) (2 cores)"
 if [ "${KEEP:-0}" != 1 ]; then rm -rf "$work"; fi

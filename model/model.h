@@ -83,5 +83,8 @@ struct Model {
 void EvalLightWeights(const Model& model, const Eigen::Vector3d& light, float* w);
 // Colour of one pixel (RGB, normalised) under the weights `w` of EvalLightWeights.
 void EvalPixel(const Model& model, size_t pixel, const float* w, float* rgb);
+// EvalPixel of a learned model's `count` pixels from `first` (a row, say) into rgb[3 * i + c],
+// vectorised over the K coefficients (AVX2/FMA where built with it; the same sums otherwise).
+void EvalLearnedPixels(const Model& model, size_t first, int count, const float* w, float* rgb);
 
 }  // namespace ptm

@@ -46,7 +46,9 @@ void RenderModel(const Model& model, const RenderOptions& options, cv::Mat* out_
     for (int r = rows.start; r < rows.end; ++r) {
       float* dst = out.ptr<float>(r);
       const size_t row_start = static_cast<size_t>(r) * model.width;
-      if (options.mode == RenderMode::kDefault) {
+      if (options.mode == RenderMode::kDefault && model.learned) {
+        EvalLearnedPixels(model, row_start, model.width, w, dst);
+      } else if (options.mode == RenderMode::kDefault) {
         for (int c = 0; c < model.width; ++c) EvalPixel(model, row_start + c, w, dst + c * out_channels);
       } else {
         RenderDerivedRow(model, options, light, row_start, dst);

@@ -276,4 +276,25 @@ cv::Mat ViewerWindowFrame(const Model& model, const ViewerState& state, bool ove
   return frame;
 }
 
+std::vector<double> ViewerFrameSeconds(const Model& model, const ViewerState& state, int frames) {
+  GlfwWindow window(static_cast<int>(state.window_size().x), static_cast<int>(state.window_size().y),
+                    "ptm view (frame rate)", false);
+  GlRenderer renderer(model);
+  LightOverlay widget;
+  ViewerState moving = state;
+  std::vector<double> seconds;
+  for (int i = -1; i < frames; ++i) {
+    // As a drag does: the light under a cursor circling the window's centre.
+    const double a = 0.25 * (i + 1), r = 0.3 * std::min(state.window_size().x, state.window_size().y);
+    moving.SetLightFromCursor(0.5 * state.window_size() + r * glm::dvec2(std::cos(a), std::sin(a)));
+    const auto start = std::chrono::steady_clock::now();
+    DrawFrame(window.get(), moving, model.linear_light, &renderer, &widget);
+    glfwSwapBuffers(window.get());
+    glFinish();
+    if (i >= 0)
+      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  return seconds;
+}
+
 }  // namespace ptm

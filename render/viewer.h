@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 #include "model/model.h"
 #include "render/cpu_render.h"
@@ -39,5 +40,11 @@ cv::Mat ViewerScreenshot(const Model& model, const RenderOptions& render);
 // flips gl_FragCoord.y in the window (docs/rendering.md), which the drawing must not feel.
 cv::Mat ViewerWindowFrame(const Model& model, const ViewerState& state, bool overlay,
                           bool after_offscreen_pass = false);
+
+// The viewer's interactivity: `frames` frames of `state` (its window size, zoom and pan) drawn
+// into a hidden window as the viewer draws them, the light dragged on a circle, each finished
+// (glFinish) before the next; the seconds of each, after one unmeasured frame (the upload's
+// first touch). For bench/viewer_bench.
+std::vector<double> ViewerFrameSeconds(const Model& model, const ViewerState& state, int frames);
 
 }  // namespace ptm
