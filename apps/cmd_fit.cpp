@@ -340,16 +340,17 @@ void Run(FitCommandOptions& o) {
   // (An .exr's scanlines are written during the fit; this is only the closing of the file.)
   const double write_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   std::unique_ptr<HoldoutResult> holdout;
-  if (o.holdout > 0 && !summary.kind.empty()) {
-    summary.warnings.push_back("leave-" + std::to_string(o.holdout) + "-out check skipped: not yet for learned models");
-    std::fprintf(stderr, "fit: warning: %s\n", summary.warnings.back().c_str());
-  } else if (o.holdout > 0) {
+  if (o.holdout > 0) {
     // A check, not the product: when the lights left cannot carry the basis, the model stands
     // and the report says why there is no held-out PSNR.
     try {
       FitLights fitted = lights;  // At the powers the whole capture gave.
       fitted.power = summary.power;
-      holdout = std::make_unique<HoldoutResult>(LeaveOutCheck(input.images, fitted, o.fit, summary.basis, o.holdout));
+      // The kind the fit chose (a learned kind at its planes), refitted without the k lights.
+      FitOptions again = o.fit;
+      if (!summary.kind.empty()) again.planes = summary.learned_planes;
+      holdout = std::make_unique<HoldoutResult>(
+          LeaveOutCheck(input.images, fitted, again, summary.Kind(), o.holdout));
     } catch (const Error& e) {
       summary.warnings.push_back("leave-" + std::to_string(o.holdout) + "-out check skipped: " + e.what());
       std::fprintf(stderr, "fit: warning: %s\n", summary.warnings.back().c_str());

@@ -127,15 +127,16 @@ double ModelPsnr(const Model& model, const std::vector<std::filesystem::path>& i
 }
 
 HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images,
-                            const std::vector<Eigen::Vector3d>& lights, FitOptions options, Basis basis, int k) {
+                            const std::vector<Eigen::Vector3d>& lights, FitOptions options,
+                            const std::string& kind, int k) {
   FitLights distant;
   distant.directions = lights;
   options.power.source = PowerSource::kNone;
-  return LeaveOutCheck(images, distant, options, basis, k);
+  return LeaveOutCheck(images, distant, options, kind, k);
 }
 
 HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images, const FitLights& lights,
-                            FitOptions options, Basis basis, int k) {
+                            FitOptions options, const std::string& kind, int k) {
   const int n = static_cast<int>(images.size());
   if (k <= 0 || k >= n) throw UsageError("--holdout must be between 1 and the number of images - 1");
   HoldoutResult result;
@@ -157,7 +158,7 @@ HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images, co
     if (!lights.positions.empty()) to.positions.push_back(lights.positions[i]);
     if (!lights.power.empty()) to.power.push_back(lights.power[i]);
   }
-  options.basis = BasisName(basis);
+  options.basis = kind;
   options.valid_masks = fit_masks;
   options.quiet = true;
   options.power.source = PowerSource::kNone;  // The powers `lights` carries.

@@ -43,13 +43,15 @@ struct HoldoutResult {
   double psnr_db = 0;         // At those lights, model fitted without them.
 };
 
-// Fits without k evenly spread lights (same options, same basis) and measures PSNR there.
+// Fits without k evenly spread lights (same options, same kind: a basis name, or a learned
+// kind with options.planes) and measures PSNR there.
 // With FitLights: the held-out images measured as ModelPsnr(FitLights) does, every image at
 // the powers `lights` carries (no power estimate of its own).
 HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images,
-                            const std::vector<Eigen::Vector3d>& lights, FitOptions options, Basis basis, int k);
+                            const std::vector<Eigen::Vector3d>& lights, FitOptions options,
+                            const std::string& kind, int k);
 HoldoutResult LeaveOutCheck(const std::vector<std::filesystem::path>& images, const FitLights& lights,
-                            FitOptions options, Basis basis, int k);
+                            FitOptions options, const std::string& kind, int k);
 
 // A per-channel (rgb factoring) model of `basis` fitted by least squares to `model`'s own
 // reconstruction at `lights`: how a plane-factored model is exported to an RGB .ptm.

@@ -1,5 +1,6 @@
 // Fit: basis, colour factoring, refit, censored (robust) fitting of clipped samples, linear
-// light, the basis-choice sample, and 8-bit files (.ptm, .rti) against the native float model.
+// light, the basis-choice sample, 8-bit files (.ptm, .rti) against the native float model, and
+// the learned kinds (issue 22). Each row says its bytes a pixel (file size over pixels).
 // Error: RMSE in 8-bit levels at the simulator's held-out lights against its noise-free truth.
 #include <cctype>
 #include <chrono>
@@ -46,8 +47,17 @@ std::vector<FitSetting> FitSettings(const BenchOptions& o) {
     s.push_back(File(Make("ptm rgb -> .ptm RGB 8-bit", "ptm"), ".ptm"));
     return s;
   }
-  s.push_back(Make("auto rgb (default)", "auto"));
+  // The CLI's default for an .exr: auto among the polynomial and the learned kinds.
+  FitSetting default_auto = Make("auto (default: polynomial or learned)", "auto");
+  default_auto.fit.allow_learned = true;
+  s.push_back(default_auto);
+  s.push_back(Make("auto rgb, polynomial only (--no-learned)", "auto"));
   for (const char* b : {"ptm", "hsh4", "hsh9", "hsh16"}) s.push_back(Make(std::string(b) + " rgb", b));
+  for (int planes : o.quick ? std::vector<int>{27} : std::vector<int>{27, 18, 9}) {
+    FitSetting learned = Make("rbf, " + std::to_string(planes) + " planes", "rbf");
+    learned.fit.planes = planes;
+    s.push_back(learned);
+  }
   const std::vector<std::string> factored_bases =
       o.quick ? std::vector<std::string>{"ptm"} : std::vector<std::string>{"ptm", "hsh9", "hsh16"};
   for (const std::string& b : factored_bases) {
@@ -59,7 +69,7 @@ std::vector<FitSetting> FitSettings(const BenchOptions& o) {
       s.push_back(no);
     }
   }
-  FitSetting nocensor = Make("auto rgb, no censoring (robust off)", "auto");
+  FitSetting nocensor = Make("auto rgb, no censoring (robust off)", "auto");  // Polynomial.
   nocensor.fit.censor_clipped = false;
   s.push_back(nocensor);
   if (!o.quick) {
@@ -140,8 +150,11 @@ void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* resul
     row.time_unit = "fit + write, " + std::to_string(scene.images) + " images " + std::to_string(scene.width) + "x" +
                     std::to_string(scene.height);
     row.repeats = o.Repeats();
-    row.detail = "basis " + BasisName(summary.basis) + "; fit " + Fixed(Median(fit_s), 3) + " s + write " +
-                 Fixed(Median(write_s), 3) + " s; " + Fixed(fs::file_size(path) / 1e6, 2) + " MB " + s.ext;
+    const double bytes_per_pixel = static_cast<double>(fs::file_size(path)) / model.Pixels();
+    row.detail = (summary.kind.empty() ? "basis " + BasisName(summary.basis) : summary.kind + " " + std::to_string(summary.learned_planes) + " planes") +
+                 "; fit " + Fixed(Median(fit_s), 3) + " s + write " + Fixed(Median(write_s), 3) + " s; " +
+                 Fixed(fs::file_size(path) / 1e6, 2) + " MB " + s.ext + ", " + Fixed(bytes_per_pixel, 1) + " B/px (" +
+                 std::to_string(measured.FloatsPerPixel() + (measured.factoring == Factoring::kRgb ? 0 : 3)) + " values a pixel)";
     AddRow(o, result, std::move(row));
   }
 }
@@ -165,7 +178,9 @@ StageResult SweepFit(const BenchOptions& o) {
       "beside it. 8-bit rows are measured on the file as read back (.ptm, .rti), native rows on the "
       "float .exr. Seconds: the fit (with basis choice for auto, and the per-channel conversion of a "
       "plane model for an 8-bit file) plus writing the model file, as `ptm fit` spends them; the detail "
-      "column splits the two (writing the compressed float .exr costs more than an 8-bit file).";
+      "column splits the two (writing the compressed float .exr costs more than an 8-bit file) and gives "
+      "the file's bytes a pixel. The learned rows (rbf, K planes) are the PCA-and-RBF kind of issue 22 in "
+      "the native .exr; the default row is auto as `ptm fit -o m.exr` runs it (learned kinds candidates).";
   return result;
 }
 

@@ -101,6 +101,19 @@ TEST_F(LearnedFitTest, ReconstructsTrainingAndHeldOutLights) {
   EXPECT_LT(s.residual_rms * 255, 2.0);
 }
 
+// `ptm fit --holdout k` of a learned kind refits that kind without k lights and measures them
+// (it was skipped): on the shiny scene it measured 37.9 dB against HSH-16's 30.5 at the same 6
+// lights. The bounds are those of the held-out test above (32 dB; a broken refit reads < 25)
+// and a margin over HSH-16 of 2 dB, under the 7.4 measured, as the kind's reason to exist.
+TEST_F(LearnedFitTest, LeaveOutCheckRefitsTheLearnedKind) {
+  const HoldoutResult rbf = LeaveOutCheck(train_, split_.train, Options("rbf"), "rbf", 6);
+  const HoldoutResult hsh = LeaveOutCheck(train_, split_.train, Options("hsh16"), "hsh16", 6);
+  EXPECT_EQ(rbf.held_out.size(), 6u);
+  EXPECT_GT(rbf.psnr_db, 32.0);
+  std::printf("leave-6-out: rbf %.2f dB, hsh16 %.2f dB\n", rbf.psnr_db, hsh.psnr_db);
+  EXPECT_GT(rbf.psnr_db, hsh.psnr_db + 2.0) << "hsh16 " << hsh.psnr_db;
+}
+
 // auto among every kind: on the shiny scene the learned kind scores best on the stratified
 // folds and is chosen, with every candidate's score reported; without allow_learned (a .ptm or
 // .rti output) the choice stays polynomial.
