@@ -50,6 +50,15 @@ void Run(RenderCommandOptions& o) {
   }
   for (size_t i = 0; i < lights.size(); ++i) {
     o.render.light_in_object = lights[i];
+    // A learned model does not extrapolate: a light beyond its limit outside the capture's
+    // lights renders as the light at the limit (model/learned.h), which the user is told.
+    const double outside = model.learned ? HullDistance(model.learned->hull, lights[i]) : 0;
+    if (model.learned && outside > model.learned->hull_limit_rad)
+      std::fprintf(stderr,
+                   "render: warning: light %.3f,%.3f,%.3f lies %.2f rad outside the capture's lights; "
+                   "the %s model renders it as the light %.2f rad outside them (it does not extrapolate)\n",
+                   lights[i].x(), lights[i].y(), lights[i].z(), outside, model.learned->kind.c_str(),
+                   model.learned->hull_limit_rad);
     auto start = std::chrono::steady_clock::now();
     cv::Mat render;
     if (gpu) gpu->Render(o.render, &render);

@@ -3,7 +3,8 @@
 # item3, item9), with the protocol of their README: every 8th light (index 3, 11, 19, ...) left
 # out of the fit, each model relit at those lights, PSNR over all pixels of the 8-bit images,
 # the mean over the held-out lights. Each row is one `ptm fit` setting (FITS below; add your
-# own with FITS="name:args;name:args"); prints a markdown table (and the fits' seconds).
+# own with FITS="name:args;name:args"); prints a markdown table with the fits' seconds and
+# each model's values a pixel (`ptm info`: bytes a pixel at 8 bits, before image compression).
 # Skips (exit 0) when the folder is absent.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,7 +30,7 @@ split() {  # capture
       print nt > tr; print nh > ho
       for (i = 0; i < n; ++i) print line[i] > (i % 8 == 3 ? ho : tr) }' "$dir/dirs.lp"
 }
-declare -A result seconds
+declare -A result seconds values
 IFS=';' read -r -a settings <<< "$fits"
 for c in $captures; do
   split "$c"
@@ -45,18 +46,19 @@ for c in $captures; do
     $ptm fit "$work/$c/train.lp" --images "$real/$c" -o "$model" --quiet $args
     end=$(date +%s.%N)
     seconds[$c,$name]=$(echo "$end - $start" | bc)
+    values[$name]=$($ptm info "$model" | sed -nE 's/^ *([0-9]+) values a pixel.*/\1/p')
     result[$c,$name]=$($ptm evaluate "$model" "$work/$c/heldout.lp" --images "$real/$c" |
       sed -nE 's/.*mean of the per-light PSNRs ([-0-9.]+) dB.*/\1/p')
   done
 done
-header="| fit |"
-rule="|---|"
+header="| fit | values a pixel |"
+rule="|---|---|"
 for c in $captures; do header="$header $c dB (s) |"; rule="$rule---|"; done
 echo "$header"
 echo "$rule"
 for s in "${settings[@]}"; do
   name=${s%%:*}
-  line="| $name |"
+  line="| $name | ${values[$name]} |"
   for c in $captures; do line="$line ${result[$c,$name]} (${seconds[$c,$name]%.*}.${seconds[$c,$name]#*.}) |"; done
   echo "$line" | sed -E 's/\(([0-9]*)\.([0-9]{2})[0-9]*\)/(\1.\2)/g'
 done

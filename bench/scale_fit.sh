@@ -52,6 +52,7 @@ for i in $(seq "$repeat"); do
   for kind in "${kinds[@]}"; do
     case $kind in
       rbf) out=$work/model_rbf.exr; extra=(--basis rbf) ;;
+      rti_hsh16) out=$work/model_hsh16.rti; extra=(--basis hsh16) ;;  # The .rti's largest basis.
       *) out=$work/model.$kind; extra=() ;;
     esac
     /usr/bin/time -f "%e %M" -o "$work/time.txt" $ptm fit "$work/capture/images/lights.lp" \

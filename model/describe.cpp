@@ -41,6 +41,9 @@ std::string DescribeModel(const fs::path& path) {
   out << path.string() << ": model " << m.width << "x" << m.height << ", basis " << m.KindName() << " ("
       << m.Terms() << " terms), factoring " << FactoringName(m.factoring) << ", " << m.channels
       << " channel(s), value_max " << m.value_max << ", lights in " << m.light_frame << " frame"
+      // Its size before any compression: what an 8-bit file holds a pixel (.ptm, .rti, the
+      // compact form), four times that as floats.
+      << "\n  " << m.FloatsPerPixel() + (m.factoring == Factoring::kRgb ? 0 : 3) << " values a pixel"
       << "\n  fitted in " << (m.linear_light ? "linear light (renders re-encode it)" : "the photographs' code values")
       << "; photographs encoded " << m.encoding.Name() << " (" << EscapeForMessage(m.encoding.source) << ")";
   if (m.learned)

@@ -77,21 +77,38 @@ std::vector<Eigen::Vector2d> EquidistantHull(const std::vector<Eigen::Vector3d>&
   return hull;
 }
 
-Eigen::Vector3d HullLimit(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector3d& light,
-                          double dmax) {
-  if (hull.empty()) return light;
-  const Eigen::Vector2d q = Equidistant(light);
+namespace {
+// The hull point nearest to `light`'s projection q, and whether q lies outside the hull.
+bool NearestHullPoint(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d& q,
+                      Eigen::Vector2d* nearest, double* distance) {
   bool outside = false;
-  double best = 1e300;
-  Eigen::Vector2d nearest(0, 0);
+  *distance = 1e300;
   for (size_t i = 0; i < hull.size(); ++i) {
     const Eigen::Vector2d& a = hull[i];
     const Eigen::Vector2d e = hull[(i + 1) % hull.size()] - a;
     if (e.x() * (q - a).y() - e.y() * (q - a).x() < 0) outside = true;
     const double t = std::clamp((q - a).dot(e) / std::max(e.squaredNorm(), 1e-300), 0.0, 1.0);
     const Eigen::Vector2d c = a + t * e;
-    if ((q - c).norm() < best) best = (q - c).norm(), nearest = c;
+    if ((q - c).norm() < *distance) *distance = (q - c).norm(), *nearest = c;
   }
+  return outside;
+}
+}  // namespace
+
+double HullDistance(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector3d& light) {
+  if (hull.empty()) return 0;
+  Eigen::Vector2d nearest;
+  double distance = 0;
+  return NearestHullPoint(hull, Equidistant(light.normalized()), &nearest, &distance) ? distance : 0;
+}
+
+Eigen::Vector3d HullLimit(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector3d& light,
+                          double dmax) {
+  if (hull.empty()) return light;
+  const Eigen::Vector2d q = Equidistant(light);
+  Eigen::Vector2d nearest(0, 0);
+  double best = 0;
+  const bool outside = NearestHullPoint(hull, q, &nearest, &best);
   if (!outside || best <= dmax) return light;
   const Eigen::Vector2d p = nearest + (dmax / best) * (q - nearest);
   const double r = p.norm(), theta = std::min(r, M_PI / 2 - 1e-3);

@@ -58,6 +58,9 @@ Eigen::VectorXd LightFeatures(const std::vector<Eigen::Vector3d>& lights, const 
 // Convex polygon (counter-clockwise) of the lights' azimuthal-equidistant projections; empty
 // when degenerate (fewer than 3 lights or no area).
 std::vector<Eigen::Vector2d> EquidistantHull(const std::vector<Eigen::Vector3d>& lights);
+// How far (rad, in the equidistant projection) `light` lies outside the hull; 0 inside it or
+// when the hull is empty.
+double HullDistance(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector3d& light);
 // `light` pulled back along the line to its nearest hull point to `dmax` outside the hull, when
 // it lies farther out; else unchanged.
 Eigen::Vector3d HullLimit(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector3d& light,

@@ -147,6 +147,11 @@ TEST_F(LearnedFitTest, LightsOutsideTheHullAreLimited) {
   EXPECT_NEAR(limited.norm(), 1.0, 1e-9);
   const Eigen::Vector3d overhead(0, 0, 1);
   EXPECT_EQ(HullLimit(hull, overhead, kLearnedHullLimitRad), overhead);  // Inside: unchanged.
+  // What `ptm render` warns of: the grazing light lies beyond the limit (the lights reach 12
+  // degrees of elevation, it is at 0.6: over 0.2 rad), the overhead light inside (0).
+  EXPECT_GT(HullDistance(hull, grazing), kLearnedHullLimitRad);
+  EXPECT_EQ(HullDistance(hull, overhead), 0.0);
+  EXPECT_NEAR(HullDistance(hull, limited), kLearnedHullLimitRad, 1e-6);  // Pulled back to it.
   RenderOptions ro;
   ro.light_in_object = grazing;
   const cv::Mat out = RenderModel(rbf, ro);
