@@ -7,33 +7,8 @@
 
 namespace {
 
-ptm::Model MakeModel(int size, ptm::Basis basis, ptm::Factoring factoring) {
-  ptm::Model m;
-  ptm::bench::FillRandomModel(size, basis, factoring, &m);
-  return m;
-}
-
-void BM_Render(benchmark::State& state, ptm::Basis basis, ptm::Factoring factoring, ptm::RenderMode mode) {
-  const int size = static_cast<int>(state.range(0));
-  const ptm::Model model = MakeModel(size, basis, factoring);
-  ptm::RenderOptions options;
-  options.mode = mode;
-  double angle = 0;
-  cv::Mat out;  // Reused between frames, as a viewer does.
-  for (auto _ : state) {
-    options.light_in_object = Eigen::Vector3d(0.5 * std::cos(angle), 0.5 * std::sin(angle), 0.7);
-    angle += 0.1;
-    ptm::RenderModel(model, options, &out);
-    benchmark::DoNotOptimize(out.data);
-  }
-  state.counters["MPix/s"] = benchmark::Counter(static_cast<double>(size) * size * state.iterations() / 1e6,
-                                                benchmark::Counter::kIsRate);
-}
-
-void BM_RenderLearned(benchmark::State& state, ptm::RenderMode mode) {
-  const int size = static_cast<int>(state.range(0)), planes = static_cast<int>(state.range(1));
-  ptm::Model model;
-  ptm::bench::FillRandomLearnedModel(size, size, planes, &model);
+// Frames of `model` with a new light each (on a circle), into a reused buffer as a viewer does.
+void RenderFrames(benchmark::State& state, const ptm::Model& model, ptm::RenderMode mode) {
   ptm::RenderOptions options;
   options.mode = mode;
   double angle = 0;
@@ -44,8 +19,21 @@ void BM_RenderLearned(benchmark::State& state, ptm::RenderMode mode) {
     ptm::RenderModel(model, options, &out);
     benchmark::DoNotOptimize(out.data);
   }
-  state.counters["MPix/s"] = benchmark::Counter(static_cast<double>(size) * size * state.iterations() / 1e6,
+  state.counters["MPix/s"] = benchmark::Counter(static_cast<double>(model.Pixels()) * state.iterations() / 1e6,
                                                 benchmark::Counter::kIsRate);
+}
+
+void BM_Render(benchmark::State& state, ptm::Basis basis, ptm::Factoring factoring, ptm::RenderMode mode) {
+  ptm::Model model;
+  ptm::bench::FillRandomModel(static_cast<int>(state.range(0)), basis, factoring, &model);
+  RenderFrames(state, model, mode);
+}
+
+void BM_RenderLearned(benchmark::State& state, ptm::RenderMode mode) {
+  const int size = static_cast<int>(state.range(0)), planes = static_cast<int>(state.range(1));
+  ptm::Model model;
+  ptm::bench::FillRandomLearnedModel(size, size, planes, &model);
+  RenderFrames(state, model, mode);
 }
 
 using ptm::Basis;
