@@ -1,39 +1,15 @@
 #include "model/ptm_sink.h"
 
-#include <immintrin.h>
-
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
 
 #include "capture/base/atomic_file.h"
 #include "capture/base/error.h"
+#include "model/halves.h"
 
 namespace ptm {
-namespace {
 using namespace internal;
-
-constexpr float kHalfMax = 65504.0f;
-
-// Float to half and back, round to nearest even, eight at a time with F16C.
-#if defined(__F16C__)
-void ToHalves(const float* in, size_t n, uint16_t* out) {
-  size_t i = 0;
-  for (; i + 8 <= n; i += 8)
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), _mm256_cvtps_ph(_mm256_loadu_ps(in + i), _MM_FROUND_TO_NEAREST_INT));
-  for (; i < n; ++i) out[i] = _cvtss_sh(in[i], _MM_FROUND_TO_NEAREST_INT);
-}
-void FromHalves(const uint16_t* in, size_t n, float* out) {
-  size_t i = 0;
-  for (; i + 8 <= n; i += 8)
-    _mm256_storeu_ps(out + i, _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(in + i))));
-  for (; i < n; ++i) out[i] = _cvtsh_ss(in[i]);
-}
-#else
-#error "ptm_sink.cpp needs F16C (-mf16c, on by default in the top-level CMakeLists)"
-#endif
-
-}  // namespace
 
 void PtmSink::Begin(const Model& shape) {
   CheckPtmShape(shape, format_, "PTM output");

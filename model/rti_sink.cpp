@@ -5,6 +5,7 @@
 
 #include "capture/base/atomic_file.h"
 #include "capture/base/error.h"
+#include "model/halves.h"
 
 namespace ptm {
 
@@ -22,15 +23,23 @@ float* RtiSink::Coeffs(int row0, int rows) {
   band_row0_ = row0, band_rows_ = rows;
   writes_.StartBand(rows);
   band_.resize(static_cast<size_t>(rows) * RowValues());
+  band_halves_.resize(band_.size());
   return band_.data();
 }
 
 void RtiSink::CommitRow(int, int r) {
   const size_t n = RowValues();
-  const float* a = band_.data() + static_cast<size_t>(r) * n;
+  const size_t offset = static_cast<size_t>(r) * n;
+  // The row as it is kept (halves), and its ranges as Write will quantise those values.
+  internal::ToHalves(band_.data() + offset, n, band_halves_.data() + offset);
+  thread_local std::vector<float> kept;
+  kept.resize(n);
+  internal::FromHalves(band_halves_.data() + offset, n, kept.data());
+  const float* a = kept.data();
   internal::RtiRanges part(shape_.Terms());
   part.Add(a, n);
-  // Summed, not branched, so the loop vectorises; any NaN or Inf leaves a non-finite sum.
+  // Summed, not branched, so the loop vectorises; any NaN or Inf (a half overflows to Inf
+  // beyond 65504) leaves a non-finite sum.
   float sum = 0;
   for (size_t j = 0; j < n; ++j) sum += a[j] * 0.0f;
   {
@@ -43,8 +52,8 @@ void RtiSink::CommitRow(int, int r) {
 }
 
 void RtiSink::WriteBand() {
-  scratch_.WriteAt(static_cast<uint64_t>(band_row0_) * RowValues() * sizeof(float), band_.data(),
-                   band_.size() * sizeof(float));
+  scratch_.WriteAt(static_cast<uint64_t>(band_row0_) * RowValues() * sizeof(uint16_t), band_halves_.data(),
+                   band_halves_.size() * sizeof(uint16_t));
 }
 
 void RtiSink::Commit(int, int) {
@@ -67,13 +76,16 @@ void RtiSink::Write(const std::filesystem::path& path) const {
   std::mutex error_mutex;
   cv::parallel_for_(cv::Range(0, chunks), [&](const cv::Range& range) {
     thread_local std::vector<float> values;
+    thread_local std::vector<uint16_t> halves;
     thread_local std::vector<uint8_t> bytes;
-    values.resize(kChunkRows * row_values), bytes.resize(kChunkRows * row_values);
+    values.resize(kChunkRows * row_values), halves.resize(values.size()), bytes.resize(values.size());
     try {
       for (int chunk = range.start; chunk < range.end; ++chunk) {
         const int r0 = chunk * kChunkRows, rows = std::min(kChunkRows, shape_.height - r0);
         const size_t count = rows * row_values;
-        scratch_.ReadAt(static_cast<uint64_t>(r0) * row_values * sizeof(float), values.data(), count * sizeof(float));
+        scratch_.ReadAt(static_cast<uint64_t>(r0) * row_values * sizeof(uint16_t), halves.data(),
+                        count * sizeof(uint16_t));
+        internal::FromHalves(halves.data(), count, values.data());
         internal::QuantiseRti(values.data(), count, scale, ranges_.lo, bytes.data());
         out.WriteAt(header.size() + static_cast<uint64_t>(r0) * row_values, bytes.data(), count);
       }

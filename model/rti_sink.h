@@ -1,10 +1,12 @@
 // A fit streamed to an HSH .rti. The file's per-term scale and bias come before its bytes and
-// depend on every pixel, so the sink keeps the float coefficients (already in the file's order:
-// rows top first, pixel, colour, term) in an unlinked scratch file beside the output
-// (capture/base/raw_file.h) and tracks each term's range as the bands arrive; Write quantises
-// the scratch file back chunk by chunk. The floats are kept exactly, so the bytes are those
-// WriteRti writes for the same model (tests/fit/stream_sinks_test.cpp); the process holds one
-// band, the scratch data lives in the page cache (4.6 GB for a 6000x4000 HSH-16 fit).
+// depend on every pixel, so the sink keeps the coefficients (already in the file's order: rows
+// top first, pixel, colour, term) as IEEE halves in an unlinked scratch file beside the output
+// (capture/base/raw_file.h) and tracks each term's range of the kept values as the bands
+// arrive; Write quantises the scratch file back chunk by chunk. A half keeps 11 significant
+// bits, so it moves a coefficient by at most 1/8 of the file's 8-bit step (as PtmSink's
+// halves; tests/fit/stream_sinks_test.cpp bounds it against WriteRti of the float model). The
+// process holds one band; the scratch data lives in the page cache (2.3 GB for a 6000x4000
+// HSH-16 fit, 4.6 GB as floats, the cost that made the .rti fit slow on fast machines).
 #pragma once
 
 #include <filesystem>
@@ -43,7 +45,8 @@ class RtiSink : public FitSink {
   int band_row0_ = 0, band_rows_ = 0;
   BandWrites writes_;  // The band's last committed row writes it.
   std::vector<float> band_;        // The band being finished, Model layout.
-  RawFile scratch_;                // [row][pixel][colour][term] floats.
+  std::vector<uint16_t> band_halves_;  // The same as halves, what the scratch file keeps.
+  RawFile scratch_;                // [row][pixel][colour][term] halves.
   internal::RtiRanges ranges_{1};
   bool finite_ = true;
   std::mutex mutex_;

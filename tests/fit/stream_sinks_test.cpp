@@ -49,7 +49,30 @@ FitOptions Options(const std::string& basis, Factoring factoring) {
   return o;
 }
 
-TEST(RtiSink, WritesTheBytesWriteRtiWritesForTheSameFit) {
+// Two .rti files of one fit agree coefficient by coefficient within `steps` of each term's 8-bit
+// step (its range over 255, taken from `b`'s values).
+void ExpectRtisAgree(const fs::path& a_path, const fs::path& b_path, double steps) {
+  const Model a = ReadRti(a_path), b = ReadRti(b_path);
+  ASSERT_EQ(a.coeffs.size(), b.coeffs.size());
+  const size_t terms = b.Terms(), n = b.coeffs.size();
+  std::vector<double> lo(terms, 1e300), hi(terms, -1e300);
+  for (size_t j = 0; j < n; ++j)
+    lo[j % terms] = std::min<double>(lo[j % terms], b.coeffs[j]), hi[j % terms] = std::max<double>(hi[j % terms], b.coeffs[j]);
+  double worst = 0;
+  for (size_t j = 0; j < n; ++j) {
+    const double step = std::max(hi[j % terms] - lo[j % terms], 1e-12) / 255;
+    worst = std::max(worst, std::abs(a.coeffs[j] - b.coeffs[j]) / step);
+  }
+  EXPECT_LE(worst, steps) << a_path << " against " << b_path;
+}
+
+// The sink keeps halves (model/rti_sink.h): each coefficient moves by at most 1/8 of a step
+// before quantisation and the ranges by as much, so a byte may round the other way: the
+// streamed file's coefficients lie within 1 + 1/8 steps of WriteRti's of the float model
+// (1.2 with the ranges' own shift), and the residuals, taken from the floats, are the same.
+constexpr double kHalfRoundedSteps = 1.2;
+
+TEST(RtiSink, WritesWhatWriteRtiWritesWithinTheHalvesRounding) {
   Capture c;
   Simulate(&c, Basis::kHsh9, Factoring::kRgb);
   const FitOptions o = Options("hsh9", Factoring::kRgb);
@@ -59,13 +82,13 @@ TEST(RtiSink, WritesTheBytesWriteRtiWritesForTheSameFit) {
   fs::create_directory(scratch);
   RtiSink sink(scratch);
   const FitSummary by_sink = FitToSink(c.images, c.lights, o, &sink);
-  EXPECT_TRUE(fs::is_empty(scratch));  // The floats live in an unlinked file.
+  EXPECT_TRUE(fs::is_empty(scratch));  // The halves live in an unlinked file.
   EXPECT_DOUBLE_EQ(by_sink.residual_rms, by_model.residual_rms);
   sink.Write(c.dir / "sink.rti");
   WriteRti(c.dir / "model.rti", fitted);
-  const std::string streamed = Slurp(c.dir / "sink.rti"), written = Slurp(c.dir / "model.rti");
-  ASSERT_GT(written.size(), 37u * 41 * 27);
-  EXPECT_TRUE(streamed == written) << "streamed .rti differs from WriteRti's";
+  ASSERT_EQ(fs::file_size(c.dir / "sink.rti"), fs::file_size(c.dir / "model.rti"));
+  ASSERT_GT(fs::file_size(c.dir / "model.rti"), 37u * 41 * 27);
+  ExpectRtisAgree(c.dir / "sink.rti", c.dir / "model.rti", kHalfRoundedSteps);
 }
 
 // The quantiser rounds as the writer always did, std::lround of the scaled value clamped to a
@@ -167,7 +190,7 @@ TEST(RgbConvertingSink, PlaneFitStreamsToTheRtiConvertToRgbGives) {
   RgbConvertingSink sink(&rti, c.lights);
   FitToSink(c.images, c.lights, o, &sink);
   rti.Write(c.dir / "sink.rti");
-  EXPECT_TRUE(Slurp(c.dir / "sink.rti") == Slurp(c.dir / "model.rti")) << "streamed conversion differs";
+  ExpectRtisAgree(c.dir / "sink.rti", c.dir / "model.rti", kHalfRoundedSteps);
 }
 
 // Basis selection decodes each photograph once: its samples are those of the whole decoded
