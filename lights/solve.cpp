@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 #include "capture/codecs/image_io.h"
 #include "lights/checks.h"
@@ -168,7 +170,39 @@ void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOpt
   ++result->summary.spheres;
 }
 
+// How much of two spheres' errors they share, estimated over the capture: for images where
+// both give an ok light with a stated deviation, the mean squared angle between their lights
+// against what independent errors of those deviations give (isotropic: E d^2 = 2 (sa^2 + sb^2)
+// - 4 rho sa sb). One lamp seen by two balls of one material through one lens gives both the
+// same model error (the lobe's shape under a blur: 20 px balls agreed to 0.05-0.1 deg where
+// each was 0.3 off), which averaging them does not reduce. Near lamps (parallax) and a wrong
+// sphere make the lights differ more, and rho is then 0. In [0, 1]; 0 with fewer than
+// kMinPairs images to say it.
+constexpr int kMinPairs = 4;
+double SharedSphereError(const LightsResult& result, size_t a, size_t b) {
+  double d2 = 0, independent = 0, cross = 0;
+  int pairs = 0;
+  for (const ImageLight& im : result.images) {
+    if (im.spheres.size() <= std::max(a, b)) continue;
+    const SphereLight &la = im.spheres[a], &lb = im.spheres[b];
+    if (la.status != LightStatus::kOk || lb.status != LightStatus::kOk || la.by_hand ||
+        lb.by_hand || !(la.uncertainty_deg > 0) || !(lb.uncertainty_deg > 0))
+      continue;
+    d2 += std::pow(AngleDeg(la.direction, lb.direction), 2);
+    independent += 2 * (std::pow(la.uncertainty_deg, 2) + std::pow(lb.uncertainty_deg, 2));
+    cross += 4 * la.uncertainty_deg * lb.uncertainty_deg;
+    ++pairs;
+  }
+  if (pairs < kMinPairs || !(cross > 0)) return 0;
+  return std::clamp((independent - d2) / cross, 0.0, 1.0);
+}
+
 void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsResult* result) {
+  const size_t count = result->spheres.size();
+  std::vector<std::vector<double>> rho(count, std::vector<double>(count, 0.0));
+  for (size_t a = 0; a < count; ++a)
+    for (size_t b = a + 1; b < count; ++b)
+      rho[a][b] = rho[b][a] = SharedSphereError(*result, a, b);
   for (ImageLight& im : result->images) {
     int best = 4;
     bool hand = false;
@@ -178,6 +212,7 @@ void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsRes
     double weights = 0;
     bool all_known = true;
     std::vector<Ray> rays;
+    std::vector<std::pair<size_t, double>> used;  // Sphere, its deviation (degrees).
     for (size_t k = 0; k < im.spheres.size(); ++k) {
       const SphereLight& s = im.spheres[k];
       if (Rank(s.status) != best || !s.has_direction || s.by_hand != hand) continue;
@@ -189,6 +224,7 @@ void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsRes
       const double w = known ? 1 / (s.uncertainty_deg * s.uncertainty_deg) : 1;
       sum += w * s.direction;
       weights += w;
+      used.emplace_back(k, s.uncertainty_deg);
       if (s.status == LightStatus::kOk) {
         const Eigen::Vector3d& geom = result->spheres[k].geom;
         Eigen::Vector3d n, v;
@@ -204,7 +240,13 @@ void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsRes
     }
     im.has_direction = true;
     im.light_in_camera = sum.normalized();
-    im.uncertainty_deg = all_known ? 1 / std::sqrt(weights) : std::nan("");
+    // The weighted mean's deviation, the spheres' shared error included: sum over pairs of
+    // w_i w_j rho_ij s_i s_j (w normalised; rho_ii = 1), 1 / sqrt(sum 1 / s^2) when none is shared.
+    double variance = 0;
+    for (const auto& [i, si] : used)
+      for (const auto& [j, sj] : used)
+        variance += (i == j ? 1.0 : rho[i][j]) * si * sj / (si * si * sj * sj * weights * weights);
+    im.uncertainty_deg = all_known ? std::sqrt(variance) : std::nan("");
     const Triangulation t = TriangulateLight(rays, o.min_parallax_deg);
     im.parallax_deg = t.parallax_deg;
     if (t.ok) im.position = t.position, im.position_rms = t.rms;
