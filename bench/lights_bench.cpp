@@ -118,8 +118,6 @@ RefineFixture MakeRefineFixture(int n) {
       FitOutline({{median, crop.tl(), "median"}, {maximum, crop.tl(), "max"}}, {60, 45, 30}, oo);
   RefineProblem& p = f.problem;
   p.geom = outline.geom;
-  p.edges = outline.edges;
-  p.edge_sigma_px = std::max(0.02, outline.rms_px);
   p.saturation = SaturationLevel(CV_8U);
   p.pixel_sigma_floor = std::sqrt(1.0 / 12) / 255;
   HighlightOptions ho;

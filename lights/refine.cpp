@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <functional>
 #include <map>
 #include <memory>
 #include <numbers>
@@ -20,17 +19,6 @@ namespace {
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
-
-struct EdgeCost {
-  const CameraModel* camera;
-  double x, y;
-  const double* inv_sigma;
-  template <typename T>
-  bool operator()(const T* geom, T* residual) const {
-    residual[0] = OutlineResidual(*camera, geom, x, y) * *inv_sigma;
-    return true;
-  }
-};
 
 // A lens blur (the rim's measured spread) above this is part of the lobe's model (px).
 constexpr double kLensBlurPx = 0.5;
@@ -116,27 +104,11 @@ struct State {
   Eigen::Vector3d geom;
   std::vector<Eigen::Vector3d> lights;
   std::vector<LobeVec> lobes;
-  double inv_edge_sigma = 10, inv_pixel_sigma = 100;
+  double inv_pixel_sigma = 100;
   Sampling sampling;
   std::vector<std::pair<size_t, HighlightPixelCost>> pixels;  // Image index, copy of the cost.
   std::vector<bool> used;  // Whether image k's blocks are in the problem (it had window pixels).
 };
-
-// The outline points that `keep` accepts (all without one) as residuals of `geom`; returns how
-// many.
-size_t AddEdges(const RefineProblem& p, const State& s, double* geom, ceres::Problem& problem,
-                const RefineOptions& o,
-                const std::function<bool(const Eigen::Vector2d&)>& keep = nullptr) {
-  size_t added = 0;
-  for (const Eigen::Vector2d& e : p.edges) {
-    if (keep && !keep(e)) continue;
-    auto* cost = new EdgeCost{&p.camera, e.x(), e.y(), &s.inv_edge_sigma};
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeCost, 1, 3>(cost), MakeLoss(o),
-                             geom);
-    ++added;
-  }
-  return added;
-}
 
 // The highlight window of image k: pixels within a few blob radii of the centroid, inside
 // the disc by the rim margin.
@@ -205,14 +177,6 @@ void ShareSharpness(const RefineProblem& p, std::vector<LobeVec>* lobes) {
   std::nth_element(resolved.begin(), mid, resolved.end());
   for (size_t k = 0; k < p.images.size(); ++k)
     if (p.images[k].blob_radius_px < kResolvedBlobPx) (*lobes)[k][2] = *mid;
-}
-
-// Re-estimates the outline points' deviation robustly from their current residuals.
-void ReweightEdges(const RefineProblem& p, State& s) {
-  std::vector<double> e;
-  for (const Eigen::Vector2d& q : p.edges)
-    e.push_back(OutlineResidual<double>(p.camera, s.geom.data(), q.x(), q.y()));
-  s.inv_edge_sigma = 1 / std::max(0.01, RobustSigma(e));
 }
 
 // Re-estimates the highlight pixels' deviation robustly from their current residuals.
@@ -367,83 +331,6 @@ double GeometryVariance(const CameraModel& camera, const Eigen::Vector3d& geom,
 
 namespace {
 
-// The circle fitted to the rim's points that `keep` accepts (Huber, from `start`), and its
-// covariance under the points' own scatter; false when the solve fails.
-bool FitEdges(const RefineProblem& p, const State& s, const RefineOptions& o,
-              const std::function<bool(const Eigen::Vector2d&)>& keep, Eigen::Vector3d* geom,
-              Eigen::Matrix3d* covariance) {
-  ceres::Problem problem;
-  AddEdges(p, s, geom->data(), problem, o, keep);
-  problem.SetParameterLowerBound(geom->data(), 2, 2.0);
-  ceres::Solver::Summary summary;
-  ceres::Solve(SolverOptions(o), &problem, &summary);
-  if (!summary.IsSolutionUsable()) return false;
-  if (!covariance) return true;
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::SPARSE_QR;
-  ceres::Covariance c(co);
-  const std::vector<std::pair<const double*, const double*>> block{{geom->data(), geom->data()}};
-  if (!c.Compute(block, &problem)) return false;
-  c.GetCovarianceBlock(geom->data(), geom->data(), covariance->data());
-  return true;
-}
-
-// What an error that arcs of the rim share says beyond the points' independent scatter: the
-// rim's points in kArcs contiguous arcs (from its widest gap, so an arc of a rim cut by the
-// border stays whole), the circle refitted without each in turn, and the jackknife's
-// covariance of those fits less the covariance the points' scatter alone gives (its positive
-// part). A stand, a table edge, a reflected edge beside the rim or a pattern that bends a
-// partial rim alike moves the circle by up to itself, and the fits without it show it; an
-// error the whole rim shares alike (its profile's model) is not seen.
-Eigen::Matrix3d SharedArcError(const RefineProblem& p, State& s, const RefineOptions& o) {
-  constexpr int kArcs = 8;
-  const size_t n = p.edges.size();
-  if (n < 3 * kArcs) return Eigen::Matrix3d::Zero();
-  ReweightEdges(p, s);  // The points' scatter about the circle, robustly.
-  std::vector<std::pair<double, size_t>> by_angle;
-  for (size_t i = 0; i < n; ++i)
-    by_angle.emplace_back(std::atan2(p.edges[i].y() - s.geom.y(), p.edges[i].x() - s.geom.x()), i);
-  std::sort(by_angle.begin(), by_angle.end());
-  size_t first = 0;  // After the widest gap.
-  double widest = by_angle.front().first + 2 * std::numbers::pi - by_angle.back().first;
-  for (size_t i = 1; i < n; ++i)
-    if (by_angle[i].first - by_angle[i - 1].first > widest)
-      widest = by_angle[i].first - by_angle[i - 1].first, first = i;
-  std::vector<int> arc(n);
-  for (size_t j = 0; j < n; ++j)
-    arc[by_angle[(first + j) % n].second] = static_cast<int>(j * kArcs / n);
-  Eigen::Vector3d full = s.geom;
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  if (!FitEdges(p, s, o, nullptr, &full, &scatter)) return Eigen::Matrix3d::Zero();
-  std::vector<Eigen::Vector3d> fits;
-  for (int a = 0; a < kArcs; ++a) {
-    Eigen::Vector3d g = full;
-    const auto keep = [&](const Eigen::Vector2d& e) {
-      const size_t i = static_cast<size_t>(&e - p.edges.data());
-      return arc[i] != a;
-    };
-    if (FitEdges(p, s, o, keep, &g, nullptr)) fits.push_back(g);
-  }
-  if (fits.size() < kArcs) return Eigen::Matrix3d::Zero();
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& g : fits) mean += g / kArcs;
-  Eigen::Matrix3d jack = Eigen::Matrix3d::Zero();
-  for (const Eigen::Vector3d& g : fits) jack += (g - mean) * (g - mean).transpose();
-  jack *= (kArcs - 1.0) / kArcs;
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> excess(jack - scatter);
-  return excess.eigenvectors() * excess.eigenvalues().cwiseMax(0).asDiagonal() *
-         excess.eigenvectors().transpose();
-}
-
-// The circle's covariance: its own fit's (the rim model's, or a standing hint's tolerance) and
-// what arcs of the rim say beyond it (SharedArcError).
-void RimCovariance(const RefineProblem& p, State& s, const RefineOptions& o, RefineResult* out) {
-  out->geom_covariance = p.geom_covariance;
-  if (p.edges.empty()) return;
-  const Eigen::Matrix3d shared = SharedArcError(p, s, o);
-  out->geom_covariance += shared;
-}
-
 // The variance (rad^2, worst axis) a saturated highlight's pixels leave beyond what the fit's
 // information says, when its flank is under a pixel wide (a chrome ball's lamp: a disc of
 // radiance far above full scale). Then only where its boundary's pixels saturate places it:
@@ -485,7 +372,6 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
     s.lobes.push_back(StartLobe(p, im));
   }
   ShareSharpness(p, &s.lobes);
-  s.inv_edge_sigma = 1 / std::max(0.01, p.edge_sigma_px);
   s.inv_pixel_sigma = 1 / std::max(p.pixel_sigma_floor, p.pixel_sigma);
   s.used.assign(p.images.size(), false);
   s.sampling = MakeSampling(o.supersample, p.blur_px);
@@ -493,7 +379,7 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   // The geometry is the rim's (rim_model.h), held: a highlight model that does not match (a
   // chrome ball's lamp disc, flare) cannot pull the sphere.
-  RimCovariance(p, s, o, &out);
+  out.geom_covariance = p.geom_covariance;
   ceres::Problem problem;
   for (size_t k = 0; k < p.images.size(); ++k) AddHighlight(p, k, s, problem, o);
   if (problem.HasParameterBlock(s.geom.data())) problem.SetParameterBlockConstant(s.geom.data());
@@ -515,7 +401,6 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   out.final_cost = second.final_cost;
   out.residuals = second.num_residuals;
   out.report = second.BriefReport();
-  out.edge_sigma_px = 1 / s.inv_edge_sigma;
   out.pixel_sigma = 1 / s.inv_pixel_sigma;
   const auto t1 = std::chrono::steady_clock::now();
   Covariances(p, s, o, &out);

@@ -1,7 +1,7 @@
 // The joint refinement of one sphere with Ceres.
 //
 // The sphere's circle geom = {cx, cy, r} is the rim's (rim_model.h), held; its covariance is
-// given, and the rim's halves add what an arc's shared error says beyond it. Parameters per
+// given (the rim model's, its arcs' jackknife included, or a standing hint's). Parameters per
 // image: its light direction (a unit vector on ceres::SphereManifold<3>) and lobe {height A,
 // background b, log sharpness k, and on a white ball its diffuse shading's d}. Residuals, each
 // through the robust loss and divided by the robust standard deviation (re-estimated after a
@@ -51,9 +51,7 @@ struct RefineProblem {
   Eigen::Vector3d geom{0, 0, 0};  // The circle (the rim model's, or a hint's), held.
   // Its covariance from its own fit (the rim model's), or a standing hint's tolerance.
   Eigen::Matrix3d geom_covariance = Eigen::Matrix3d::Zero();
-  std::vector<Eigen::Vector2d> edges;  // Outline points, image pixels, for the rim's halves.
-  double edge_sigma_px = 0.1;          // Starting deviations (re-estimated).
-  double pixel_sigma = 0.01;
+  double pixel_sigma = 0.01;  // Starting deviation (re-estimated).
   double pixel_sigma_floor = 1e-4;  // Quantisation: the deviation never drops below this.
   double saturation = HUGE_VAL;     // Grey level counted as saturated.
   double rim_margin_px = 1.5;       // Window pixels this close to the outline are left out.
@@ -74,7 +72,7 @@ struct RefineResult {
   std::vector<double> uncertainty_deg;
   std::vector<Eigen::Vector3d> lobes;  // {A, b, k} (k itself, not its log).
   std::vector<bool> refined;           // Image k had window pixels (else its light is the start).
-  double edge_sigma_px = 0, pixel_sigma = 0;  // As re-estimated.
+  double pixel_sigma = 0;  // As re-estimated.
   int iterations = 0, residuals = 0;
   double initial_cost = 0, final_cost = 0;
   bool usable = false;

@@ -1,6 +1,7 @@
 #include "lights/rim_model.h"
 
 #include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -274,6 +275,41 @@ void Count(const std::vector<BinEdge>& edges, const Agreement& a, double min_snr
   fit->contrast = contrasts.empty() ? 0 : contrasts[contrasts.size() / 2];
 }
 
+// What arcs of the rim share beyond its pixels' noise: the used bins in kArcs contiguous arcs
+// (from the widest gap between them, so the arcs of a rim cut by the border stay whole), the
+// circle refitted without each in turn, and the jackknife's covariance of those fits. A stand,
+// a table edge, a reflected edge beside the rim or a pattern that bends a partial rim moves the
+// circle by up to itself, and the fits without it show it; an error the whole rim shares alike
+// (its profile's model) is not seen. Zero when there are too few bins to split.
+constexpr int kArcs = 8;
+Eigen::Matrix3d ArcJackknife(const Pixels& g, const CameraModel& camera, bool free_blur,
+                             int bins, const std::vector<bool>& use_bin, const Weights& w,
+                             const Geometry& geo) {
+  std::vector<int> used;
+  for (int b = 0; b < bins; ++b)
+    if (use_bin[static_cast<size_t>(b)]) used.push_back(b);
+  const size_t n = used.size();
+  if (n < 3 * kArcs) return Eigen::Matrix3d::Zero();
+  size_t first = 0;  // After the widest gap (bins are in angular order).
+  int widest = used.front() + bins - used.back();
+  for (size_t i = 1; i < n; ++i)
+    if (used[i] - used[i - 1] > widest) widest = used[i] - used[i - 1], first = i;
+  std::vector<Eigen::Vector3d> fits;
+  for (int a = 0; a < kArcs; ++a) {
+    std::vector<bool> keep = use_bin;
+    for (size_t j = 0; j < n; ++j)
+      if (static_cast<int>(j * kArcs / n) == a) keep[static_cast<size_t>(used[(first + j) % n])] = false;
+    Geometry without = geo;
+    FitGeometry(g, camera, free_blur, bins, keep, w, &without);
+    fits.push_back(without.p.head<3>());
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& f : fits) mean += f / kArcs;
+  Eigen::Matrix3d jack = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& f : fits) jack += (f - mean) * (f - mean).transpose();
+  return jack * (kArcs - 1.0) / kArcs;
+}
+
 }  // namespace
 
 RimModelFit FitRimModel(const std::vector<const cv::Mat*>& all_images, cv::Point offset,
@@ -328,7 +364,15 @@ RimModelFit FitRimModel(const std::vector<const cv::Mat*>& all_images, cv::Point
   fit.geom = geo.p.head<3>();
   fit.blur_px = geo.p[3];
   fit.edges = a.points;
-  if (a.points.size() >= 12) fit.covariance = Covariance(g, camera, geo, !stated, bins, a.use, w);
+  if (a.points.size() >= 12) {
+    fit.covariance = Covariance(g, camera, geo, !stated, bins, a.use, w);
+    // The jackknife includes the pixels' noise, which the covariance states more precisely:
+    // what it shows beyond it (its positive part) is added.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> excess(
+        ArcJackknife(g, camera, !stated, bins, a.use, w, geo) - fit.covariance);
+    fit.covariance += excess.eigenvectors() * excess.eigenvalues().cwiseMax(0).asDiagonal() *
+                      excess.eigenvectors().transpose();
+  }
   fit.converged = a.points.size() >= 12 && (fit.geom - start).cwiseAbs().maxCoeff() <= reach + 1;
   return fit;
 }

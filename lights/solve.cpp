@@ -44,8 +44,6 @@ RefineProblem BuildProblem(const SphereWork& s, const CameraModel& camera, const
   RefineProblem p;
   p.camera = camera;
   p.geom = s.outline.geom;
-  p.edges = s.outline.edges;
-  p.edge_sigma_px = std::max(0.02, s.outline.rms_px);
   p.geom_covariance =
       s.hint_stands
           ? Eigen::Matrix3d(Eigen::Matrix3d::Identity() * std::pow(HintSigmaPx(s.trust_px), 2))
@@ -105,10 +103,9 @@ void Refine(const SphereWork& s, const CameraModel& camera, const LightsOptions&
   char line[320];
   std::snprintf(
       line, sizeof(line),
-      "sphere %d: %d iterations, cost %.4g -> %.4g over %d residuals, sigma edge %.3f px, "
-      "pixel %.4f, %.3f s + covariance %.3f s%s",
-      summary->spheres, r.iterations, r.initial_cost, r.final_cost, r.residuals, r.edge_sigma_px,
-      r.pixel_sigma, r.seconds_solve, r.seconds_covariance,
+      "sphere %d: %d iterations, cost %.4g -> %.4g over %d residuals, sigma pixel %.4f, "
+      "%.3f s + covariance %.3f s%s",
+      summary->spheres, r.iterations, r.initial_cost, r.final_cost, r.residuals, r.pixel_sigma, r.seconds_solve, r.seconds_covariance,
       r.covariance_ok ? ""
                       : " (some lights' uncertainty unknown: their pixels do not determine them)");
   summary->refine_report += std::string(summary->refine_report.empty() ? "" : "; ") + line;
