@@ -169,8 +169,9 @@ void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOpt
 
 // How much of two spheres' errors they share, estimated over the capture: for images where
 // both give an ok light with a stated deviation, the mean squared angle between their lights
-// against what independent errors of those deviations give (isotropic: E d^2 = 2 (sa^2 + sb^2)
-// - 4 rho sa sb). One lamp seen by two balls of one material through one lens gives both the
+// against what independent errors of those deviations give, E d^2 = sa^2 + sb^2 - 2 rho sa sb
+// (the deviations are the worst axis's: independent errors anywhere between one-dimensional
+// and isotropic give rho <= 0, so no share is made up). One lamp seen by two balls of one material through one lens gives both the
 // same model error (the lobe's shape under a blur: 20 px balls agreed to 0.05-0.1 deg where
 // each was 0.3 off), which averaging them does not reduce. Near lamps (parallax) and a wrong
 // sphere make the lights differ more, and rho is then 0. In [0, 1]; 0 with fewer than
@@ -186,8 +187,8 @@ double SharedSphereError(const LightsResult& result, size_t a, size_t b) {
         lb.by_hand || !(la.uncertainty_deg > 0) || !(lb.uncertainty_deg > 0))
       continue;
     d2 += std::pow(AngleDeg(la.direction, lb.direction), 2);
-    independent += 2 * (std::pow(la.uncertainty_deg, 2) + std::pow(lb.uncertainty_deg, 2));
-    cross += 4 * la.uncertainty_deg * lb.uncertainty_deg;
+    independent += std::pow(la.uncertainty_deg, 2) + std::pow(lb.uncertainty_deg, 2);
+    cross += 2 * la.uncertainty_deg * lb.uncertainty_deg;
     ++pairs;
   }
   if (pairs < kMinPairs || !(cross > 0)) return 0;
