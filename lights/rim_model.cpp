@@ -282,6 +282,8 @@ void Count(const std::vector<BinEdge>& edges, const Agreement& a, double min_snr
 // circle by up to itself, and the fits without it show it; an error the whole rim shares alike
 // (its profile's model) is not seen. Zero when there are too few bins to split.
 constexpr int kArcs = 8;
+// The 95% point of chi-squared over kArcs - 1 = 7 degrees of freedom, divided by 7.
+constexpr double kChanceJackknife = 14.067 / 7;
 Eigen::Matrix3d ArcJackknife(const Pixels& g, const CameraModel& camera, bool free_blur,
                              int bins, const std::vector<bool>& use_bin, const Weights& w,
                              const Geometry& geo) {
@@ -366,12 +368,23 @@ RimModelFit FitRimModel(const std::vector<const cv::Mat*>& all_images, cv::Point
   fit.edges = a.points;
   if (a.points.size() >= 12) {
     fit.covariance = Covariance(g, camera, geo, !stated, bins, a.use, w);
-    // The jackknife includes the pixels' noise, which the covariance states more precisely:
-    // what it shows beyond it (its positive part) is added.
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> excess(
-        ArcJackknife(g, camera, !stated, bins, a.use, w, geo) - fit.covariance);
-    fit.covariance += excess.eigenvectors() * excess.eigenvalues().cwiseMax(0).asDiagonal() *
-                      excess.eigenvectors().transpose();
+    // The jackknife includes the pixels' noise, which the covariance C states more precisely;
+    // what it shows beyond it is added where it is more than chance: in C's whitened frame,
+    // where the jackknife's eigenvalues are chi-squared over its kArcs - 1 degrees of freedom
+    // when nothing is shared, those above its 95% point (2.01 for 7) add their excess over 1.
+    const Eigen::LLT<Eigen::Matrix3d> llt(fit.covariance);
+    if (llt.info() == Eigen::Success) {
+      const Eigen::Matrix3d l = llt.matrixL();
+      const Eigen::Matrix3d jack = ArcJackknife(g, camera, !stated, bins, a.use, w, geo);
+      const Eigen::Matrix3d white = l.triangularView<Eigen::Lower>().solve(
+          l.triangularView<Eigen::Lower>().solve(jack).transpose());
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(white);
+      Eigen::Vector3d excess = Eigen::Vector3d::Zero();
+      for (int i = 0; i < 3; ++i)
+        if (eig.eigenvalues()[i] > kChanceJackknife) excess[i] = eig.eigenvalues()[i] - 1;
+      fit.covariance += l * eig.eigenvectors() * excess.asDiagonal() *
+                        eig.eigenvectors().transpose() * l.transpose();
+    }
   }
   fit.converged = a.points.size() >= 12 && (fit.geom - start).cwiseAbs().maxCoeff() <= reach + 1;
   return fit;
