@@ -126,7 +126,8 @@ TEST(LightsRealSpheres, SmallSpheresByTheCorners) {
 // same in every image, so its circle is 0.6 px off (bench/lights_real.sh; 0.06 as PNG) and the
 // lights 0.73 degrees. No light may be ok and wrong, and the uncertainty must say so: the fit's
 // covariance, which takes the rim points' errors as independent, said 0.04 degrees; the halves
-// of the rim disagree, and that goes into it (measured: errors over deviations 1.3).
+// of the rim disagreed, and that went into it. Now the circle is right (0.01 px) and the error is
+// the clipped lamp's under JPEG (measured: errors over deviations 2.30, docs/lights.md).
 TEST(LightsRealSpheres, AChromeBallAsJpegSaysHowUncertainItIs) {
   test::LightsTempDir dir;
   const Truth t =
@@ -211,9 +212,9 @@ TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
   const LightsResult refined = FindWith(dir.path(), t, Hint::kExact);
   // Every ok light says how far off it may be (the chrome ball's clipped lamp said nothing
   // before: NaN), and says it honestly: the errors over their standard deviations average
-  // neither an order of magnitude below 1 nor far above it (measured 1.1; 0.7 on the big
-  // ball, whose rim's share dominates, 1.5 on the small one, whose lamp is a disc the lobe
-  // model only approximates).
+  // within the 0.67-1.5 (measured 1.40: 1.9 on the big ball, whose partial rim's
+  // error the arcs' jackknife sees only in part, 0.9 on the small one; 1.87 before the
+  // jackknife was the rim model's own).
   double ratio = 0;
   int ok = 0;
   for (const ImageLight& im : refined.images) {
@@ -224,14 +225,38 @@ TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
     ++ok;
   }
   ASSERT_GE(ok, 8);
-  EXPECT_GT(ratio / ok, 0.2);
-  EXPECT_LT(ratio / ok, 3);
+  EXPECT_GT(ratio / ok, 0.67);
+  EXPECT_LT(ratio / ok, 1.5);
   EXPECT_EQ(img11(refined).status, LightStatus::kOk);
   EXPECT_LT(test::AngleDeg(img11(refined).light_in_camera, t.lights.at("img_011.png")), 0.5);
   const ImageLight& unrefined = img11(FindWith(dir.path(), t, Hint::kExact, closed));
   EXPECT_EQ(unrefined.status, LightStatus::kSuspect);
   EXPECT_NE(unrefined.reason.find("cut by the image border"), std::string::npos)
       << unrefined.reason;
+}
+
+// Two balls through a lens' blur (1 px) see each lamp with the same model error (the lobe's
+// shape under the blur: each ball's lights are 0.2 deg off, and the two agree to a few
+// hundredths), which averaging the two does not reduce: the combined deviation must say so.
+// The target, mean error over deviation within 0.67-1.5 (measured 1.44; 2.07 when the
+// spheres' errors were taken as independent, 1.53 before the rim model's own jackknife).
+TEST(LightsRealSpheres, TwoSpheresSharingAnErrorStateItHonestly) {
+  test::LightsTempDir dir;
+  const Truth t = Simulate(dir.path(), "small_spheres", {{"blur", {{"sigma_px", 1}}}});
+  const LightsResult r = FindWith(dir.path(), t, Hint::kExact);
+  CheckOkLights(r, t, "blur");
+  double ratio = 0;
+  int ok = 0;
+  for (const ImageLight& im : r.images) {
+    if (im.status != LightStatus::kOk) continue;
+    ASSERT_TRUE(std::isfinite(im.uncertainty_deg) && im.uncertainty_deg > 0) << im.path;
+    ratio += test::AngleDeg(im.light_in_camera, t.lights.at(im.path.filename().string())) /
+             im.uncertainty_deg;
+    ++ok;
+  }
+  ASSERT_GE(ok, 20);
+  EXPECT_GT(ratio / ok, 0.67);
+  EXPECT_LT(ratio / ok, 1.5);
 }
 
 // Real texture around the spheres: the cuneiform tablet of ../shared/data/real/tablet1.ptm,
