@@ -51,7 +51,7 @@ struct RefineProblem {
   Eigen::Vector3d geom{0, 0, 0};  // The circle (the rim model's, or a hint's), held.
   // Its covariance from its own fit (the rim model's), or a standing hint's tolerance.
   Eigen::Matrix3d geom_covariance = Eigen::Matrix3d::Zero();
-  double pixel_sigma = 0.01;  // Starting deviation (re-estimated).
+  double pixel_sigma = 0.01;        // Starting deviation (re-estimated).
   double pixel_sigma_floor = 1e-4;  // Quantisation: the deviation never drops below this.
   double saturation = HUGE_VAL;     // Grey level counted as saturated.
   double rim_margin_px = 1.5;       // Window pixels this close to the outline are left out.
@@ -72,7 +72,7 @@ struct RefineResult {
   std::vector<double> uncertainty_deg;
   std::vector<Eigen::Vector3d> lobes;  // {A, b, k} (k itself, not its log).
   std::vector<bool> refined;           // Image k had window pixels (else its light is the start).
-  double pixel_sigma = 0;  // As re-estimated.
+  double pixel_sigma = 0;              // As re-estimated.
   int iterations = 0, residuals = 0;
   double initial_cost = 0, final_cost = 0;
   bool usable = false;

@@ -284,8 +284,8 @@ void Count(const std::vector<BinEdge>& edges, const Agreement& a, double min_snr
 constexpr int kArcs = 8;
 // The 95% point of chi-squared over kArcs - 1 = 7 degrees of freedom, divided by 7.
 constexpr double kChanceJackknife = 14.067 / 7;
-Eigen::Matrix3d ArcJackknife(const Pixels& g, const CameraModel& camera, bool free_blur,
-                             int bins, const std::vector<bool>& use_bin, const Weights& w,
+Eigen::Matrix3d ArcJackknife(const Pixels& g, const CameraModel& camera, bool free_blur, int bins,
+                             const std::vector<bool>& use_bin, const Weights& w,
                              const Geometry& geo) {
   std::vector<int> used;
   for (int b = 0; b < bins; ++b)
@@ -300,7 +300,8 @@ Eigen::Matrix3d ArcJackknife(const Pixels& g, const CameraModel& camera, bool fr
   for (int a = 0; a < kArcs; ++a) {
     std::vector<bool> keep = use_bin;
     for (size_t j = 0; j < n; ++j)
-      if (static_cast<int>(j * kArcs / n) == a) keep[static_cast<size_t>(used[(first + j) % n])] = false;
+      if (static_cast<int>(j * kArcs / n) == a)
+        keep[static_cast<size_t>(used[(first + j) % n])] = false;
     Geometry without = geo;
     FitGeometry(g, camera, free_blur, bins, keep, w, &without);
     fits.push_back(without.p.head<3>());

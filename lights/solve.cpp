@@ -101,13 +101,14 @@ void Refine(const SphereWork& s, const CameraModel& camera, const LightsOptions&
     l.refined = true;
   }
   char line[320];
-  std::snprintf(
-      line, sizeof(line),
-      "sphere %d: %d iterations, cost %.4g -> %.4g over %d residuals, sigma pixel %.4f, "
-      "%.3f s + covariance %.3f s%s",
-      summary->spheres, r.iterations, r.initial_cost, r.final_cost, r.residuals, r.pixel_sigma, r.seconds_solve, r.seconds_covariance,
-      r.covariance_ok ? ""
-                      : " (some lights' uncertainty unknown: their pixels do not determine them)");
+  std::snprintf(line, sizeof(line),
+                "sphere %d: %d iterations, cost %.4g -> %.4g over %d residuals, sigma pixel %.4f, "
+                "%.3f s + covariance %.3f s%s",
+                summary->spheres, r.iterations, r.initial_cost, r.final_cost, r.residuals,
+                r.pixel_sigma, r.seconds_solve, r.seconds_covariance,
+                r.covariance_ok
+                    ? ""
+                    : " (some lights' uncertainty unknown: their pixels do not determine them)");
   summary->refine_report += std::string(summary->refine_report.empty() ? "" : "; ") + line;
   if (!r.covariance_ok) summary->warnings.push_back(std::string("lights: ") + line);
   summary->seconds_refine += r.seconds_solve;
@@ -171,11 +172,11 @@ void SolveSphere(const SphereWork& s, const CameraModel& camera, const LightsOpt
 // both give an ok light with a stated deviation, the mean squared angle between their lights
 // against what independent errors of those deviations give, E d^2 = sa^2 + sb^2 - 2 rho sa sb
 // (the deviations are the worst axis's: independent errors anywhere between one-dimensional
-// and isotropic give rho <= 0, so no share is made up). One lamp seen by two balls of one material through one lens gives both the
-// same model error (the lobe's shape under a blur: 20 px balls agreed to 0.05-0.1 deg where
-// each was 0.3 off), which averaging them does not reduce. Near lamps (parallax) and a wrong
-// sphere make the lights differ more, and rho is then 0. In [0, 1]; 0 with fewer than
-// kMinPairs images to say it.
+// and isotropic give rho <= 0, so no share is made up). One lamp seen by two balls of one material
+// through one lens gives both the same model error (the lobe's shape under a blur: 20 px balls
+// agreed to 0.05-0.1 deg where each was 0.3 off), which averaging them does not reduce. Near lamps
+// (parallax) and a wrong sphere make the lights differ more, and rho is then 0. In [0, 1]; 0 with
+// fewer than kMinPairs images to say it.
 constexpr int kMinPairs = 4;
 double SharedSphereError(const LightsResult& result, size_t a, size_t b) {
   double d2 = 0, independent = 0, cross = 0;
@@ -199,8 +200,7 @@ void CombineSpheres(const CameraModel& camera, const LightsOptions& o, LightsRes
   const size_t count = result->spheres.size();
   std::vector<std::vector<double>> rho(count, std::vector<double>(count, 0.0));
   for (size_t a = 0; a < count; ++a)
-    for (size_t b = a + 1; b < count; ++b)
-      rho[a][b] = rho[b][a] = SharedSphereError(*result, a, b);
+    for (size_t b = a + 1; b < count; ++b) rho[a][b] = rho[b][a] = SharedSphereError(*result, a, b);
   for (ImageLight& im : result->images) {
     int best = 4;
     bool hand = false;
