@@ -106,10 +106,10 @@ void ApplyFormat(FitCommandOptions& o, PtmFormat* ptm_format) {
   if (o.format != "lrgb" && o.format != "rgb") throw UsageError("--format must be lrgb or rgb");
   *ptm_format = o.format == "rgb" ? PtmFormat::kRgb : PtmFormat::kLrgb;
   Basis named_basis;
-  const bool learned = o.fit.basis == "rbf";
+  const bool learned = IsLearnedKind(o.fit.basis);
   if (o.fit.basis != "auto" && !learned && !ParseBasis(o.fit.basis, &named_basis))
-    throw UsageError("--basis must be auto, ptm, hsh4, hsh9, hsh16 or rbf, not '" + o.fit.basis + "'");
-  o.fit.allow_learned = ext == ".exr" && !o.no_learned;  // rbf only where the file can hold it.
+    throw UsageError("--basis must be auto, ptm, hsh4, hsh9, hsh16, rbf or bilinear, not '" + o.fit.basis + "'");
+  o.fit.allow_learned = ext == ".exr" && !o.no_learned;  // Learned kinds only where the file can hold them.
   if (learned && ext != ".exr")
     throw UsageError("-o " + o.output + ": a learned model (--basis " + o.fit.basis +
                      ") is stored natively only (.exr); .ptm and .rti hold the PTM and HSH bases");
@@ -156,7 +156,14 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   j["input"] = o.input;
   j["output"] = o.output;
   j["basis"] = s.Kind();
-  if (!s.kind.empty())
+  if (s.kind == "bilinear")
+    j["learned"] = {{"kind", s.kind}, {"planes", s.learned_planes}, {"grid", s.learned_grid},
+                    {"smoothness", s.learned_ridge}, {"cv_psnr_db", s.learned_cv_psnr},
+                    {"explained_variance", s.learned_explained},
+                    {"what", "PCA of the RGB responses; mean and eigen-responses interpolated bilinearly on a "
+                             "grid x grid grid of the light's equidistant projection, nodes by least squares "
+                             "with a thin-plate smoothness; grid and smoothness by stratified folds"}};
+  else if (!s.kind.empty())
     j["learned"] = {{"kind", s.kind}, {"planes", s.learned_planes}, {"sigma_rad", s.learned_sigma},
                     {"ridge", s.learned_ridge}, {"cv_psnr_db", s.learned_cv_psnr},
                     {"explained_variance", s.learned_explained},
@@ -186,7 +193,9 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
   j["basis_selection"] = scores;
   if (!s.kind_scores.empty()) {
     json kinds = json::array();
-    for (const auto& [kind, psnr] : s.kind_scores) kinds.push_back({{"kind", kind}, {"folded_psnr_db", psnr}});
+    for (const KindScore& k : s.kind_scores)
+      kinds.push_back({{"kind", k.kind}, {"folded_psnr_db", k.folded_psnr_db},
+                       {"floats_per_pixel", k.floats_per_pixel}, {"seconds", k.seconds}});
     j["kind_selection"] = {
         {"scores", kinds},
         {"chosen", s.Kind()},
@@ -194,8 +203,9 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
         {"folds", s.learned_folds},
         {"what",
          "mean held-out PSNR over stratified folds of the lights (hull layers, then "
-         "azimuth), on the sampled pixels; the learned kind is chosen when it scores "
-         "best, else the polynomial basis_selection's choice"}};
+         "azimuth), on the sampled pixels; the best learned kind is chosen when it scores "
+         "best of all, else the polynomial basis_selection's choice; floats_per_pixel the "
+         "model's size, seconds the candidate's scoring"}};
   }
   j["warnings"] = s.warnings;
   j["nonfinite_samples"] = s.nonfinite_samples;
@@ -373,13 +383,13 @@ void Run(FitCommandOptions& o) {
     if (!summary.kind_scores.empty()) {
       std::string line;
       char part[64];
-      for (const auto& [kind, psnr] : summary.kind_scores) {
-        std::snprintf(part, sizeof(part), " %s %.2f dB", kind.c_str(), psnr);
+      for (const KindScore& k : summary.kind_scores) {
+        std::snprintf(part, sizeof(part), " %s %.2f dB", k.kind.c_str(), k.folded_psnr_db);
         line += part;
       }
       std::fprintf(
           stderr,
-          "fit: kinds by folded held-out PSNR:%s (the learned kind best in %d of %d folds)\n",
+          "fit: kinds by folded held-out PSNR:%s (the best learned kind beats every polynomial in %d of %d folds)\n",
           line.c_str(), summary.learned_folds_won, summary.learned_folds);
     }
     if (!o.fit.valid_masks.empty())
@@ -413,14 +423,14 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_option("input", o->input, "capture.json, or an .lp light-position file")->required();
   cmd->add_option("-o,--output", o->output, "Model: .exr (native, any basis/factoring), .ptm or .rti (HSH)")->required();
   cmd->add_option("--images", o->images_dir, "Folder where .lp image names are found by basename");
-  cmd->add_option("--basis", o->fit.basis, "auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16 | rbf (learned, .exr only)")
+  cmd->add_option("--basis", o->fit.basis, "auto (cross-validated, every kind) | ptm | hsh4 | hsh9 | hsh16 | rbf | bilinear (learned, .exr only)")
       ->capture_default_str();
   cmd->add_option("--planes", o->fit.planes, "Learned kinds: PCA coefficients per pixel (K)")->capture_default_str();
   cmd->add_option("--factoring", o->factoring,
                   "rgb | malzbender | length | plane (default: malzbender for LRGB .ptm, else rgb)");
   cmd->add_option("--format", o->format, ".ptm layout: rgb (per channel, most accurate) | lrgb (half the size)")
       ->capture_default_str();
-  cmd->add_flag("--no-learned", o->no_learned, "--basis auto chooses among the polynomial bases only (not rbf)");
+  cmd->add_flag("--no-learned", o->no_learned, "--basis auto chooses among the polynomial bases only (not rbf or bilinear)");
   cmd->add_flag("--no-refit", o->no_refit, "Fit each sample's own factored luminance (skip the report's refit)");
   cmd->add_flag("--no-chroma-average", o->no_chroma_average, "Chroma of the mean colour, not the mean of per-image chroma");
   cmd->add_option("--fit-space", o->fit_space,

@@ -408,7 +408,7 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
   for (const fs::path& p : paths) names.push_back(p.string());
   given.Check(names);
   if (options.threads > 0) cv::setNumThreads(options.threads);
-  if (options.basis == "rbf") return FitLearnedToSink(paths, given, options, sink);
+  if (IsLearnedKind(options.basis)) return FitLearnedToSink(paths, given, options, sink);
   FitSummary summary;
   // The first image's header fixes the size and type every image must have.
   cv::Size size;

@@ -36,7 +36,7 @@ struct PowerOptions {
 };
 
 struct FitOptions {
-  std::string basis = "auto";        // auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16 | rbf (learned).
+  std::string basis = "auto";        // auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16 | rbf | bilinear (learned).
   int planes = 27;                   // The learned kinds' K: PCA coefficients per pixel.
   bool allow_learned = false;        // auto may choose a learned kind (the output can hold one: .exr).
   Factoring factoring = Factoring::kRgb;  // rgb | malzbender | length | plane.
@@ -99,6 +99,14 @@ struct LampCheck {
       const;  // "held-out error 3.1 levels with the lamps, 2.2 with distant lights".
 };
 
+// One candidate of auto among every kind.
+struct KindScore {
+  std::string kind;            // "rbf", "bilinear", "ptm", "hsh4", ...
+  double folded_psnr_db = 0;   // Mean held-out PSNR over the stratified folds, on the samples.
+  int floats_per_pixel = 0;    // The model's size: K planes, or 3 x the basis' terms.
+  double seconds = 0;          // Its scoring (a learned kind's: cross-validation and PCA).
+};
+
 struct FitSummary {
   Basis basis = Basis::kPtm;
   Factoring factoring = Factoring::kRgb;
@@ -124,16 +132,17 @@ struct FitSummary {
   // order, at a lower order, and left empty.
   long pixels_full = 0, pixels_masked = 0, pixels_reduced = 0, pixels_empty = 0;
   LampCheck lamp_check;  // When options.distant_lights was given.
-  // A learned kind ("rbf"; empty for the polynomial bases, named by `basis`): its planes, the
-  // interpolator's cross-validated width and ridge, their folded held-out PSNR (dB) on the
-  // samples, and the share of the samples' variance the planes hold.
+  // A learned kind ("rbf", "bilinear"; empty for the polynomial bases, named by `basis`): its
+  // planes, the interpolator's cross-validated pair (rbf: width and ridge; bilinear: grid and
+  // smoothness in learned_ridge), their folded held-out PSNR (dB) on the samples, and the share
+  // of the samples' variance the planes hold.
   std::string kind;
-  int learned_planes = 0;
+  int learned_planes = 0, learned_grid = 0;
   double learned_sigma = 0, learned_ridge = 0, learned_cv_psnr = 0, learned_explained = 0;
   std::string Kind() const { return kind.empty() ? BasisName(basis) : kind; }
   // auto among every kind: each candidate's mean held-out PSNR (dB) over the stratified folds
-  // of the lights, on the samples; empty when the learned kind was not a candidate.
-  std::vector<std::pair<std::string, double>> kind_scores;
+  // of the lights, on the samples; empty when the learned kinds were not candidates.
+  std::vector<KindScore> kind_scores;
   // The learned kind against the best polynomial, fold by fold: folds scored and folds it won.
   int learned_folds = 0, learned_folds_won = 0;
 };

@@ -19,10 +19,13 @@ namespace ptm {
 namespace fs = std::filesystem;
 
 namespace {
-// The interpolator's grids (docs/accuracy.md, "Learned kinds"): widths of the Gaussian of the
-// angle (rad) and ridges on its unit diagonal; the cross-validation picks one of each.
+// The interpolators' candidates (docs/accuracy.md, "Learned kinds"); the cross-validation picks
+// one pair for each kind. rbf: widths of the Gaussian of the angle (rad) and ridges on its unit
+// diagonal. bilinear: nodes per side of the grid and the thin-plate smoothness weight.
 constexpr double kSigmas[] = {0.15, 0.2, 0.25, 0.3, 0.4, 0.5};
 constexpr double kRidges[] = {0.01, 0.03, 0.1, 0.3, 1.0};
+constexpr int kGrids[] = {8, 12, 16, 20};
+constexpr double kSmoothness[] = {1e-4, 1e-3, 1e-2, 1e-1, 1.0};
 constexpr int kMaxFolds = 8;
 
 double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
@@ -83,17 +86,18 @@ std::vector<int> StratifiedFolds(const std::vector<Eigen::Vector3d>& lights, int
   return fold;
 }
 
-Eigen::MatrixXf RbfFoldWeights(const std::vector<Eigen::Vector3d>& train,
-                               const std::vector<Eigen::Vector3d>& test, double sigma,
-                               double ridge) {
-  const Eigen::MatrixXd a = SaddleSolve(train, sigma, ridge);
-  const std::vector<Eigen::Vector2d> hull = EquidistantHull(train);
+Eigen::MatrixXf LearnedFoldWeights(const LearnedTables& params,
+                                   const std::vector<Eigen::Vector3d>& train,
+                                   const std::vector<Eigen::Vector3d>& test) {
+  LearnedTables t;
+  t.kind = params.kind, t.sigma = params.sigma, t.ridge = params.ridge, t.grid = params.grid;
+  t.lights = train;
+  t.Prepare();
+  const Eigen::MatrixXd a = t.FitMap();
   Eigen::MatrixXf w(test.size(), train.size());
   for (size_t j = 0; j < test.size(); ++j)
-    w.row(j) =
-        (LightFeatures(train, HullLimit(hull, test[j], kLearnedHullLimitRad), sigma).transpose() *
-         a)
-            .cast<float>();
+    w.row(j) = (t.Features(HullLimit(t.hull, test[j], t.hull_limit_rad)).transpose() * a)
+                   .cast<float>();
   return w;
 }
 
@@ -155,6 +159,10 @@ std::vector<std::vector<double>> FoldedPsnrs(const Eigen::MatrixXf& y,
   return psnr;
 }
 
+double Since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
 double Mean(const std::vector<double>& v) {
   return std::accumulate(v.begin(), v.end(), 0.0) / std::max<size_t>(1, v.size());
 }
@@ -212,8 +220,14 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
   std::string why;
   if (!LearnedEligible(lights, options, channels, &why)) return false;
   const int n = static_cast<int>(lights.size());
-  *chosen = FitLearnedTables(samples, lights.directions, options.planes);
-  summary->kind_scores.emplace_back(chosen->tables->kind, chosen->cv_psnr);
+  // Every learned kind, each with its own cross-validated interpolator; the best one is the
+  // learned candidate (ties to the first, rbf).
+  for (const char* kind : kLearnedKinds) {
+    const auto start = std::chrono::steady_clock::now();
+    LearnedFit fit = FitLearnedTables(samples, lights.directions, options.planes, kind);
+    summary->kind_scores.push_back({kind, fit.cv_psnr, fit.tables->planes, Since(start)});
+    if (!chosen->tables || fit.cv_psnr > chosen->cv_psnr) *chosen = std::move(fit);
+  }
   const std::vector<int> folds = StratifiedFolds(lights.directions, std::min(kMaxFolds, n));
   bool best = true;
   // Per fold, the mean over its lights of each kind: how often the learned kind wins.
@@ -229,10 +243,11 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
   std::vector<double> best_polynomial(f, -1e300);
   for (Basis b : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
     if (n - (n + kMaxFolds - 1) / kMaxFolds < BasisTerms(b) + options.min_extra_lights) continue;
+    const auto start = std::chrono::steady_clock::now();
     std::vector<double> per_light;
     const double psnr = PolynomialFoldedPsnr(samples, lights.directions, folds, b,
                                              censor ? options.censor_iterations : 0, &per_light);
-    summary->kind_scores.emplace_back(BasisName(b), psnr);
+    summary->kind_scores.push_back({BasisName(b), psnr, 3 * BasisTerms(b), Since(start)});
     best &= chosen->cv_psnr > psnr;
     const std::vector<double> means = fold_means(per_light);
     for (int k = 0; k < f; ++k) best_polynomial[k] = std::max(best_polynomial[k], means[k]);
@@ -246,8 +261,9 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
 }
 
 LearnedFit FitLearnedTables(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
-                            int planes) {
+                            int planes, const std::string& kind) {
   const int n = static_cast<int>(lights.size());
+  if (!IsLearnedKind(kind)) throw UsageError("unknown learned kind '" + kind + "'");
   if (n < kMinLearnedLights)
     throw InputError(std::to_string(n) + " lights are too few for a learned model (at least " +
                      std::to_string(kMinLearnedLights) + ")");
@@ -257,25 +273,38 @@ LearnedFit FitLearnedTables(const SampleSet& samples, const std::vector<Eigen::V
   const Eigen::Index ns = y.cols() / 3;
   if (ns < 16)
     throw InputError("too few sampled pixels for a learned model (" + std::to_string(ns) + ")");
-  // (sigma, ridge) by the stratified folds; ties go to the smaller sigma, then ridge.
+  // The interpolator's pair by the stratified folds: rbf's (sigma, ridge), bilinear's (grid,
+  // smoothness); ties go to the first candidate (the smaller sigma or grid, then ridge).
   const std::vector<int> folds = StratifiedFolds(lights, std::min(kMaxFolds, n));
+  std::vector<LearnedTables> candidates;
+  if (kind == "bilinear") {
+    for (int g : kGrids)
+      for (double r : kSmoothness) {
+        LearnedTables t;
+        t.kind = kind, t.sigma = 0, t.ridge = r, t.grid = g;
+        candidates.push_back(t);
+      }
+  } else {
+    for (double s : kSigmas)
+      for (double r : kRidges) {
+        LearnedTables t;
+        t.kind = kind, t.sigma = s, t.ridge = r;
+        candidates.push_back(t);
+      }
+  }
   std::vector<FoldWeights> fns;
-  std::vector<std::pair<double, double>> grid;
-  for (double s : kSigmas)
-    for (double r : kRidges) {
-      grid.emplace_back(s, r);
-      fns.push_back([s, r](const auto& train, const auto& test) {
-        return RbfFoldWeights(train, test, s, r);
-      });
-    }
+  for (const LearnedTables& c : candidates)
+    fns.push_back([&c](const auto& train, const auto& test) {
+      return LearnedFoldWeights(c, train, test);
+    });
   const std::vector<std::vector<double>> psnr = FoldedPsnrs(y, lights, folds, fns);
   LearnedFit fit;
   auto tables = std::make_shared<LearnedTables>();
   fit.cv_psnr = -1e300;
-  for (size_t g = 0; g < grid.size(); ++g)
+  for (size_t g = 0; g < candidates.size(); ++g) {
     if (Mean(psnr[g]) > fit.cv_psnr)
-      fit.cv_psnr = Mean(psnr[g]), fit.cv_per_light = psnr[g], tables->sigma = grid[g].first,
-      tables->ridge = grid[g].second;
+      fit.cv_psnr = Mean(psnr[g]), fit.cv_per_light = psnr[g], *tables = candidates[g];
+  }
   // The PCA of the responses y_p = [R(l_1..l_N), G(..), B(..)], in double.
   Eigen::MatrixXd ys(ns, 3 * n);
   for (Eigen::Index p = 0; p < ns; ++p)
@@ -300,8 +329,8 @@ LearnedFit FitLearnedTables(const SampleSet& samples, const std::vector<Eigen::V
   // Lambda_c = A [mu_c | E_c]; the luminance PTM map pinv(B_ptm) [mean_c mu_c | mean_c E_c].
   tables->planes = k;
   tables->lights = lights;
-  const Eigen::MatrixXd a = SaddleSolve(lights, tables->sigma, tables->ridge);
-  const int f = n + kLearnedTrendTerms;
+  const Eigen::MatrixXd a = tables->FitMap();
+  const int f = tables->Features();
   tables->interp.resize(static_cast<size_t>(3) * f * (k + 1));
   Eigen::MatrixXd lum = Eigen::MatrixXd::Zero(n, k + 1);
   for (int c = 0; c < 3; ++c) {

@@ -1,6 +1,6 @@
 // Fitting the learned kinds (model/learned.h, docs/accuracy.md "Learned kinds"): on the sampled
-// pixels, (sigma, ridge) of the light interpolator by stratified cross-validation over the
-// lights, the PCA of the RGB-concatenated responses, then one streaming pass projecting every
+// pixels, the light interpolator's pair (rbf: sigma, ridge; bilinear: grid, smoothness) by
+// stratified cross-validation over the lights, the PCA of the RGB-concatenated responses, then one streaming pass projecting every
 // pixel onto the K eigen-responses.
 #pragma once
 
@@ -19,6 +19,8 @@ namespace ptm {
 
 inline constexpr int kMinLearnedLights =
     8;  // Folds of at least 7 training lights for the 4-term trend.
+// The learned kinds --basis names and auto scores, in order (ties go to the first).
+inline constexpr const char* kLearnedKinds[] = {"rbf", "bilinear"};
 
 // Fold of each light (F = min(8, N)): ordered by convex-hull layer of (x, y) (outermost first,
 // the last fewer than 4 one layer), then azimuth, dealt round robin, so every fold holds outer
@@ -32,22 +34,24 @@ using FoldWeights = std::function<Eigen::MatrixXf(const std::vector<Eigen::Vecto
                                                   const std::vector<Eigen::Vector3d>& test)>;
 double FoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
                   const std::vector<int>& folds, const FoldWeights& weights);
-// The rbf interpolator's weights (the hull limit from the training lights).
-Eigen::MatrixXf RbfFoldWeights(const std::vector<Eigen::Vector3d>& train,
-                               const std::vector<Eigen::Vector3d>& test, double sigma,
-                               double ridge);
+// The weights of the interpolator of `params`' kind, sigma, ridge and grid fitted to the
+// training lights, at the test lights (the hull limit from the training lights).
+Eigen::MatrixXf LearnedFoldWeights(const LearnedTables& params,
+                                   const std::vector<Eigen::Vector3d>& train,
+                                   const std::vector<Eigen::Vector3d>& test);
 
 struct LearnedFit {
   std::shared_ptr<LearnedTables> tables;
-  double cv_psnr = 0;                // The chosen (sigma, ridge)'s folded PSNR.
+  double cv_psnr = 0;                // The chosen interpolator's folded PSNR.
   std::vector<double> cv_per_light;  // Its held-out PSNR at each light (in its fold).
   std::vector<double> eigen_values;  // Of the K planes kept.
   double explained = 0;              // Share of the sample's variance the K planes hold.
 };
-// Cross-validation, PCA and tables from the complete samples (code values of 3 channels).
-// Throws InputError when there are too few lights or complete samples.
+// Cross-validation, PCA and tables of the learned `kind` ("rbf" or "bilinear") from the
+// complete samples (code values of 3 channels). Throws InputError when there are too few lights
+// or complete samples.
 LearnedFit FitLearnedTables(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
-                            int planes);
+                            int planes, const std::string& kind);
 
 // Whether the capture and options allow a learned kind (colour, enough distant lights at equal
 // power, rgb, no masks); else why not.
@@ -64,14 +68,14 @@ double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::V
                             const std::vector<int>& folds, Basis basis, int censor_iterations,
                             std::vector<double>* per_light = nullptr);
 
-// auto among every kind: the learned kind's and the polynomial bases' folded PSNRs on the same
+// auto among every kind: each learned kind's and polynomial basis' folded PSNRs on the same
 // samples and folds (into summary->kind_scores; the polynomial fits censored when `censor`); true,
-// with the learned tables in `chosen`, when the learned kind scores best. False when it is not
+// with the best learned kind's tables in `chosen`, when it scores best of all. False when it is not
 // eligible or loses (the polynomial choice is then ChooseBasis's, as without it).
 bool ChooseLearned(const FitOptions& options, const FitLights& lights, const SampleSet& samples,
                    int channels, bool censor, FitSummary* summary, LearnedFit* chosen);
 
-// The whole fit of a learned kind (FitToSink dispatches here for --basis rbf).
+// The whole fit of a learned kind (FitToSink dispatches here for --basis rbf or bilinear).
 FitSummary FitLearnedToSink(const std::vector<std::filesystem::path>& images,
                             const FitLights& lights, const FitOptions& options, FitSink* sink);
 

@@ -149,6 +149,7 @@ void FitLearnedFromSamples(BandStream& stream, const SampleSet& samples, const L
                                 " NaN/Inf input values were replaced by 0");
   summary->kind = t.kind;
   summary->learned_planes = k;
+  summary->learned_grid = t.grid;
   summary->learned_sigma = t.sigma, summary->learned_ridge = t.ridge;
   summary->learned_cv_psnr = fit.cv_psnr, summary->learned_explained = fit.explained;
   summary->basis = Basis::kHsh4;  // The trend; summary->kind names the model.
@@ -179,7 +180,7 @@ FitSummary FitLearnedToSink(const std::vector<fs::path>& paths, const FitLights&
   samples.Choose(size.width, size.height, options.sample_pixels, cn, n);
   GatherSamples(options, stream, {{&samples, &decoder}}, "fit: sampling for the learned basis",
                 &summary);
-  const LearnedFit fit = FitLearnedTables(samples, lights.directions, options.planes);
+  const LearnedFit fit = FitLearnedTables(samples, lights.directions, options.planes, options.basis);
   summary.seconds_select = Since(start);
   FitLearnedFromSamples(stream, samples, fit, lights, options, sink, &summary);
   summary.seconds_total = Since(start);

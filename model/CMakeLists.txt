@@ -4,6 +4,7 @@
 add_library(ptm_model
   basis.cpp
   learned.cpp
+  learned_grid.cpp
   model.cpp
   factoring.cpp
   light_solve.cpp

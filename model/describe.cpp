@@ -43,11 +43,17 @@ std::string DescribeModel(const fs::path& path) {
       << " channel(s), value_max " << m.value_max << ", lights in " << m.light_frame << " frame"
       << "\n  fitted in " << (m.linear_light ? "linear light (renders re-encode it)" : "the photographs' code values")
       << "; photographs encoded " << m.encoding.Name() << " (" << EscapeForMessage(m.encoding.source) << ")";
-  if (m.learned)
+  if (m.learned) {
     out << "\n  learned: " << m.learned->planes << " PCA planes over " << m.learned->Lights()
-        << " training lights, interpolated by a Gaussian RBF of the light angle (sigma " << m.learned->sigma
-        << " rad, ridge " << m.learned->ridge << ") with an HSH-4 trend, lights pulled back to "
-        << m.learned->hull_limit_rad << " rad outside their hull";
+        << " training lights, interpolated by ";
+    if (m.learned->kind == "bilinear")
+      out << "a bilinear " << m.learned->grid << "x" << m.learned->grid
+          << " grid of the light's equidistant projection (smoothness " << m.learned->ridge << ")";
+    else
+      out << "a Gaussian RBF of the light angle (sigma " << m.learned->sigma << " rad, ridge "
+          << m.learned->ridge << ") with an HSH-4 trend";
+    out << ", lights pulled back to " << m.learned->hull_limit_rad << " rad outside their hull";
+  }
   if (m.has_coverage) {
     size_t empty = 0, partial = 0;
     for (float c : m.coverage) empty += c <= 0, partial += c > 0 && c < 1;

@@ -101,22 +101,39 @@ Eigen::Vector3d HullLimit(const std::vector<Eigen::Vector2d>& hull, const Eigen:
 
 void LearnedTables::Prepare() { hull = EquidistantHull(lights); }
 
+bool IsLearnedKind(const std::string& name) { return name == "rbf" || name == "bilinear"; }
+
+int LearnedTables::Features() const {
+  return kind == "bilinear" ? grid * grid : Lights() + kLearnedTrendTerms;
+}
+
+Eigen::VectorXd LearnedTables::Features(const Eigen::Vector3d& l) const {
+  return kind == "bilinear" ? GridFeatures(grid, l) : LightFeatures(lights, l, sigma);
+}
+
+Eigen::MatrixXd LearnedTables::FitMap() const {
+  return kind == "bilinear" ? GridSolve(lights, grid, ridge) : SaddleSolve(lights, sigma, ridge);
+}
+
 void LearnedTables::Validate(const std::string& source) const {
   const size_t n = lights.size(), k = static_cast<size_t>(planes);
   auto bad = [&](const std::string& what) {
     throw InputError(source, "learned model tables: " + what);
   };
-  if (kind != "rbf") bad("unknown kind");
+  if (!IsLearnedKind(kind)) bad("unknown kind");
   if (n < 4 || n > 4096)
     bad("training light count " + std::to_string(n) + " out of range (4..4096)");
   if (planes < 1 || planes > kMaxLearnedPlanes || k > 3 * n) bad("plane count out of range");
-  if (!(sigma > 0 && sigma < 10) || !(ridge >= 0 && ridge < 1e6) ||
+  if (kind == "bilinear" ? grid < 2 || grid > kMaxLearnedGrid : grid != 0)
+    bad("grid size " + std::to_string(grid) + " out of range (2.." +
+        std::to_string(kMaxLearnedGrid) + " for bilinear, none for rbf)");
+  if (!(kind == "bilinear" || (sigma > 0 && sigma < 10)) || !(ridge >= 0 && ridge < 1e6) ||
       !(hull_limit_rad >= 0 && hull_limit_rad < 4))
     bad("sigma, ridge or hull limit out of range");
   for (const Eigen::Vector3d& l : lights)
     if (!l.allFinite() || std::abs(l.norm() - 1) > 1e-3)
       bad("a training light is not a unit vector");
-  if (interp.size() != 3 * (n + kLearnedTrendTerms) * (k + 1))
+  if (interp.size() != 3 * static_cast<size_t>(Features()) * (k + 1))
     bad("interpolation table size does not match");
   if (mean.size() != 3 * n || basis.size() != 3 * n * k) bad("mean or basis size does not match");
   if (luminance_ptm.size() != 6 * (k + 1)) bad("luminance map size does not match");
@@ -127,12 +144,13 @@ void LearnedTables::Validate(const std::string& source) const {
 
 void LearnedTables::LightWeights(const Eigen::Vector3d& light, float* w) const {
   const Eigen::Vector3d l = HullLimit(hull, light.normalized(), hull_limit_rad);
-  const Eigen::VectorXd phi = LightFeatures(lights, l, sigma);
+  const Eigen::VectorXd phi = Features(l);
   const int f = static_cast<int>(phi.size()), k1 = planes + 1;
   for (int c = 0; c < 3; ++c)
     for (int k = 0; k < k1; ++k) {
       double s = 0;
-      for (int j = 0; j < f; ++j) s += phi[j] * interp[(static_cast<size_t>(c) * f + j) * k1 + k];
+      for (int j = 0; j < f; ++j)
+        if (phi[j] != 0) s += phi[j] * interp[(static_cast<size_t>(c) * f + j) * k1 + k];
       w[c * k1 + k] = static_cast<float>(s);
     }
 }

@@ -45,12 +45,20 @@ const A* Attribute(const Imf::Header& h, const char* name, const std::string& sr
   return a;
 }
 
-// A learned kind's tables (model/learned.h) as attributes ptmkit.learned.*.
+// A learned kind's interpolator, as ptmkit.learned.kernel and .trend name it.
+const char* LearnedKernel(const std::string& kind) { return kind == "bilinear" ? "bilinear-equidistant" : "gaussian-angle"; }
+const char* LearnedTrend(const std::string& kind) { return kind == "bilinear" ? "none" : "hsh4"; }
+
+// A learned kind's tables (model/learned.h) as attributes ptmkit.learned.*: rbf's sigma, or
+// bilinear's grid.
 void InsertLearned(const LearnedTables& t, Imf::Header* h) {
   h->insert("ptmkit.learned.planes", Imf::IntAttribute(t.planes));
-  h->insert("ptmkit.learned.kernel", Imf::StringAttribute("gaussian-angle"));
-  h->insert("ptmkit.learned.trend", Imf::StringAttribute("hsh4"));
-  h->insert("ptmkit.learned.sigma", Imf::DoubleAttribute(t.sigma));
+  h->insert("ptmkit.learned.kernel", Imf::StringAttribute(LearnedKernel(t.kind)));
+  h->insert("ptmkit.learned.trend", Imf::StringAttribute(LearnedTrend(t.kind)));
+  if (t.kind == "bilinear")
+    h->insert("ptmkit.learned.grid", Imf::IntAttribute(t.grid));
+  else
+    h->insert("ptmkit.learned.sigma", Imf::DoubleAttribute(t.sigma));
   h->insert("ptmkit.learned.ridge", Imf::DoubleAttribute(t.ridge));
   h->insert("ptmkit.learned.hull_limit_rad", Imf::DoubleAttribute(t.hull_limit_rad));
   std::vector<float> lights;
@@ -67,10 +75,15 @@ std::shared_ptr<const LearnedTables> ReadLearned(const Imf::Header& h, const std
   auto t = std::make_shared<LearnedTables>();
   t->kind = kind;
   t->planes = Attribute<Imf::IntAttribute>(h, "ptmkit.learned.planes", src)->value();
-  if (Attribute<Imf::StringAttribute>(h, "ptmkit.learned.kernel", src)->value() != "gaussian-angle" ||
-      Attribute<Imf::StringAttribute>(h, "ptmkit.learned.trend", src)->value() != "hsh4")
-    throw InputError(src, "learned model tables: unknown kernel or trend");
-  t->sigma = Attribute<Imf::DoubleAttribute>(h, "ptmkit.learned.sigma", src)->value();
+  if (Attribute<Imf::StringAttribute>(h, "ptmkit.learned.kernel", src)->value() != LearnedKernel(kind) ||
+      Attribute<Imf::StringAttribute>(h, "ptmkit.learned.trend", src)->value() != LearnedTrend(kind))
+    throw InputError(src, "learned model tables: unknown kernel or trend for the kind " + kind);
+  if (kind == "bilinear") {
+    t->sigma = 0;
+    t->grid = Attribute<Imf::IntAttribute>(h, "ptmkit.learned.grid", src)->value();
+  } else {
+    t->sigma = Attribute<Imf::DoubleAttribute>(h, "ptmkit.learned.sigma", src)->value();
+  }
   t->ridge = Attribute<Imf::DoubleAttribute>(h, "ptmkit.learned.ridge", src)->value();
   t->hull_limit_rad = Attribute<Imf::DoubleAttribute>(h, "ptmkit.learned.hull_limit_rad", src)->value();
   const std::vector<float>& lights = Attribute<Imf::FloatVectorAttribute>(h, "ptmkit.learned.lights", src)->value();
@@ -185,7 +198,7 @@ Model NativeShape(const Imf::Header& h, const fs::path& path) {
     throw InputError(src, "model format_version " + std::to_string(version) +
                               " is not supported (this ptm reads 1.." + std::to_string(kModelFormatVersion) + ")");
   const std::string kind = Attribute<Imf::StringAttribute>(h, "ptmkit.basis", src)->value();
-  if (kind == "rbf")
+  if (IsLearnedKind(kind))
     model.learned = ReadLearned(h, kind, src);
   else if (!ParseBasis(kind, &model.basis))
     throw InputError(src, "unknown basis '" + EscapeForMessage(kind) + "' in the model attributes");

@@ -1,4 +1,4 @@
-// The learned kind `rbf` (model/learned.h, fit/learned_fit.h): reconstruction of a simulated
+// The learned kinds `rbf` and `bilinear` (model/learned.h, fit/learned_fit.h): reconstruction of a simulated
 // shiny scene at its training lights and at held-out lights (re-rendered intensities against
 // the scene's own renders), the hull limit, the stratified folds, the native file's round trip
 // and its refusal of damaged tables.
@@ -12,8 +12,10 @@
 #include <ImfInputFile.h>
 #include <ImfIntAttribute.h>
 #include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "capture/base/error.h"
@@ -101,6 +103,31 @@ TEST_F(LearnedFitTest, ReconstructsTrainingAndHeldOutLights) {
   EXPECT_LT(s.residual_rms * 255, 2.0);
 }
 
+// The bilinear kind on the same photographs. Measured: 47.2 dB at the training lights, 30.1 dB
+// held out (grid 16; rbf 34.9, HSH-16 29.0): the grid's piecewise-bilinear blend between the
+// lights follows the moving highlight less well than the Gaussians. Bounds ~2-3 dB below the
+// measurement (a broken grid or projection reads < 25 dB), and it must still beat HSH-16 at
+// lights it never saw (measured by 1.1 dB).
+TEST_F(LearnedFitTest, BilinearReconstructsHeldOutLights) {
+  Model bilinear, hsh16;
+  const FitSummary s = FitModel(train_, split_.train, Options("bilinear"), &bilinear);
+  FitModel(train_, split_.train, Options("hsh16"), &hsh16);
+  ASSERT_TRUE(bilinear.Learned());
+  EXPECT_EQ(s.kind, "bilinear");
+  EXPECT_EQ(bilinear.Terms(), 27);
+  EXPECT_GE(s.learned_grid, 2);
+  const double at_training = ModelPsnr(bilinear, train_, split_.train);
+  const double held_out = ModelPsnr(bilinear, test_, split_.test),
+               hsh_held_out = ModelPsnr(hsh16, test_, split_.test);
+  std::printf("bilinear: training %.2f dB, held out %.2f dB (cv %.2f, grid %d smoothness %g); "
+              "hsh16 held out %.2f dB\n",
+              at_training, held_out, s.learned_cv_psnr, s.learned_grid, s.learned_ridge,
+              hsh_held_out);
+  EXPECT_GT(at_training, 44.0);
+  EXPECT_GT(held_out, 28.0);
+  EXPECT_GT(held_out, hsh_held_out) << "hsh16 " << hsh_held_out;
+}
+
 // auto among every kind: on the shiny scene the learned kind scores best on the stratified
 // folds and is chosen, with every candidate's score reported; without allow_learned (a .ptm or
 // .rti output) the choice stays polynomial.
@@ -109,11 +136,21 @@ TEST_F(LearnedFitTest, AutoChoosesAmongEveryKind) {
   o.allow_learned = true;
   Model chosen;
   const FitSummary s = FitModel(train_, split_.train, o, &chosen);
-  EXPECT_EQ(s.Kind(), "rbf");
-  ASSERT_EQ(s.kind_scores.size(), 5u);
-  EXPECT_EQ(s.kind_scores[0].first, "rbf");
-  for (size_t i = 1; i < s.kind_scores.size(); ++i)
-    EXPECT_GT(s.kind_scores[0].second, s.kind_scores[i].second);
+  // Both learned kinds, then the four polynomial bases; the chosen kind is the best of all.
+  ASSERT_EQ(s.kind_scores.size(), 6u);
+  EXPECT_EQ(s.kind_scores[0].kind, "rbf");
+  EXPECT_EQ(s.kind_scores[1].kind, "bilinear");
+  const KindScore& best = *std::max_element(
+      s.kind_scores.begin(), s.kind_scores.end(),
+      [](const KindScore& a, const KindScore& b) { return a.folded_psnr_db < b.folded_psnr_db; });
+  EXPECT_EQ(s.Kind(), best.kind);
+  EXPECT_TRUE(IsLearnedKind(s.Kind()));
+  for (const KindScore& k : s.kind_scores) {
+    Basis b = Basis::kPtm;
+    EXPECT_TRUE(IsLearnedKind(k.kind) || ParseBasis(k.kind, &b)) << k.kind;
+    EXPECT_EQ(k.floats_per_pixel, IsLearnedKind(k.kind) ? 27 : 3 * BasisTerms(b)) << k.kind;
+    EXPECT_GE(k.seconds, 0.0);
+  }
   EXPECT_GT(ModelPsnr(chosen, test_, split_.test), 32.0);  // As --basis rbf above.
   o.allow_learned = false;
   const FitSummary p = FitModel(train_, split_.train, o, &chosen);
@@ -141,6 +178,27 @@ TEST_F(LearnedFitTest, LightsOutsideTheHullAreLimited) {
   cv::minMaxLoc(out.reshape(1), &lo, &hi);
   EXPECT_GT(lo, -0.25);
   EXPECT_LT(hi, 1.25);
+}
+
+// The bilinear grid far outside the lights' hull: at grazing and below-horizon lights (pulled
+// back to the hull, then clamped to the grid) every render is finite and within the range of
+// the renders at the training lights widened by a quarter of full scale, as rbf's above.
+TEST_F(LearnedFitTest, BilinearLightsFarOutsideTheHullStayBounded) {
+  Model bilinear;
+  FitModel(train_, split_.train, Options("bilinear"), &bilinear);
+  ASSERT_GE(bilinear.learned->hull.size(), 3u);
+  for (const Eigen::Vector3d& light :
+       {Eigen::Vector3d(1, 0.2, 0.01), Eigen::Vector3d(-0.3, -1, 0), Eigen::Vector3d(0.3, 0.1, -0.9),
+        Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0.7, 0.7, 0.02)}) {
+    RenderOptions ro;
+    ro.light_in_object = light.normalized();
+    const cv::Mat out = RenderModel(bilinear, ro);
+    EXPECT_TRUE(cv::checkRange(out)) << light.transpose();
+    double lo, hi;
+    cv::minMaxLoc(out.reshape(1), &lo, &hi);
+    EXPECT_GT(lo, -0.25) << light.transpose();
+    EXPECT_LT(hi, 1.25) << light.transpose();
+  }
 }
 
 // auto's polynomial candidates are scored as they are fitted: samples clipped at full scale are
@@ -187,21 +245,26 @@ TEST(StratifiedFolds, SpreadOuterLightsOverFolds) {
 
 // The native file holds the learned tables: read back, every render equals the fitted model's.
 TEST_F(LearnedFitTest, NativeRoundTripRendersTheSame) {
-  Model fitted;
-  FitModel(train_, split_.train, Options("rbf"), &fitted);
-  const auto path = dir_ / "rbf.exr";
-  {
-    ExrSink sink(path);
-    FitToSink(train_, split_.train, Options("rbf"), &sink);
-    sink.Finish();
+  for (const char* kind : kLearnedKinds) {
+    SCOPED_TRACE(kind);
+    Model fitted;
+    FitModel(train_, split_.train, Options(kind), &fitted);
+    const auto path = dir_ / (std::string(kind) + ".exr");
+    {
+      ExrSink sink(path);
+      FitToSink(train_, split_.train, Options(kind), &sink);
+      sink.Finish();
+    }
+    const Model read = ReadModel(path);
+    ASSERT_TRUE(read.Learned());
+    EXPECT_EQ(read.learned->kind, kind);
+    EXPECT_EQ(read.learned->planes, fitted.learned->planes);
+    EXPECT_EQ(read.learned->sigma, fitted.learned->sigma);
+    EXPECT_EQ(read.learned->grid, fitted.learned->grid);
+    // Lights are stored as float: weights agree to float rounding of the features.
+    EXPECT_LT(test::MaxRenderDifference(fitted, read, split_.test), 1e-4);
+    EXPECT_EQ(ReadModelShape(path).KindName(), kind);
   }
-  const Model read = ReadModel(path);
-  ASSERT_TRUE(read.Learned());
-  EXPECT_EQ(read.learned->planes, fitted.learned->planes);
-  EXPECT_EQ(read.learned->sigma, fitted.learned->sigma);
-  // Lights are stored as float: weights agree to float rounding of the features.
-  EXPECT_LT(test::MaxRenderDifference(fitted, read, split_.test), 1e-4);
-  EXPECT_EQ(ReadModelShape(path).KindName(), "rbf");
 }
 
 // A learned model goes to .exr only; .ptm and .rti are refused as usage errors.
@@ -263,6 +326,10 @@ void Damage(const std::filesystem::path& from, const std::filesystem::path& to,
   out.writePixels(ht);
 }
 
+// Each damaged copy of `good` is refused by ReadModel, naming the copy.
+using Damages = std::vector<std::pair<std::string, std::function<void(Imf::Header*)>>>;
+void ExpectRefused(const std::filesystem::path& good, const Damages& damages);
+
 TEST_F(LearnedFitTest, DamagedTablesAreRefusedNamingTheFile) {
   const auto good = dir_ / "good.exr";
   {
@@ -270,7 +337,7 @@ TEST_F(LearnedFitTest, DamagedTablesAreRefusedNamingTheFile) {
     FitToSink(train_, split_.train, Options("rbf"), &sink);
     sink.Finish();
   }
-  const std::vector<std::pair<std::string, std::function<void(Imf::Header*)>>> damages = {
+  const Damages damages = {
       {"truncated interpolation table",
        [](Imf::Header* h) {
          auto& v = h->typedAttribute<Imf::FloatVectorAttribute>("ptmkit.learned.interp").value();
@@ -294,8 +361,41 @@ TEST_F(LearnedFitTest, DamagedTablesAreRefusedNamingTheFile) {
          h->typedAttribute<Imf::FloatVectorAttribute>("ptmkit.learned.lights").value()[0] = 3;
        }},
   };
+  ExpectRefused(good, damages);
+}
+
+// A bilinear model's grid attribute, damaged or missing, or its kernel swapped for rbf's, is
+// refused naming the file (the interpolation table no longer matches G^2 nodes).
+TEST_F(LearnedFitTest, DamagedGridIsRefusedNamingTheFile) {
+  const auto good = dir_ / "good bilinear.exr";
+  {
+    ExrSink sink(good);
+    FitToSink(train_, split_.train, Options("bilinear"), &sink);
+    sink.Finish();
+  }
+  ASSERT_NO_THROW(ReadModel(good));
+  auto grid = [](int value) {
+    return [value](Imf::Header* h) {
+      h->typedAttribute<Imf::IntAttribute>("ptmkit.learned.grid").value() = value;
+    };
+  };
+  ExpectRefused(good, {
+      {"grid one larger", [](Imf::Header* h) {
+         ++h->typedAttribute<Imf::IntAttribute>("ptmkit.learned.grid").value();
+       }},
+      {"grid one", grid(1)},
+      {"grid negative", grid(-5)},
+      {"grid huge", grid(1 << 20)},
+      {"grid missing", [](Imf::Header* h) { h->erase("ptmkit.learned.grid"); }},
+      {"kernel of rbf", [](Imf::Header* h) {
+         h->typedAttribute<Imf::StringAttribute>("ptmkit.learned.kernel").value() = "gaussian-angle";
+       }},
+  });
+}
+
+void ExpectRefused(const std::filesystem::path& good, const Damages& damages) {
   for (const auto& [what, change] : damages) {
-    const auto bad = dir_ / ("bad " + what + ".exr");
+    const auto bad = good.parent_path() / ("bad " + what + ".exr");
     Damage(good, bad, change);
     try {
       ReadModel(bad);

@@ -93,10 +93,10 @@ TEST_F(GlRender, MatchesTheCpuForEveryModelKindAndMode) {
   }
 }
 
-// A learned model (rbf, K = 27, fitted to a shiny 40-light scene): the same weights of the
-// light as uniforms, the same sum per pixel; within 1 level everywhere (the bound), in
-// every mode (derived modes through the tables' luminance PTM), at lights inside, beyond and
-// below the training lights' hull.
+// Learned models (rbf and bilinear, K = 27, fitted to a shiny 40-light scene): the same weights
+// of the light as uniforms, the same sum per pixel; within 1 level everywhere (the issue's
+// bound), in every mode (derived modes through the tables' luminance PTM), at lights inside,
+// beyond and below the training lights' hull.
 TEST_F(GlRender, LearnedModelsMatchTheCpuWithinALevel) {
   test::TempDir dir;
   const auto lights = test::HemisphereLights(40, 15, 85);
@@ -105,25 +105,29 @@ TEST_F(GlRender, LearnedModelsMatchTheCpuWithinALevel) {
     const double spec = 0.3 * std::pow(std::max(0.0, n.dot((l + Eigen::Vector3d(0, 0, 1)).normalized())), 30);
     for (int k = 0; k < 3; ++k) rgb[k] = static_cast<float>(std::min(1.0, (0.3 + 0.2 * k) * std::max(0.0, n.dot(l)) + spec));
   }, ".png");
-  FitOptions fo;
-  fo.basis = "rbf";
-  fo.quiet = true;
-  Model model;
-  FitModel(images, lights, fo, &model);
-  ASSERT_TRUE(model.Learned());
-  GlRenderer gl(model);
-  for (RenderMode mode : kModes)
-    for (const Eigen::Vector3d& light : kLights) {
-      SCOPED_TRACE(RenderModeName(mode) + " light " + std::to_string(light.x()) + "," + std::to_string(light.y()));
-      RenderOptions o;
-      o.mode = mode;
-      o.light_in_object = light;
-      const cv::Mat cpu = RenderModel(model, o);
-      cv::Mat gpu;
-      gl.Render(o, &gpu);
-      const test::LevelDifference d = test::CompareLevels(RenderToImage(gpu, model), RenderToImage(cpu, model));
-      EXPECT_LE(d.max, 1.0);
-    }
+  for (const char* kind : {"rbf", "bilinear"}) {
+    FitOptions fo;
+    fo.basis = kind;
+    fo.quiet = true;
+    Model model;
+    FitModel(images, lights, fo, &model);
+    ASSERT_TRUE(model.Learned());
+    ASSERT_EQ(model.KindName(), kind);
+    GlRenderer gl(model);
+    for (RenderMode mode : kModes)
+      for (const Eigen::Vector3d& light : kLights) {
+        SCOPED_TRACE(std::string(kind) + " " + RenderModeName(mode) + " light " + std::to_string(light.x()) + "," +
+                     std::to_string(light.y()));
+        RenderOptions o;
+        o.mode = mode;
+        o.light_in_object = light;
+        const cv::Mat cpu = RenderModel(model, o);
+        cv::Mat gpu;
+        gl.Render(o, &gpu);
+        const test::LevelDifference d = test::CompareLevels(RenderToImage(gpu, model), RenderToImage(cpu, model));
+        EXPECT_LE(d.max, 1.0);
+      }
+  }
 }
 
 // Whatever the fit space and encoding: a model of linear light re-encoded with its encoding
