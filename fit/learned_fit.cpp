@@ -25,7 +25,7 @@ namespace {
 constexpr double kSigmas[] = {0.15, 0.2, 0.25, 0.3, 0.4, 0.5};
 constexpr double kRidges[] = {0.01, 0.03, 0.1, 0.3, 1.0};
 constexpr int kGrids[] = {8, 12, 16, 20, 24};
-constexpr double kSmoothness[] = {1e-2, 1e-1, 1.0, 10.0, 100.0};
+constexpr double kSmoothness[] = {1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0};
 constexpr int kMaxFolds = 8;
 
 double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {

@@ -103,11 +103,11 @@ TEST_F(LearnedFitTest, ReconstructsTrainingAndHeldOutLights) {
   EXPECT_LT(s.residual_rms * 255, 2.0);
 }
 
-// The bilinear kind on the same photographs. Measured: 47.1 dB at the training lights, 30.6 dB
-// held out (grid 12, smoothness 0.1; rbf 34.9, HSH-16 29.0): on this sharp highlight the
+// The bilinear kind on the same photographs. Measured: 47.2 dB at the training lights, 30.1 dB
+// held out (grid 16, smoothness 0.001; rbf 34.9, HSH-16 29.0): on this sharp highlight the
 // grid's piecewise-bilinear blend between the lights follows it less well than the Gaussians.
-// Bounds ~3 dB below the measurement (a broken grid or projection reads < 25 dB), and it must
-// still beat HSH-16 at lights it never saw (measured by 1.6 dB).
+// Bounds 2-3 dB below the measurement (a broken grid or projection reads < 25 dB), and it must
+// still beat HSH-16 at lights it never saw (measured by 1.1 dB).
 TEST_F(LearnedFitTest, BilinearReconstructsHeldOutLights) {
   Model bilinear, hsh16;
   const FitSummary s = FitModel(train_, split_.train, Options("bilinear"), &bilinear);
