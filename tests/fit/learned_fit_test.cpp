@@ -264,6 +264,10 @@ TEST_F(LearnedFitTest, NativeRoundTripRendersTheSame) {
     // Lights are stored as float: weights agree to float rounding of the features.
     EXPECT_LT(test::MaxRenderDifference(fitted, read, split_.test), 1e-4);
     EXPECT_EQ(ReadModelShape(path).KindName(), kind);
+    // Only bilinear writes the grid: an rbf file's attributes are those it had before.
+    Imf::InputFile in(path.c_str());
+    EXPECT_EQ(in.header().findTypedAttribute<Imf::IntAttribute>("ptmkit.learned.grid") != nullptr,
+              std::string(kind) == "bilinear");
   }
 }
 
