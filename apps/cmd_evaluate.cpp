@@ -12,6 +12,7 @@
 #include "capture/valid_mask.h"
 #include "fit/evaluate.h"
 #include "fit/lamps.h"
+#include "capture/codecs/image_io.h"
 #include "model/model_io.h"
 
 namespace ptm {
@@ -55,7 +56,10 @@ void Run(const EvaluateOptions& o) {
     report = MeasurePsnr(model, input.images, lights, region);
   }
   const double psnr = report.pooled_db;
-  const double bytes = static_cast<double>(std::filesystem::file_size(o.model)) / model.Pixels();
+  // A compact .json's bytes are its images' too.
+  const double bytes = static_cast<double>(LowerExtension(o.model) == ".json" ? CompactModelFileBytes(o.model)
+                                                                             : std::filesystem::file_size(o.model)) /
+                       model.Pixels();
   std::printf("%s: PSNR %.3f dB at %zu lights%s (%.2f bytes per pixel on disk)\n", o.model.c_str(), psnr,
               input.images.size(), o.fit_gain ? (" after a gain of " + std::to_string(gain)).c_str() : "", bytes);
   if (!report.per_image_db.empty())
@@ -77,7 +81,7 @@ void Run(const EvaluateOptions& o) {
 void AddEvaluateCommand(CLI::App& app) {
   auto o = std::make_shared<EvaluateOptions>();
   CLI::App* cmd = app.add_subcommand("evaluate", "PSNR of a model against images at known lights");
-  cmd->add_option("model", o->model, "Model file (.exr, .ptm, .rti)")->required();
+  cmd->add_option("model", o->model, "Model file (.exr, .ptm, .rti, compact .json)")->required();
   cmd->add_option("lights", o->lights, ".lp (or capture.json) naming the reference images and lights")
       ->required();
   cmd->add_option("--images", o->images_dir, "Folder where .lp image names are found by basename");

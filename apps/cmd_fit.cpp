@@ -17,6 +17,7 @@
 #include "fit/fitter.h"
 #include "fit/lamps.h"
 #include "model/basis.h"
+#include "model/compact_model.h"
 #include "model/convert_sink.h"
 #include "model/exr_sink.h"
 #include "model/ptm_sink.h"
@@ -47,6 +48,7 @@ struct FitCommandOptions {
   bool no_lamp_check =
       false;  // Keep near lamps even where distant lights predict the photographs better.
   std::string encoding;              // Overrides what the manifest or the files say: srgb | linear | gamma G.
+  CompactWriteOptions compact;       // .json: the learned kinds' compact 8-bit form.
   FitOptions fit;
 };
 
@@ -101,8 +103,8 @@ FitLights ResolveLights(const FitInput& input, FitCommandOptions& o, cv::Size si
 // factoring; .rti is HSH per channel.
 void ApplyFormat(FitCommandOptions& o, PtmFormat* ptm_format) {
   const std::string ext = LowerExtension(o.output);
-  if (ext != ".exr" && ext != ".ptm" && ext != ".rti")
-    throw UsageError("-o " + o.output + ": the extension must be .exr (native), .ptm or .rti");
+  if (ext != ".exr" && ext != ".ptm" && ext != ".rti" && ext != ".json")
+    throw UsageError("-o " + o.output + ": the extension must be .exr (native), .ptm, .rti or .json (compact, learned kinds)");
   if (o.format != "lrgb" && o.format != "rgb") throw UsageError("--format must be lrgb or rgb");
   *ptm_format = o.format == "rgb" ? PtmFormat::kRgb : PtmFormat::kLrgb;
   Basis named_basis;
@@ -110,9 +112,11 @@ void ApplyFormat(FitCommandOptions& o, PtmFormat* ptm_format) {
   if (o.fit.basis != "auto" && !learned && !ParseBasis(o.fit.basis, &named_basis))
     throw UsageError("--basis must be auto, ptm, hsh4, hsh9, hsh16 or rbf, not '" + o.fit.basis + "'");
   o.fit.allow_learned = ext == ".exr" && !o.no_learned;  // rbf only where the file can hold it.
-  if (learned && ext != ".exr")
+  if (learned && ext != ".exr" && ext != ".json")
     throw UsageError("-o " + o.output + ": a learned model (--basis " + o.fit.basis +
-                     ") is stored natively only (.exr); .ptm and .rti hold the PTM and HSH bases");
+                     ") is stored natively (.exr) or compact (.json); .ptm and .rti hold the PTM and HSH bases");
+  if (ext == ".json" && !learned)
+    throw UsageError("-o " + o.output + ": the compact .json form holds the learned kinds only (--basis rbf)");
   std::string factoring = o.factoring;
   if (factoring.empty()) factoring = ext == ".ptm" && o.format == "lrgb" ? "malzbender" : "rgb";
   if (!ParseFactoring(factoring, &o.fit.factoring))
@@ -305,11 +309,13 @@ void Run(FitCommandOptions& o) {
   PtmSink ptm_sink(ptm_format, scratch_dir);
   RtiSink rti_sink(scratch_dir);
   o.fit.scratch_dir = scratch_dir.string();  // The decoded capture of the sampling pass, too.
+  CompactSink compact_sink(scratch_dir);
   ExrSink exr_sink(o.output);
   FitSink* sink = &exr_sink;
   if (ext == ".ptm") sink = &ptm_sink;
   if (ext == ".rti") sink = &rti_sink;
-  const bool convert = ext != ".exr" && (o.fit.factoring == Factoring::kPlane ||
+  if (ext == ".json") sink = &compact_sink;
+  const bool convert = (ext == ".ptm" || ext == ".rti") && (o.fit.factoring == Factoring::kPlane ||
                                          o.fit.fit_space == FitSpace::kLinear);
   RgbConvertingSink converting(sink, input.lights_in_object);
   FitSummary summary;
@@ -334,8 +340,10 @@ void Run(FitCommandOptions& o) {
                  summary.width);
   EnsureDirectory(std::filesystem::path(o.output).parent_path());
   const auto write_start = std::chrono::steady_clock::now();
+  CompactStats compact;
   if (ext == ".ptm") ptm_sink.Write(o.output);
   else if (ext == ".rti") rti_sink.Write(o.output);
+  else if (ext == ".json") compact = compact_sink.Write(o.output, o.compact);
   else exr_sink.Finish();
   // (An .exr's scanlines are written during the fit; this is only the closing of the file.)
   const double write_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
@@ -363,6 +371,18 @@ void Run(FitCommandOptions& o) {
           {"to", "per-channel display values"},
           {"rms_levels", converting.conversion()->ResidualRms() * 255},
           {"what", "the converted model against the fitted one at the capture's lights"}};
+    if (ext == ".json")
+      report["compact"] = {{"planes", compact.planes}, {"images", compact.images},
+                           {"bytes_per_pixel_raw", compact.planes},
+                           {"file_bytes", compact.file_bytes},
+                           {"image_format", o.compact.jpeg_quality > 0 ? "jpg" : "png"},
+                           {"jpeg_quality", o.compact.jpeg_quality},
+                           {"clip_fraction", o.compact.clip_fraction},
+                           {"clamped_values", compact.clamped}, {"values", compact.values},
+                           {"plane_rms", compact.plane_rms},
+                           {"quantisation_rms_levels_estimate", compact.rms_levels_estimate},
+                           {"what", "the 8-bit planes' error at the training lights, from each "
+                                    "plane's RMS as independent errors (8-bit levels)"}};
     WriteFileAtomic(o.report, report.dump(2) + "\n");
   }
   if (!cli::QuietRequested()) {
@@ -402,6 +422,15 @@ void Run(FitCommandOptions& o) {
     }
     if (!summary.power_note.empty()) std::fprintf(stderr, "fit: flash power: %s\n", summary.power_note.c_str());
     if (holdout) std::fprintf(stderr, "fit: leave-%d-out PSNR %.2f dB\n", o.holdout, holdout->psnr_db);
+    if (ext == ".json")
+      std::fprintf(stderr,
+                   "fit: compact form: %d planes in %d %s images, %.2f bytes per pixel on disk, "
+                   "quantisation ~%.2f levels RMS at the training lights (estimate), %llu of %llu "
+                   "values clamped\n",
+                   compact.planes, compact.images, o.compact.jpeg_quality > 0 ? "JPEG" : "PNG",
+                   static_cast<double>(compact.file_bytes) / (static_cast<double>(summary.width) * summary.height),
+                   compact.rms_levels_estimate, static_cast<unsigned long long>(compact.clamped),
+                   static_cast<unsigned long long>(compact.values));
   }
 }
 
@@ -411,15 +440,24 @@ void AddFitCommand(CLI::App& app) {
   auto o = std::make_shared<FitCommandOptions>();
   CLI::App* cmd = app.add_subcommand("fit", "Fit a relightable model to a capture");
   cmd->add_option("input", o->input, "capture.json, or an .lp light-position file")->required();
-  cmd->add_option("-o,--output", o->output, "Model: .exr (native, any basis/factoring), .ptm or .rti (HSH)")->required();
+  cmd->add_option("-o,--output", o->output,
+                  "Model: .exr (native, any basis/factoring), .ptm, .rti (HSH) or .json (compact 8-bit, learned kinds)")
+      ->required();
   cmd->add_option("--images", o->images_dir, "Folder where .lp image names are found by basename");
-  cmd->add_option("--basis", o->fit.basis, "auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16 | rbf (learned, .exr only)")
+  cmd->add_option("--basis", o->fit.basis, "auto (cross-validated) | ptm | hsh4 | hsh9 | hsh16 | rbf (learned, .exr or .json)")
       ->capture_default_str();
   cmd->add_option("--planes", o->fit.planes, "Learned kinds: PCA coefficients per pixel (K)")->capture_default_str();
   cmd->add_option("--factoring", o->factoring,
                   "rgb | malzbender | length | plane (default: malzbender for LRGB .ptm, else rgb)");
   cmd->add_option("--format", o->format, ".ptm layout: rgb (per channel, most accurate) | lrgb (half the size)")
       ->capture_default_str();
+  cmd->add_option("--compact-jpeg", o->compact.jpeg_quality,
+                  ".json: planes as grey JPEG images at this quality (1..100) instead of lossless PNG")
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--compact-clip", o->compact.clip_fraction,
+                  ".json: share of each plane's values clamped at each end of its 8-bit range")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.05));
   cmd->add_flag("--no-learned", o->no_learned, "--basis auto chooses among the polynomial bases only (not rbf)");
   cmd->add_flag("--no-refit", o->no_refit, "Fit each sample's own factored luminance (skip the report's refit)");
   cmd->add_flag("--no-chroma-average", o->no_chroma_average, "Chroma of the mean colour, not the mean of per-image chroma");

@@ -4,6 +4,9 @@
 add_library(ptm_model
   basis.cpp
   learned.cpp
+  learned_json.cpp
+  compact_write.cpp
+  compact_read.cpp
   model.cpp
   factoring.cpp
   light_solve.cpp

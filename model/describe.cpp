@@ -14,6 +14,7 @@
 #include "capture/codecs/image_io.h"
 #include "capture/lp.h"
 #include "capture/manifest.h"
+#include "model/compact_model.h"
 #include "model/model_io.h"
 #include "model/rti_format.h"
 
@@ -56,6 +57,9 @@ std::string DescribeModel(const fs::path& path) {
   }
   if (LowerExtension(path) == ".ptm") out << "\n  " << DescribePtm(path);
   if (LowerExtension(path) == ".rti") out << "\n  " << DescribeRti(path);
+  if (LowerExtension(path) == ".json")
+    out << "\n  compact 8-bit form: " << m.Terms() << " bytes per pixel before image compression, "
+        << CompactModelFileBytes(path) << " bytes on disk with its images";
   out << "\n  reading it whole needs " << ((ModelReadBytes(m, path) + (1u << 20) - 1) >> 20) << " MiB";
   return out.str();
 }
@@ -80,7 +84,9 @@ bool IsNativeModel(const fs::path& path) {
 
 std::string DescribeFile(const fs::path& path) {
   const std::string ext = LowerExtension(path);
-  if (ext == ".ptm" || ext == ".rti" || (ext == ".exr" && IsNativeModel(path))) return DescribeModel(path);
+  if (ext == ".ptm" || ext == ".rti" || (ext == ".exr" && IsNativeModel(path)) ||
+      (ext == ".json" && IsCompactModel(path)))
+    return DescribeModel(path);
   if (ext == ".lp") {
     std::vector<LpEntry> entries = ReadLp(path);
     std::vector<Eigen::Vector3d> lights;

@@ -19,6 +19,7 @@
 #include "capture/base/atomic_file.h"
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
+#include "model/compact_model.h"
 #include "model/native_exr.h"
 #include "model/rti_format.h"
 
@@ -299,7 +300,8 @@ Model ReadModelShape(const fs::path& path) {
   if (ext == ".exr") return ReadNativeModelShape(path);
   if (ext == ".ptm") return ReadPtmShape(path);
   if (ext == ".rti") return ReadRtiShape(path);
-  throw InputError(path.string(), "unknown model extension (expected .exr, .ptm or .rti)");
+  if (ext == ".json") return ReadCompactModelShape(path);
+  throw InputError(path.string(), "unknown model extension (expected .exr, .ptm, .rti or a compact .json)");
 }
 
 uint64_t ModelReadBytes(const Model& shape, const fs::path& path) {
@@ -307,9 +309,12 @@ uint64_t ModelReadBytes(const Model& shape, const fs::path& path) {
       shape.Pixels() * (shape.FloatsPerPixel() + (shape.factoring == Factoring::kRgb ? 0 : 3) +
                         (shape.has_coverage ? 1 : 0));
   std::error_code ec;
-  const uint64_t file = LowerExtension(path) == ".exr" ? 0 : fs::file_size(path, ec);
+  const std::string ext = LowerExtension(path);
   // The .ptm and .rti readers hold the file's bytes (or decoded JPEG planes, as large) while
-  // they fill the floats; OpenEXR reads into the floats directly.
+  // they fill the floats; OpenEXR reads into the floats directly; the compact reader holds one
+  // image's file and its decoded pixels (3 bytes per pixel) at a time.
+  if (ext == ".json") return floats * sizeof(float) + 2 * shape.Pixels() * 3;
+  const uint64_t file = ext == ".exr" ? 0 : fs::file_size(path, ec);
   return floats * sizeof(float) + (ec ? 0 : file);
 }
 
@@ -320,18 +325,26 @@ Model ReadModel(const fs::path& path) {
   if (ext == ".exr") return ReadNativeModel(path);
   if (ext == ".ptm") return ReadPtm(path);
   if (ext == ".rti") return ReadRti(path);
-  throw InputError(path.string(), "unknown model extension (expected .exr, .ptm or .rti)");
+  if (ext == ".json") return ReadCompactModel(path);
+  throw InputError(path.string(), "unknown model extension (expected .exr, .ptm, .rti or a compact .json)");
 }
 
 void WriteModel(const fs::path& path, const Model& model, const ModelWriteOptions& options) {
   const std::string ext = LowerExtension(path);
   if (ext == ".exr") return WriteNativeModel(path, model);
+  if (ext == ".json") {
+    if (!model.Learned())
+      throw UsageError(path.string() + ": the compact .json form holds the learned kinds only; a " +
+                       model.KindName() + " model goes to .exr, .ptm or .rti (or `ptm publish`)");
+    WriteCompactModel(path, model, options.compact);
+    return;
+  }
   if (model.Learned())
     throw UsageError(path.string() + ": a learned model (" + model.KindName() +
-                     ") is stored natively only (.exr); .ptm and .rti hold the PTM and HSH bases");
+                     ") is stored natively (.exr) or in the compact form (.json); .ptm and .rti hold the PTM and HSH bases");
   if (ext == ".ptm") return WritePtm(path, model, options.ptm_format);
   if (ext == ".rti") return WriteRti(path, model);
-  throw UsageError(path.string() + ": unknown model extension (use .exr, .ptm or .rti)");
+  throw UsageError(path.string() + ": unknown model extension (use .exr, .ptm, .rti or .json)");
 }
 
 }  // namespace ptm

@@ -1,10 +1,12 @@
-// Reading and writing models by file extension: .exr (native), .ptm, .rti.
+// Reading and writing models by file extension: .exr (native), .ptm, .rti, and .json (the
+// learned kinds' compact 8-bit form, model/compact_model.h).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
 #include <string>
 
+#include "model/compact_model.h"
 #include "model/model.h"
 #include "model/ptm_format.h"
 
@@ -16,7 +18,7 @@ inline constexpr int kModelFormatVersion = 1;
 Model ReadNativeModel(const std::filesystem::path& path);
 void WriteNativeModel(const std::filesystem::path& path, const Model& model);
 
-// Dispatches on the extension (.exr, .ptm, .rti). Throws InputError for anything else.
+// Dispatches on the extension (.exr, .ptm, .rti, .json). Throws InputError for anything else.
 Model ReadModel(const std::filesystem::path& path);
 
 // The model ReadModel would give, without its coefficients (empty vectors): only the header is
@@ -29,6 +31,7 @@ uint64_t ModelReadBytes(const Model& shape, const std::filesystem::path& path);
 
 struct ModelWriteOptions {
   PtmFormat ptm_format = PtmFormat::kLrgb;  // For .ptm: LRGB or RGB.
+  CompactWriteOptions compact;              // For .json (learned kinds only).
 };
 // Writes `model` in the format the extension names; the model must already be of a kind that
 // format can hold (see WritePtm / WriteRti), else InputError says what to fit instead.

@@ -106,7 +106,7 @@ void FitAndWrite(const std::vector<fs::path>& images, const std::vector<Eigen::V
   *summary = FitModel(images, lights, s.fit, model);
   if (s.ext != ".exr" && model->factoring == Factoring::kPlane) *model = ConvertToRgb(*model, model->basis, lights);
   const auto t1 = std::chrono::steady_clock::now();
-  WriteModel(path, *model, ModelWriteOptions{s.ptm_format});
+  WriteModel(path, *model, ModelWriteOptions{s.ptm_format, {}});
   fit_seconds->push_back(std::chrono::duration<double>(t1 - t0).count());
   write_seconds->push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
 }

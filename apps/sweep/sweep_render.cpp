@@ -210,7 +210,7 @@ StageResult SweepRender(const BenchOptions& o) {
     FitModel(images, fit_lights, fit, &fitted);
     const Model model = Tile(fitted, tiles, tiles);
     const fs::path file = models / ((kind.basis + "-" + FactoringName(kind.factoring)) + kind.ext);
-    WriteModel(file, model, ModelWriteOptions{kind.ptm_format});
+    WriteModel(file, model, ModelWriteOptions{kind.ptm_format, {}});
     const Model eight = ReadModel(file);
     std::vector<cv::Mat> references;
     for (const Eigen::Vector3d& l : lights) references.push_back(ReferenceRender(model, l));
