@@ -371,18 +371,7 @@ void Run(FitCommandOptions& o) {
           {"to", "per-channel display values"},
           {"rms_levels", converting.conversion()->ResidualRms() * 255},
           {"what", "the converted model against the fitted one at the capture's lights"}};
-    if (ext == ".json")
-      report["compact"] = {{"planes", compact.planes}, {"images", compact.images},
-                           {"bytes_per_pixel_raw", compact.planes},
-                           {"file_bytes", compact.file_bytes},
-                           {"image_format", o.compact.jpeg_quality > 0 ? "jpg" : "png"},
-                           {"jpeg_quality", o.compact.jpeg_quality},
-                           {"clip_fraction", o.compact.clip_fraction},
-                           {"clamped_values", compact.clamped}, {"values", compact.values},
-                           {"plane_rms", compact.plane_rms},
-                           {"quantisation_rms_levels_estimate", compact.rms_levels_estimate},
-                           {"what", "the 8-bit planes' error at the training lights, from each "
-                                    "plane's RMS as independent errors (8-bit levels)"}};
+    if (ext == ".json") report["compact"] = CompactStatsJson(compact, o.compact);
     WriteFileAtomic(o.report, report.dump(2) + "\n");
   }
   if (!cli::QuietRequested()) {
@@ -423,14 +412,7 @@ void Run(FitCommandOptions& o) {
     if (!summary.power_note.empty()) std::fprintf(stderr, "fit: flash power: %s\n", summary.power_note.c_str());
     if (holdout) std::fprintf(stderr, "fit: leave-%d-out PSNR %.2f dB\n", o.holdout, holdout->psnr_db);
     if (ext == ".json")
-      std::fprintf(stderr,
-                   "fit: compact form: %d planes in %d %s images, %.2f bytes per pixel on disk, "
-                   "quantisation ~%.2f levels RMS at the training lights (estimate), %llu of %llu "
-                   "values clamped\n",
-                   compact.planes, compact.images, o.compact.jpeg_quality > 0 ? "JPEG" : "PNG",
-                   static_cast<double>(compact.file_bytes) / (static_cast<double>(summary.width) * summary.height),
-                   compact.rms_levels_estimate, static_cast<unsigned long long>(compact.clamped),
-                   static_cast<unsigned long long>(compact.values));
+      std::fprintf(stderr, "fit: %s\n", DescribeCompactStats(compact, o.compact, static_cast<double>(summary.width) * summary.height).c_str());
   }
 }
 

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -36,8 +37,10 @@ struct CompactWriteOptions {
 struct CompactStats {
   int planes = 0, images = 0;
   uint64_t values = 0, clamped = 0;  // Coefficients quantised, and those clamped to a range's end.
-  std::vector<double> plane_rms;     // Quantisation RMS of each plane (model units), clamping included.
-  // RMS colour error the quantisation adds at the training lights, in 8-bit levels of the full
+  // RMS error of each plane (model units) as stored: 8-bit rounding and clamping, and for
+  // JPEG planes what the decoded image loses.
+  std::vector<double> plane_rms;
+  // RMS colour error the stored planes add at the training lights, in 8-bit levels of the full
   // scale, estimated from plane_rms as independent errors: sqrt(mean_l,c sum_k w_ck(l)^2 e_k^2).
   double rms_levels_estimate = 0;
   uint64_t file_bytes = 0;  // The JSON and its images.
@@ -80,6 +83,10 @@ class CompactSink : public FitSink {
   bool finite_ = true;
   std::mutex mutex_;
 };
+
+// The fit report's `compact` object (docs/formats.md), and its one-line summary.
+nlohmann::json CompactStatsJson(const CompactStats& stats, const CompactWriteOptions& options);
+std::string DescribeCompactStats(const CompactStats& stats, const CompactWriteOptions& options, double pixels);
 
 // Writes a learned model in memory through a CompactSink (the scratch file beside `path`).
 CompactStats WriteCompactModel(const std::filesystem::path& path, const Model& model,

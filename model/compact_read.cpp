@@ -155,7 +155,8 @@ Compact Parse(const fs::path& path) {
     if (m.has_coverage && std::count(image.planes.begin(), image.planes.end(), k_planes) &&
         (image.planes.size() != 1 || image.format != "png"))
       Bad(src, "the coverage plane travels alone in a png image");
-    image.bytes = static_cast<uint64_t>(Integer(entry, "bytes", src, 1, 1l << 40));
+    // No PNG or JPEG of 8-bit pixels is more than twice their raw bytes (plus headers).
+    image.bytes = static_cast<uint64_t>(Integer(entry, "bytes", src, 1, 2 * w * h * 3 + (1l << 20)));
     image.hash = Text(entry, "fnv1a64", src);
     c.images.push_back(image);
   }

@@ -1,6 +1,7 @@
 // The compact form's streaming writer (model/compact_model.h).
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -54,8 +55,9 @@ std::vector<std::string> ImagesNamedBy(const fs::path& path) {
     const nlohmann::json j = nlohmann::json::parse(in);
     if (j.value("format", "") != kCompactFormat) return names;
     for (const auto& image : j.at("images")) {
-      const std::string name = image.at("name").get<std::string>() + "." + image.at("format").get<std::string>();
-      if (ValidImageName(name)) names.push_back(name);
+      const std::string format = image.at("format").get<std::string>();
+      const std::string name = image.at("name").get<std::string>() + "." + format;
+      if ((format == "png" || format == "jpg") && ValidImageName(name)) names.push_back(name);
     }
   } catch (const std::exception&) {
     names.clear();
@@ -119,6 +121,25 @@ uint8_t Quantise(float v, const Range& r, double* sq_error, uint64_t* clamped) {
   const double e = v - (byte / 255.0 * r.scale + r.bias);
   *sq_error += e * e;
   return byte;
+}
+
+// The squared error, summed over pixels, of plane `plane` as `image` (grey, 8-bit) holds it:
+// what a lossy image keeps, measured on the decoded file.
+double DecodedError(const RawFile& scratch, const Model& shape, int plane, const Range& range, const cv::Mat& image) {
+  const int w = shape.width, h = shape.height;
+  std::vector<uint16_t> halves(w);
+  std::vector<float> values(w);
+  double sq = 0;
+  for (int y = 0; y < h; ++y) {
+    scratch.ReadAt((static_cast<uint64_t>(plane) * h + y) * w * sizeof(uint16_t), halves.data(), w * sizeof(uint16_t));
+    FromHalves(halves.data(), w, values.data());
+    const uint8_t* row = image.ptr<uint8_t>(y);
+    for (int x = 0; x < w; ++x) {
+      const double e = values[x] - (row[x] / 255.0 * range.scale + range.bias);
+      sq += e * e;
+    }
+  }
+  return sq;
 }
 
 // Writes one image (atomically, under a name no earlier write used) and returns its entry in
@@ -280,6 +301,7 @@ CompactStats CompactSink::Write(const fs::path& path, const CompactWriteOptions&
     for (int j = 0; j < n_planes; ++j) image_planes.push_back(p0 + j);
     const std::string name = stem + ".planes_" + std::to_string(image_list.size()) + "." + token;
     image_list.push_back(WriteImage(dir, name, jpeg ? "jpg" : "png", image, options.jpeg_quality, image_planes, &written.paths));
+    if (jpeg) sq[p0] = DecodedError(scratch_, shape_, p0, ranges[p0], ReadImage(written.paths.back()));
   }
   nlohmann::json plane_list = nlohmann::json::array();
   for (int k = 0; k < planes; ++k) plane_list.push_back({{"name", PlaneName(k)}, {"scale", ranges[k].scale}, {"bias", ranges[k].bias}});
@@ -339,6 +361,27 @@ CompactStats CompactSink::Write(const fs::path& path, const CompactWriteOptions&
   }
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return stats;
+}
+
+nlohmann::json CompactStatsJson(const CompactStats& s, const CompactWriteOptions& o) {
+  return {{"planes", s.planes}, {"images", s.images}, {"bytes_per_pixel_raw", s.planes},
+          {"file_bytes", s.file_bytes}, {"image_format", o.jpeg_quality > 0 ? "jpg" : "png"},
+          {"jpeg_quality", o.jpeg_quality}, {"clip_fraction", o.clip_fraction},
+          {"clamped_values", s.clamped}, {"values", s.values}, {"plane_rms", s.plane_rms},
+          {"quantisation_rms_levels_estimate", s.rms_levels_estimate},
+          {"what", "the stored planes' colour error at the training lights, from each plane's RMS "
+                   "as independent errors (8-bit levels)"}};
+}
+
+std::string DescribeCompactStats(const CompactStats& s, const CompactWriteOptions& o, double pixels) {
+  char line[320];
+  std::snprintf(line, sizeof(line),
+                "compact form: %d planes in %d %s images, %.2f bytes per pixel on disk, ~%.2f levels "
+                "RMS at the training lights from the stored planes (estimate), %llu of %llu values clamped",
+                s.planes, s.images, o.jpeg_quality > 0 ? "JPEG" : "PNG", static_cast<double>(s.file_bytes) / pixels,
+                s.rms_levels_estimate, static_cast<unsigned long long>(s.clamped),
+                static_cast<unsigned long long>(s.values));
+  return line;
 }
 
 CompactStats WriteCompactModel(const fs::path& path, const Model& model, const CompactWriteOptions& options) {
