@@ -233,3 +233,35 @@ TEST_F(Cli, ModelsBeyondTheMemoryAreRefusedBeforeReading) {
 }  // namespace
 }  // namespace ptm
 
+
+namespace ptm {
+namespace {
+// The learned kind's compact form end to end: fit to .json (its report's quantisation summary),
+// info, render and evaluate read it; a polynomial to .json is a usage error (1); a damaged
+// image is bad input (2) naming the image.
+TEST_F(Cli, LearnedModelToCompactJsonAndBack) {
+  Result fit = Ptm("fit " + Path("cap/capture.json") + " -o " + Path("c/m.json") + " --basis rbf --planes 9 --report " +
+                   Path("fit.json"));
+  ASSERT_EQ(fit.code, 0) << fit.output;
+  EXPECT_NE(fit.output.find("compact form: 9 planes in 3 PNG images"), std::string::npos) << fit.output;
+  std::ifstream report(Path("fit.json"));
+  const std::string text((std::istreambuf_iterator<char>(report)), {});
+  EXPECT_NE(text.find("quantisation_rms_levels_estimate"), std::string::npos);
+  Result info = Ptm("info " + Path("c/m.json"));
+  EXPECT_EQ(info.code, 0) << info.output;
+  EXPECT_NE(info.output.find("basis rbf (9 terms)"), std::string::npos) << info.output;
+  EXPECT_EQ(Ptm("render " + Path("c/m.json") + " -l 0.2,0.3,0.9 -o " + Path("c.png")).code, 0);
+  Result eval = Ptm("evaluate " + Path("c/m.json") + " " + Path("cap/truth/heldout.lp"));
+  EXPECT_EQ(eval.code, 0) << eval.output;
+  EXPECT_EQ(Ptm("fit " + Path("cap/capture.json") + " -o " + Path("p.json") + " --basis hsh9 --quiet").code, 1);
+  fs::path image;
+  for (const auto& e : fs::directory_iterator(dir_ / "c"))
+    if (e.path().extension() == ".png") image = e.path();
+  ASSERT_FALSE(image.empty());
+  std::ofstream(image, std::ios::binary | std::ios::app) << "x";
+  Result bad = Ptm("render " + Path("c/m.json") + " -l 0,0,1 -o " + Path("d.png"));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find(image.filename().string()), std::string::npos) << bad.output;
+}
+}  // namespace
+}  // namespace ptm
