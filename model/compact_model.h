@@ -27,9 +27,10 @@
 namespace ptm {
 
 struct CompactWriteOptions {
-  // Share of each plane's values left out at each end of its range (clamped when quantised):
-  // 0 is the plane's min..max (bench/compact_cost.sh measures both).
-  double clip_fraction = 0;
+  // Share of each plane's values left out at each end of its range (clamped when quantised,
+  // and counted); 0 is the plane's min..max. 1e-4 measured better than min..max on every
+  // capture and scene of bench/compact_cost.sh (by 0.001-0.021 dB); 1e-3 and above worse.
+  double clip_fraction = 1e-4;
   int jpeg_quality = 0;  // 0: lossless PNG images; 1..100: JPEG at that quality (lossy).
 };
 

@@ -74,11 +74,14 @@ class CompactModelTest : public ::testing::Test {
 // The bound: a plane's byte is within half a step (scale / 510) of its half-float value, which
 // is within 2^-11 of the plane's largest magnitude (|bias| + scale) of the float one, so a
 // colour is within sum_k |w_ck| (scale_k / 510 + (|bias_k| + scale_k) 2^-11) of the float
-// model's (no value is clamped at clip fraction 0). Measured on this scene: the largest
+// model's (no value is clamped at clip fraction 0; the default's 1e-4 is measured by
+// bench/compact_cost.sh and below). Measured on this scene: the largest
 // difference is a fraction of the bound (printed), and the held-out PSNR moves by under 0.05 dB.
 TEST_F(CompactModelTest, RendersWithinTheQuantisationBound) {
   const fs::path path = dir_ / "out" / "model.json";
-  const CompactStats stats = WriteCompactModel(path, fitted_, {});
+  CompactWriteOptions exact;
+  exact.clip_fraction = 0;  // The bound below holds without clamping.
+  const CompactStats stats = WriteCompactModel(path, fitted_, exact);
   EXPECT_EQ(stats.planes, 27);
   EXPECT_EQ(stats.images, 9);  // Three planes to an image: 27 bytes per pixel before PNG.
   EXPECT_EQ(stats.clamped, 0u);
@@ -125,6 +128,9 @@ TEST_F(CompactModelTest, StreamedFitMatchesTheInMemoryWriter) {
 
 // A robust range clamps a few values and counts them; JPEG planes read back as a model too.
 TEST_F(CompactModelTest, ClippedRangesAndJpegPlanes) {
+  const CompactStats d = WriteCompactModel(dir_ / "default.json", fitted_, {});  // 1e-4 at each end.
+  EXPECT_LE(d.clamped, static_cast<uint64_t>(2 * 1.1e-4 * d.values) + 2 * 27);
+  EXPECT_LT(ModelPsnr(fitted_, test_, test_lights_) - ModelPsnr(ReadModel(dir_ / "default.json"), test_, test_lights_), 0.5);
   CompactWriteOptions clip;
   clip.clip_fraction = 0.01;
   const CompactStats s = WriteCompactModel(dir_ / "clip.json", fitted_, clip);
