@@ -67,6 +67,13 @@ struct LearnedTables {
   void LuminancePtm(const float* coeffs, float* ptm6) const;
 };
 
+// A learned kind's interpolator as the files name it (ptmkit.learned.kernel and .trend, the
+// compact form's "kernel" and "trend").
+inline const char* LearnedKernel(const std::string& kind) {
+  return kind == "bilinear" ? "bilinear-equidistant" : "gaussian-angle";
+}
+inline const char* LearnedTrend(const std::string& kind) { return kind == "bilinear" ? "none" : "hsh4"; }
+
 // The interpolator's building blocks, shared by the fit's cross-validation.
 double AngleKernel(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double sigma);
 // The (N + 4) x N map from samples at the lights to the interpolant's coefficients: the
