@@ -114,6 +114,25 @@ TEST_F(CompactModelTest, RendersWithinTheQuantisationBound) {
   EXPECT_NE(DescribeFile(path).find("compact 8-bit form"), std::string::npos);
 }
 
+// The bilinear kind goes through the compact form too: its grid and tables come back, and it
+// renders as the float model within the same kind of bound (the largest plane's step times the
+// weights' sum; 1 level, 1/255, is well above it on this scene and far below a wrong grid).
+TEST_F(CompactModelTest, BilinearKindRoundTrips) {
+  FitOptions o = options_;
+  o.basis = "bilinear";
+  Model bilinear;
+  FitModel(train_, train_lights_, o, &bilinear);
+  ASSERT_EQ(bilinear.KindName(), "bilinear");
+  const fs::path path = dir_ / "out" / "bilinear.json";
+  WriteCompactModel(path, bilinear, CompactWriteOptions{});
+  const Model back = ReadModel(path);
+  ASSERT_TRUE(back.Learned());
+  EXPECT_EQ(back.KindName(), "bilinear");
+  EXPECT_EQ(back.learned->grid, bilinear.learned->grid);
+  EXPECT_EQ(ReadJson(path)["learned"].count("sigma"), 0u);
+  EXPECT_LT(test::MaxRenderDifference(bilinear, back, test_lights_), 1.0 / 255);
+}
+
 // A fit streamed to a CompactSink writes the model WriteCompactModel writes from memory.
 TEST_F(CompactModelTest, StreamedFitMatchesTheInMemoryWriter) {
   CompactSink sink(dir_.path());
