@@ -1,6 +1,6 @@
 // Fit: basis, colour factoring, refit, censored (robust) fitting of clipped samples, linear
 // light, the basis-choice sample, 8-bit files (.ptm, .rti) against the native float model, and
-// the learned kinds (issue 22). Each row says its bytes a pixel (file size over pixels).
+// the learned kinds (issue 22) and rbf's compact 8-bit form. Each row says its bytes a pixel (file size over pixels).
 // Error: RMSE in 8-bit levels at the simulator's held-out lights against its noise-free truth.
 #include <cctype>
 #include <chrono>
@@ -12,6 +12,7 @@
 #include "capture/manifest.h"
 #include "fit/evaluate.h"
 #include "fit/fitter.h"
+#include "model/compact_model.h"
 #include "model/model_io.h"
 
 namespace ptm::bench {
@@ -58,6 +59,8 @@ std::vector<FitSetting> FitSettings(const BenchOptions& o) {
     learned.fit.planes = planes;
     s.push_back(learned);
   }
+  s.push_back(Make("bilinear, 27 planes", "bilinear"));
+  s.push_back(File(Make("rbf, 27 planes -> compact 8-bit .json", "rbf"), ".json"));
   const std::vector<std::string> factored_bases =
       o.quick ? std::vector<std::string>{"ptm"} : std::vector<std::string>{"ptm", "hsh9", "hsh16"};
   for (const std::string& b : factored_bases) {
@@ -150,10 +153,12 @@ void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* resul
     row.time_unit = "fit + write, " + std::to_string(scene.images) + " images " + std::to_string(scene.width) + "x" +
                     std::to_string(scene.height);
     row.repeats = o.Repeats();
-    const double bytes_per_pixel = static_cast<double>(fs::file_size(path)) / model.Pixels();
+    // A compact .json's bytes are its images' too.
+    const uint64_t file_bytes = s.ext == ".json" ? CompactModelFileBytes(path) : fs::file_size(path);
+    const double bytes_per_pixel = static_cast<double>(file_bytes) / model.Pixels();
     row.detail = (summary.kind.empty() ? "basis " + BasisName(summary.basis) : summary.kind + " " + std::to_string(summary.learned_planes) + " planes") +
                  "; fit " + Fixed(Median(fit_s), 3) + " s + write " + Fixed(Median(write_s), 3) + " s; " +
-                 Fixed(fs::file_size(path) / 1e6, 2) + " MB " + s.ext + ", " + Fixed(bytes_per_pixel, 1) + " B/px (" +
+                 Fixed(file_bytes / 1e6, 2) + " MB " + s.ext + ", " + Fixed(bytes_per_pixel, 1) + " B/px (" +
                  std::to_string(measured.FloatsPerPixel() + (measured.factoring == Factoring::kRgb ? 0 : 3)) + " values a pixel)";
     AddRow(o, result, std::move(row));
   }
@@ -180,7 +185,7 @@ StageResult SweepFit(const BenchOptions& o) {
       "plane model for an 8-bit file) plus writing the model file, as `ptm fit` spends them; the detail "
       "column splits the two (writing the compressed float .exr costs more than an 8-bit file) and gives "
       "the file's bytes a pixel. The learned rows (rbf, K planes) are the PCA-and-RBF kind of issue 22 in "
-      "the native .exr; the default row is auto as `ptm fit -o m.exr` runs it (learned kinds candidates).";
+      "the native .exr (and rbf's compact 8-bit form, read back); the default row is auto as `ptm fit -o m.exr` runs it (learned kinds candidates).";
   return result;
 }
 
