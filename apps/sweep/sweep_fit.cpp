@@ -1,7 +1,8 @@
 // Fit: basis, colour factoring, refit, censored (robust) fitting of clipped samples, linear
 // light, the basis-choice sample, 8-bit files (.ptm, .rti) against the native float model, and
-// the learned kinds (issue 22) and rbf's compact 8-bit form. Each row says its bytes a pixel (file size over pixels).
-// Error: RMSE in 8-bit levels at the simulator's held-out lights against its noise-free truth.
+// the learned kinds (issue 22) and rbf's compact 8-bit form. Each row says its bytes a pixel (file
+// size over pixels). Error: RMSE in 8-bit levels at the simulator's held-out lights against its
+// noise-free truth.
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -22,8 +23,8 @@ namespace fs = std::filesystem;
 struct FitSetting {
   std::string name;
   FitOptions fit;
-  std::string ext = ".exr";                 // .exr: native float; .ptm / .rti: 8-bit, read back.
-  PtmFormat ptm_format = PtmFormat::kRgb;   // For .ptm.
+  std::string ext = ".exr";                // .exr: native float; .ptm / .rti: 8-bit, read back.
+  PtmFormat ptm_format = PtmFormat::kRgb;  // For .ptm.
 };
 
 FitSetting Make(const std::string& name, const std::string& basis, Factoring f = Factoring::kRgb) {
@@ -53,7 +54,8 @@ std::vector<FitSetting> FitSettings(const BenchOptions& o) {
   default_auto.fit.allow_learned = true;
   s.push_back(default_auto);
   s.push_back(Make("auto rgb, polynomial only (--no-learned)", "auto"));
-  for (const char* b : {"ptm", "hsh4", "hsh9", "hsh16"}) s.push_back(Make(std::string(b) + " rgb", b));
+  for (const char* b : {"ptm", "hsh4", "hsh9", "hsh16"})
+    s.push_back(Make(std::string(b) + " rgb", b));
   for (int planes : o.quick ? std::vector<int>{27} : std::vector<int>{27, 18, 9}) {
     FitSetting learned = Make("rbf, " + std::to_string(planes) + " planes", "rbf");
     learned.fit.planes = planes;
@@ -80,7 +82,9 @@ std::vector<FitSetting> FitSettings(const BenchOptions& o) {
     ptm_nocensor.fit.censor_clipped = false;
     s.push_back(ptm_nocensor);
     for (int it : {1, 10}) {
-      FitSetting em = Make("auto rgb, censored, " + std::to_string(it) + " EM iteration" + (it > 1 ? "s" : ""), "auto");
+      FitSetting em =
+          Make("auto rgb, censored, " + std::to_string(it) + " EM iteration" + (it > 1 ? "s" : ""),
+               "auto");
       em.fit.censor_iterations = it;
       s.push_back(em);
     }
@@ -92,13 +96,15 @@ std::vector<FitSetting> FitSettings(const BenchOptions& o) {
     s.push_back(sample);
   }
   s.push_back(File(Make("ptm rgb -> .ptm RGB 8-bit", "ptm"), ".ptm"));
-  s.push_back(File(Make("ptm malzbender -> .ptm LRGB 8-bit", "ptm", Factoring::kMalzbender), ".ptm", PtmFormat::kLrgb));
+  s.push_back(File(Make("ptm malzbender -> .ptm LRGB 8-bit", "ptm", Factoring::kMalzbender), ".ptm",
+                   PtmFormat::kLrgb));
   s.push_back(File(Make("hsh16 rgb -> .rti 8-bit", "hsh16"), ".rti"));
   if (!o.quick) {
     FitSetting nc = File(Make("ptm rgb, no censoring -> .ptm RGB 8-bit", "ptm"), ".ptm");
     nc.fit.censor_clipped = false;
     s.push_back(nc);
-    s.push_back(File(Make("ptm plane -> .ptm RGB 8-bit (converted)", "ptm", Factoring::kPlane), ".ptm"));
+    s.push_back(
+        File(Make("ptm plane -> .ptm RGB 8-bit (converted)", "ptm", Factoring::kPlane), ".ptm"));
     s.push_back(File(Make("hsh9 rgb -> .rti 8-bit", "hsh9"), ".rti"));
   }
   return s;
@@ -117,11 +123,13 @@ void FitAndWrite(const std::vector<fs::path>& images, const std::vector<Eigen::V
                  std::vector<double>* fit_seconds, std::vector<double>* write_seconds) {
   const auto t0 = std::chrono::steady_clock::now();
   *summary = FitModel(images, lights, s.fit, model);
-  if (s.ext != ".exr" && model->factoring == Factoring::kPlane) *model = ConvertToRgb(*model, model->basis, lights);
+  if (s.ext != ".exr" && model->factoring == Factoring::kPlane)
+    *model = ConvertToRgb(*model, model->basis, lights);
   const auto t1 = std::chrono::steady_clock::now();
   WriteModel(path, *model, ModelWriteOptions{s.ptm_format, {}});
   fit_seconds->push_back(std::chrono::duration<double>(t1 - t0).count());
-  write_seconds->push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+  write_seconds->push_back(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
 }
 
 void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* result) {
@@ -141,7 +149,9 @@ void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* resul
     FitSummary summary;
     BenchRow row;
     std::vector<double> fit_s, write_s;
-    row.seconds = MedianSeconds(o.Repeats(), [&] { FitAndWrite(images, lights, s, path, &model, &summary, &fit_s, &write_s); });
+    row.seconds = MedianSeconds(o.Repeats(), [&] {
+      FitAndWrite(images, lights, s, path, &model, &summary, &fit_s, &write_s);
+    });
     // An 8-bit file is measured as it is read back, with its quantisation.
     const Model measured = ReadModel(path);
     row.psnr_db = ModelPsnr(measured, heldout.images, heldout.lights);
@@ -150,16 +160,22 @@ void SweepScene(const BenchOptions& o, const SimScene& scene, StageResult* resul
     row.setting = s.name;
     row.error = 255 * std::pow(10.0, -row.psnr_db / 20);
     row.error_unit = "levels RMSE";
-    row.time_unit = "fit + write, " + std::to_string(scene.images) + " images " + std::to_string(scene.width) + "x" +
-                    std::to_string(scene.height);
+    row.time_unit = "fit + write, " + std::to_string(scene.images) + " images " +
+                    std::to_string(scene.width) + "x" + std::to_string(scene.height);
     row.repeats = o.Repeats();
     // A compact .json's bytes are its images' too.
-    const uint64_t file_bytes = s.ext == ".json" ? CompactModelFileBytes(path) : fs::file_size(path);
+    const uint64_t file_bytes =
+        s.ext == ".json" ? CompactModelFileBytes(path) : fs::file_size(path);
     const double bytes_per_pixel = static_cast<double>(file_bytes) / model.Pixels();
-    row.detail = (summary.kind.empty() ? "basis " + BasisName(summary.basis) : summary.kind + " " + std::to_string(summary.learned_planes) + " planes") +
-                 "; fit " + Fixed(Median(fit_s), 3) + " s + write " + Fixed(Median(write_s), 3) + " s; " +
-                 Fixed(file_bytes / 1e6, 2) + " MB " + s.ext + ", " + Fixed(bytes_per_pixel, 1) + " B/px (" +
-                 std::to_string(measured.FloatsPerPixel() + (measured.factoring == Factoring::kRgb ? 0 : 3)) + " values a pixel)";
+    row.detail = (summary.kind.empty()
+                      ? "basis " + BasisName(summary.basis)
+                      : summary.kind + " " + std::to_string(summary.learned_planes) + " planes") +
+                 "; fit " + Fixed(Median(fit_s), 3) + " s + write " + Fixed(Median(write_s), 3) +
+                 " s; " + Fixed(file_bytes / 1e6, 2) + " MB " + s.ext + ", " +
+                 Fixed(bytes_per_pixel, 1) + " B/px (" +
+                 std::to_string(measured.FloatsPerPixel() +
+                                (measured.factoring == Factoring::kRgb ? 0 : 3)) +
+                 " values a pixel)";
     AddRow(o, result, std::move(row));
   }
 }
@@ -172,20 +188,30 @@ StageResult SweepFit(const BenchOptions& o) {
   if (o.quick) samples = {"relief", "specular_clip"};
   if (o.tiny) samples = {"relief"};
   for (const std::string& sample : samples) {
-    const SimScene scene = o.tiny ? PrepareScene(o, sample, sample + "_tiny", TinyPatch(20, 4)) : PrepareScene(o, sample, sample);
+    const SimScene scene = o.tiny ? PrepareScene(o, sample, sample + "_tiny", TinyPatch(20, 4))
+                                  : PrepareScene(o, sample, sample);
     SweepScene(o, scene, &result);
   }
   result.description =
       "Scenes: samples/relief.json (Lambertian relief), specular_clip.json (highlights, channels "
-      "clipping one by one), washed_out.json (a camera shoulder washing colours out), 400x300, 8-bit "
-      "PNG. Error: RMSE in 8-bit levels of the model rendered at the scene's held-out lights against "
-      "the simulator's noise-free renders there (all pixels and channels, clamped as displayed); PSNR "
-      "beside it. 8-bit rows are measured on the file as read back (.ptm, .rti), native rows on the "
-      "float .exr. Seconds: the fit (with basis choice for auto, and the per-channel conversion of a "
-      "plane model for an 8-bit file) plus writing the model file, as `ptm fit` spends them; the detail "
-      "column splits the two (writing the compressed float .exr costs more than an 8-bit file) and gives "
-      "the file's bytes a pixel. The learned rows (rbf, K planes) are the PCA-and-RBF kind of issue 22 in "
-      "the native .exr (and rbf's compact 8-bit form, read back); the default row is auto as `ptm fit -o m.exr` runs it (learned kinds candidates).";
+      "clipping one by one), washed_out.json (a camera shoulder washing colours out), 400x300, "
+      "8-bit "
+      "PNG. Error: RMSE in 8-bit levels of the model rendered at the scene's held-out lights "
+      "against "
+      "the simulator's noise-free renders there (all pixels and channels, clamped as displayed); "
+      "PSNR "
+      "beside it. 8-bit rows are measured on the file as read back (.ptm, .rti), native rows on "
+      "the "
+      "float .exr. Seconds: the fit (with basis choice for auto, and the per-channel conversion of "
+      "a "
+      "plane model for an 8-bit file) plus writing the model file, as `ptm fit` spends them; the "
+      "detail "
+      "column splits the two (writing the compressed float .exr costs more than an 8-bit file) and "
+      "gives "
+      "the file's bytes a pixel. The learned rows (rbf, K planes) are the PCA-and-RBF kind of "
+      "issue 22 in "
+      "the native .exr (and rbf's compact 8-bit form, read back); the default row is auto as `ptm "
+      "fit -o m.exr` runs it (learned kinds candidates).";
   return result;
 }
 
