@@ -448,8 +448,8 @@ void AddFitCommand(CLI::App& app) {
                   ".json: planes as grey JPEG images at this quality (1..100) instead of lossless PNG")
       ->check(CLI::Range(1, 100));
   cmd->add_option("--compact-clip", o->compact.clip_fraction,
-                  ".json: share of each plane's values clamped at each end of its 8-bit range")
-      ->capture_default_str()
+                  ".json: share of each plane's values clamped at each end of its 8-bit range "
+                  "(default: per plane, the share up to 1e-3 of least estimated error)")
       ->check(CLI::Range(0.0, 0.05));
   cmd->add_flag("--no-learned", o->no_learned, "--basis auto chooses among the polynomial bases only (not rbf or bilinear)");
   cmd->add_flag("--no-refit", o->no_refit, "Fit each sample's own factored luminance (skip the report's refit)");

@@ -4,7 +4,8 @@
 # protocol of bench/real_captures.sh: every 8th light left out, mean of the per-light PSNRs;
 # the simulated scenes' truth at their held-out lights), the cost (float - compact, dB), and
 # the bytes per pixel on disk. Variants (VARIANTS="name:args;..."): PNG planes over each
-# plane's min..max, PNG with the default 1e-4 of each end clamped, grey JPEG planes at quality 90.
+# plane's min..max, PNG with the default range (per plane, the clamp of least estimated error),
+# PNG with a fixed 1e-4 of each end clamped, grey JPEG planes at quality 90.
 # Skips the real captures when their folder is absent.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,7 +14,7 @@ real=${REAL:-../shared/data/real-captures}
 work=${WORK:-/tmp/ptmkit-bench-compact}
 captures=${CAPTURES:-realrti-item1 realrti-item3 realrti-item9}
 scenes=${SCENES:-relief demo}
-variants=${VARIANTS:-png min..max:--compact-clip 0;png (default, clip 1e-4):;jpeg q90:--compact-jpeg 90}
+variants=${VARIANTS:-png min..max:--compact-clip 0;png (default, per-plane clamp):;png clip 1e-4:--compact-clip 0.0001;jpeg q90:--compact-jpeg 90}
 IFS=';' read -r -a vs <<< "$variants"
 mkdir -p "$work"
 measure() {  # model lights images -> "mean-per-light-dB bytes-per-pixel"

@@ -26,11 +26,15 @@
 
 namespace ptm {
 
+inline constexpr double kAutoClip = -1;  // clip_fraction: chosen per plane (below).
+
 struct CompactWriteOptions {
   // Share of each plane's values left out at each end of its range (clamped when quantised,
-  // and counted); 0 is the plane's min..max. 1e-4 measured better than min..max on every
-  // capture and scene of bench/compact_cost.sh (by 0.001-0.021 dB); 1e-3 and above worse.
-  double clip_fraction = 1e-4;
+  // and counted); 0 is the plane's min..max. kAutoClip (the default): per plane, the share
+  // among 0..1e-3 whose estimated squared error (quantisation plus clamping) is least. A fixed
+  // 1e-4 measured better than min..max on every capture and scene of bench/compact_cost.sh
+  // (by 0.001-0.021 dB), 1e-3 and above worse.
+  double clip_fraction = kAutoClip;
   int jpeg_quality = 0;  // 0: lossless PNG images; 1..100: JPEG at that quality (lossy).
 };
 

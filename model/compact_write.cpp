@@ -25,6 +25,8 @@ namespace {
 constexpr float kHalfMax = 65504.0f;
 constexpr int kChunkRows = 64;
 constexpr int kHistogramBins = 4096;
+// The clamps the automatic range (clip fraction < 0) chooses among, per plane.
+constexpr double kAutoClipFractions[] = {0, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3};
 
 void ToHalves(const float* in, int n, uint16_t* out) {
   cv::Mat(1, n, CV_32F, const_cast<float*>(in)).convertTo(cv::Mat(1, n, CV_16F, out), CV_16F);
@@ -69,8 +71,9 @@ struct Range {
   float bias = 0, scale = 0;  // value = byte / 255 * scale + bias.
 };
 
-// Each plane's quantisation range: its min..max, or with `clip` > 0 the values between its
-// `clip` and 1 - `clip` quantiles (a histogram of 4096 bins over min..max; the bins' outer edges).
+// Each plane's quantisation range: its min..max, with `clip` > 0 the values between its `clip`
+// and 1 - `clip` quantiles, with `clip` < 0 the quantiles of least estimated error (a histogram
+// of 4096 bins over min..max; the bins' outer edges).
 std::vector<Range> ChooseRanges(const RawFile& scratch, const Model& shape, const std::vector<float>& lo,
                                 const std::vector<float>& hi, double clip) {
   const int k_planes = shape.Terms(), w = shape.width, h = shape.height;
@@ -83,7 +86,7 @@ std::vector<Range> ChooseRanges(const RawFile& scratch, const Model& shape, cons
     for (int k = r.start; k < r.end; ++k) try {
       float low = lo[k], high = hi[k];
       const double width = static_cast<double>(high) - low;
-      if (clip > 0 && width > 0) {
+      if (clip != 0 && width > 0) {
         std::vector<uint64_t> bins(kHistogramBins, 0);
         for (int y0 = 0; y0 < h; y0 += kChunkRows) {
           const int n = std::min(kChunkRows, h - y0) * w;
@@ -92,10 +95,34 @@ std::vector<Range> ChooseRanges(const RawFile& scratch, const Model& shape, cons
           for (int i = 0; i < n; ++i)
             ++bins[std::min(kHistogramBins - 1, static_cast<int>((values[i] - low) / width * kHistogramBins))];
         }
-        const double cut = clip * static_cast<double>(w) * h;
+        // The bins [b0, b1] kept at a clip fraction: its values' share left out at each end.
+        auto kept = [&](double fraction, int* b0, int* b1) {
+          const double cut = fraction * static_cast<double>(w) * h;
+          *b0 = 0, *b1 = kHistogramBins - 1;
+          for (double s = 0; *b0 < kHistogramBins - 1 && (s += bins[*b0]) <= cut;) ++*b0;
+          for (double s = 0; *b1 > *b0 && (s += bins[*b1]) <= cut;) --*b1;
+        };
         int b0 = 0, b1 = kHistogramBins - 1;
-        for (double s = 0; b0 < kHistogramBins - 1 && (s += bins[b0]) <= cut;) ++b0;
-        for (double s = 0; b1 > b0 && (s += bins[b1]) <= cut;) --b1;
+        if (clip > 0) {
+          kept(clip, &b0, &b1);
+        } else {
+          // Automatic: the clamp whose plane error is least (quantisation: step^2 / 12 for every
+          // value kept; clamping: each clamped value's distance to its end, squared, at its
+          // bin's centre). A colour's error is a sum over planes of that plane's error times a
+          // weight squared, so the least error per plane is the least for every light.
+          double best = 1e300;
+          for (double fraction : kAutoClipFractions) {
+            int c0 = 0, c1 = 0;
+            kept(fraction, &c0, &c1);
+            const double step = width * (c1 + 1 - c0) / kHistogramBins / 255, bin = width / kHistogramBins;
+            double error = 0;
+            for (int b = 0; b < kHistogramBins; ++b) {
+              const double beyond = b < c0 ? (c0 - b - 0.5) * bin : b > c1 ? (b - c1 - 0.5) * bin : 0;
+              error += bins[b] * (beyond > 0 ? beyond * beyond : step * step / 12);
+            }
+            if (error < best) best = error, b0 = c0, b1 = c1;
+          }
+        }
         low = static_cast<float>(lo[k] + width * b0 / kHistogramBins);
         high = static_cast<float>(lo[k] + width * (b1 + 1) / kHistogramBins);
         high = std::min(high, hi[k]);
@@ -247,7 +274,7 @@ CompactStats CompactSink::Write(const fs::path& path, const CompactWriteOptions&
   if (!scratch_.is_open()) throw InputError(target, "no model to write (the fit sent none)");
   if (!finite_)
     throw InputError(target, "the fitted coefficients are not finite or exceed 65504 (ill-conditioned lights?)");
-  if (options.jpeg_quality < 0 || options.jpeg_quality > 100 || !(options.clip_fraction >= 0 && options.clip_fraction < 0.1))
+  if (options.jpeg_quality < 0 || options.jpeg_quality > 100 || !(options.clip_fraction == kAutoClip || (options.clip_fraction >= 0 && options.clip_fraction < 0.1)))
     throw UsageError("compact form: JPEG quality 0..100 and a clip fraction in 0..0.1");
   const int w = shape_.width, h = shape_.height, planes = shape_.Terms();
   const std::vector<Range> ranges = ChooseRanges(scratch_, shape_, lo_, hi_, options.clip_fraction);

@@ -133,6 +133,21 @@ TEST_F(CompactModelTest, BilinearKindRoundTrips) {
   EXPECT_LT(test::MaxRenderDifference(bilinear, back, test_lights_), 1.0 / 255);
 }
 
+// The default range is each plane's least-error clamp among its candidates: every plane's
+// stored RMS error is at most that of min..max and of a fixed 1e-4 (up to 2%: the choice is
+// made on a 4096-bin histogram's estimate, the RMS measured on the values).
+TEST_F(CompactModelTest, AutomaticRangeIsNoWorseThanFixedOnes) {
+  const CompactStats automatic = WriteCompactModel(dir_ / "auto.json", fitted_, {});
+  for (double fixed : {0.0, 1e-4}) {
+    CompactWriteOptions o;
+    o.clip_fraction = fixed;
+    const CompactStats f = WriteCompactModel(dir_ / "fixed.json", fitted_, o);
+    ASSERT_EQ(f.plane_rms.size(), automatic.plane_rms.size());
+    for (size_t k = 0; k < f.plane_rms.size(); ++k)
+      EXPECT_LE(automatic.plane_rms[k], 1.02 * f.plane_rms[k] + 1e-9) << "plane " << k << ", fixed " << fixed;
+  }
+}
+
 // A fit streamed to a CompactSink writes the model WriteCompactModel writes from memory.
 TEST_F(CompactModelTest, StreamedFitMatchesTheInMemoryWriter) {
   CompactSink sink(dir_.path());
@@ -147,8 +162,9 @@ TEST_F(CompactModelTest, StreamedFitMatchesTheInMemoryWriter) {
 
 // A robust range clamps a few values and counts them; JPEG planes read back as a model too.
 TEST_F(CompactModelTest, ClippedRangesAndJpegPlanes) {
-  const CompactStats d = WriteCompactModel(dir_ / "default.json", fitted_, {});  // 1e-4 at each end.
-  EXPECT_LE(d.clamped, static_cast<uint64_t>(2 * 1.1e-4 * d.values) + 2 * 27);
+  // The default clamps per plane at most 1e-3 of each end (kAutoClipFractions).
+  const CompactStats d = WriteCompactModel(dir_ / "default.json", fitted_, {});
+  EXPECT_LE(d.clamped, static_cast<uint64_t>(2 * 1.1e-3 * d.values) + 2 * 27);
   EXPECT_LT(ModelPsnr(fitted_, test_, test_lights_) - ModelPsnr(ReadModel(dir_ / "default.json"), test_, test_lights_), 0.5);
   CompactWriteOptions clip;
   clip.clip_fraction = 0.01;
