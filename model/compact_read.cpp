@@ -10,6 +10,7 @@
 #include "capture/codecs/image_io.h"
 #include "model/compact_internal.h"
 #include "model/compact_model.h"
+#include "model/halves.h"
 #include "model/learned_json.h"
 
 namespace ptm {
@@ -20,7 +21,7 @@ using nlohmann::json;
 namespace {
 constexpr uintmax_t kMaxJsonBytes = 64u << 20;   // The tables of 4096 lights and 64 planes fit.
 constexpr long kMaxPixels = 1l << 28;            // As the native reader: 16384 x 16384.
-constexpr double kMaxPlaneMagnitude = 65504;     // What the writer's halves can hold.
+constexpr double kMaxPlaneMagnitude = kHalfMax;  // What the writer's halves can hold.
 
 struct Image {
   fs::path file;

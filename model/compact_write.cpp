@@ -15,6 +15,7 @@
 #include "capture/codecs/image_io.h"
 #include "model/compact_internal.h"
 #include "model/compact_model.h"
+#include "model/halves.h"
 #include "model/learned_json.h"
 
 namespace ptm {
@@ -22,18 +23,10 @@ namespace fs = std::filesystem;
 using namespace internal;
 
 namespace {
-constexpr float kHalfMax = 65504.0f;
 constexpr int kChunkRows = 64;
 constexpr int kHistogramBins = 4096;
 // The clamps the automatic range (clip fraction < 0) chooses among, per plane.
 constexpr double kAutoClipFractions[] = {0, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3};
-
-void ToHalves(const float* in, int n, uint16_t* out) {
-  cv::Mat(1, n, CV_32F, const_cast<float*>(in)).convertTo(cv::Mat(1, n, CV_16F, out), CV_16F);
-}
-void FromHalves(const uint16_t* in, int n, float* out) {
-  cv::Mat(1, n, CV_16F, const_cast<uint16_t*>(in)).convertTo(cv::Mat(1, n, CV_32F, out), CV_32F);
-}
 
 uint8_t CoverageByte(float v) {  // 0 stays empty; any coverage above it stays above.
   return v > 0 ? static_cast<uint8_t>(std::clamp(std::lround(255.0 * std::min(v, 1.0f)), 1l, 255l)) : 0;
