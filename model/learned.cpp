@@ -9,11 +9,12 @@
 
 namespace ptm {
 
-namespace {
 Eigen::Vector2d Equidistant(const Eigen::Vector3d& l) {
   const double theta = std::acos(std::clamp(l.z(), -1.0, 1.0)), r = std::hypot(l.x(), l.y());
   return r > 1e-12 ? Eigen::Vector2d(l.x(), l.y()) * (theta / r) : Eigen::Vector2d(0, 0);
 }
+
+namespace {
 double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
 }

@@ -82,6 +82,8 @@ Eigen::MatrixXd SaddleSolve(const std::vector<Eigen::Vector3d>& lights, double s
 // phi(l) = [g(l, l_1..l_N), h_0..h_3(l)] of a light (already hull-limited).
 Eigen::VectorXd LightFeatures(const std::vector<Eigen::Vector3d>& lights, const Eigen::Vector3d& l,
                               double sigma);
+// A light's azimuthal-equidistant projection: theta_z (x, y) / |(x, y)|, radians from the pole.
+Eigen::Vector2d Equidistant(const Eigen::Vector3d& l);
 // bilinear (model/learned_grid.cpp). A light's grid coordinates (lu, lv) in [-1, 1]^2: its
 // azimuthal-equidistant projection theta_z (x, y) / |(x, y)| over pi / 2, clamped to the square.
 Eigen::Vector2d GridCoordinates(const Eigen::Vector3d& l);

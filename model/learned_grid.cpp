@@ -11,10 +11,7 @@
 namespace ptm {
 
 Eigen::Vector2d GridCoordinates(const Eigen::Vector3d& l) {
-  const double theta = std::acos(std::clamp(l.z(), -1.0, 1.0)), r = std::hypot(l.x(), l.y());
-  const Eigen::Vector2d p =
-      r > 1e-12 ? Eigen::Vector2d(l.x(), l.y()) * (theta / (r * M_PI / 2)) : Eigen::Vector2d(0, 0);
-  return p.cwiseMax(-1.0).cwiseMin(1.0);
+  return (Equidistant(l) / (M_PI / 2)).cwiseMax(-1.0).cwiseMin(1.0);
 }
 
 Eigen::VectorXd GridFeatures(int grid, const Eigen::Vector3d& l) {
