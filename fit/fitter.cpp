@@ -16,8 +16,8 @@
 #include "fit/accumulate.h"
 #include "fit/band_stream.h"
 #include "fit/gather_samples.h"
-#include "fit/learned_fit.h"
 #include "fit/lamp_check.h"
+#include "fit/learned_fit.h"
 #include "fit/mask_bands.h"
 #include "fit/masked_pixel.h"
 #include "fit/power.h"
@@ -32,7 +32,6 @@ namespace fs = std::filesystem;
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // Rows decoded per band: enough to amortise the per-band synchronisation, few enough that a
 // band's accumulators stay in cache.
@@ -490,9 +489,9 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
     if (options.basis == "auto" && options.allow_learned && !check_lamps &&
         ChooseLearned(options, lights, samples, cn, options.censor_clipped && depth != CV_32F,
                       &summary, &learned)) {
-      summary.seconds_select = Since(start);
+      summary.seconds_select = SecondsSince(start);
       FitLearnedFromSamples(stream, samples, learned, lights, options, sink, &summary);
-      summary.seconds_total = Since(start);
+      summary.seconds_total = SecondsSince(start);
       return summary;
     }
     basis = ChooseBasis(options, lights, samples, &summary);
@@ -505,7 +504,7 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
           "the near lamps do not explain the photographs: " + summary.lamp_check.Describe() +
           ". Fit without the lamps' positions, or give --no-lamp-check to keep them");
   }
-  summary.seconds_select = Since(start);
+  summary.seconds_select = SecondsSince(start);
   // One light matrix for every pixel (with powers, its columns divided by them and its rows
   // multiplied, so samples enter as they are), or near lamps: one per tile (this one is the
   // centre point's, for the report). Powers in a fit space that is not light cannot be folded
@@ -665,7 +664,7 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
     summary.warnings.push_back(
         std::to_string(pixels_empty.load()) + " pixels no photograph saw enough of are empty " +
         "in the model (fewer than " + std::to_string(kMinValidSamples) + " valid samples)");
-  summary.seconds_fit = Since(fit_start);
+  summary.seconds_fit = SecondsSince(fit_start);
   if (summary.nonfinite_samples > 0)
     summary.warnings.push_back(std::to_string(summary.nonfinite_samples) + " NaN/Inf input values were replaced by 0");
   if (tile_cache) {
@@ -680,7 +679,7 @@ FitSummary FitToSink(const std::vector<fs::path>& paths, const FitLights& given,
   summary.factoring = options.factoring;
   summary.images = static_cast<int>(paths.size());
   summary.value_max = shape.value_max;
-  summary.seconds_total = Since(start);
+  summary.seconds_total = SecondsSince(start);
   return summary;
 }
 

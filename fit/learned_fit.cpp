@@ -159,10 +159,6 @@ std::vector<std::vector<double>> FoldedPsnrs(const Eigen::MatrixXf& y,
   return psnr;
 }
 
-double Since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
 double Mean(const std::vector<double>& v) {
   return std::accumulate(v.begin(), v.end(), 0.0) / std::max<size_t>(1, v.size());
 }
@@ -225,7 +221,7 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
   for (const char* kind : kLearnedKinds) {
     const auto start = std::chrono::steady_clock::now();
     LearnedFit fit = FitLearnedTables(samples, lights.directions, options.planes, kind);
-    summary->kind_scores.push_back({kind, fit.cv_psnr, fit.tables->planes, Since(start)});
+    summary->kind_scores.push_back({kind, fit.cv_psnr, fit.tables->planes, SecondsSince(start)});
     if (!chosen->tables || fit.cv_psnr > chosen->cv_psnr) *chosen = std::move(fit);
   }
   const std::vector<int> folds = StratifiedFolds(lights.directions, std::min(kMaxFolds, n));
@@ -247,7 +243,7 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
     std::vector<double> per_light;
     const double psnr = PolynomialFoldedPsnr(samples, lights.directions, folds, b,
                                              censor ? options.censor_iterations : 0, &per_light);
-    summary->kind_scores.push_back({BasisName(b), psnr, 3 * BasisTerms(b), Since(start)});
+    summary->kind_scores.push_back({BasisName(b), psnr, 3 * BasisTerms(b), SecondsSince(start)});
     best &= chosen->cv_psnr > psnr;
     const std::vector<double> means = fold_means(per_light);
     for (int k = 0; k < f; ++k) best_polynomial[k] = std::max(best_polynomial[k], means[k]);

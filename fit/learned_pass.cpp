@@ -19,9 +19,6 @@ namespace fs = std::filesystem;
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 constexpr int kBandRows = 16;
 
 // What a learned fit cannot take (yet): said before any photograph is decoded.
@@ -122,7 +119,7 @@ void FitLearnedFromSamples(BandStream& stream, const SampleSet& samples, const L
   shape.learned = fit.tables;
   sink->Begin(shape);
   summary->nonfinite_samples = ProjectPass(stream, decoder, *fit.tables, options.quiet, sink);
-  summary->seconds_fit = Since(start);
+  summary->seconds_fit = SecondsSince(start);
   // Residuals at the capture lights on the samples: their coefficients from the tables.
   Model sampled = shape;
   sampled.width = static_cast<int>(samples.pixels.size()), sampled.height = 1;
@@ -181,9 +178,9 @@ FitSummary FitLearnedToSink(const std::vector<fs::path>& paths, const FitLights&
   GatherSamples(options, stream, {{&samples, &decoder}}, "fit: sampling for the learned basis",
                 &summary);
   const LearnedFit fit = FitLearnedTables(samples, lights.directions, options.planes, options.basis);
-  summary.seconds_select = Since(start);
+  summary.seconds_select = SecondsSince(start);
   FitLearnedFromSamples(stream, samples, fit, lights, options, sink, &summary);
-  summary.seconds_total = Since(start);
+  summary.seconds_total = SecondsSince(start);
   return summary;
 }
 

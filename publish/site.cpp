@@ -77,10 +77,6 @@ class TempFolder {
   bool committed_ = false;
 };
 
-double Since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
 std::string Levels(double v) {
   char text[32];
   std::snprintf(text, sizeof(text), "%.2f", v);
@@ -142,7 +138,7 @@ PublishSummary PublishModel(ModelRows& rows, const std::string& source, const fs
       LayoutFor(shape, source, options.coverage || shape.has_coverage, options.tile_format);
   CompactLayout& layout = summary.layout;
   SetPlaneRanges(rows, options.coverage, &layout, options.clip_fraction);
-  summary.seconds_planes = Since(start);
+  summary.seconds_planes = SecondsSince(start);
   TempFolder temp(out);
   const DziGeometry geometry{shape.width, shape.height, options.tiles.tile_size,
                              options.tiles.overlap};
@@ -154,7 +150,7 @@ PublishSummary PublishModel(ModelRows& rows, const std::string& source, const fs
                       options.quiet || Progress::Quiet());
     summary.tiles =
         WriteTiles(rows, options.coverage, layout, temp.path(), options.tiles, &progress);
-    summary.seconds_tiles = Since(tiles_start);
+    summary.seconds_tiles = SecondsSince(tiles_start);
   }
   CheckFidelity(summary.tiles.fidelity, source, options);
   nlohmann::json json = CompactJson(layout, Metadata(options, source, summary.tiles));
@@ -178,7 +174,7 @@ PublishSummary PublishModel(ModelRows& rows, const std::string& source, const fs
     write(name, WebAssetText(name));
   write("README.txt", SiteReadme(options, layout));
   temp.Commit();
-  summary.seconds = Since(start);
+  summary.seconds = SecondsSince(start);
   return summary;
 }
 

@@ -9,6 +9,7 @@
 
 #include "capture/base/atomic_file.h"
 #include "capture/base/error.h"
+#include "capture/base/progress.h"
 #include "publish/planes.h"
 #include "publish/tile_codec.h"
 
@@ -229,10 +230,6 @@ class TileWriter {
   TileSummary summary_;
 };
 
-double Since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
 // The full size a tile row at a time: its float rows (with the overlap) read into a band,
 // quantised into one set of images, tiled and checked, and its own rows halved into the next
 // level, which is returned: the largest image held whole (a quarter of the full size's bytes).
@@ -249,7 +246,7 @@ std::vector<cv::Mat> WriteFullSize(ModelRows& rows, const std::vector<uint8_t>* 
     const auto t0 = std::chrono::steady_clock::now();
     const cv::Rect rect = g.TileRect(top, 0, row);
     rows.Read(rect.y, rect.height, 1, &bands[row % 2]);
-    times->seconds_read += Since(t0);
+    times->seconds_read += SecondsSince(t0);
   };
   read(0);
   for (int row = 0; row < g.Rows(top); ++row) {
@@ -258,7 +255,7 @@ std::vector<cv::Mat> WriteFullSize(ModelRows& rows, const std::vector<uint8_t>* 
     const auto t0 = std::chrono::steady_clock::now();
     const uint8_t* valid = BandCoverage(band, coverage, band_y, 1, &band_coverage);
     QuantiseImages(band, valid, layout, &images);
-    times->seconds_quantise += Since(t0);
+    times->seconds_quantise += SecondsSince(t0);
     std::future<void> next;  // (Its destructor waits for it, should the tiles throw.)
     if (row + 1 < g.Rows(top)) next = std::async(std::launch::async, read, row + 1);
     writer->WriteRows(top, row, row + 1, images, band_y, &band, valid);

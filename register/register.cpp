@@ -19,7 +19,6 @@
 namespace ptm {
 namespace {
 using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 std::string SizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
 
@@ -272,7 +271,7 @@ RegisterResult RegisterImages(const Capture& capture, const RegisterOptions& o) 
   RegisterResult result;
   RegisterSummary& sum = result.summary;
   ReadWorking(w);
-  sum.seconds_read = Since(start);
+  sum.seconds_read = SecondsSince(start);
   w.mask = WorkingMask(w);
   w.center = o.center_px ? Eigen::Vector2d(w.scale * (o.center_px->x() + 0.5) - 0.5,
                                            w.scale * (o.center_px->y() + 0.5) - 0.5)
@@ -283,27 +282,27 @@ RegisterResult RegisterImages(const Capture& capture, const RegisterOptions& o) 
   if (capture.kind == CaptureKind::kTurntable) StartNominal(w);
   auto t = Clock::now();
   if (w.methods.search) RunAngleSearch(w);
-  sum.seconds_search = Since(t), t = Clock::now();
+  sum.seconds_search = SecondsSince(t), t = Clock::now();
   if (w.methods.features) RunFeatures(w);
-  sum.seconds_features = Since(t), t = Clock::now();
+  sum.seconds_features = SecondsSince(t), t = Clock::now();
   if (w.methods.ecc) RunPairwiseEcc(w);
-  sum.seconds_ecc = Since(t), t = Clock::now();
+  sum.seconds_ecc = SecondsSince(t), t = Clock::now();
   if (w.methods.turntable) RunTurntable(w);
-  sum.seconds_turntable = Since(t), t = Clock::now();
+  sum.seconds_turntable = SecondsSince(t), t = Clock::now();
   for (size_t i = 0; i < n; ++i)
     if (w.Active(i) && !w.has_estimate[i])
       w.Fail(i, w.images[i].notes.empty() ? "no method placed this image" : w.images[i].notes);
   ChooseEncoding(w);  // After alignment: the Lambertian test needs the images aligned.
   if (w.methods.relit) RunRelit(w);
   else SelfCheck(w, {});  // What can be checked without the relit model's predictions.
-  sum.seconds_relit = Since(t);
+  sum.seconds_relit = SecondsSince(t);
   Finish(w, &result);
   if (!w.methods.relit)
     sum.unchecked_note =
         "without the relit method no image was checked against its prediction: ok only says that "
         "the methods asked for converged" +
         std::string(w.methods.turntable ? " and agreed with the turntable model" : "");
-  sum.seconds_total = Since(start);
+  sum.seconds_total = SecondsSince(start);
   return result;
 }
 

@@ -9,6 +9,11 @@
 
 namespace ptm {
 
+// Seconds of the steady clock since `start`: what the stages report as their timings.
+inline double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 class Progress {
  public:
   // `label` names the work ("fit", "simulate"); `total` is the number of steps.
