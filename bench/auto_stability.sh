@@ -21,13 +21,7 @@ for c in $captures; do
   kinds=(); dbs=()
   for f in 0 1 2 3 4 5 6 7; do
     out=$work/$c/$f
-    mkdir -p "$out"
-    awk -v tr="$out/train.lp" -v ho="$out/heldout.lp" -v f="$f" 'NR == 1 { next } NF >= 4 {
-        i = NR - 2; line[i] = $0; n = i + 1 }
-      END { nt = 0; nh = 0
-        for (i = 0; i < n; ++i) if (i % 8 == f) nh++; else nt++
-        print nt > tr; print nh > ho
-        for (i = 0; i < n; ++i) print line[i] > (i % 8 == f ? ho : tr) }' "$real/$c/dirs.lp"
+    bench/split_lp.sh "$real/$c/dirs.lp" "$out" "$f"
     $ptm fit "$out/train.lp" --images "$real/$c" -o "$out/model.exr" --report "$out/fit.json" --quiet
     kinds+=("$(jq -r '.basis' "$out/fit.json")")
     dbs+=("$($ptm evaluate "$out/model.exr" "$out/heldout.lp" --images "$real/$c" |

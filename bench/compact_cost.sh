@@ -47,13 +47,7 @@ echo "$rule"
 if [ -d "$real" ]; then
   for c in $captures; do
     out=$work/$c
-    mkdir -p "$out"
-    awk -v tr="$out/train.lp" -v ho="$out/heldout.lp" 'NR == 1 { next } NF >= 4 {
-        i = NR - 2; line[i] = $0; n = i + 1 }
-      END { nt = 0; nh = 0
-        for (i = 0; i < n; ++i) if (i % 8 == 3) nh++; else nt++
-        print nt > tr; print nh > ho
-        for (i = 0; i < n; ++i) print line[i] > (i % 8 == 3 ? ho : tr) }' "$real/$c/dirs.lp"
+    bench/split_lp.sh "$real/$c/dirs.lp" "$out"
     row "$c" "$out/train.lp" "$real/$c" "$out/heldout.lp" "$real/$c"
   done
 else

@@ -20,16 +20,7 @@ if [ ! -d "$real" ]; then
 fi
 mkdir -p "$work"
 # The split: train.lp and heldout.lp beside the photographs' folder (names resolve by basename).
-split() {  # capture
-  local dir=$real/$1 out=$work/$1
-  mkdir -p "$out"
-  awk -v tr="$out/train.lp" -v ho="$out/heldout.lp" 'NR == 1 { next } NF >= 4 {
-      i = NR - 2; line[i] = $0; n = i + 1 }
-    END { nt = 0; nh = 0
-      for (i = 0; i < n; ++i) if (i % 8 == 3) nh++; else nt++
-      print nt > tr; print nh > ho
-      for (i = 0; i < n; ++i) print line[i] > (i % 8 == 3 ? ho : tr) }' "$dir/dirs.lp"
-}
+split() { bench/split_lp.sh "$real/$1/dirs.lp" "$work/$1"; }  # capture
 declare -A result seconds values
 IFS=';' read -r -a settings <<< "$fits"
 for c in $captures; do
