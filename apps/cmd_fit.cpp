@@ -16,6 +16,7 @@
 #include "fit/evaluate.h"
 #include "fit/fitter.h"
 #include "fit/lamps.h"
+#include "fit/learned_fit.h"
 #include "model/basis.h"
 #include "model/compact_model.h"
 #include "model/convert_sink.h"
@@ -199,17 +200,23 @@ nlohmann::json ReportJson(const FitSummary& s, const FitCommandOptions& o, const
     json kinds = json::array();
     for (const KindScore& k : s.kind_scores)
       kinds.push_back({{"kind", k.kind}, {"folded_psnr_db", k.folded_psnr_db},
-                       {"floats_per_pixel", k.floats_per_pixel}, {"seconds", k.seconds}});
+                       {"floats_per_pixel", k.floats_per_pixel}, {"seconds", k.seconds},
+                       {"partitions", k.partitions}});
+    char margin[16];
+    std::snprintf(margin, sizeof(margin), "%g", kRaceMarginDb);
     j["kind_selection"] = {
         {"scores", kinds},
         {"chosen", s.Kind()},
         {"learned_folds_won", s.learned_folds_won},
         {"folds", s.learned_folds},
         {"what",
-         "mean held-out PSNR over stratified folds of the lights (hull layers, then "
-         "azimuth), on the sampled pixels; the best learned kind is chosen when it scores "
-         "best of all, else the polynomial basis_selection's choice; floats_per_pixel the "
-         "model's size, seconds the candidate's scoring"}};
+         std::string("mean held-out PSNR over stratified folds of the lights (hull layers, "
+                     "then azimuth), on the sampled pixels; every kind within ") + margin +
+         " dB of the best on the first partition of the lights into folds is scored on " +
+         std::to_string(kPartitions) + " partitions (partitions: how many its score "
+         "averages); the best learned kind is chosen when it scores best of all, else the "
+         "polynomial basis_selection's choice; floats_per_pixel the model's size, seconds "
+         "the candidate's scoring"}};
   }
   j["warnings"] = s.warnings;
   j["nonfinite_samples"] = s.nonfinite_samples;
@@ -394,13 +401,15 @@ void Run(FitCommandOptions& o) {
       std::string line;
       char part[64];
       for (const KindScore& k : summary.kind_scores) {
-        std::snprintf(part, sizeof(part), " %s %.2f dB", k.kind.c_str(), k.folded_psnr_db);
+        std::snprintf(part, sizeof(part), " %s %.2f dB%s", k.kind.c_str(), k.folded_psnr_db,
+                      k.partitions > 1 ? "*" : "");
         line += part;
       }
       std::fprintf(
           stderr,
-          "fit: kinds by folded held-out PSNR:%s (the best learned kind beats every polynomial in %d of %d folds)\n",
-          line.c_str(), summary.learned_folds_won, summary.learned_folds);
+          "fit: kinds by folded held-out PSNR:%s (* the near ones' means over %d partitions of "
+          "the lights; the best learned kind beats every polynomial in %d of %d folds)\n",
+          line.c_str(), kPartitions, summary.learned_folds_won, summary.learned_folds);
     }
     if (!o.fit.valid_masks.empty())
       std::fprintf(stderr,

@@ -105,6 +105,7 @@ struct KindScore {
   double folded_psnr_db = 0;   // Mean held-out PSNR over the stratified folds, on the samples.
   int floats_per_pixel = 0;    // The model's size: K planes, or 3 x the basis' terms.
   double seconds = 0;          // Its scoring (a learned kind's: cross-validation and PCA).
+  int partitions = 1;          // Partitions of the lights into folds its score is the mean of.
 };
 
 struct FitSummary {

@@ -28,6 +28,7 @@ constexpr int kGrids[] = {8, 12, 16, 20, 24};
 constexpr double kSmoothness[] = {1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0};
 constexpr int kMaxFolds = 8;
 
+
 double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
 }
@@ -61,7 +62,8 @@ std::vector<Eigen::Vector3d> Pick(const std::vector<Eigen::Vector3d>& all,
 }
 }  // namespace
 
-std::vector<int> StratifiedFolds(const std::vector<Eigen::Vector3d>& lights, int folds) {
+std::vector<int> StratifiedFolds(const std::vector<Eigen::Vector3d>& lights, int folds,
+                                 int partition) {
   const int n = static_cast<int>(lights.size());
   std::vector<Eigen::Vector2d> xy;
   for (const Eigen::Vector3d& l : lights) xy.emplace_back(l.x(), l.y());
@@ -82,7 +84,9 @@ std::vector<int> StratifiedFolds(const std::vector<Eigen::Vector3d>& lights, int
     return std::atan2(xy[a].y(), xy[a].x()) < std::atan2(xy[b].y(), xy[b].x());
   });
   std::vector<int> fold(n);
-  for (int r = 0; r < n; ++r) fold[order[r]] = r % folds;
+  // Block b (the b-th run of `folds` lights in that order) is dealt rotated by b * partition:
+  // every partition keeps one light of each block in each fold, and no two group alike.
+  for (int r = 0; r < n; ++r) fold[order[r]] = (r + (r / folds) * partition) % folds;
   return fold;
 }
 
@@ -215,18 +219,81 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
                    int channels, bool censor, FitSummary* summary, LearnedFit* chosen) {
   std::string why;
   if (!LearnedEligible(lights, options, channels, &why)) return false;
-  const int n = static_cast<int>(lights.size());
-  // Every learned kind, each with its own cross-validated interpolator; the best one is the
-  // learned candidate (ties to the first, rbf).
+  const int n = static_cast<int>(lights.size()), nf = std::min(kMaxFolds, n);
+  const std::vector<int> folds = StratifiedFolds(lights.directions, nf);
+  // Every kind scored on the first partition of the lights into folds (the learned kinds with
+  // their own cross-validated interpolators; the polynomials censored as the fit censors).
+  struct Candidate {
+    KindScore score;
+    std::vector<double> per_light;
+    LearnedFit learned;  // Its tables for a learned kind.
+    Basis basis = Basis::kPtm;
+  };
+  std::vector<Candidate> all;
   for (const char* kind : kLearnedKinds) {
     const auto start = std::chrono::steady_clock::now();
-    LearnedFit fit = FitLearnedTables(samples, lights.directions, options.planes, kind);
-    summary->kind_scores.push_back({kind, fit.cv_psnr, fit.tables->planes, SecondsSince(start)});
-    if (!chosen->tables || fit.cv_psnr > chosen->cv_psnr) *chosen = std::move(fit);
+    Candidate c;
+    c.learned = FitLearnedTables(samples, lights.directions, options.planes, kind);
+    c.per_light = c.learned.cv_per_light;
+    c.score = {kind, c.learned.cv_psnr, c.learned.tables->planes, SecondsSince(start), 1};
+    all.push_back(std::move(c));
   }
-  const std::vector<int> folds = StratifiedFolds(lights.directions, std::min(kMaxFolds, n));
+  const int censor_iterations = censor ? options.censor_iterations : 0;
+  for (Basis b : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
+    if (n - (n + kMaxFolds - 1) / kMaxFolds < BasisTerms(b) + options.min_extra_lights) continue;
+    const auto start = std::chrono::steady_clock::now();
+    Candidate c;
+    c.basis = b;
+    const double psnr = PolynomialFoldedPsnr(samples, lights.directions, folds, b,
+                                             censor_iterations, &c.per_light);
+    c.score = {BasisName(b), psnr, 3 * BasisTerms(b), SecondsSince(start), 1};
+    all.push_back(std::move(c));
+  }
+  // Every kind within kRaceMarginDb of the best there, scored again on the other partitions
+  // and ranked by its mean over all of them: one partition's luck does not decide a near tie.
+  double best0 = -1e300;
+  for (const Candidate& c : all) best0 = std::max(best0, c.score.folded_psnr_db);
+  for (Candidate& c : all) {
+    if (c.score.folded_psnr_db < best0 - kRaceMarginDb) continue;
+    const auto start = std::chrono::steady_clock::now();
+    const int parts = std::min(kPartitions, nf);
+    std::vector<std::vector<double>> more(parts);
+    const bool learned = IsLearnedKind(c.score.kind);
+    const Eigen::MatrixXf y = learned ? SampleMatrix(samples) : Eigen::MatrixXf();
+    cv::parallel_for_(cv::Range(1, parts), [&](const cv::Range& range) {
+      for (int p = range.start; p < range.end; ++p) {
+        const std::vector<int> fp = StratifiedFolds(lights.directions, nf, p);
+        if (learned) {
+          const LearnedTables& pair = *c.learned.tables;
+          more[p] = FoldedPsnrs(y, lights.directions, fp, {[&pair](const auto& tr, const auto& te) {
+                                  return LearnedFoldWeights(pair, tr, te);
+                                }})[0];
+        } else {
+          PolynomialFoldedPsnr(samples, lights.directions, fp, c.basis, censor_iterations, &more[p]);
+        }
+      }
+    });
+    for (int p = 1; p < parts; ++p)
+      for (int i = 0; i < n; ++i) c.per_light[i] += more[p][i];
+    for (double& v : c.per_light) v /= parts;
+    c.score.folded_psnr_db = Mean(c.per_light);
+    c.score.seconds += SecondsSince(start);
+    c.score.partitions = parts;
+  }
+  // The learned candidate: the best learned kind (ties to the first, rbf); chosen when it
+  // beats every polynomial.
+  const Candidate* learned = nullptr;
   bool best = true;
-  // Per fold, the mean over its lights of each kind: how often the learned kind wins.
+  for (const Candidate& c : all) {
+    summary->kind_scores.push_back(c.score);
+    if (IsLearnedKind(c.score.kind)) {
+      if (!learned || c.score.folded_psnr_db > learned->score.folded_psnr_db) learned = &c;
+    }
+  }
+  for (const Candidate& c : all)
+    if (!IsLearnedKind(c.score.kind)) best &= learned->score.folded_psnr_db > c.score.folded_psnr_db;
+  // Per fold of the first partition, the mean over its lights of each kind: how often the
+  // learned kind wins.
   const int f = *std::max_element(folds.begin(), folds.end()) + 1;
   auto fold_means = [&](const std::vector<double>& per_light) {
     std::vector<double> sum(f, 0), count(f, 0);
@@ -235,24 +302,20 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
     for (int k = 0; k < f; ++k) sum[k] = count[k] ? sum[k] / count[k] : -1e300;
     return sum;
   };
-  const std::vector<double> learned = fold_means(chosen->cv_per_light);
+  const std::vector<double> learned_means = fold_means(learned->per_light);
   std::vector<double> best_polynomial(f, -1e300);
-  for (Basis b : {Basis::kPtm, Basis::kHsh4, Basis::kHsh9, Basis::kHsh16}) {
-    if (n - (n + kMaxFolds - 1) / kMaxFolds < BasisTerms(b) + options.min_extra_lights) continue;
-    const auto start = std::chrono::steady_clock::now();
-    std::vector<double> per_light;
-    const double psnr = PolynomialFoldedPsnr(samples, lights.directions, folds, b,
-                                             censor ? options.censor_iterations : 0, &per_light);
-    summary->kind_scores.push_back({BasisName(b), psnr, 3 * BasisTerms(b), SecondsSince(start)});
-    best &= chosen->cv_psnr > psnr;
-    const std::vector<double> means = fold_means(per_light);
+  for (const Candidate& c : all) {
+    if (IsLearnedKind(c.score.kind)) continue;
+    const std::vector<double> means = fold_means(c.per_light);
     for (int k = 0; k < f; ++k) best_polynomial[k] = std::max(best_polynomial[k], means[k]);
   }
   summary->learned_folds = 0;
   summary->learned_folds_won = 0;
   for (int k = 0; k < f; ++k)
-    if (learned[k] > -1e300)
-      ++summary->learned_folds, summary->learned_folds_won += learned[k] > best_polynomial[k];
+    if (learned_means[k] > -1e300)
+      ++summary->learned_folds, summary->learned_folds_won += learned_means[k] > best_polynomial[k];
+  *chosen = learned->learned;
+  chosen->cv_psnr = learned->score.folded_psnr_db, chosen->cv_per_light = learned->per_light;
   return best;
 }
 

@@ -22,10 +22,20 @@ inline constexpr int kMinLearnedLights =
 // The learned kinds --basis names and auto scores, in order (ties go to the first).
 inline constexpr const char* kLearnedKinds[] = {"rbf", "bilinear"};
 
+// auto's race (ChooseLearned): the kinds within kRaceMarginDb of the best on the first
+// partition of the lights into folds are scored again on kPartitions of them and ranked by the
+// mean. The margin is over twice the largest change of two kinds' difference between one
+// partition and the mean of eight measured on the real captures (0.23 dB; docs/accuracy.md),
+// so a kind left out of the race could not have won it.
+inline constexpr int kPartitions = 8;
+inline constexpr double kRaceMarginDb = 0.5;
+
 // Fold of each light (F = min(8, N)): ordered by convex-hull layer of (x, y) (outermost first,
 // the last fewer than 4 one layer), then azimuth, dealt round robin, so every fold holds outer
-// (extrapolated when held out) and grazing lights.
-std::vector<int> StratifiedFolds(const std::vector<Eigen::Vector3d>& lights, int folds);
+// (extrapolated when held out) and grazing lights. Partition p > 0 deals the b-th run of F
+// lights rotated by b * p: as stratified, grouped otherwise.
+std::vector<int> StratifiedFolds(const std::vector<Eigen::Vector3d>& lights, int folds,
+                                 int partition = 0);
 
 // Mean held-out PSNR (dB, peak 1) over every light held out once in its fold, of predictions
 // made by `weights(train, test)` (test x train light weights), on the complete samples;

@@ -163,7 +163,11 @@ TEST_F(LearnedFitTest, AutoChoosesAmongEveryKind) {
     EXPECT_TRUE(IsLearnedKind(k.kind) || ParseBasis(k.kind, &b)) << k.kind;
     EXPECT_EQ(k.floats_per_pixel, IsLearnedKind(k.kind) ? 27 : 3 * BasisTerms(b)) << k.kind;
     EXPECT_GE(k.seconds, 0.0);
+    // The race: a kind is scored on the first partition or on all of them.
+    EXPECT_TRUE(k.partitions == 1 || k.partitions == kPartitions) << k.kind;
   }
+  // The winner led or was near the lead on the first partition: it was raced.
+  EXPECT_EQ(best.partitions, kPartitions);
   EXPECT_GT(ModelPsnr(chosen, test_, split_.test), 32.0);  // As --basis rbf above.
   o.allow_learned = false;
   const FitSummary p = FitModel(train_, split_.train, o, &chosen);
@@ -259,6 +263,36 @@ TEST(StratifiedFolds, SpreadOuterLightsOverFolds) {
     EXPECT_EQ(size[f], 6);
     EXPECT_GE(outer[f], 1) << "fold " << f;
   }
+}
+
+// auto's other partitions of the lights into folds (the race of near kinds): each keeps the
+// first's stratification (6 lights a fold, every fold its share of the outermost), and no two
+// group the lights alike, so their scores average different held-out sets.
+TEST(StratifiedFolds, PartitionsStayStratifiedAndDiffer) {
+  const auto lights = test::HemisphereLights(48, 10, 85);
+  std::vector<std::vector<int>> parts;
+  for (int p = 0; p < 8; ++p) {
+    parts.push_back(StratifiedFolds(lights, 8, p));
+    std::vector<int> size(8, 0), outer(8, 0);
+    for (size_t i = 0; i < lights.size(); ++i) {
+      ++size[parts[p][i]];
+      outer[parts[p][i]] += lights[i].z() < std::sin(25 * M_PI / 180);
+    }
+    for (int f = 0; f < 8; ++f) {
+      EXPECT_EQ(size[f], 6) << "partition " << p;
+      EXPECT_GE(outer[f], 1) << "partition " << p << " fold " << f;
+    }
+  }
+  EXPECT_EQ(parts[0], StratifiedFolds(lights, 8));
+  // Two partitions group alike when every pair of lights shares a fold in both or in neither.
+  for (int a = 0; a < 8; ++a)
+    for (int b = a + 1; b < 8; ++b) {
+      int disagree = 0;
+      for (size_t i = 0; i < lights.size(); ++i)
+        for (size_t j = i + 1; j < lights.size(); ++j)
+          disagree += (parts[a][i] == parts[a][j]) != (parts[b][i] == parts[b][j]);
+      EXPECT_GT(disagree, 0) << a << " " << b;
+    }
 }
 
 // The native file holds the learned tables: read back, every render equals the fitted model's.
