@@ -199,12 +199,21 @@ double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::V
         b.cast<double>().completeOrthogonalDecomposition().pseudoInverse().cast<float>();
     Eigen::MatrixXf a = pinv * ytrain;
     // As the fit censors: a sample at full scale says "at least", so where the fit predicts
-    // more it takes the prediction (EM, the fit's iterations; fit/accumulate.h).
-    for (int it = 0; it < censor_iterations; ++it) {
-      const Eigen::MatrixXf predicted = b * a;
-      const Eigen::MatrixXf censored =
-          (ytrain.array() >= 1.0f).select(ytrain.cwiseMax(predicted), ytrain);
-      a = pinv * censored;
+    // more it takes the prediction (EM, the fit's iterations; fit/accumulate.h). Only the
+    // columns with such a sample change, so only they are iterated.
+    std::vector<Eigen::Index> clipped;
+    for (Eigen::Index j = 0; censor_iterations > 0 && j < ytrain.cols(); ++j)
+      if ((ytrain.col(j).array() >= 1.0f).any()) clipped.push_back(j);
+    if (!clipped.empty()) {
+      Eigen::MatrixXf yc(ytrain.rows(), static_cast<Eigen::Index>(clipped.size()));
+      Eigen::MatrixXf ac(a.rows(), yc.cols());
+      for (size_t k = 0; k < clipped.size(); ++k)
+        yc.col(k) = ytrain.col(clipped[k]), ac.col(k) = a.col(clipped[k]);
+      for (int it = 0; it < censor_iterations; ++it) {
+        const Eigen::MatrixXf predicted = b * ac;
+        ac = pinv * (yc.array() >= 1.0f).select(yc.cwiseMax(predicted), yc).matrix();
+      }
+      for (size_t k = 0; k < clipped.size(); ++k) a.col(clipped[k]) = ac.col(k);
     }
     const Eigen::MatrixXf pred = (matrix(Pick(lights, test)) * a).cwiseMax(0.0f).cwiseMin(1.0f);
     for (size_t j = 0; j < test.size(); ++j) {
