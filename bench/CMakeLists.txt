@@ -15,7 +15,7 @@ add_executable(lights_bench lights_bench.cpp)
 target_link_libraries(lights_bench PRIVATE ptm_lights opencv_imgcodecs benchmark::benchmark)
 # Scene variants and light-error comparison for bench/lights_accuracy.sh.
 add_executable(lights_tool lights_tool.cpp)
-target_link_libraries(lights_tool PRIVATE ptm_capture ptm_codecs nlohmann_json::nlohmann_json)
+target_link_libraries(lights_tool PRIVATE ptm_lights ptm_capture ptm_codecs nlohmann_json::nlohmann_json)
 # Register stage: corner error against the simulator's truth, perturbed nominal angles.
 add_executable(register_tool register_tool.cpp)
 target_link_libraries(register_tool PRIVATE ptm_register)

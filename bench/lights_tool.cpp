@@ -14,6 +14,9 @@
 //     (which: the circle used, hint or rim), separated by "; "
 //   lights_tool mask-circle MASK.png                   "cx cy r" of a sphere's mask: its
 //     pixels above half full scale, their centroid and the radius of a disc of their area
+//   lights_tool clip-level IMAGE...                    the images' clip level as the lights
+//     stage estimates it (lights/saturation.h), from the whole images: "level depth_levels
+//     full_scale between note", then the nonzero bins of the deficits' histogram, "d:count"
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
@@ -27,6 +30,8 @@
 #include "capture/base/error.h"
 #include "capture/codecs/image_io.h"
 #include "capture/lp.h"
+#include "lights/image_stack.h"
+#include "lights/saturation.h"
 
 namespace {
 
@@ -161,6 +166,29 @@ int MaskCircle(char** argv) {
   return 0;
 }
 
+int ClipLevelOf(int argc, char** argv) {
+  ptm::lights::ClipEvidence evidence;
+  int depth = -1;
+  for (int i = 2; i < argc; ++i) {
+    const cv::Mat image = ptm::ReadImage(argv[i]);
+    if (depth >= 0 && image.depth() != depth)
+      throw ptm::InputError(argv[i], "a bit depth other than the first image's");
+    depth = image.depth();
+    ptm::lights::AddClipEvidence(
+        ptm::lights::GreyCrop(image, cv::Rect(0, 0, image.cols, image.rows)), depth, &evidence);
+  }
+  const ptm::lights::ClipLevel c = ptm::lights::EstimateClipLevel(evidence, depth);
+  std::printf("%.6f %d %ld %ld %s\n", c.level, c.depth_levels, c.full_scale, c.between,
+              c.note.c_str());
+  size_t deepest = 0;
+  for (size_t d = 0; d < evidence.deficits.size(); ++d)
+    if (evidence.deficits[d] > 0) deepest = d;
+  for (size_t d = 0; d <= deepest; ++d)
+    if (evidence.deficits[d] > 0 || d == deepest)
+      std::printf("%zu:%ld%s", d, evidence.deficits[d], d == deepest ? "\n" : " ");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -172,11 +200,12 @@ int main(int argc, char** argv) {
     if (cmd == "score" && argc == 5) return Score(argv);
     if (cmd == "mask-circle" && argc == 3) return MaskCircle(argv);
     if (cmd == "circles" && argc == 3) return Circles(argv);
+    if (cmd == "clip-level" && argc >= 3) return ClipLevelOf(argc, argv);
     std::fprintf(
         stderr,
         "usage: lights_tool variant IN.json OUT.json key=JSON... | compare FOUND.lp TRUTH.lp | "
         "hints SCENE.json [DX DY DR] | score LIGHTS.json SCENE.json TRUTH.lp | mask-circle "
-        "MASK.png | circles LIGHTS.json\n");
+        "MASK.png | circles LIGHTS.json | clip-level IMAGE...\n");
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lights_tool: %s\n", e.what());

@@ -10,6 +10,7 @@ add_library(ptm_lights
   rim_cells.cpp
   highlight.cpp
   refine.cpp
+  saturation.cpp
   triangulate.cpp
   lights_io.cpp
   overlays.cpp

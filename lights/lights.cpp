@@ -16,6 +16,7 @@
 #include "lights/image_stack.h"
 #include "lights/outline.h"
 #include "lights/refine.h"
+#include "lights/saturation.h"
 #include "lights/sphere_model.h"
 #include "lights/triangulate.h"
 #include "lights/work.h"
@@ -127,10 +128,11 @@ std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& pat
 }
 
 // Reads every image once and keeps each sphere's grey crop, in linear light, NaN where the
-// image's validity mask says the camera did not see.
+// image's validity mask says the camera did not see; `clip` gets the crops' evidence of their
+// clip level (saturation.h).
 void CropPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
               const LinearDecoder& decoder, ValidMasks& masks, const LightsOptions& o,
-              std::vector<SphereWork>* spheres, LightsSummary* summary) {
+              std::vector<SphereWork>* spheres, ClipEvidence* clip, LightsSummary* summary) {
   for (SphereWork& s : *spheres) {
     const double margin = std::max(8.0, 0.35 * s.start.z());
     const double half = s.start.z() + margin;
@@ -145,16 +147,20 @@ void CropPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
   }
   std::vector<int> all(paths.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  std::vector<ClipEvidence> evidence(paths.size());
   const DecodeTimes t = ForEachImage(paths, all, size, o.threads, "lights: read images", o.quiet,
                                      [&](int i, const cv::Mat& image) {
                                        const cv::Mat mask = masks.Of(static_cast<size_t>(i));
                                        for (SphereWork& s : *spheres) {
                                          cv::Mat grey = GreyCrop(image, s.crop);
-                                         decoder.Apply(&grey);
                                          MaskInvalid(mask, s.crop, &grey);
+                                         AddClipEvidence(grey, image.depth(),
+                                                         &evidence[static_cast<size_t>(i)]);
+                                         decoder.Apply(&grey);
                                          s.greys[static_cast<size_t>(i)] = grey;
                                        }
                                      });
+  for (const ClipEvidence& e : evidence) clip->Merge(e);
   summary->seconds_decode += t.decode_s;
   summary->seconds_per_image_ms += 1000 * t.process_s / static_cast<double>(paths.size());
 }
@@ -472,8 +478,6 @@ LightsResult FindLights(const Capture& full_capture, const LightsOptions& o) {
   Photometry photometry;
   photometry.encoding = decoder.encoding();
   photometry.quantum = decoder.QuantumAtBlack();
-  const double saturation = SaturationLevel(first.depth());
-  photometry.saturation = std::isfinite(saturation) ? decoder.Linear(saturation) : saturation;
   ValidMasks masks(capture, first.size());
   CameraModel camera;
   camera.focal_px = result.focal_length_px;
@@ -492,7 +496,13 @@ LightsResult FindLights(const Capture& full_capture, const LightsOptions& o) {
       spheres.push_back(StartAt(h, true, o));
     }
   }
-  CropPass(paths, first.size(), decoder, masks, o, &spheres, &summary);
+  ClipEvidence clip;
+  CropPass(paths, first.size(), decoder, masks, o, &spheres, &clip, &summary);
+  const ClipLevel level = EstimateClipLevel(clip, first.depth());
+  summary.clip_level = level.level;
+  summary.clip_depth_levels = level.depth_levels;
+  summary.clip_note = level.note;
+  photometry.saturation = std::isfinite(level.level) ? decoder.Linear(level.level) : level.level;
   const double detect_scale =
       result.detection.median.empty() ? 1 : DetectScale(first.size(), o.min_radius_px);
   FitOutlines(&spheres, camera, photometry, detect_scale, o, &summary);

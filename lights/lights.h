@@ -154,6 +154,9 @@ struct LightsSummary {
   double mean_uncertainty_deg = 0, max_uncertainty_deg = 0;      // Over images with a direction.
   double mean_refine_change_deg = 0, max_refine_change_deg = 0;  // Closed form versus refined.
   std::string encoding;             // How the pixels were read as linear light, and why.
+  double clip_level = 0;            // Code value (full scale 1) from which a pixel is clipped ...
+  int clip_depth_levels = 0;        // ... this many levels below the bit depth's (saturation.h),
+  std::string clip_note;            // ... and from what.
   double seconds_decode = 0;        // Summed over images (decoding only).
   double seconds_per_image_ms = 0;  // Highlight finding per image, excluding decoding.
   double seconds_detect = 0, seconds_outline = 0, seconds_highlights = 0;
