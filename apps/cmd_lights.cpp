@@ -74,8 +74,7 @@ void PrintSummary(const LightsCommandOptions& o, const LightsResult& r) {
       "written\n",
       o.output.c_str(), s.images, s.ok, s.suspect, s.shadowed, s.no_highlight, s.ambiguous,
       s.written);
-  if (s.clip_depth_levels > 0)
-    std::fprintf(stderr, "lights: clip level %s\n", s.clip_note.c_str());
+  if (s.clip_depth_levels > 0) std::fprintf(stderr, "lights: clip level %s\n", s.clip_note.c_str());
   if (s.by_hand > 0 || s.dropped > 0)
     std::fprintf(stderr, "lights: %d light(s) or highlight(s) given by hand, %d image(s) dropped\n",
                  s.by_hand, s.dropped);

@@ -148,18 +148,18 @@ void CropPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
   std::vector<int> all(paths.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
   std::vector<ClipEvidence> evidence(paths.size());
-  const DecodeTimes t = ForEachImage(paths, all, size, o.threads, "lights: read images", o.quiet,
-                                     [&](int i, const cv::Mat& image) {
-                                       const cv::Mat mask = masks.Of(static_cast<size_t>(i));
-                                       for (SphereWork& s : *spheres) {
-                                         cv::Mat grey = GreyCrop(image, s.crop);
-                                         MaskInvalid(mask, s.crop, &grey);
-                                         AddClipEvidence(grey, image.depth(),
-                                                         &evidence[static_cast<size_t>(i)]);
-                                         decoder.Apply(&grey);
-                                         s.greys[static_cast<size_t>(i)] = grey;
-                                       }
-                                     });
+  const DecodeTimes t =
+      ForEachImage(paths, all, size, o.threads, "lights: read images", o.quiet,
+                   [&](int i, const cv::Mat& image) {
+                     const cv::Mat mask = masks.Of(static_cast<size_t>(i));
+                     for (SphereWork& s : *spheres) {
+                       cv::Mat grey = GreyCrop(image, s.crop);
+                       MaskInvalid(mask, s.crop, &grey);
+                       AddClipEvidence(grey, image.depth(), &evidence[static_cast<size_t>(i)]);
+                       decoder.Apply(&grey);
+                       s.greys[static_cast<size_t>(i)] = grey;
+                     }
+                   });
   for (const ClipEvidence& e : evidence) clip->Merge(e);
   summary->seconds_decode += t.decode_s;
   summary->seconds_per_image_ms += 1000 * t.process_s / static_cast<double>(paths.size());
