@@ -37,12 +37,20 @@ for s in $scenes; do
       scene=$d.json
       mkdir -p "$d"
       # The seed, and each sphere's centre moved by a sub-pixel phase of it (the circle's error
-      # depends on where the rim falls on the pixel grid): golden-ratio steps, within 1 px.
+      # depends on where the rim falls on the pixel grid): golden-ratio steps within 1 px,
+      # toward the image's middle (a ball cut by the border keeps its centre inside).
       $tool variant "samples/$base.json" "$d.base.json" "seed=$seed" "${extra[@]}" > /dev/null
-      jq --argjson k "$seed" '.spheres |= map(.center_px = [.center_px[0] + ($k * 0.6180339887 | . - floor),
-          .center_px[1] + ($k * 0.7548776662 | . - floor)])' "$d.base.json" > "$scene"
-      [ -f "$d/sim/capture.json" ] || $ptm simulate "$scene" -o "$d/sim" --quiet > /dev/null ||
-        { echo "simulate $s seed $seed failed" >&2; exit 1; }
+      jq --argjson k "$seed" '(.image.width / 2) as $mx | (.image.height / 2) as $my |
+          .spheres |= map(.center_px = [
+            .center_px[0] + ($k * 0.6180339887 | . - floor) * (if .center_px[0] < $mx then 1 else -1 end),
+            .center_px[1] + ($k * 0.7548776662 | . - floor) * (if .center_px[1] < $my then 1 else -1 end)])' \
+        "$d.base.json" > "$scene"
+      if ! cmp -s "$scene" "$d/simulated.json"; then  # Simulated once per scene file.
+        rm -rf "$d/sim"
+        $ptm simulate "$scene" -o "$d/sim" --quiet > /dev/null ||
+          { echo "simulate $s seed $seed failed" >&2; exit 1; }
+        cp "$scene" "$d/simulated.json"
+      fi
       case $mode in
         exact) args=$($tool hints "$scene") ;;
         none) args="--detect" ;;
@@ -50,7 +58,9 @@ for s in $scenes; do
       rm -rf "$d/$mode"
       # shellcheck disable=SC2086
       $ptm lights "$d/sim/capture.json" -o "$d/$mode" --quiet --no-overlays $args 2> "$d/$mode.stderr"
-      if [ ! -f "$d/$mode/lights.json" ]; then ratios+=("exit$?"); continue; fi
+      code=$?
+      # Exit 3 (lights refused) still writes lights.json; other failures show as "exitN".
+      if [ ! -f "$d/$mode/lights.json" ]; then ratios+=("exit$code"); continue; fi
       read -r _ _ _ ok _ _ _ _ _ ratio < <($tool score "$d/$mode/lights.json" "$scene" "$d/sim/truth/lights_camera.lp")
       ratios+=("$ratio")
       if [ "$ratio" != - ]; then

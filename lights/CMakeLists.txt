@@ -1,6 +1,7 @@
 # The lights stage: sphere detection, outlines, highlights, Ceres refinement, near lights.
 add_library(ptm_lights
   lights.cpp
+  passes.cpp
   solve.cpp
   run.cpp
   image_stack.cpp

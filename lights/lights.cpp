@@ -15,6 +15,7 @@
 #include "lights/highlight.h"
 #include "lights/image_stack.h"
 #include "lights/outline.h"
+#include "lights/passes.h"
 #include "lights/refine.h"
 #include "lights/saturation.h"
 #include "lights/sphere_model.h"
@@ -26,143 +27,15 @@ namespace lights {
 namespace {
 
 constexpr double kPoorOutlineRmsPx = 0.3;
-constexpr double kDetectStackBytes = 512e6;
 
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
-std::vector<int> EvenlySpaced(int count, int most) {
-  std::vector<int> which;
-  const int n = std::min(count, std::max(1, most));
-  for (int k = 0; k < n; ++k) which.push_back(static_cast<int>(static_cast<long>(k) * count / n));
-  return which;
 }
 
 std::string FormatPx(double px) {
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), "%.1f px", px);
   return buffer;
-}
-
-std::string Describe(const Eigen::Vector3d& g) {
-  char buffer[96];
-  std::snprintf(buffer, sizeof(buffer), "centre (%.1f, %.1f), radius %.1f px", g.x(), g.y(), g.z());
-  return buffer;
-}
-
-SphereWork StartAt(const Eigen::Vector3d& geom, bool from_hint, const LightsOptions& o) {
-  SphereWork w;
-  w.start = geom;
-  w.from_hint = from_hint;
-  w.trust_px = TrustRadius(geom.z(), o);
-  return w;
-}
-
-// Detection: a downsampled stack of evenly spaced images, Hough candidates, highlight test.
-std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
-                                   int depth, ValidMasks& masks, const LightsOptions& o,
-                                   LightsSummary* summary, DetectionView* view) {
-  const double scale = DetectScale(size, o.min_radius_px);
-  // At most kDetectStackBytes of downsampled copies (16-bit): fewer images for huge ones.
-  const double per_image = 2.0 * (size.width * scale) * (size.height * scale);
-  const int most =
-      std::max(8, std::min(o.detect_images, static_cast<int>(kDetectStackBytes / per_image)));
-  const std::vector<int> which = EvenlySpaced(static_cast<int>(paths.size()), most);
-  std::vector<cv::Mat> stack(which.size());
-  std::vector<int> slot(paths.size(), -1);
-  for (size_t k = 0; k < which.size(); ++k)
-    slot[static_cast<size_t>(which[k])] = static_cast<int>(k);
-  const DecodeTimes t =
-      ForEachImage(paths, which, size, o.threads, "lights: find spheres", o.quiet,
-                   [&](int i, const cv::Mat& image) {
-                     stack[static_cast<size_t>(slot[static_cast<size_t>(i)])] =
-                         GreyDownsampled(image, scale, masks.Of(static_cast<size_t>(i)));
-                   });
-  summary->seconds_decode += t.decode_s;
-  summary->seconds_per_image_ms += 1000 * t.process_s / static_cast<double>(which.size());
-  const auto t0 = std::chrono::steady_clock::now();
-  DetectOptions d;
-  d.max_spheres = o.max_spheres;
-  d.min_radius_px = o.min_radius_px;
-  d.max_radius_px = o.max_radius_px;
-  d.regions = o.regions;
-  d.min_highlight_fraction = o.min_highlight_fraction;
-  d.min_highlight_contrast = o.min_highlight_contrast;
-  d.max_highlight_area = o.max_highlight_area;
-  d.depth = depth;
-  DetectReport report;
-  const std::vector<DetectedSphere> found = DetectSpheres(stack, scale, size, d, &report);
-  summary->seconds_detect = Seconds(t0);
-  view->median = report.median;
-  view->scale = scale;
-  for (const DetectedSphere& c : report.scored) {
-    bool kept = false;
-    for (const DetectedSphere& f : found) kept |= f.geom == c.geom;
-    view->candidates.push_back({c.geom, c.highlight_fraction, c.edge_support, c.score, kept});
-  }
-  if (found.empty()) {
-    std::string why = "no glossy sphere found in " + std::to_string(which.size()) + " images (" +
-                      std::to_string(report.candidates) + " candidate circles";
-    if (report.best_rejected.geom.z() > 0) {
-      char buffer[160];
-      std::snprintf(buffer, sizeof(buffer),
-                    "; the best, %s, showed a highlight in %.0f%% of images and a rim on %.0f%% of "
-                    "its outline",
-                    Describe(report.best_rejected.geom).c_str(),
-                    100 * report.best_rejected.highlight_fraction,
-                    100 * report.best_rejected.edge_support);
-      why += buffer;
-    }
-    throw InputError(
-        why +
-        "); add a sphere hint (\"spheres\": [{\"center_px\": [x, y], \"radius_px\": r}]) "
-        "to the manifest or narrow the search with --region");
-  }
-  std::vector<SphereWork> spheres;
-  for (const DetectedSphere& s : found) {
-    spheres.push_back(StartAt(s.geom, false, o));
-    spheres.back().confidence = s.score;
-  }
-  return spheres;
-}
-
-// Reads every image once and keeps each sphere's grey crop, in linear light, NaN where the
-// image's validity mask says the camera did not see; `clip` gets the crops' evidence of their
-// clip level (saturation.h).
-void CropPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
-              const LinearDecoder& decoder, ValidMasks& masks, const LightsOptions& o,
-              std::vector<SphereWork>* spheres, ClipEvidence* clip, LightsSummary* summary) {
-  for (SphereWork& s : *spheres) {
-    const double margin = std::max(8.0, 0.35 * s.start.z());
-    const double half = s.start.z() + margin;
-    const cv::Rect rect(static_cast<int>(std::floor(s.start.x() - half)),
-                        static_cast<int>(std::floor(s.start.y() - half)),
-                        static_cast<int>(std::ceil(2 * half)) + 1,
-                        static_cast<int>(std::ceil(2 * half)) + 1);
-    s.crop = rect & cv::Rect(0, 0, size.width, size.height);
-    if (s.crop.area() == 0)
-      throw InputError("sphere hint " + Describe(s.start) + " lies outside the images");
-    s.greys.assign(paths.size(), cv::Mat());
-  }
-  std::vector<int> all(paths.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
-  std::vector<ClipEvidence> evidence(paths.size());
-  const DecodeTimes t =
-      ForEachImage(paths, all, size, o.threads, "lights: read images", o.quiet,
-                   [&](int i, const cv::Mat& image) {
-                     const cv::Mat mask = masks.Of(static_cast<size_t>(i));
-                     for (SphereWork& s : *spheres) {
-                       cv::Mat grey = GreyCrop(image, s.crop);
-                       MaskInvalid(mask, s.crop, &grey);
-                       AddClipEvidence(grey, image.depth(), &evidence[static_cast<size_t>(i)]);
-                       decoder.Apply(&grey);
-                       s.greys[static_cast<size_t>(i)] = grey;
-                     }
-                   });
-  for (const ClipEvidence& e : evidence) clip->Merge(e);
-  summary->seconds_decode += t.decode_s;
-  summary->seconds_per_image_ms += 1000 * t.process_s / static_cast<double>(paths.size());
 }
 
 // The rim model's reach from a start: a hint's trust region (the rim within (1 + sqrt 2) t of
@@ -251,11 +124,12 @@ void LeaveOutPoorRims(std::vector<SphereWork>* spheres, LightsSummary* summary) 
 }
 
 // The outline of every sphere: the blurred-disc rim model over all images (rim_model.h).
+// A detected sphere whose rim is not found gets its start's radius 0 and why in lost[k].
 void FitOutlines(std::vector<SphereWork>* spheres, const CameraModel& camera,
                  const Photometry& photometry, double detect_scale, const LightsOptions& o,
-                 LightsSummary* summary) {
+                 LightsSummary* summary, std::vector<std::string>* lost) {
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<std::string> lost;
+  lost->assign(spheres->size(), "");
   for (size_t k = 0; k < spheres->size(); ++k) {
     SphereWork& s = (*spheres)[k];
     s.median = MedianImage(s.greys);
@@ -285,9 +159,9 @@ void FitOutlines(std::vector<SphereWork>* spheres, const CameraModel& camera,
       SettleHint(s, k, summary);
     } else if (s.rim.edges.size() < 12) {
       // Detection's circle, but no rim where the images were read: not a sphere to use.
-      lost.push_back("sphere near " + Describe(s.start) + ": its rim shows on only " +
-                     std::to_string(s.rim.edges.size()) +
-                     " bins of its outline (is it there, and does its rim stand out?)");
+      (*lost)[k] = "sphere near " + Describe(s.start) + ": its rim shows on only " +
+                   std::to_string(s.rim.edges.size()) +
+                   " bins of its outline (is it there, and does its rim stand out?)";
       s.start.z() = 0;
       continue;
     } else {
@@ -302,11 +176,46 @@ void FitOutlines(std::vector<SphereWork>* spheres, const CameraModel& camera,
           std::to_string(s.outline.rms_px) + " px over " + std::to_string(s.outline.edges.size()) +
           " points); check overlays/");
   }
+  summary->seconds_outline += Seconds(t0);
+}
+
+// The outlines, and for each detected sphere whose rim is not found detection's next circle
+// that overlapped it, read and fitted in turn; then the spheres without a rim are left out
+// (InputError when none is left) and so are poor rims.
+void OutlinePass(const std::vector<std::filesystem::path>& paths, cv::Size size,
+                 const LinearDecoder& decoder, ValidMasks& masks, const CameraModel& camera,
+                 const Photometry& photometry, double detect_scale, const LightsOptions& o,
+                 std::vector<SphereWork>* spheres, LightsSummary* summary) {
+  std::vector<std::string> lost;
+  FitOutlines(spheres, camera, photometry, detect_scale, o, summary, &lost);
+  for (;;) {
+    std::vector<size_t> retry;
+    std::vector<SphereWork> again;
+    for (size_t k = 0; k < spheres->size(); ++k) {
+      const SphereWork& s = (*spheres)[k];
+      if (s.start.z() != 0 || s.alternates.empty()) continue;
+      retry.push_back(k);
+      SphereWork& w = again.emplace_back(StartAt(s.alternates.front().geom, false, o));
+      w.confidence = s.alternates.front().score;
+      w.alternates.assign(s.alternates.begin() + 1, s.alternates.end());
+      summary->warnings.push_back(lost[k] + "; detection's next circle that overlaps it, " +
+                                  Describe(w.start) + ", tried instead");
+    }
+    if (retry.empty()) break;
+    ClipEvidence unused;  // The clip level stays the first crops'.
+    CropPass(paths, size, decoder, masks, o, &again, &unused, summary);
+    std::vector<std::string> why;
+    FitOutlines(&again, camera, photometry, detect_scale, o, summary, &why);
+    for (size_t j = 0; j < retry.size(); ++j)
+      (*spheres)[retry[j]] = std::move(again[j]), lost[retry[j]] = why[j];
+  }
+  std::vector<std::string> left_out;
+  for (size_t k = 0; k < spheres->size(); ++k)
+    if ((*spheres)[k].start.z() == 0) left_out.push_back(lost[k]);
   std::erase_if(*spheres, [](const SphereWork& s) { return s.start.z() == 0; });
-  if (spheres->empty()) throw InputError(lost.front());
-  for (const std::string& why : lost) summary->warnings.push_back(why + "; left out");
+  if (spheres->empty()) throw InputError(left_out.front());
+  for (const std::string& why : left_out) summary->warnings.push_back(why + "; left out");
   LeaveOutPoorRims(spheres, summary);
-  summary->seconds_outline = Seconds(t0);
 }
 
 // Closed-form highlights on every sphere in every image, then each image's status against the
@@ -505,7 +414,8 @@ LightsResult FindLights(const Capture& full_capture, const LightsOptions& o) {
   photometry.saturation = std::isfinite(level.level) ? decoder.Linear(level.level) : level.level;
   const double detect_scale =
       result.detection.median.empty() ? 1 : DetectScale(first.size(), o.min_radius_px);
-  FitOutlines(&spheres, camera, photometry, detect_scale, o, &summary);
+  OutlinePass(paths, first.size(), decoder, masks, camera, photometry, detect_scale, o, &spheres,
+              &summary);
   FindHighlights(&spheres, o, photometry.saturation, &summary);
   ApplyHandHighlights(capture, &spheres);
   size_t found = 0;

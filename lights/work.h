@@ -27,6 +27,13 @@ struct SphereWork {
   Eigen::Vector3d start{0, 0, 0};  // Hint or detection, {cx, cy, r}.
   bool from_hint = false;
   double confidence = 0;       // Detection's score.
+  // Detection's other good circles that overlapped this one, best first: tried in turn when
+  // this one shows no rim (a reflection's circle inside a chrome ball can outscore the ball).
+  struct Alternate {
+    Eigen::Vector3d geom{0, 0, 0};
+    double score = 0;
+  };
+  std::vector<Alternate> alternates;
   double trust_px = 0;         // Trust region about `start` (hints) or the outline (detected).
   bool at_trust_edge = false;  // The outline wanted to leave the trust region ...
   double refused_px = 0;       // ... by this much (the largest of cx, cy, r).

@@ -107,6 +107,34 @@ TEST(LightsRealSpheres, ChromeBallWithFaintRimStandAndFlare) {
   }
 }
 
+// The same chrome ball drawn with another seed and 0.1 / 0.8 px off its place: detection's best
+// circle is then a reflection's inside the ball (r 18, a rim on 69% of it against the ball's
+// 62%), whose rim the images do not show. The ball, the next good circle that overlapped it, is
+// tried in its place (bench/lights_seeds.sh found the case; it exited 2 before): found, with
+// the warning that says so.
+TEST(LightsRealSpheres, ChromeBallFoundWhenAReflectionOutscoresIt) {
+  test::LightsTempDir dir;
+  const Truth t = Simulate(dir.path(), "chrome_ball",
+                           {{"seed", 5},
+                            {"spheres", {{{"center_px", {199.9098300565, 140.774388331}},
+                                          {"radius_px", 100},
+                                          {"material", "chrome"},
+                                          {"backdrop",
+                                           {{"radius_px", 260},
+                                            {"color", {0.004, 0.004, 0.004}},
+                                            {"table_y_px", 205},
+                                            {"table_color", {0.02, 0.018, 0.015}}}},
+                                          {"stand", {{"width_px", 26}, {"color", {0.012, 0.012, 0.012}}}}}}}});
+  const LightsResult r = FindWith(dir.path(), t, Hint::kNone);
+  ASSERT_EQ(r.spheres.size(), 1u);
+  EXPECT_EQ(CheckCircles(r, t, "reflection first"), 1);
+  EXPECT_GE(r.summary.ok, 20);
+  EXPECT_LT(CheckOkLights(r, t, "reflection first"), 0.5);
+  bool said = false;
+  for (const std::string& w : r.summary.warnings) said |= w.find("tried instead") != std::string::npos;
+  EXPECT_TRUE(said) << "no warning names the circle tried instead";
+}
+
 // Two balls of radius 20 px by the top corners, one without a hint in the manifest: found by
 // detection too, and their lights within 0.1 degrees on average (measured 0.005 from the true
 // circles and from none, 0.06 from the rough hints).
