@@ -101,10 +101,13 @@ Layout MakeLayout(const Pixels& g, const CameraModel& camera, const Geometry& ge
   return l;
 }
 
-Levels Basis(double d, double s, double h) {
+Levels Basis(double d, double s, double h, double r) {
   const Tables& t = GetTables();
   const double u = d / s;
-  const double e = Lookup(t.step, u);
+  // A disc's edge blurred is not a straight edge's: more of the kernel falls outside a convex
+  // outline, so the blurred step is the straight one moved inward by s^2 / 2r (to first order
+  // in s / r: 0.036 px for a 15 px ball behind a 1 px blur, its radius that much small).
+  const double e = Lookup(t.step, u + (r > 0 ? s / (2 * r) : 0));
   const double limb = u < -kTableRange ? std::sqrt(-u) : Lookup(t.limb, u);
   // sqrt(2 |d| / r) blurred is sqrt(2 s / r) S(u); scaled by its value at the band's inner end.
   Levels basis;
@@ -128,7 +131,8 @@ CellFit SolveCells(const Pixels& g, const CameraModel& camera, const Geometry& g
   const double s = geo.Spread();
   for (size_t q = 0; q < n; ++q) {
     const Eigen::Vector2d& xy = g.xy[static_cast<size_t>(l.pixel[q])];
-    basis[q] = Basis(OutlineResidual<double>(camera, geo.p.data(), xy.x(), xy.y()), s, l.band);
+    basis[q] = Basis(OutlineResidual<double>(camera, geo.p.data(), xy.x(), xy.y()), s, l.band,
+                     geo.p[2]);
     ata[static_cast<size_t>(l.bin[q])] += basis[q] * basis[q].transpose();
     ++all[static_cast<size_t>(l.bin[q])];
   }
@@ -178,7 +182,8 @@ double BinCost(const Pixels& g, const CameraModel& camera, const Geometry& geo,
   for (int i : pixels) {
     const Eigen::Vector2d& xy = g.xy[static_cast<size_t>(i)];
     basis.push_back(
-        Basis(OutlineResidual<double>(camera, geo.p.data(), xy.x(), xy.y()) - offset, s, band));
+        Basis(OutlineResidual<double>(camera, geo.p.data(), xy.x(), xy.y()) - offset, s, band,
+              geo.p[2]));
     ata += basis.back() * basis.back().transpose();
   }
   if (levels) levels->assign(g.values.size(), Levels::Zero());

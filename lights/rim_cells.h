@@ -54,7 +54,8 @@ Layout MakeLayout(const Pixels& g, const CameraModel& camera, const Geometry& ge
 // The basis {1, E, (d / h) E, limb} at signed distance d for spread s and band h: a level, the
 // step, the outside's slope and the limb inside. (A slope inside too trades with the limb and
 // the step: it moved a JPEG chrome ball's circle by 0.8 px.)
-Levels Basis(double d, double s, double h);
+// r: the outline's radius (px), whose curvature moves the blurred step inward by s^2 / 2r.
+Levels Basis(double d, double s, double h, double r);
 
 // Per image, the pixels' noise deviation; per cell its weight.
 struct Weights {

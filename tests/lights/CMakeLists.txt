@@ -13,3 +13,5 @@ ptm_add_test(lights_real_spheres_test SOURCES real_spheres_test.cpp LIBS ptm_lig
 ptm_add_test(lights_real_chrome_test SOURCES real_chrome_test.cpp LIBS ptm_lights ptm_codecs ptm_test_support)
 # The clip level estimated from the images (JPEG ringing, lossless, 16-bit, float).
 ptm_add_test(lights_saturation_test SOURCES saturation_test.cpp LIBS ptm_lights ptm_test_support)
+# The rim model's circle on synthetic blurred discs.
+ptm_add_test(lights_rim_model_test SOURCES rim_model_test.cpp LIBS ptm_lights ptm_test_support)

@@ -1,0 +1,58 @@
+// The blurred-disc rim model (lights/rim_model.h) on synthetic discs whose every pixel is
+// integrated exactly enough: its circle against the truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "lights/rim_model.h"
+
+namespace ptm::lights {
+namespace {
+
+// A disc of radius r at (cx, cy), `inside` on `outside`, through a Gaussian lens blur of
+// `sigma` px, each pixel the mean over its square (16 x 16 samples a pixel, the blur applied
+// at that resolution, then the samples averaged).
+cv::Mat BlurredDisc(cv::Size size, double cx, double cy, double r, double sigma, float inside,
+                    float outside) {
+  constexpr int kSuper = 16;
+  cv::Mat fine(size.height * kSuper, size.width * kSuper, CV_32F);
+  for (int y = 0; y < fine.rows; ++y)
+    for (int x = 0; x < fine.cols; ++x) {
+      // Pixel (c, r) covers [c - 0.5, c + 0.5]: sample k of it sits at c - 0.5 + (k + 0.5)/S.
+      const double px = (x + 0.5) / kSuper - 0.5, py = (y + 0.5) / kSuper - 0.5;
+      fine.at<float>(y, x) = std::hypot(px - cx, py - cy) < r ? inside : outside;
+    }
+  cv::GaussianBlur(fine, fine, cv::Size(0, 0), sigma * kSuper);
+  cv::Mat out;
+  cv::resize(fine, out, size, 0, 0, cv::INTER_AREA);
+  return out;
+}
+
+// A small ball behind a 1 px blur: the blurred edge of a disc lies inside the blurred edge of a
+// straight line through the same rim point by s^2 / 2r (0.036 px at r = 15, s = 1.04 px, the
+// lens' 1 px and the pixel's box), which the model must take into account. Without the term
+// the radius came out 0.036 px small (14.9638), with it 15.0001; the tolerance, 0.01 px, is
+// under a third of the term and above what is left (the pixel box taken as a Gaussian of its
+// variance, the blur's tails cut by the 80 px image).
+TEST(RimModel, ABlurredSmallDiscKeepsItsRadius) {
+  constexpr double kCx = 40.3, kCy = 39.6, kR = 15, kSigma = 1.0, kTolerancePx = 0.01;
+  std::vector<cv::Mat> images;
+  for (float inside : {0.2f, 0.5f, 0.8f, 0.35f})
+    images.push_back(BlurredDisc(cv::Size(80, 80), kCx, kCy, kR, kSigma, inside, 0.05f));
+  std::vector<const cv::Mat*> ptrs;
+  for (const cv::Mat& m : images) ptrs.push_back(&m);
+  RimModelOptions o;
+  o.noise_floor = 1.0 / 255 / std::sqrt(12.0);
+  const RimModelFit fit =
+      FitRimModel(ptrs, {0, 0}, CameraModel{}, Eigen::Vector3d(kCx + 0.4, kCy - 0.3, kR + 0.3), o);
+  ASSERT_TRUE(fit.converged);
+  EXPECT_NEAR(fit.blur_px, kSigma, 0.1);
+  EXPECT_NEAR(fit.geom.z(), kR, kTolerancePx);
+  EXPECT_NEAR(fit.geom.x(), kCx, kTolerancePx);
+  EXPECT_NEAR(fit.geom.y(), kCy, kTolerancePx);
+}
+
+}  // namespace
+}  // namespace ptm::lights
