@@ -27,7 +27,10 @@ using LobeVec = Eigen::Matrix<double, kLobe, 1>;
 
 // Where a pixel's value is sampled, per axis: the pixel's box (s points evenly over it, equal
 // weights) or, under a lens's blur, the box and the blur's Gaussian together as one Gaussian of
-// variance sigma^2 + 1/12 (three Gauss-Hermite points: 0 and +-sqrt(3 v), weights 2/3, 1/6).
+// variance sigma^2 + 1/12, by five Gauss-Hermite points. Three (0 and +-sqrt(3 v)) put a lamp
+// smaller than a pixel at points 1.8 px apart behind a 1 px blur, a lumpy model whose highlight
+// clung to the pixel grid: five took small_spheres through a blur from 0.156 to 0.084 degrees
+// (bench/lights_seeds.sh, 8 seeds; pooled err / sigma 1.16 -> 1.05).
 struct Sampling {
   std::vector<double> offsets, weights;
 };
@@ -41,9 +44,13 @@ Sampling MakeSampling(int supersample, double blur_px) {
     }
     return s;
   }
-  const double spread = std::sqrt(3 * (blur_px * blur_px + 1.0 / 12));
-  s.offsets = {-spread, 0, spread};
-  s.weights = {1.0 / 6, 2.0 / 3, 1.0 / 6};
+  // The probabilists' Gauss-Hermite rule of five points (nodes in deviations, weights sum 1).
+  constexpr double kNodes[] = {-2.856970013872806, -1.355626179974266, 0, 1.355626179974266,
+                               2.856970013872806};
+  constexpr double kWeights[] = {0.011257411327721, 0.222075922005613, 0.533333333333333,
+                                 0.222075922005613, 0.011257411327721};
+  const double sd = std::sqrt(blur_px * blur_px + 1.0 / 12);
+  for (int i = 0; i < 5; ++i) s.offsets.push_back(kNodes[i] * sd), s.weights.push_back(kWeights[i]);
   return s;
 }
 
