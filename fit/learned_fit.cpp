@@ -28,7 +28,6 @@ constexpr int kGrids[] = {8, 12, 16, 20, 24};
 constexpr double kSmoothness[] = {1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0};
 constexpr int kMaxFolds = 8;
 
-
 double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
 }
@@ -173,9 +172,12 @@ double FoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& 
   return Mean(FoldedPsnrs(SampleMatrix(samples), lights, folds, {weights})[0]);
 }
 
-double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
-                            const std::vector<int>& folds, Basis basis, int censor_iterations,
-                            std::vector<double>* per_light) {
+namespace {
+// Per-light held-out PSNR of the basis' per-channel fit on `y` (SampleMatrix), fold by fold.
+std::vector<double> PolynomialPsnrs(const Eigen::MatrixXf& y,
+                                    const std::vector<Eigen::Vector3d>& lights,
+                                    const std::vector<int>& folds, Basis basis,
+                                    int censor_iterations) {
   const int t = BasisTerms(basis), n = static_cast<int>(lights.size());
   auto matrix = [t, basis](const std::vector<Eigen::Vector3d>& l) {
     Eigen::MatrixXf b(l.size(), t);
@@ -186,7 +188,6 @@ double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::V
     }
     return b;
   };
-  const Eigen::MatrixXf y = SampleMatrix(samples);
   const int f = *std::max_element(folds.begin(), folds.end()) + 1;
   std::vector<double> psnr(n, 0);
   for (int k = 0; k < f; ++k) {
@@ -220,6 +221,15 @@ double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::V
       psnr[test[j]] = RowPsnr(pred, static_cast<Eigen::Index>(j), y, test[j]);
     }
   }
+  return psnr;
+}
+}  // namespace
+
+double PolynomialFoldedPsnr(const SampleSet& samples, const std::vector<Eigen::Vector3d>& lights,
+                            const std::vector<int>& folds, Basis basis, int censor_iterations,
+                            std::vector<double>* per_light) {
+  const std::vector<double> psnr =
+      PolynomialPsnrs(SampleMatrix(samples), lights, folds, basis, censor_iterations);
   if (per_light) *per_light = psnr;
   return Mean(psnr);
 }
@@ -229,7 +239,13 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
   std::string why;
   if (!LearnedEligible(lights, options, channels, &why)) return false;
   const int n = static_cast<int>(lights.size()), nf = std::min(kMaxFolds, n);
-  const std::vector<int> folds = StratifiedFolds(lights.directions, nf);
+  // The partitions of the lights into folds (the first is every kind's; the race adds the
+  // rest) and the complete samples, made once for every kind.
+  const int parts = std::min(kPartitions, nf);
+  std::vector<std::vector<int>> partition;
+  for (int p = 0; p < parts; ++p) partition.push_back(StratifiedFolds(lights.directions, nf, p));
+  const std::vector<int>& folds = partition[0];
+  const Eigen::MatrixXf y = SampleMatrix(samples);
   // Every kind scored on the first partition of the lights into folds (the learned kinds with
   // their own cross-validated interpolators; the polynomials censored as the fit censors).
   struct Candidate {
@@ -253,9 +269,8 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
     const auto start = std::chrono::steady_clock::now();
     Candidate c;
     c.basis = b;
-    const double psnr = PolynomialFoldedPsnr(samples, lights.directions, folds, b,
-                                             censor_iterations, &c.per_light);
-    c.score = {BasisName(b), psnr, 3 * BasisTerms(b), SecondsSince(start), 1};
+    c.per_light = PolynomialPsnrs(y, lights.directions, folds, b, censor_iterations);
+    c.score = {BasisName(b), Mean(c.per_light), 3 * BasisTerms(b), SecondsSince(start), 1};
     all.push_back(std::move(c));
   }
   // Every kind within kRaceMarginDb of the best there, scored again on the other partitions
@@ -265,20 +280,18 @@ bool ChooseLearned(const FitOptions& options, const FitLights& lights, const Sam
   for (Candidate& c : all) {
     if (c.score.folded_psnr_db < best0 - kRaceMarginDb) continue;
     const auto start = std::chrono::steady_clock::now();
-    const int parts = std::min(kPartitions, nf);
     std::vector<std::vector<double>> more(parts);
     const bool learned = IsLearnedKind(c.score.kind);
-    const Eigen::MatrixXf y = learned ? SampleMatrix(samples) : Eigen::MatrixXf();
     cv::parallel_for_(cv::Range(1, parts), [&](const cv::Range& range) {
       for (int p = range.start; p < range.end; ++p) {
-        const std::vector<int> fp = StratifiedFolds(lights.directions, nf, p);
         if (learned) {
           const LearnedTables& pair = *c.learned.tables;
-          more[p] = FoldedPsnrs(y, lights.directions, fp, {[&pair](const auto& tr, const auto& te) {
+          more[p] = FoldedPsnrs(y, lights.directions, partition[p],
+                                {[&pair](const auto& tr, const auto& te) {
                                   return LearnedFoldWeights(pair, tr, te);
                                 }})[0];
         } else {
-          PolynomialFoldedPsnr(samples, lights.directions, fp, c.basis, censor_iterations, &more[p]);
+          more[p] = PolynomialPsnrs(y, lights.directions, partition[p], c.basis, censor_iterations);
         }
       }
     });

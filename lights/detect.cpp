@@ -136,6 +136,11 @@ bool InRegions(const Eigen::Vector3d& geom, const std::vector<cv::Rect>& regions
 
 }  // namespace
 
+bool IsGoodCandidate(const DetectedSphere& s, const DetectOptions& options) {
+  return s.highlight_fraction >= options.min_highlight_fraction &&
+         s.edge_support >= options.min_edge_support;
+}
+
 double DetectScale(cv::Size image_size, double min_radius_px) {
   const double longer = std::max(image_size.width, image_size.height);
   const double scale = std::max(1024.0 / longer, 6.0 / std::max(1.0, min_radius_px));
@@ -193,8 +198,7 @@ std::vector<DetectedSphere> DetectSpheres(const std::vector<cv::Mat>& stack, dou
   report->median = median;
   std::vector<DetectedSphere> kept;
   for (const DetectedSphere& s : scored) {
-    const bool good = s.highlight_fraction >= options.min_highlight_fraction &&
-                      s.edge_support >= options.min_edge_support;
+    const bool good = IsGoodCandidate(s, options);
     bool overlaps = false;
     for (const DetectedSphere& k : kept)
       overlaps |= (s.geom.head<2>() - k.geom.head<2>()).norm() < s.geom.z() + k.geom.z();

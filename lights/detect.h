@@ -29,6 +29,10 @@ struct DetectedSphere {
   double score = 0;  // highlight_fraction * edge_support.
 };
 
+// Whether a scored candidate passes detection's thresholds (a rim on enough of its outline and
+// a compact highlight in enough of the images); overlapping good ones keep the best.
+bool IsGoodCandidate(const DetectedSphere& s, const DetectOptions& options);
+
 struct DetectReport {
   int candidates = 0;                  // Circles the Hough transform proposed.
   DetectedSphere best_rejected;        // The best-scoring circle that was not kept.

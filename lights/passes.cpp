@@ -103,22 +103,23 @@ std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& pat
   const auto overlap = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     return (a.head<2>() - b.head<2>()).norm() < a.z() + b.z();
   };
+  // One circle proposed again (by the other composite or stretch): within 5% of its radius.
+  const auto same = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return (a.head<2>() - b.head<2>()).norm() < 0.05 * a.z() &&
+           std::abs(a.z() - b.z()) < 0.05 * a.z();
+  };
   for (const DetectedSphere& s : found) {
     spheres.push_back(StartAt(s.geom, false, o));
     spheres.back().confidence = s.score;
     // The good candidates it overlapped and no other kept sphere did (report.scored is best
     // first), one of each circle (the composites and stretches propose one circle repeatedly).
     for (const DetectedSphere& c : report.scored) {
-      if (c.highlight_fraction < d.min_highlight_fraction || c.edge_support < d.min_edge_support ||
-          !overlap(c.geom, s.geom) || spheres.back().alternates.size() >= kMaxAlternates)
+      if (!IsGoodCandidate(c, d) || !overlap(c.geom, s.geom) ||
+          spheres.back().alternates.size() >= kMaxAlternates)
         continue;
-      bool taken = false;
+      bool taken = same(s.geom, c.geom);
       for (const DetectedSphere& f : found) taken |= overlap(c.geom, f.geom) && f.geom != s.geom;
-      for (const SphereWork::Alternate& a : spheres.back().alternates)
-        taken |= (a.geom.head<2>() - c.geom.head<2>()).norm() < 0.05 * a.geom.z() &&
-                 std::abs(a.geom.z() - c.geom.z()) < 0.05 * a.geom.z();
-      taken |= (c.geom.head<2>() - s.geom.head<2>()).norm() < 0.05 * s.geom.z() &&
-               std::abs(c.geom.z() - s.geom.z()) < 0.05 * s.geom.z();
+      for (const SphereWork::Alternate& a : spheres.back().alternates) taken |= same(a.geom, c.geom);
       if (!taken) spheres.back().alternates.push_back({c.geom, c.score});
     }
   }

@@ -92,6 +92,21 @@ int CheckCircles(const LightsResult& r, const Truth& t, const std::string& what)
   return found;
 }
 
+// The mean over the ok lights of each one's error over its stated deviation, which every ok
+// light must state (finite, positive); `ok` gets how many were ok.
+double MeanErrOverSigma(const LightsResult& r, const Truth& t, int* ok) {
+  double ratio = 0;
+  *ok = 0;
+  for (const ImageLight& im : r.images) {
+    if (im.status != LightStatus::kOk) continue;
+    EXPECT_TRUE(std::isfinite(im.uncertainty_deg) && im.uncertainty_deg > 0) << im.path;
+    ratio += test::AngleDeg(im.light_in_camera, t.lights.at(im.path.filename().string())) /
+             im.uncertainty_deg;
+    ++*ok;
+  }
+  return *ok ? ratio / *ok : 0;
+}
+
 // The chrome ball, its rim 1-6 levels above the backdrop: found from each start, and its lights
 // within the 0.5 degrees on average (bench/lights_real.sh measures 0.13-0.16 from each
 // start: docs/lights.md).
@@ -155,7 +170,8 @@ TEST(LightsRealSpheres, SmallSpheresByTheCorners) {
 // lights 0.73 degrees. No light may be ok and wrong, and the uncertainty must say so: the fit's
 // covariance, which takes the rim points' errors as independent, said 0.04 degrees; the halves
 // of the rim disagreed, and that went into it. Now the circle is right (0.01 px) and the error is
-// the clipped lamp's under JPEG (measured: errors over deviations 2.30, docs/lights.md).
+// the clipped lamp's under JPEG (errors over deviations 2.30; 1.15 since the clip level comes
+// from the images, docs/lights.md).
 TEST(LightsRealSpheres, AChromeBallAsJpegSaysHowUncertainItIs) {
   test::LightsTempDir dir;
   const Truth t =
@@ -164,16 +180,10 @@ TEST(LightsRealSpheres, AChromeBallAsJpegSaysHowUncertainItIs) {
   const LightsResult r = FindWith(dir.path(), t, Hint::kExact);
   EXPECT_EQ(CheckCircles(r, t, "jpeg"), 1);
   CheckOkLights(r, t, "jpeg");
-  double ratio = 0;
   int ok = 0;
-  for (const ImageLight& im : r.images) {
-    if (im.status != LightStatus::kOk) continue;
-    ratio += test::AngleDeg(im.light_in_camera, t.lights.at(im.path.filename().string())) /
-             im.uncertainty_deg;
-    ++ok;
-  }
+  const double ratio = MeanErrOverSigma(r, t, &ok);
   ASSERT_GE(ok, 20);
-  EXPECT_LT(ratio / ok, 3);  // Before the halves: 17.
+  EXPECT_LT(ratio, 3);  // Before the halves: 17.
 }
 
 // A harder one, as a dark room and a cheap lens give: a chrome ball of radius 90 in a 512x340
@@ -240,21 +250,14 @@ TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
   const LightsResult refined = FindWith(dir.path(), t, Hint::kExact);
   // Every ok light says how far off it may be (the chrome ball's clipped lamp said nothing
   // before: NaN), and says it honestly: the errors over their standard deviations average
-  // within the 0.67-1.5 (measured 1.40: 1.9 on the big ball, whose partial rim's
-  // error the arcs' jackknife sees only in part, 0.9 on the small one; 1.87 before the
-  // jackknife was the rim model's own).
-  double ratio = 0;
+  // within the 0.67-1.5 (measured 1.36; 1.40 before the rim's curvature term: 1.9 on
+  // the big ball, whose partial rim's error the arcs' jackknife sees only in part, 0.9 on the
+  // small one; 1.87 before the jackknife was the rim model's own).
   int ok = 0;
-  for (const ImageLight& im : refined.images) {
-    if (im.status != LightStatus::kOk) continue;
-    ASSERT_TRUE(std::isfinite(im.uncertainty_deg)) << im.path;
-    ratio += test::AngleDeg(im.light_in_camera, t.lights.at(im.path.filename().string())) /
-             im.uncertainty_deg;
-    ++ok;
-  }
+  const double ratio = MeanErrOverSigma(refined, t, &ok);
   ASSERT_GE(ok, 8);
-  EXPECT_GT(ratio / ok, 0.67);
-  EXPECT_LT(ratio / ok, 1.5);
+  EXPECT_GT(ratio, 0.67);
+  EXPECT_LT(ratio, 1.5);
   EXPECT_EQ(img11(refined).status, LightStatus::kOk);
   EXPECT_LT(test::AngleDeg(img11(refined).light_in_camera, t.lights.at("img_011.png")), 0.5);
   const ImageLight& unrefined = img11(FindWith(dir.path(), t, Hint::kExact, closed));
@@ -266,25 +269,19 @@ TEST(LightsRealSpheres, SpheresCutByTheBorderGiveNoWrongOkLight) {
 // Two balls through a lens' blur (1 px) see each lamp with the same model error (the lobe's
 // shape under the blur: each ball's lights are 0.2 deg off, and the two agree to a few
 // hundredths), which averaging the two does not reduce: the combined deviation must say so.
-// The target, mean error over deviation within 0.67-1.5 (measured 1.44; 2.07 when the
+// The target, mean error over deviation within 0.67-1.5 (measured 1.16; 1.44 before the
+// rim step's curvature term and five Gauss-Hermite points for the lobe's blur, 2.07 when the
 // spheres' errors were taken as independent, 1.53 before the rim model's own jackknife).
 TEST(LightsRealSpheres, TwoSpheresSharingAnErrorStateItHonestly) {
   test::LightsTempDir dir;
   const Truth t = Simulate(dir.path(), "small_spheres", {{"blur", {{"sigma_px", 1}}}});
   const LightsResult r = FindWith(dir.path(), t, Hint::kExact);
   CheckOkLights(r, t, "blur");
-  double ratio = 0;
   int ok = 0;
-  for (const ImageLight& im : r.images) {
-    if (im.status != LightStatus::kOk) continue;
-    ASSERT_TRUE(std::isfinite(im.uncertainty_deg) && im.uncertainty_deg > 0) << im.path;
-    ratio += test::AngleDeg(im.light_in_camera, t.lights.at(im.path.filename().string())) /
-             im.uncertainty_deg;
-    ++ok;
-  }
+  const double ratio = MeanErrOverSigma(r, t, &ok);
   ASSERT_GE(ok, 20);
-  EXPECT_GT(ratio / ok, 0.67);
-  EXPECT_LT(ratio / ok, 1.5);
+  EXPECT_GT(ratio, 0.67);
+  EXPECT_LT(ratio, 1.5);
 }
 
 // Real texture around the spheres: the cuneiform tablet of ../shared/data/real/tablet1.ptm,
