@@ -19,7 +19,7 @@ work=${WORK:-/tmp/ptmkit-bench-lights-seeds}
 ptm=${PTM:-build/bin/ptm}
 tool=${LIGHTS_TOOL:-$(dirname "$ptm")/lights_tool}
 seeds=${SEEDS:-1 2 3 4 5 6 7 8}
-scenes=${SCENES:-sphere small_spheres small_spheres_jpeg small_spheres_blur chrome_ball chrome_ball_jpeg border_spheres border_spheres_jpeg}
+scenes=${SCENES:-sphere small_spheres small_spheres_jpeg small_spheres_blur chrome_ball chrome_ball_jpeg chrome_ball_blur border_spheres border_spheres_jpeg border_spheres_blur}
 mkdir -p "$work"
 echo "| scene | hint | err / sigma per seed | median | pooled | seeds in 0.67-1.5 | ok lights |"
 echo "|---|---|---|---|---|---|---|"

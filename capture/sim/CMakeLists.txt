@@ -12,6 +12,7 @@ add_library(ptm_sim
   spheres.cpp
   lamp.cpp
   flare.cpp
+  lens_blur.cpp
   output.cpp
 )
 target_link_libraries(ptm_sim

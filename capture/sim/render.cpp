@@ -8,6 +8,7 @@
 #include "capture/codecs/srgb.h"
 #include "capture/sim/flare.h"
 #include "capture/sim/lamp.h"
+#include "capture/sim/lens_blur.h"
 #include "capture/sim/random.h"
 #include "capture/sim/shadow.h"
 #include "capture/sim/spheres.h"
@@ -157,9 +158,13 @@ float SpherePixel(const SphereSpec& s, int col, int row, const Vec3& l, const Ve
 // glossy colour times its falloff there: the rays a highlight reflects meet at the lamp, as
 // they do in a photograph. A chrome ball shows the lamp's disc along that direction (radiance
 // does not fall off with distance).
+// With `splats` (a lens blur follows), each chrome lamp's disc is measured apart and listed there
+// too, in `image`'s pixels (lens_blur.h). `image` may extend `pad` pixels beyond the frame on
+// every side (DrawBackdrops).
 void DrawSpheres(const Scene& scene, const std::vector<SphereSpec>& spheres,
-                 const RenderRequest& request, cv::Mat* image) {
-  DrawBackdrops(spheres, image);
+                 const RenderRequest& request, cv::Mat* image, std::vector<LampSplat>* splats,
+                 int pad) {
+  DrawBackdrops(spheres, image, pad);
   const EnvironmentSpec* env = scene.environment ? &*scene.environment : nullptr;
   for (const SphereSpec& s : spheres) {
     const Eigen::Vector3d centre = PlanePoint(scene, s.center_px.x(), s.center_px.y());
@@ -170,14 +175,14 @@ void DrawSpheres(const Scene& scene, const std::vector<SphereSpec>& spheres,
       return SeeLamp(*request.lamp_px, centre + s.radius_px * n);
     };
     const bool chrome = s.material == SphereMaterial::kChrome;
-    const int r0 = std::max(0, static_cast<int>(std::floor(s.center_px.y() - s.radius_px - 1)));
-    const int r1 =
-        std::min(image->rows - 1, static_cast<int>(std::ceil(s.center_px.y() + s.radius_px + 1)));
-    const int c0 = std::max(0, static_cast<int>(std::floor(s.center_px.x() - s.radius_px - 1)));
-    const int c1 =
-        std::min(image->cols - 1, static_cast<int>(std::ceil(s.center_px.x() + s.radius_px + 1)));
+    const int r0 = std::max(-pad, static_cast<int>(std::floor(s.center_px.y() - s.radius_px - 1)));
+    const int r1 = std::min(image->rows - 1 - pad,
+                            static_cast<int>(std::ceil(s.center_px.y() + s.radius_px + 1)));
+    const int c0 = std::max(-pad, static_cast<int>(std::floor(s.center_px.x() - s.radius_px - 1)));
+    const int c1 = std::min(image->cols - 1 - pad,
+                            static_cast<int>(std::ceil(s.center_px.x() + s.radius_px + 1)));
     for (int r = r0; r <= r1; ++r) {
-      cv::Vec3f* out = image->ptr<cv::Vec3f>(r);
+      cv::Vec3f* out = image->ptr<cv::Vec3f>(r + pad) + pad;
       for (int c = c0; c <= c1; ++c) {
         if (!SphereTouches(s, c, r)) continue;
         Eigen::Vector3d light = request.light_in_camera;
@@ -188,8 +193,14 @@ void DrawSpheres(const Scene& scene, const std::vector<SphereSpec>& spheres,
         }
         Vec3 colour;
         if (chrome) {
-          const float cover = ChromePixel(s, env, c, r, light, &colour);
+          LampPart lamp;
+          const float cover = ChromePixel(s, env, c, r, light, &colour, splats ? &lamp : nullptr);
           Cover(ToCv(colour), cover, &out[c]);
+          if (lamp.value > 0) {
+            out[c] += cv::Vec3f(lamp.value, lamp.value, lamp.value);
+            lamp.x += pad, lamp.y += pad;
+            splats->push_back({r + pad, c + pad, lamp});
+          }
           continue;
         }
         // Glossy balls keep the blend they always had (their output is bit-identical to before).
@@ -199,14 +210,16 @@ void DrawSpheres(const Scene& scene, const std::vector<SphereSpec>& spheres,
         out[c] += (ToCv(colour) - out[c]) * cover;
       }
     }
-    if (s.stand) DrawStand(s, image);
+    if (s.stand) DrawStand(s, image, pad);
   }
 }
 
-// 1 - strength (r / r_corner)^2 about the image centre: the corners get 1 - strength.
-void ApplyVignetting(const VignettingSpec& v, cv::Mat* image) {
-  const double cx = (image->cols - 1) / 2.0, cy = (image->rows - 1) / 2.0;
-  const double corner2 = cx * cx + cy * cy;
+// 1 - strength (r / r_corner)^2 about the frame's centre: the corners get 1 - strength. `image`
+// may extend `pad` pixels beyond the frame on every side.
+void ApplyVignetting(const VignettingSpec& v, cv::Mat* image, int pad = 0) {
+  const double cx = (image->cols - 2 * pad - 1) / 2.0 + pad,
+               cy = (image->rows - 2 * pad - 1) / 2.0 + pad;
+  const double corner2 = (cx - pad) * (cx - pad) + (cy - pad) * (cy - pad);
   if (corner2 <= 0) return;
   for (int r = 0; r < image->rows; ++r) {
     cv::Vec3f* out = image->ptr<cv::Vec3f>(r);
@@ -372,6 +385,57 @@ std::vector<SphereSpec> SpheresAt(const Scene& scene, double turntable_deg) {
   return spheres;
 }
 
+// The passes from the spheres to the lens blur, under a blur (lens_blur.h), on buffers->image
+// (the shaded object). A lens sees beyond the frame: the spheres are drawn on a canvas `pad`
+// pixels wider on every side (the blur's reach), whose margin is otherwise the frame reflected
+// (the object's extension the blur assumed before); so a ball cut by the border blurs into the
+// frame as itself. The margin's spheres get the flash, vignetting and exposure, not the flare
+// (computed in the frame, as without a blur). The lamps' discs are spread exactly.
+void BlurredPasses(const Scene& scene, const RenderRequest& request, RenderBuffers* buffers) {
+  const int pad = BlurReachPx(*scene.blur);
+  cv::Mat& image = buffers->image;
+  cv::Mat& canvas = buffers->canvas;
+  cv::copyMakeBorder(image, canvas, pad, pad, pad, pad, cv::BORDER_REFLECT);
+  const cv::Rect frame(pad, pad, image.cols, image.rows);
+  std::vector<SphereSpec> spheres = SpheresAt(scene, request.turntable_deg);
+  std::vector<LampSplat>& splats = buffers->splats;
+  splats.clear();
+  if (!spheres.empty()) DrawSpheres(scene, spheres, request, &canvas, &splats, pad);
+  cv::Mat* gains = splats.empty() ? nullptr : &buffers->splat_gains;
+  if (gains) SplatGains(splats, canvas.size(), gains);
+  if (request.power != 1) {  // The flash: object, spheres and room alike.
+    canvas *= request.power;
+    if (gains) *gains *= request.power;
+  }
+  if (scene.vignetting) {
+    ApplyVignetting(*scene.vignetting, &canvas, pad);
+    if (gains) ApplyVignetting(*scene.vignetting, gains, pad);
+  }
+  if (scene.exposure) {
+    canvas *= scene.exposure->gain;
+    if (gains) *gains *= scene.exposure->gain;
+  }
+  cv::Mat inner = canvas(frame);
+  if (scene.flare) ApplyFlare(*scene.flare, &inner);
+  // The margin: the frame reflected, except where a sphere, its backdrop or its stand lies.
+  cv::Mat& margin = buffers->margin;
+  cv::copyMakeBorder(inner, margin, pad, pad, pad, pad, cv::BORDER_REFLECT);
+  for (int r = 0; r < canvas.rows; ++r) {
+    const bool inside_rows = r >= pad && r < pad + image.rows;
+    for (int c = 0; c < canvas.cols; ++c) {
+      if (inside_rows && c == pad) c = pad + image.cols;  // The frame is the canvas already.
+      if (c >= canvas.cols) break;
+      bool sphere = false;
+      for (const SphereSpec& s : spheres)
+        sphere = sphere || SphereTouches(s, c - pad, r - pad) ||
+                 BackdropOrStandTouches(s, c - pad, r - pad);
+      if (!sphere) canvas.at<cv::Vec3f>(r, c) = margin.at<cv::Vec3f>(r, c);
+    }
+  }
+  ApplyLensBlur(*scene.blur, splats, buffers->splat_gains, &canvas);
+  canvas(frame).copyTo(image);
+}
+
 const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const RenderRequest& request,
                            RenderBuffers* buffers) {
   cv::Mat lit;
@@ -387,19 +451,16 @@ const cv::Mat& RenderImage(const Scene& scene, const ObjectMaps& maps, const Ren
     ShadeObjectNearLamp(scene, buffers->posed, request, &image);
   else
     ShadeObject(scene, buffers->posed, request, &image);
-  if (!scene.spheres.empty())
-    DrawSpheres(scene, SpheresAt(scene, request.turntable_deg), request, &image);
-  if (request.power != 1) image *= request.power;  // The flash: object, spheres and room alike.
-  if (scene.vignetting) ApplyVignetting(*scene.vignetting, &image);
-  if (scene.exposure) image *= scene.exposure->gain;
-  // Lens flare spreads what will clip, so it follows the gain; the sensor's noise comes after.
-  if (scene.flare) ApplyFlare(*scene.flare, &image);
-  // The lens' point spread: every edge softened, what will clip spread before it does.
   if (scene.blur) {
-    const double sigma = scene.blur->sigma_px;
-    const int half = static_cast<int>(std::ceil(4 * sigma));
-    cv::GaussianBlur(image, image, cv::Size(2 * half + 1, 2 * half + 1), sigma, sigma,
-                     cv::BORDER_REFLECT);
+    BlurredPasses(scene, request, buffers);
+  } else {
+    if (!scene.spheres.empty())
+      DrawSpheres(scene, SpheresAt(scene, request.turntable_deg), request, &image, nullptr, 0);
+    if (request.power != 1) image *= request.power;  // The flash: object, spheres and room alike.
+    if (scene.vignetting) ApplyVignetting(*scene.vignetting, &image);
+    if (scene.exposure) image *= scene.exposure->gain;
+    // Lens flare spreads what will clip, so it follows the gain; the sensor's noise comes after.
+    if (scene.flare) ApplyFlare(*scene.flare, &image);
   }
   if (scene.noise && request.noise_stream)
     AddSensorNoise(*scene.noise, *request.noise_stream, &image);

@@ -1,8 +1,7 @@
 // Rendering one simulated photograph: each pass runs only when the scene names its effect.
 // Order: pose (turntable) -> Lambert (+ specular) x shadows (x near-lamp falloff) -> spheres ->
-// flash power -> vignetting -> exposure
-// gain -> flare -> sensor noise -> camera response -> clipping -> encoding and quantisation
-// (ToFilePixels).
+// flash power -> vignetting -> exposure gain -> flare -> lens blur (lens_blur.h) -> sensor
+// noise -> camera response -> clipping -> encoding and quantisation (ToFilePixels).
 #pragma once
 
 #include <Eigen/Core>
@@ -11,6 +10,7 @@
 #include <optional>
 #include <vector>
 
+#include "capture/sim/lens_blur.h"
 #include "capture/sim/scene.h"
 #include "capture/sim/surface.h"
 
@@ -44,6 +44,11 @@ struct RenderBuffers {
   cv::Mat lit, lit_scratch;  // Shadows in the object frame.
   PosedMaps posed;           // Turntable scenes only.
   cv::Mat bgr, pixels;       // ToFilePixels.
+  // Under a lens blur (lens_blur.h): the frame and the blur's reach beyond it, the frame
+  // reflected, the chrome lamps' discs and what the passes before the blur made of their pixels.
+  cv::Mat canvas, margin;
+  std::vector<LampSplat> splats;
+  cv::Mat splat_gains;
 };
 
 // Linear RGB (CV_32FC3, channel 0 red, 1 = full scale) after every named pass, before

@@ -368,5 +368,65 @@ TEST(SphereEffects, BlurSpreadsEveryEdgeByTheLensSigma) {
   ExpectSceneTextError(BigScene(kTwoLights, ball + R"(, "blur": {"sigma": 1})"), "sigma");
 }
 
+// A lens blurs the light before the pixels integrate it, so a lamp's disc smaller than a pixel
+// spreads from where in its pixel it lies. A chrome ball (no room: only the lamp shows on it)
+// moved by 0.3 px keeps its lamp's disc (0.25 px across) in the same pixel; the blurred
+// highlight's centroid follows it by 0.3 px (within 0.02: the disc's centroid is not quite its
+// mirror point, and the window's edge holds 1e-4 of the blur), its total the same (within 2%:
+// the disc's share of the lamp's sub-samples). Blurring the pixels instead spread it from the
+// pixel's centre in both: no move at all.
+TEST(SphereEffects, BlurSpreadsASubPixelLampFromWhereItLies) {
+  TempDir dir;
+  const Eigen::Vector3d light(0.5, 0.3, 0.8124038);
+  const auto centroid = [&](double dx, const std::string& name) {
+    const std::string ball = R"({"center_px": [)" + std::to_string(kCx + dx) +
+                             R"(, 36], "radius_px": 30, "material": "chrome",
+                                 "lamp_radius_deg": 0.5})";
+    RunScene(dir,
+             BigScene(kTwoLights, R"("spheres": [)" + ball +
+                                      R"(], "blur": {"sigma_px": 1}, "output": {"format": "exr"})"),
+             name);
+    const cv::Mat rgb = ReadRgb(dir / name / "images/img_000.exr");
+    const cv::Point2d m = MirrorPixel(light) + cv::Point2d(dx, 0);
+    double sum = 0, sx = 0, sy = 0;
+    for (int r = static_cast<int>(m.y) - 5; r <= static_cast<int>(m.y) + 5; ++r)
+      for (int c = static_cast<int>(m.x) - 5; c <= static_cast<int>(m.x) + 5; ++c) {
+        const double v = Grey(rgb, r, c);
+        sum += v, sx += v * c, sy += v * r;
+      }
+    EXPECT_NEAR(sx / sum, m.x, 0.02) << name;
+    EXPECT_NEAR(sy / sum, m.y, 0.02) << name;
+    return cv::Point3d(sx / sum, sy / sum, sum);
+  };
+  const cv::Point3d a = centroid(0, "here"), b = centroid(0.3, "moved");
+  // Both discs lie in one pixel (column 56 spans 55.5-56.5).
+  ASSERT_EQ(std::lround(MirrorPixel(light).x), std::lround(MirrorPixel(light).x + 0.3));
+  EXPECT_NEAR(b.x - a.x, 0.3, 0.02);
+  EXPECT_NEAR(b.y - a.y, 0, 0.02);
+  EXPECT_NEAR(b.z / a.z, 1, 0.02);
+}
+
+// A lens sees beyond the frame: a ball cut by the border blurs into the frame as itself, not as
+// its reflection in the border. The same ball in a frame cut 20 px left of its right edge
+// (columns 0-59) and in the whole frame (0-95): the last columns of the cut frame agree with the
+// whole frame's to float rounding (1e-5 of full scale), where reflecting the border moved them
+// by up to 0.046 of full scale.
+TEST(SphereEffects, BlurOfABallCutByTheBorderIsTheBallsOwn) {
+  TempDir dir;
+  const std::string ball =
+      R"("spheres": [)" + Ball("") + R"(], "blur": {"sigma_px": 1.5}, "output": {"format": "exr"})";
+  RunScene(dir, BigScene(kTwoLights, ball), "whole");
+  RunScene(dir, Scene(kTwoLights, R"("albedo": {"color": [0.1, 0.1, 0.1]}, )" + ball, 60, 72),
+           "cut");
+  const cv::Mat whole = ReadRgb(dir / "whole/images/img_000.exr");
+  const cv::Mat cut = ReadRgb(dir / "cut/images/img_000.exr");
+  double worst = 0;
+  for (int r = 0; r < cut.rows; ++r)
+    for (int c = 50; c < cut.cols; ++c)
+      worst = std::max(worst,
+                       cv::norm(whole.at<cv::Vec3f>(r, c) - cut.at<cv::Vec3f>(r, c), cv::NORM_INF));
+  EXPECT_LT(worst, 1e-5);
+}
+
 }  // namespace
 }  // namespace ptm
