@@ -6,21 +6,20 @@
 namespace ptm::lights::rim {
 namespace {
 
-constexpr double kTableRange = 8;   // Beyond +-8 s the step is 0 or 1.
+constexpr double kTableRange = 8;   // Beyond +-8 s the limb is sqrt(-u) or 0.
 constexpr int kTablePerUnit = 256;  // Table samples per unit of d / s.
 constexpr double kRidge = 1e-6;     // Relative ridge that keeps one-sided cells solvable.
 
-// E(u) = Phi(u), the unit step blurred by a unit Gaussian, and S(u) = int_{t<0} sqrt(-t)
-// phi(u - t) dt, the blurred limb, tabulated on [-kTableRange, kTableRange].
+// S(u) = int_{t<0} sqrt(-t) phi(u - t) dt, the limb blurred by a unit Gaussian, tabulated on
+// [-kTableRange, kTableRange]. (The step is PixelStep's closed form.)
 struct Tables {
-  std::vector<double> step, limb;
+  std::vector<double> limb;
   Tables() {
     const int n = static_cast<int>(2 * kTableRange * kTablePerUnit) + 1;
-    step.resize(static_cast<size_t>(n)), limb.resize(static_cast<size_t>(n));
+    limb.resize(static_cast<size_t>(n));
     constexpr double dt = 1.0 / 64;
     for (int i = 0; i < n; ++i) {
       const double u = -kTableRange + static_cast<double>(i) / kTablePerUnit;
-      step[static_cast<size_t>(i)] = 0.5 * std::erfc(-u / std::sqrt(2.0));
       double sum = 0;  // Midpoint rule over t in [u - 9, min(0, u + 9)].
       for (double t = std::min(0.0, u + 9) - dt / 2; t > u - 9; t -= dt)
         sum += std::sqrt(-t) * std::exp(-0.5 * (u - t) * (u - t));
@@ -101,13 +100,45 @@ Layout MakeLayout(const Pixels& g, const CameraModel& camera, const Geometry& ge
   return l;
 }
 
-Levels Basis(double d, double s, double h, double r) {
+namespace {
+// Antiderivatives of the unit Gaussian's CDF: F1 = int Phi, F2 = int F1.
+double F1(double u) {
+  return u * 0.5 * std::erfc(-u / std::numbers::sqrt2) +
+         std::exp(-0.5 * u * u) / std::sqrt(2 * std::numbers::pi);
+}
+double F2(double u) {
+  return 0.5 * ((u * u + 1) * 0.5 * std::erfc(-u / std::numbers::sqrt2) +
+                u * std::exp(-0.5 * u * u) / std::sqrt(2 * std::numbers::pi));
+}
+
+// Below this a box is as thin as its variance says (its width's share of 1/12 joins the blur).
+constexpr double kThinBoxPx = 0.05;
+// The lens' spread is never taken below this (px): the boxes' closed forms divide by it.
+constexpr double kMinLensPx = 0.02;
+}  // namespace
+
+double PixelStep(double x, double sigma, double nx, double ny) {
+  double a = std::abs(nx), b = std::abs(ny);
+  if (a < b) std::swap(a, b);
+  double var = sigma * sigma;
+  if (b < kThinBoxPx) var += b * b / 12, b = 0;
+  const double sd = std::max(kMinLensPx, std::sqrt(var));
+  if (std::abs(x) > (a + b) / 2 + 8 * sd) return x > 0 ? 1 : 0;
+  if (b == 0) return sd / a * (F1((x + a / 2) / sd) - F1((x - a / 2) / sd));
+  const double k = sd * sd / (a * b);
+  return k * (F2((x + (a + b) / 2) / sd) - F2((x + (a - b) / 2) / sd) - F2((x - (a - b) / 2) / sd) +
+              F2((x - (a + b) / 2) / sd));
+}
+
+Levels Basis(double d, double s, double h, double r, double nx, double ny) {
   const Tables& t = GetTables();
   const double u = d / s;
   // A disc's edge blurred is not a straight edge's: more of the kernel falls outside a convex
   // outline, so the blurred step is the straight one moved inward by s^2 / 2r (to first order
-  // in s / r: 0.036 px for a 15 px ball behind a 1 px blur, its radius that much small).
-  const double e = Lookup(t.step, u + (r > 0 ? s / (2 * r) : 0));
+  // in s / r: 0.036 px for a 15 px ball behind a 1 px blur, its radius that much small). The
+  // pixel's box is the trapezoid it shows along the edge's normal (PixelStep).
+  const double lens = std::sqrt(std::max(0.0, s * s - kPixelVariance));
+  const double e = PixelStep(d + (r > 0 ? s * s / (2 * r) : 0), lens, nx, ny);
   const double limb = u < -kTableRange ? std::sqrt(-u) : Lookup(t.limb, u);
   // sqrt(2 |d| / r) blurred is sqrt(2 s / r) S(u); scaled by its value at the band's inner end.
   Levels basis;
@@ -131,8 +162,9 @@ CellFit SolveCells(const Pixels& g, const CameraModel& camera, const Geometry& g
   const double s = geo.Spread();
   for (size_t q = 0; q < n; ++q) {
     const Eigen::Vector2d& xy = g.xy[static_cast<size_t>(l.pixel[q])];
+    const Eigen::Vector2d n = (xy - geo.p.head<2>()).normalized();
     basis[q] = Basis(OutlineResidual<double>(camera, geo.p.data(), xy.x(), xy.y()), s, l.band,
-                     geo.p[2]);
+                     geo.p[2], n.x(), n.y());
     ata[static_cast<size_t>(l.bin[q])] += basis[q] * basis[q].transpose();
     ++all[static_cast<size_t>(l.bin[q])];
   }
@@ -181,9 +213,9 @@ double BinCost(const Pixels& g, const CameraModel& camera, const Geometry& geo,
   LevelsMatrix ata = LevelsMatrix::Zero();
   for (int i : pixels) {
     const Eigen::Vector2d& xy = g.xy[static_cast<size_t>(i)];
-    basis.push_back(
-        Basis(OutlineResidual<double>(camera, geo.p.data(), xy.x(), xy.y()) - offset, s, band,
-              geo.p[2]));
+    const Eigen::Vector2d n = (xy - geo.p.head<2>()).normalized();
+    basis.push_back(Basis(OutlineResidual<double>(camera, geo.p.data(), xy.x(), xy.y()) - offset, s,
+                          band, geo.p[2], n.x(), n.y()));
     ata += basis.back() * basis.back().transpose();
   }
   if (levels) levels->assign(g.values.size(), Levels::Zero());

@@ -54,8 +54,14 @@ Layout MakeLayout(const Pixels& g, const CameraModel& camera, const Geometry& ge
 // The basis {1, E, (d / h) E, limb} at signed distance d for spread s and band h: a level, the
 // step, the outside's slope and the limb inside. (A slope inside too trades with the limb and
 // the step: it moved a JPEG chrome ball's circle by 0.8 px.)
-// r: the outline's radius (px), whose curvature moves the blurred step inward by s^2 / 2r.
-Levels Basis(double d, double s, double h, double r);
+// r: the outline's radius (px), whose curvature moves the blurred step inward by s^2 / 2r;
+// (nx, ny): the outline's outward normal there, which sets the pixel's footprint (PixelStep).
+Levels Basis(double d, double s, double h, double r, double nx, double ny);
+
+// The unit step at signed distance x (positive outside) blurred by a Gaussian lens of `sigma`
+// and integrated over the pixel: its unit square seen along the normal (nx, ny) is two boxes
+// of widths |nx| and |ny| (a trapezoid, of variance 1/12 whatever the normal).
+double PixelStep(double x, double sigma, double nx, double ny);
 
 // Per image, the pixels' noise deviation; per cell its weight.
 struct Weights {
