@@ -32,23 +32,28 @@ cv::Mat BlurredDisc(cv::Size size, double cx, double cy, double r, double sigma,
   return out;
 }
 
-// A small ball behind a 1 px blur: the blurred edge of a disc lies inside the blurred edge of a
-// straight line through the same rim point by s^2 / 2r (0.036 px at r = 15, s = 1.04 px, the
-// lens' 1 px and the pixel's box), which the model must take into account. Without the term
-// the radius came out 0.036 px small (14.9638), with it 15.0001; the tolerance, 0.01 px, is
-// under a third of the term and above what is left (the pixel box taken as a Gaussian of its
-// variance, the blur's tails cut by the 80 px image).
-TEST(RimModel, ABlurredSmallDiscKeepsItsRadius) {
-  constexpr double kCx = 40.3, kCy = 39.6, kR = 15, kSigma = 1.0, kTolerancePx = 0.01;
+// The rim model on four 80 x 80 images of that disc (0.2 to 0.8 on 0.05; the noise floor 8-bit
+// quantisation's), from a start 0.4, 0.3 and 0.3 px off.
+RimModelFit FitDiscs(double cx, double cy, double r, double sigma) {
   std::vector<cv::Mat> images;
   for (float inside : {0.2f, 0.5f, 0.8f, 0.35f})
-    images.push_back(BlurredDisc(cv::Size(80, 80), kCx, kCy, kR, kSigma, inside, 0.05f));
+    images.push_back(BlurredDisc(cv::Size(80, 80), cx, cy, r, sigma, inside, 0.05f));
   std::vector<const cv::Mat*> ptrs;
   for (const cv::Mat& m : images) ptrs.push_back(&m);
   RimModelOptions o;
   o.noise_floor = 1.0 / 255 / std::sqrt(12.0);
-  const RimModelFit fit =
-      FitRimModel(ptrs, {0, 0}, CameraModel{}, Eigen::Vector3d(kCx + 0.4, kCy - 0.3, kR + 0.3), o);
+  return FitRimModel(ptrs, {0, 0}, CameraModel{}, Eigen::Vector3d(cx + 0.4, cy - 0.3, r + 0.3), o);
+}
+
+// A small ball behind a 1 px blur: the blurred edge of a disc lies inside the blurred edge of a
+// straight line through the same rim point by s^2 / 2r (0.036 px at r = 15, s = 1.04 px, the
+// lens' 1 px and the pixel's box), which the model must take into account. Without the term
+// the radius came out 0.036 px small (14.9638), with it 15.0001 (14.9997 with the pixel's
+// footprint, below); the tolerance, 0.01 px, is under a third of the term and above what is
+// left (the blur's tails cut by the 80 px image).
+TEST(RimModel, ABlurredSmallDiscKeepsItsRadius) {
+  constexpr double kCx = 40.3, kCy = 39.6, kR = 15, kSigma = 1.0, kTolerancePx = 0.01;
+  const RimModelFit fit = FitDiscs(kCx, kCy, kR, kSigma);
   ASSERT_TRUE(fit.converged);
   EXPECT_NEAR(fit.blur_px, kSigma, 0.1);
   EXPECT_NEAR(fit.geom.z(), kR, kTolerancePx);
@@ -95,15 +100,7 @@ TEST(RimModel, ThePixelsFootprintIsTheSquareSeenAlongTheNormal) {
 // error, and a fifth of the lens.
 TEST(RimModel, ASharpDiscOnThePixelGridKeepsItsRadius) {
   constexpr double kCx = 40, kCy = 40, kR = 15, kLens = 0.1, kTolerancePx = 0.001;
-  std::vector<cv::Mat> images;
-  for (float inside : {0.2f, 0.5f, 0.8f, 0.35f})
-    images.push_back(BlurredDisc(cv::Size(80, 80), kCx, kCy, kR, kLens, inside, 0.05f));
-  std::vector<const cv::Mat*> ptrs;
-  for (const cv::Mat& m : images) ptrs.push_back(&m);
-  RimModelOptions o;
-  o.noise_floor = 1.0 / 255 / std::sqrt(12.0);
-  const RimModelFit fit =
-      FitRimModel(ptrs, {0, 0}, CameraModel{}, Eigen::Vector3d(kCx + 0.4, kCy - 0.3, kR + 0.3), o);
+  const RimModelFit fit = FitDiscs(kCx, kCy, kR, kLens);
   ASSERT_TRUE(fit.converged);
   EXPECT_NEAR(fit.blur_px, kLens, 0.2 * kLens);
   EXPECT_NEAR(fit.geom.z(), kR, kTolerancePx);
