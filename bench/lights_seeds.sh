@@ -11,15 +11,16 @@
 # (over every ok light of every seed) and how many seeds fall inside 0.67-1.5. Target: the
 # pooled ratio within 0.67-1.5 (docs/lights.md).
 # Usage: SEEDS="1 2 3 4 5 6" SCENES="small_spheres sphere ..." bench/lights_seeds.sh
-# Scenes: the samples/*.json names, and NAME_jpeg / NAME_blur for their JPEG q95 and 1 px blur
-# variants (as bench/lights_real.sh makes them). PTM=path/to/ptm overrides build/bin/ptm.
+# Scenes: the samples/*.json names, NAME_jpeg / NAME_blur for their JPEG q95 and 1 px blur
+# variants (as bench/lights_real.sh makes them), and broad_noise / big (bench/lights_accuracy.sh's
+# variants of the sphere sample). PTM=path/to/ptm overrides build/bin/ptm.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 work=${WORK:-/tmp/ptmkit-bench-lights-seeds}
 ptm=${PTM:-build/bin/ptm}
 tool=${LIGHTS_TOOL:-$(dirname "$ptm")/lights_tool}
 seeds=${SEEDS:-1 2 3 4 5 6 7 8}
-scenes=${SCENES:-sphere small_spheres small_spheres_jpeg small_spheres_blur chrome_ball chrome_ball_jpeg chrome_ball_blur border_spheres border_spheres_jpeg border_spheres_blur}
+scenes=${SCENES:-sphere broad_noise big small_spheres small_spheres_jpeg small_spheres_blur chrome_ball chrome_ball_jpeg chrome_ball_blur border_spheres border_spheres_jpeg border_spheres_blur}
 mkdir -p "$work"
 echo "| scene | hint | err / sigma per seed | median | pooled | seeds in 0.67-1.5 | ok lights |"
 echo "|---|---|---|---|---|---|---|"
@@ -29,6 +30,12 @@ for s in $scenes; do
   case $s in
     *_jpeg) extra=('output={"format": "jpeg", "quality": 95, "bit_depth": null}') ;;
     *_blur) extra=('blur={"sigma_px": 1}') ;;
+    # bench/lights_accuracy.sh's variants of samples/sphere.json.
+    broad_noise) base=sphere
+      extra=('spheres=[{"center_px": [362, 36], "radius_px": 30, "exponent": 100, "strength": 0.6}]' 'noise={"sigma": 0.01}') ;;
+    big) base=sphere
+      extra=('image={"width": 2048, "height": 2048}' 'lights={"type": "spiral", "count": 12, "min_elevation_deg": 15, "max_elevation_deg": 75}'
+             'heldout_lights=null' 'spheres=[{"center_px": [1500, 400], "radius_px": 30}]') ;;
   esac
   for mode in exact none; do
     ratios=(); pooled_sum=0; pooled_n=0; inside=0
