@@ -141,6 +141,10 @@ bool IsGoodCandidate(const DetectedSphere& s, const DetectOptions& options) {
          s.edge_support >= options.min_edge_support;
 }
 
+bool CirclesOverlap(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return (a.head<2>() - b.head<2>()).norm() < a.z() + b.z();
+}
+
 double DetectScale(cv::Size image_size, double min_radius_px) {
   const double longer = std::max(image_size.width, image_size.height);
   const double scale = std::max(1024.0 / longer, 6.0 / std::max(1.0, min_radius_px));
@@ -200,8 +204,7 @@ std::vector<DetectedSphere> DetectSpheres(const std::vector<cv::Mat>& stack, dou
   for (const DetectedSphere& s : scored) {
     const bool good = IsGoodCandidate(s, options);
     bool overlaps = false;
-    for (const DetectedSphere& k : kept)
-      overlaps |= (s.geom.head<2>() - k.geom.head<2>()).norm() < s.geom.z() + k.geom.z();
+    for (const DetectedSphere& k : kept) overlaps |= CirclesOverlap(s.geom, k.geom);
     if (overlaps) continue;
     if (!good || static_cast<int>(kept.size()) >= options.max_spheres) {
       const DetectedSphere& b = report->best_rejected;

@@ -33,6 +33,9 @@ struct DetectedSphere {
 // a compact highlight in enough of the images); overlapping good ones keep the best.
 bool IsGoodCandidate(const DetectedSphere& s, const DetectOptions& options);
 
+// Whether two circles {cx, cy, r} overlap (their centres closer than their radii together).
+bool CirclesOverlap(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+
 struct DetectReport {
   int candidates = 0;                  // Circles the Hough transform proposed.
   DetectedSphere best_rejected;        // The best-scoring circle that was not kept.

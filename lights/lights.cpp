@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "capture/base/error.h"
+#include "capture/base/progress.h"
 #include "capture/codecs/image_io.h"
 #include "lights/checks.h"
 #include "lights/detect.h"
@@ -27,10 +28,6 @@ namespace lights {
 namespace {
 
 constexpr double kPoorOutlineRmsPx = 0.3;
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 std::string FormatPx(double px) {
   char buffer[32];
@@ -176,7 +173,7 @@ void FitOutlines(std::vector<SphereWork>* spheres, const CameraModel& camera,
           std::to_string(s.outline.rms_px) + " px over " + std::to_string(s.outline.edges.size()) +
           " points); check overlays/");
   }
-  summary->seconds_outline += Seconds(t0);
+  summary->seconds_outline += SecondsSince(t0);
 }
 
 // The outlines, and for each detected sphere whose rim is not found detection's next circle
@@ -202,8 +199,7 @@ void OutlinePass(const std::vector<std::filesystem::path>& paths, cv::Size size,
                                   Describe(w.start) + ", tried instead");
     }
     if (retry.empty()) break;
-    ClipEvidence unused;  // The clip level stays the first crops'.
-    CropPass(paths, size, decoder, masks, o, &again, &unused, summary);
+    CropPass(paths, size, decoder, masks, o, &again, nullptr, summary);  // The level stays.
     std::vector<std::string> why;
     FitOutlines(&again, camera, photometry, detect_scale, o, summary, &why);
     for (size_t j = 0; j < retry.size(); ++j)
@@ -246,7 +242,7 @@ void FindHighlights(std::vector<SphereWork>* spheres, const LightsOptions& o, do
                      peaks.end());
     s.typical_peak = peaks.empty() ? 0 : peaks[peaks.size() / 2];
   }
-  const double seconds = Seconds(t0);
+  const double seconds = SecondsSince(t0);
   summary->seconds_highlights = seconds;
   summary->seconds_per_image_ms +=
       1000 * seconds / static_cast<double>(spheres->front().greys.size());
@@ -437,7 +433,7 @@ LightsResult FindLights(const Capture& full_capture, const LightsOptions& o) {
   ApplyHandLights(capture, &result);
   Summarise(&result, &spheres);
   summary.dropped = static_cast<int>(full_capture.images.size() - capture.images.size());
-  summary.seconds_total = Seconds(start);
+  summary.seconds_total = SecondsSince(start);
   return result;
 }
 

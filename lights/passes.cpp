@@ -100,9 +100,6 @@ std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& pat
         "to the manifest or narrow the search with --region");
   }
   std::vector<SphereWork> spheres;
-  const auto overlap = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    return (a.head<2>() - b.head<2>()).norm() < a.z() + b.z();
-  };
   // One circle proposed again (by the other composite or stretch): within 5% of its radius.
   const auto same = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     return (a.head<2>() - b.head<2>()).norm() < 0.05 * a.z() &&
@@ -114,12 +111,14 @@ std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& pat
     // The good candidates it overlapped and no other kept sphere did (report.scored is best
     // first), one of each circle (the composites and stretches propose one circle repeatedly).
     for (const DetectedSphere& c : report.scored) {
-      if (!IsGoodCandidate(c, d) || !overlap(c.geom, s.geom) ||
+      if (!IsGoodCandidate(c, d) || !CirclesOverlap(c.geom, s.geom) ||
           spheres.back().alternates.size() >= kMaxAlternates)
         continue;
       bool taken = same(s.geom, c.geom);
-      for (const DetectedSphere& f : found) taken |= overlap(c.geom, f.geom) && f.geom != s.geom;
-      for (const SphereWork::Alternate& a : spheres.back().alternates) taken |= same(a.geom, c.geom);
+      for (const DetectedSphere& f : found)
+        taken |= CirclesOverlap(c.geom, f.geom) && f.geom != s.geom;
+      for (const SphereWork::Alternate& a : spheres.back().alternates)
+        taken |= same(a.geom, c.geom);
       if (!taken) spheres.back().alternates.push_back({c.geom, c.score});
     }
   }
@@ -151,12 +150,14 @@ void CropPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
                      for (SphereWork& s : *spheres) {
                        cv::Mat grey = GreyCrop(image, s.crop);
                        MaskInvalid(mask, s.crop, &grey);
-                       AddClipEvidence(grey, image.depth(), &evidence[static_cast<size_t>(i)]);
+                       if (clip)
+                         AddClipEvidence(grey, image.depth(), &evidence[static_cast<size_t>(i)]);
                        decoder.Apply(&grey);
                        s.greys[static_cast<size_t>(i)] = grey;
                      }
                    });
-  for (const ClipEvidence& e : evidence) clip->Merge(e);
+  if (clip)
+    for (const ClipEvidence& e : evidence) clip->Merge(e);
   summary->seconds_decode += t.decode_s;
   summary->seconds_per_image_ms += 1000 * t.process_s / static_cast<double>(paths.size());
 }

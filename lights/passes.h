@@ -28,8 +28,8 @@ std::vector<SphereWork> DetectPass(const std::vector<std::filesystem::path>& pat
                                    LightsSummary* summary, DetectionView* view);
 
 // Reads every image once and keeps each sphere's grey crop, in linear light, NaN where the
-// image's validity mask says the camera did not see; `clip` gets the crops' evidence of their
-// clip level (saturation.h).
+// image's validity mask says the camera did not see; `clip` (unless null) gets the crops'
+// evidence of their clip level (saturation.h).
 void CropPass(const std::vector<std::filesystem::path>& paths, cv::Size size,
               const LinearDecoder& decoder, ValidMasks& masks, const LightsOptions& o,
               std::vector<SphereWork>* spheres, ClipEvidence* clip, LightsSummary* summary);

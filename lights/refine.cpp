@@ -11,14 +11,11 @@
 #include <numbers>
 
 #include "capture/base/error.h"
+#include "capture/base/progress.h"
 #include "lights/outline.h"
 
 namespace ptm::lights {
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 // A lens blur (the rim's measured spread) above this is part of the lobe's model (px).
 constexpr double kLensBlurPx = 0.5;
@@ -398,7 +395,7 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
   } else {
     first.termination_type = second.termination_type = ceres::CONVERGENCE;
   }
-  out.seconds_solve = Seconds(t0);
+  out.seconds_solve = SecondsSince(t0);
   if (!first.IsSolutionUsable() || !second.IsSolutionUsable())
     throw NumericalError("lights: the sphere refinement failed: " +
                          (second.IsSolutionUsable() ? first.message : second.message));
@@ -420,7 +417,7 @@ RefineResult RefineSphere(const RefineProblem& p, const RefineOptions& o) {
                     SaturationVariance(p, p.images[k], s.lights[k], s.lobes[k])) *
           deg;
   }
-  out.seconds_covariance = Seconds(t1);
+  out.seconds_covariance = SecondsSince(t1);
   out.geom = s.geom;
   out.refined = s.used;
   for (size_t k = 0; k < s.lights.size(); ++k) {

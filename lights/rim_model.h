@@ -6,9 +6,10 @@
 //
 //   I_k(d) = in_kj + step_kj E + slope_kj d E + limb_kj C(d, s, r)
 //
-// E = E(d / s + s / 2r) the step blurred by the lens' spread sigma and the pixel's own width
-// (s^2 = sigma^2 + 1/12), moved inward by the disc's curvature (s^2 / 2r), the outside's
-// slope (a textured or shaded background),
+// E the step blurred by the lens' spread sigma and integrated over the pixel's square (seen
+// along the rim's normal: rim::PixelStep; s^2 = sigma^2 + 1/12 the two spreads together),
+// moved inward by the disc's curvature (s^2 / 2r), the outside's slope (a textured or shaded
+// background),
 // C the blurred limb sqrt(2 max(0, -d) / r): how the normal's z, and with it any shading or
 // reflection that varies smoothly over the ball, rises from the rim inward (a white ball's
 // Lambertian limb, a black glossy ball's faint shading). The four levels are linear: for a given

@@ -99,10 +99,13 @@ float ChromePixel(const SphereSpec& s, const EnvironmentSpec* env, int col, int 
       if (!Mirror(s, x, y, &r)) continue;
       if (env) sum += s.reflectance * EnvironmentRadiance(*env, r);
       // The lamp is a small disc about its direction: r = l where n = h, today's highlight.
-      if (!lamp && r.dot(light_in_camera) > cos_lamp) sum.array() += s.lamp_radiance;
-      nearest = std::max(nearest, r.dot(light_in_camera));
-      if (inside == 0) first = r;
-      last = r;
+      if (!lamp) {
+        if (r.dot(light_in_camera) > cos_lamp) sum.array() += s.lamp_radiance;
+      } else {
+        nearest = std::max(nearest, r.dot(light_in_camera));
+        if (inside == 0) first = r;
+        last = r;
+      }
       ++inside;
     }
   }
